@@ -1,0 +1,221 @@
+"""The hyper-redundant arm of paper §2.1: modules of a Hooke joint (yaw, pitch) and a link."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["SnakeArm", "as_pose_matrix", "check_finite_array"]
+
+#: Segment-length tolerance (m) accepted by :meth:`SnakeArm.angles_from_points`.
+POINTS_LENGTH_TOL = 1e-6
+
+
+def check_finite_array(name, value, shape=None):
+    """Return ``value`` as a float array, raising ValueError naming ``name`` on bad input."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be numeric: {exc}") from None
+    if shape is not None:
+        if arr.ndim != len(shape) or any(s is not None and a != s for a, s in zip(arr.shape, shape)):
+            want = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ")"
+            raise ValueError(f"{name} must have shape {want}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} contains NaN or inf")
+    return arr
+
+
+def as_pose_matrix(name, X, tol=1e-6):
+    """A 4x4 homogeneous matrix from a 4x4 array or a pydrake RigidTransform, validated."""
+    if hasattr(X, "GetAsMatrix4"):
+        X = X.GetAsMatrix4()
+    X = check_finite_array(name, X, (4, 4))
+    R = X[:3, :3]
+    if not np.allclose(X[3], [0.0, 0.0, 0.0, 1.0], atol=tol):
+        raise ValueError(f"{name} last row must be [0, 0, 0, 1]")
+    if np.max(np.abs(R.T @ R - np.eye(3))) > tol or np.linalg.det(R) < 0.0:
+        raise ValueError(f"{name} rotation is not orthonormal (tolerance {tol})")
+    return X.copy()
+
+
+def _rot_z(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _rot_y(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _broadcast(name, value, n, positive=False):
+    arr = check_finite_array(name, value)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must be a scalar or have shape ({n},), got {arr.shape}")
+    if positive and np.any(arr <= 0.0):
+        raise ValueError(f"{name} must be positive")
+    return arr.copy()
+
+
+class SnakeArm:
+    """A chain of ``n_modules`` Hooke-joint modules (paper §2.1, Table II).
+
+    Kinematics contract (DESIGN.md §3): module k rotates by ``q[2k]`` about the
+    current z axis (yaw), then by ``q[2k+1]`` about the new y axis (pitch), then
+    translates ``link_length[k]`` along the new x axis. The tool frame T is at the
+    tip with the last module's axes; its x axis is the pointing direction and the
+    end roll is the rotation about it. Base frame B; ``X_WB`` places it in world.
+    Angles in radians, lengths in metres.
+
+    ``joint_lower`` / ``joint_upper`` are a scalar, a (2,) [yaw, pitch] pair,
+    or per-joint arrays of shape (2 * n_modules,).
+    """
+
+    def __init__(self, n_modules, link_length, link_radius, joint_lower, joint_upper, X_WB=None):
+        if isinstance(n_modules, bool) or not isinstance(n_modules, (int, np.integer)):
+            raise ValueError(f"n_modules must be an integer, got {n_modules!r}")
+        if n_modules < 1:
+            raise ValueError(f"n_modules must be >= 1, got {n_modules}")
+        n = int(n_modules)
+        self._n = n
+        self._a = _broadcast("link_length", link_length, n, positive=True)
+        self._r = _broadcast("link_radius", link_radius, n, positive=True)
+        self._lo = self._joint_array("joint_lower", joint_lower)
+        self._hi = self._joint_array("joint_upper", joint_upper)
+        if np.any(self._lo > self._hi):
+            raise ValueError("joint_lower must not exceed joint_upper")
+        self._X_WB = np.eye(4) if X_WB is None else as_pose_matrix("X_WB", X_WB)
+        for arr in (self._a, self._r, self._lo, self._hi, self._X_WB):
+            arr.setflags(write=False)
+
+    def _joint_array(self, name, value):
+        arr = check_finite_array(name, value)
+        nq = 2 * self._n
+        if arr.ndim == 0:
+            return np.full(nq, float(arr))
+        if arr.shape == (2,):
+            return np.tile(arr, self._n)
+        if arr.shape == (nq,):
+            return arr.copy()
+        raise ValueError(f"{name} must be a scalar, shape (2,) or ({nq},), got {arr.shape}")
+
+    @classmethod
+    def paper(cls, X_WB=None):
+        """The paper's arm: 10 modules, 200 mm links, 55 mm diameter, +-45 deg joints."""
+        lim = np.radians(45.0)
+        return cls(10, 0.2, 0.0275, -lim, lim, X_WB=X_WB)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def n_modules(self):
+        return self._n
+
+    @property
+    def nq(self):
+        return 2 * self._n
+
+    @property
+    def link_lengths(self):
+        return self._a
+
+    @property
+    def link_radii(self):
+        return self._r
+
+    @property
+    def q_lower(self):
+        return self._lo
+
+    @property
+    def q_upper(self):
+        return self._hi
+
+    @property
+    def length(self):
+        return float(np.sum(self._a))
+
+    @property
+    def X_WB(self):
+        return self._X_WB
+
+    def __repr__(self):
+        return (
+            f"SnakeArm(n_modules={self._n}, length={self.length:.4g} m, "
+            f"q in [{np.degrees(self._lo.min()):.4g}, {np.degrees(self._hi.max()):.4g}] deg)"
+        )
+
+    # ------------------------------------------------------------------ kinematics
+    def check_q(self, q, name="q"):
+        """Return q as a float array of shape (nq,), raising ValueError otherwise."""
+        return check_finite_array(name, q, (self.nq,))
+
+    def link_frames(self, q):
+        """Poses X_BL_k of every link frame (at the link's tip), shape (n_modules, 4, 4)."""
+        q = self.check_q(q)
+        out = np.empty((self._n, 4, 4))
+        R = np.eye(3)
+        p = np.zeros(3)
+        for k in range(self._n):
+            R = R @ _rot_z(q[2 * k]) @ _rot_y(q[2 * k + 1])
+            p = p + self._a[k] * R[:, 0]
+            out[k] = np.eye(4)
+            out[k, :3, :3] = R
+            out[k, :3, 3] = p
+        return out
+
+    def fk(self, q):
+        """Tool pose X_BT (4x4) in the base frame."""
+        return self.link_frames(q)[-1]
+
+    def joint_points(self, q):
+        """The Hooke-joint points and the tip in B, shape (n_modules + 1, 3); row 0 is the base."""
+        frames = self.link_frames(q)
+        return np.vstack([np.zeros(3), frames[:, :3, 3]])
+
+    def within_limits(self, q, tol=0.0):
+        """True when every joint is within [q_lower - tol, q_upper + tol]."""
+        q = self.check_q(q)
+        return bool(np.all(q >= self._lo - tol) and np.all(q <= self._hi + tol))
+
+    def clip(self, q):
+        """q clipped into the joint limits."""
+        return np.clip(self.check_q(q), self._lo, self._hi)
+
+    def angles_from_points(self, P, tol=POINTS_LENGTH_TOL):
+        """The paper's Shape2angle: joint angles whose joint points are P (Alg. 1, line 7).
+
+        P has shape (n_modules + 1, 3) in the base frame with P[0] at the origin.
+        Each link direction is expressed in the previous link's frame as
+        (cos y cos p, sin y cos p, -sin p), giving yaw y in (-pi, pi] and pitch p
+        in [-pi/2, pi/2]. So ``angles_from_points(joint_points(q))`` returns q
+        whenever every |pitch| < pi/2 and |yaw| < pi; at the pitch singularity
+        |pitch| = pi/2 the yaw is undefined and 0 is returned (the points are still
+        reproduced exactly). A segment whose length differs from the arm's by more
+        than ``tol`` metres, or P[0] away from the origin by more than ``tol``, is a
+        ValueError.
+        """
+        P = check_finite_array("P", P, (self._n + 1, 3))
+        if np.linalg.norm(P[0]) > tol:
+            raise ValueError(f"P[0] must be the base origin (within {tol} m)")
+        d = np.diff(P, axis=0)
+        lengths = np.linalg.norm(d, axis=1)
+        bad = np.abs(lengths - self._a) > tol
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            raise ValueError(
+                f"P segment {k} has length {lengths[k]:.9g} m, the arm's link is "
+                f"{self._a[k]:.9g} m (tolerance {tol} m)"
+            )
+        q = np.empty(self.nq)
+        R = np.eye(3)
+        for k in range(self._n):
+            v = R.T @ (d[k] / lengths[k])
+            horiz = np.hypot(v[0], v[1])
+            pitch = np.arctan2(-v[2], horiz)
+            yaw = np.arctan2(v[1], v[0]) if horiz > 1e-15 else 0.0
+            q[2 * k] = yaw
+            q[2 * k + 1] = pitch
+            R = R @ _rot_z(yaw) @ _rot_y(pitch)
+        return q
