@@ -1,0 +1,225 @@
+"""Baseline: damped-least-squares Jacobian IK with joint clamping (paper §1, Table I, ref. [13]).
+
+Pure numpy. The geometric Jacobian is analytic: joint ``2k`` (yaw) turns about the z
+axis of the frame before module k, joint ``2k+1`` (pitch) about the y axis after that
+yaw, both through the module's joint point. The damping is adapted Levenberg-Marquardt
+style (smaller after an accepted step, larger after a rejected one), joints that sit at
+a limit and are pushed outward are dropped from the step, and each step is clamped to
+the limits.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_snake.solvers import MethodOutput, orientation_error
+
+__all__ = ["geometric_jacobian", "solve_dls"]
+
+#: damping bounds and update factors (lambda has units of m^2, like J J^T)
+LAMBDA_INIT = 1e-2
+LAMBDA_MIN = 1e-10
+LAMBDA_MAX = 1e4
+LAMBDA_DOWN = 0.3
+LAMBDA_UP = 10.0
+#: largest change of any joint in one step (rad): keeps the linearisation honest
+MAX_STEP = 0.5
+#: amplitude (rad) of the bend given to an exactly straight start, which is
+#: singular for roll (pose mode) and poorly conditioned for pointing
+STRAIGHT_PERTURBATION = 1e-2
+#: a restart is due when the accepted cost has not fallen below STALL_RATIO times
+#: its value STALL_WINDOW accepted steps ago; a restart draws q uniformly from the
+#: middle RESTART_SPREAD fraction of each joint's range
+STALL_WINDOW = 20
+STALL_RATIO = 0.5
+RESTART_SPREAD = 0.5
+
+
+def _kinematics(arm, q):
+    """Link frames, joint points, and the yaw/pitch axes, all in the base frame B."""
+    frames = arm.link_frames(q)
+    n = arm.n_modules
+    R_before = np.empty((n, 3, 3))
+    R_before[0] = np.eye(3)
+    R_before[1:] = frames[:-1, :3, :3]
+    p_joint = np.zeros((n, 3))
+    p_joint[1:] = frames[:-1, :3, 3]
+    yaw = q[0::2]
+    # pitch axis = R_before @ Rz(yaw) @ e_y
+    local_y = np.column_stack([-np.sin(yaw), np.cos(yaw), np.zeros(n)])
+    axes = np.empty((2 * n, 3))
+    axes[0::2] = R_before[:, :, 2]
+    axes[1::2] = np.einsum("kij,kj->ki", R_before, local_y)
+    points = np.repeat(p_joint, 2, axis=0)
+    return frames[-1], axes, points
+
+
+def geometric_jacobian(arm, q):
+    """The tool's geometric Jacobian in B, shape (6, nq): rows [linear velocity; angular]."""
+    q = arm.check_q(q)
+    X_BT, axes, points = _kinematics(arm, q)
+    return _jacobian(X_BT, axes, points)
+
+
+def _jacobian(X_BT, axes, points):
+    J = np.empty((6, axes.shape[0]))
+    J[:3] = np.cross(axes, X_BT[:3, 3] - points).T
+    J[3:] = axes.T
+    return J
+
+
+def _rotation_log(R):
+    """Axis-angle vector w of a rotation matrix R (so R = exp([w]x)), robust near 0 and pi."""
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    s = 0.5 * np.linalg.norm(v)
+    c = 0.5 * (np.trace(R) - 1.0)
+    angle = np.arctan2(s, c)
+    if s > 1e-6:
+        return v * (angle / (2.0 * s))
+    if c > 0.0:
+        return 0.5 * v  # near identity: first order is exact enough
+    # near pi: R ~ 2 a a^T - I; take the best-conditioned column of (R + I) / 2
+    B = 0.5 * (R + np.eye(3))
+    i = int(np.argmax(np.diag(B)))
+    a = B[:, i] / np.sqrt(max(B[i, i], 1e-300))
+    a /= np.linalg.norm(a)
+    if np.dot(a, v) < 0.0:
+        a = -a
+    return angle * a
+
+
+def _residual(problem, X_BT, J, length_scale):
+    """Weighted error e and Jacobian rows A with A dq ~ e, for the problem's mode."""
+    e_p = problem.p_target - X_BT[:3, 3]
+    if problem.mode == "position":
+        return e_p, J[:3]
+    R_a = X_BT[:3, :3]
+    R_t = problem.X_BT[:3, :3]
+    if problem.mode == "pose":
+        # w_B = R_a log(R_a^T R_t): the rotation that takes R_a onto R_t, in B
+        w = R_a @ _rotation_log(R_a.T @ R_t)
+        e = np.concatenate([e_p, length_scale * w])
+        A = np.vstack([J[:3], length_scale * J[3:]])
+        return e, A
+    # pointing: rotate x_a onto x_t; only the two components normal to x_a matter
+    x_a, x_t = R_a[:, 0], R_t[:, 0]
+    cross = np.cross(x_a, x_t)
+    s = np.linalg.norm(cross)
+    angle = np.arctan2(s, float(np.dot(x_a, x_t)))
+    axis = cross / s if s > 1e-12 else R_a[:, 1]
+    w = angle * axis
+    N = R_a[:, 1:].T  # (2, 3): tool y and z axes
+    e = np.concatenate([e_p, length_scale * (N @ w)])
+    A = np.vstack([J[:3], length_scale * (N @ J[3:])])
+    return e, A
+
+
+def _errors(problem, X_BT):
+    pos = float(np.linalg.norm(X_BT[:3, 3] - problem.p_target))
+    ori = orientation_error(problem.mode, X_BT[:3, :3], problem.X_BT[:3, :3])
+    return pos, ori
+
+
+def _start(problem):
+    q = problem.q0.copy()
+    if problem.mode != "position" and not np.any(q):
+        # a deterministic gentle helix; clipped in case the limits are very tight
+        k = np.arange(problem.arm.nq)
+        q = STRAIGHT_PERTURBATION * np.where(k % 2 == 0, 1.0, 0.5)
+        q = np.clip(q, problem.arm.q_lower, problem.arm.q_upper)
+    return q
+
+
+def _damped_step(A, e, lam, q, lo, hi):
+    """LM step J^T (J J^T + lam I)^-1 e, dropping joints at a limit that it pushes outward."""
+    free = np.ones(A.shape[1], dtype=bool)
+    at_lo = q <= lo + 1e-12
+    at_hi = q >= hi - 1e-12
+    eye = np.eye(A.shape[0])
+    dq = np.zeros(A.shape[1])
+    for _ in range(4):  # at most a few passes: each removes the newly blocked joints
+        Af = A[:, free]
+        y = np.linalg.solve(Af @ Af.T + lam * eye, e)
+        dq = np.zeros(A.shape[1])
+        dq[free] = Af.T @ y
+        blocked = free & ((at_lo & (dq < 0.0)) | (at_hi & (dq > 0.0)))
+        if not np.any(blocked):
+            break
+        free &= ~blocked
+        if not np.any(free):
+            return np.zeros(A.shape[1])
+    big = np.max(np.abs(dq))
+    if big > MAX_STEP:
+        dq *= MAX_STEP / big
+    return dq
+
+
+def solve_dls(problem):
+    """Adaptive damped least squares (Levenberg-Marquardt) with joint clamping and restarts.
+
+    The orientation rows are scaled by a length (option ``length_scale``, default the
+    arm's mean link length) so that radians and metres weigh alike. When the damping
+    saturates or the error stops shrinking (a local minimum, typically with joints
+    pinned at their limits), the iteration restarts from a seeded random q in the
+    middle of the joint ranges (option ``seed``, default 0, so results are deterministic). Stops when the
+    Problem's tolerances are met as :func:`drake_snake.solvers.finish` measures them
+    or after ``problem.max_iterations`` trial steps in all; returns the best q seen.
+    This baseline ignores ``problem.pipe`` and ``problem.obstacles``: ``finish``
+    reports OBSTRUCTED when the result violates them.
+    """
+    arm = problem.arm
+    lo, hi = arm.q_lower, arm.q_upper
+    length_scale = float(
+        problem.options.get("length_scale", arm.length / arm.n_modules)
+    )
+    if not np.isfinite(length_scale) or length_scale <= 0.0:
+        raise ValueError(
+            f"length_scale must be a positive finite number, got {length_scale!r}"
+        )
+    rng = np.random.default_rng(problem.options.get("seed", 0))
+
+    def evaluate(q):
+        X_BT, axes, points = _kinematics(arm, q)
+        e, A = _residual(problem, X_BT, _jacobian(X_BT, axes, points), length_scale)
+        return e, A, float(e @ e), X_BT
+
+    def converged(X_BT):
+        pos, ori = _errors(problem, X_BT)
+        return pos <= problem.tol_position and ori <= problem.tol_orientation
+
+    q = _start(problem)
+    e, A, cost, X_BT = evaluate(q)
+    best_q, best_cost = q, cost
+    lam = LAMBDA_INIT
+    history = [cost]  # accepted costs since the last (re)start
+    iterations = 0
+    done = converged(X_BT)
+    while not done and iterations < problem.max_iterations:
+        iterations += 1
+        dq = _damped_step(A, e, lam, q, lo, hi)
+        q_new = np.clip(q + dq, lo, hi)
+        e_new, A_new, cost_new, X_new = evaluate(q_new)
+        stuck = False
+        if np.isfinite(cost_new) and cost_new < cost:
+            q, e, A, cost, X_BT = q_new, e_new, A_new, cost_new, X_new
+            lam = max(lam * LAMBDA_DOWN, LAMBDA_MIN)
+            if cost < best_cost:
+                best_q, best_cost = q, cost
+            done = converged(X_BT)
+            history.append(cost)
+            stuck = (
+                len(history) > STALL_WINDOW
+                and cost > STALL_RATIO * history[-STALL_WINDOW]
+            )
+        else:
+            lam *= LAMBDA_UP
+            stuck = lam > LAMBDA_MAX
+        if stuck and not done:
+            # a fresh seeded start in the middle of the range escapes the pinned basin;
+            # jittering the best q itself (tried) mostly falls back into it
+            mid = 0.5 * (lo + hi)
+            q = np.clip(mid + RESTART_SPREAD * (rng.uniform(lo, hi) - mid), lo, hi)
+            e, A, cost, X_BT = evaluate(q)
+            lam = LAMBDA_INIT
+            history = [cost]
+    return MethodOutput(q=best_q, iterations=iterations)
