@@ -1,0 +1,37 @@
+# Two commands on a fresh machine: `make demo` and `make test` (README.md).
+# Every target first makes sure .venv exists and holds the project (editable) with
+# its test and dev extras; that install reruns only when pyproject.toml changes.
+
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.drake-snake-installed
+
+.PHONY: demo test bench lint clean venv
+
+demo: $(STAMP)
+	$(BIN)/drake-snake demo
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+bench: $(STAMP)
+	$(BIN)/drake-snake bench
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+venv: $(STAMP)
+
+# An existing .venv (e.g. made by hand) is reused; only the install step runs.
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --upgrade pip
+	$(BIN)/python -m pip install -e ".[test,dev]"
+	touch $@
+
+# Build and test artefacts; .venv stays (remove it by hand to start from scratch).
+clean:
+	rm -rf build dist *.egg-info .pytest_cache .ruff_cache out
+	find . -path ./$(VENV) -prune -o -name __pycache__ -type d -prune -exec rm -rf {} +
