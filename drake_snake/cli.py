@@ -1,0 +1,157 @@
+"""The ``drake-snake`` command: demo | solve | run SCENARIO | bench (DESIGN.md §2)."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import sys
+
+import numpy as np
+
+import drake_snake
+from drake_snake.arm import SnakeArm
+from drake_snake.solvers import METHODS, MODES, solve
+
+__all__ = ["DEMO_Q_DEG", "build_parser", "main", "target_from_xyz_rpy"]
+
+#: Joint angles (deg, [yaw_0, pitch_0, yaw_1, ...]) whose tool pose is the demo's
+#: target: a gentle S-shaped arm, well inside the paper arm's +-45 deg limits.
+DEMO_Q_DEG = (20.0, -10.0, 15.0, -20.0, 10.0, 15.0, -10.0, 25.0, -20.0, 10.0) + (
+    -15.0,
+    -5.0,
+    10.0,
+    -20.0,
+    20.0,
+    10.0,
+    -5.0,
+    15.0,
+    10.0,
+    -10.0,
+)
+
+
+def target_from_xyz_rpy(xyz, rpy_deg=(0.0, 0.0, 0.0)):
+    """A 4x4 pose from a position (m) and roll-pitch-yaw angles (deg), R = Rz(y) Ry(p) Rx(r)."""
+    p = np.asarray(xyz, dtype=float)
+    a = np.asarray(rpy_deg, dtype=float)
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        raise ValueError(f"xyz must be 3 finite numbers, got {xyz!r}")
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"rpy must be 3 finite numbers (deg), got {rpy_deg!r}")
+    (cr, cp, cy), (sr, sp, sy) = np.cos(np.radians(a)), np.sin(np.radians(a))
+    X = np.eye(4)
+    X[:3, :3] = [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+    X[:3, 3] = p
+    return X
+
+
+def _print_result(res, X_target):
+    """Print an IkResult: q in degrees, status and the errors measured by FK."""
+    np.set_printoptions(precision=3, suppress=True, linewidth=100)
+    print(f"target position [m]: {X_target[:3, 3]}")
+    print(f"method: {res.method}  mode: {res.mode}  iterations: {res.iterations}")
+    print(f"status: {res.status.value}  success: {res.success}  within limits: {res.within_limits}")
+    print(f"position error: {res.position_error * 1e3:.3g} mm")
+    print(f"orientation error: {np.degrees(res.orientation_error):.3g} deg")
+    q = np.degrees(res.q)
+    print("q [deg] (yaw, pitch per module):")
+    for k in range(q.size // 2):
+        print(f"  module {k:2d}: {q[2 * k]:8.3f} {q[2 * k + 1]:8.3f}")
+
+
+def cmd_solve(args):
+    """Solve one target pose for the paper arm (base frame = world)."""
+    arm = SnakeArm.paper()
+    X = target_from_xyz_rpy((args.x, args.y, args.z), args.rpy)
+    res = solve(arm, X, mode=args.mode, method=args.method, max_iterations=args.max_iterations)
+    _print_result(res, X)
+    return 0 if res.success else 1
+
+
+def cmd_demo(args):
+    """Solve the pose of a known arm shape from the straight arm and print the outcome."""
+    arm = SnakeArm.paper()
+    X = arm.fk(np.radians(DEMO_Q_DEG))
+    print(f"{arm!r}: pose target from FK of a fixed joint vector, solved from the straight arm")
+    res = solve(arm, X, mode="pose", method=args.method)
+    _print_result(res, X)
+    return 0 if res.success else 1
+
+
+def cmd_run(args):
+    """Run a scenario (arrives with the Drake station)."""
+    print(f"drake-snake run: not yet available (scenario {args.scenario!r})", file=sys.stderr)
+    return 2
+
+
+def cmd_bench(args):
+    """Hand over to drake_snake.bench.main, with the arguments after `bench`."""
+    if importlib.util.find_spec("drake_snake.bench") is None:
+        print("drake-snake bench: not yet available (no drake_snake.bench module)", file=sys.stderr)
+        return 2
+    bench = importlib.import_module("drake_snake.bench")
+    return bench.main(list(args.extra))
+
+
+def build_parser():
+    """The argparse parser of the ``drake-snake`` command."""
+    parser = argparse.ArgumentParser(
+        prog="drake-snake", description="SCFABRIK inverse kinematics for snake arms, on Drake."
+    )
+    parser.add_argument("--version", action="version", version=drake_snake.__version__)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("demo", help="solve and print an example pose of the paper arm")
+    p.add_argument("--method", choices=sorted(METHODS), default="scfabrik")
+    p.set_defaults(handler=cmd_demo)
+
+    p = sub.add_parser("solve", help="solve one tool pose of the paper arm")
+    p.add_argument("x", type=float, help="target x in the base frame [m]")
+    p.add_argument("y", type=float, help="target y [m]")
+    p.add_argument("z", type=float, help="target z [m]")
+    p.add_argument(
+        "--rpy",
+        nargs=3,
+        type=float,
+        default=(0.0, 0.0, 0.0),
+        metavar=("ROLL", "PITCH", "YAW"),
+        help="target orientation [deg] (default 0 0 0: tool x along base x)",
+    )
+    p.add_argument("--mode", choices=MODES, default="pose")
+    p.add_argument("--method", choices=sorted(METHODS), default="scfabrik")
+    p.add_argument("--max-iterations", type=int, default=None)
+    p.set_defaults(handler=cmd_solve)
+
+    p = sub.add_parser("run", help="run a scenario YAML in the Drake simulation")
+    p.add_argument("scenario", help="a scenario YAML file or a built-in scenario name")
+    p.set_defaults(handler=cmd_run)
+
+    # everything after `bench` goes to drake_snake.bench.main (see main())
+    p = sub.add_parser("bench", help="run the benchmarks (tables like the paper's III/IV)")
+    p.set_defaults(handler=cmd_bench)
+    return parser
+
+
+def main(argv=None):
+    """Entry point of the ``drake-snake`` console script; returns the exit status."""
+    parser = build_parser()
+    # parse_known_args, because the benchmark has options of its own; any other
+    # command rejects unknown arguments as parse_args would
+    args, extra = parser.parse_known_args(argv)
+    if extra and args.command != "bench":
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
+    args.extra = extra
+    try:
+        return args.handler(args)
+    except ValueError as exc:
+        print(f"drake-snake {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
