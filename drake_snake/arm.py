@@ -17,8 +17,11 @@ def check_finite_array(name, value, shape=None):
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be numeric: {exc}") from None
     if shape is not None:
-        if arr.ndim != len(shape) or any(s is not None and a != s for a, s in zip(arr.shape, shape)):
-            want = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ")"
+        if arr.ndim != len(shape) or any(
+            s is not None and a != s for a, s in zip(arr.shape, shape, strict=True)
+        ):
+            dims = ["N" if s is None else str(s) for s in shape]
+            want = "(" + ", ".join(dims) + ("," if len(dims) == 1 else "") + ")"
             raise ValueError(f"{name} must have shape {want}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} contains NaN or inf")
