@@ -1,0 +1,371 @@
+"""The arm, a pipe and obstacles in a MultibodyPlant/SceneGraph (DESIGN.md §1, §3).
+
+SceneGraph's signed distance treats a mesh as its convex hull, so a pipe given as
+one tube mesh would look solid. The wall is therefore a ring of thin boxes around
+every centerline segment (convex pieces), and the smooth tube mesh is registered
+for illustration only.
+
+Geometry of the wall: the ``pieces`` boxes around a segment have their inner faces
+tangent to the bore (distance exactly ``radius`` from the centerline at the face's
+middle), so every box lies outside the bore and the polygonal cross-section
+circumscribes the circle. SceneGraph's clearance is therefore never smaller than the
+analytic clearance of :class:`drake_snake.Pipe` (never pessimistic) and exceeds it by
+at most the polygon's excess ``radius * (1 / cos(pi / pieces) - 1)`` (2.7 mm for a
+140 mm bore with 16 pieces), see :func:`wall_excess`. At each interior vertex the
+boxes are cut back to the miter plane (the bisector of the two segments), so no box
+of one segment reaches into the bore of the next; the last segment's ring runs on
+past the far end and a plate closes it, as the analytic model's end cap does.
+
+A blended pipe's analytic polyline samples its arcs very finely (10 um chords); the
+wall follows a coarser sampling of the same arcs (``WALL_CHORD`` chords) with its
+radius raised by the two chord errors, which keeps the true bore inside the wall at
+the cost of a few more millimetres of optimism on the outside of a bend.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common import MemoryFile
+from pydrake.geometry import Box, Cylinder, InMemoryMesh, Mesh, Sphere
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.plant import CoulombFriction
+
+from drake_snake.arm import SnakeArm, check_finite_array
+from drake_snake.model import add_arm
+
+__all__ = [
+    "OBSTACLE_SHAPES",
+    "SceneRecord",
+    "add_obstacle",
+    "add_pipe",
+    "add_scene",
+    "arm_geometry_ids",
+    "clearance_from_query",
+    "environment_pairs",
+    "pipe_wall_boxes",
+    "tube_mesh",
+    "wall_excess",
+    "wall_polyline",
+]
+
+#: Default ring size and wall thickness of the pipe's convex pieces.
+WALL_PIECES = 16
+WALL_THICKNESS = 0.01
+#: Chord error (m) of the coarser arc sampling that the wall of a blended pipe follows.
+WALL_CHORD = 1e-3
+#: Pieces shorter than this after the miter cut are dropped (m).
+MIN_PIECE_LENGTH = 1e-4
+OBSTACLE_SHAPES = ("box", "sphere", "cylinder")
+PIPE_RGBA = np.array([0.55, 0.7, 0.85, 0.25])
+OBSTACLE_RGBA = np.array([0.8, 0.2, 0.2, 0.8])
+_FRICTION = CoulombFriction(0.5, 0.5)
+
+
+@dataclass(frozen=True)
+class SceneRecord:
+    """What :func:`add_scene` registered: the arm instance and the geometry ids by role."""
+
+    arm_instance: object
+    arm_geometry_ids: tuple
+    pipe_geometry_ids: tuple
+    obstacle_geometry_ids: tuple
+    obstacle_names: tuple
+
+    @property
+    def environment_geometry_ids(self):
+        return self.pipe_geometry_ids + self.obstacle_geometry_ids
+
+
+def wall_excess(radius, pieces=WALL_PIECES):
+    """How much farther the polygonal wall's corners are than the bore radius (m)."""
+    return radius * (1.0 / math.cos(math.pi / pieces) - 1.0)
+
+
+def _perpendicular(t):
+    trial = np.array([0.0, 0.0, 1.0]) if abs(t[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    e = trial - np.dot(trial, t) * t
+    return e / np.linalg.norm(e)
+
+
+def _segment_frames(vertices):
+    """Unit tangents and rotation-minimising normals e1 of each segment of a polyline."""
+    d = np.diff(vertices, axis=0)
+    lengths = np.linalg.norm(d, axis=1)
+    if np.any(lengths < 1e-12):
+        raise ValueError("pipe vertices must not repeat (zero-length segment)")
+    t = d / lengths[:, None]
+    e1 = np.empty_like(t)
+    e1[0] = _perpendicular(t[0])
+    for i in range(1, len(t)):
+        # parallel transport: remove the new tangent's component and renormalise, so
+        # the rings of consecutive segments stay aligned around the bend
+        e = e1[i - 1] - np.dot(e1[i - 1], t[i]) * t[i]
+        n = np.linalg.norm(e)
+        e1[i] = e / n if n > 1e-9 else _perpendicular(t[i])
+    return t, lengths, e1
+
+
+def _miters(t):
+    """Miter-plane normals at every vertex (the entry and exit planes at the ends)."""
+    m = np.empty((len(t) + 1, 3))
+    m[0], m[-1] = t[0], t[-1]
+    for i in range(1, len(t)):
+        b = t[i - 1] + t[i]
+        nb = np.linalg.norm(b)
+        if nb < 1e-9:
+            raise ValueError(f"pipe centerline turns back on itself at vertex {i}")
+        m[i] = b / nb
+    return m
+
+
+def _check_vertices(vertices, radius):
+    V = check_finite_array("vertices", vertices, (None, 3))
+    if V.shape[0] < 2:
+        raise ValueError("a pipe needs at least 2 vertices")
+    if not math.isfinite(radius) or radius <= 0.0:
+        raise ValueError(f"radius must be positive and finite, got {radius!r}")
+    return V
+
+
+def pipe_wall_boxes(vertices, radius, pieces=WALL_PIECES, thickness=WALL_THICKNESS, cap=True):
+    """The wall's convex pieces: a list of (X_WP 4x4, size (3,)) boxes.
+
+    ``vertices`` is the centerline polyline (world frame). Box frame axes: x along the
+    segment, y along the wall (tangential), z radially outward; the inner face is at
+    ``radius`` from the centerline. With ``cap`` the last ring runs ``radius +
+    thickness`` past the far end and a square plate at ``radius`` beyond it closes it.
+    """
+    V = _check_vertices(vertices, radius)
+    if isinstance(pieces, bool) or not isinstance(pieces, int) or pieces < 3:
+        raise ValueError(f"pieces must be an integer >= 3, got {pieces!r}")
+    if not math.isfinite(thickness) or thickness <= 0.0:
+        raise ValueError(f"thickness must be positive and finite, got {thickness!r}")
+    t, lengths, e1 = _segment_frames(V)
+    miters = _miters(t)
+    # wide enough that neighbouring boxes meet at their outer edges (no gap to leak
+    # through); the extra width lies outside the bore anyway (every box is in p.u >= r)
+    half_width = (radius + thickness) * math.tan(math.pi / pieces)
+    boxes = []
+    last = len(t) - 1
+    for i in range(len(t)):
+        ti, e = t[i], e1[i]
+        e2 = np.cross(ti, e)
+        m0, m1 = miters[i], miters[i + 1]
+        extra = radius + thickness if (cap and i == last) else 0.0
+        for k in range(pieces):
+            phi = 2.0 * math.pi * k / pieces
+            u = math.cos(phi) * e + math.sin(phi) * e2
+            b = np.cross(u, ti)
+            s0, s1 = -math.inf, math.inf
+            for rho in (radius, radius + thickness):
+                for sigma in (-half_width, half_width):
+                    off = rho * u + sigma * b
+                    # keep every corner on the segment's side of both miter planes
+                    s0 = max(s0, -np.dot(off, m0) / np.dot(ti, m0))
+                    s1 = min(s1, lengths[i] - np.dot(off, m1) / np.dot(ti, m1))
+            if i == last:
+                s1 = lengths[i] + extra
+            if s1 - s0 < MIN_PIECE_LENGTH:
+                continue
+            X = np.eye(4)
+            X[:3, :3] = np.column_stack([ti, b, u])
+            X[:3, 3] = V[i] + 0.5 * (s0 + s1) * ti + (radius + 0.5 * thickness) * u
+            boxes.append((X, np.array([s1 - s0, 2.0 * half_width, thickness])))
+    if cap:
+        ti, e = t[last], e1[last]
+        X = np.eye(4)
+        X[:3, :3] = np.column_stack([e, np.cross(ti, e), ti])
+        X[:3, 3] = V[-1] + (radius + 0.5 * thickness) * ti
+        side = 2.0 * (radius + thickness) / math.cos(math.pi / pieces)
+        boxes.append((X, np.array([side, side, thickness])))
+    return boxes
+
+
+def tube_mesh(vertices, radius, sides=32):
+    """A mitered tube of the bore's radius around the polyline: (points (n,3), faces (m,3)).
+
+    The ring at each vertex is the intersection of the segment's cylinder with the
+    miter plane, so the surface is exactly the analytic bore along the polyline.
+    Faces are wound outward.
+    """
+    V = _check_vertices(vertices, radius)
+    t, _, e1 = _segment_frames(V)
+    miters = _miters(t)
+    phis = 2.0 * math.pi * np.arange(sides) / sides
+    rings = []
+    for j in range(len(V)):
+        i = min(j, len(t) - 1)  # the segment whose cylinder is cut by miter plane j
+        ti, e = t[i], e1[i]
+        e2 = np.cross(ti, e)
+        u = np.cos(phis)[:, None] * e + np.sin(phis)[:, None] * e2
+        s = -radius * (u @ miters[j]) / np.dot(ti, miters[j])
+        rings.append(V[j] + radius * u + s[:, None] * ti)
+    points = np.vstack(rings)
+    faces = []
+    for j in range(len(V) - 1):
+        a, b = j * sides, (j + 1) * sides
+        for k in range(sides):
+            k1 = (k + 1) % sides
+            faces.append((a + k, a + k1, b + k1))
+            faces.append((a + k, b + k1, b + k))
+    return points, np.array(faces, dtype=np.int32)
+
+
+def _obj_text(points, faces):
+    lines = [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in points]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    return "\n".join(lines) + "\n"
+
+
+def _to_world(V_B, X_WB):
+    return np.asarray(V_B, dtype=float) @ X_WB[:3, :3].T + X_WB[:3, 3]
+
+
+def wall_polyline(pipe):
+    """(vertices (m, 3) in the pipe's frame, radius) that the wall's pieces follow.
+
+    A sharp pipe's own polyline and radius; for a blended pipe a sampling of its arcs
+    with ``WALL_CHORD`` chords, the radius raised by that and the pipe's own chord error
+    (so the true bore lies inside the wall).
+    """
+    if pipe.blend_radius <= 0.0:
+        return np.asarray(pipe.vertices, dtype=float), float(pipe.radius)
+    coarse = type(pipe)(pipe.centerline, pipe.radius, pipe.blend_radius, chord_tolerance=WALL_CHORD)
+    return np.asarray(coarse.vertices), float(pipe.radius + WALL_CHORD + pipe.chord_tolerance)
+
+
+def add_pipe(plant, pipe, X_WB=None, pieces=WALL_PIECES, thickness=WALL_THICKNESS, name="pipe"):
+    """Register ``pipe`` (a :class:`drake_snake.Pipe` in the base frame) on the world body.
+
+    The wall's boxes are collision geometry; the tube mesh (semi-transparent) is
+    visual. Returns the tuple of the wall's collision GeometryIds.
+    """
+    X_WB = np.eye(4) if X_WB is None else np.asarray(X_WB, dtype=float)
+    V_B, wall_radius = wall_polyline(pipe)
+    V = _to_world(V_B, X_WB)
+    world = plant.world_body()
+    ids = []
+    for j, (X, size) in enumerate(pipe_wall_boxes(V, wall_radius, pieces, thickness)):
+        ids.append(
+            plant.RegisterCollisionGeometry(
+                world, RigidTransform(X), Box(*size), f"{name}_wall_{j}", _FRICTION
+            )
+        )
+    points, faces = tube_mesh(V, float(pipe.radius))
+    obj = MemoryFile(_obj_text(points, faces), ".obj", f"{name}.obj")
+    mesh = Mesh(InMemoryMesh(mesh_file=obj))
+    plant.RegisterVisualGeometry(world, RigidTransform(), mesh, f"{name}_illustration", PIPE_RGBA)
+    return tuple(ids)
+
+
+def _obstacle_shape(shape, size):
+    size = check_finite_array("obstacle size", size, (None,))
+    if np.any(size <= 0.0):
+        raise ValueError(f"obstacle size must be positive, got {size.tolist()}")
+    if shape == "box":
+        if size.shape != (3,):
+            raise ValueError(f"a box obstacle needs size [lx, ly, lz], got {size.tolist()}")
+        return Box(*size)
+    if shape == "sphere":
+        if size.shape != (1,):
+            raise ValueError(f"a sphere obstacle needs size [r], got {size.tolist()}")
+        return Sphere(size[0])
+    if shape == "cylinder":
+        if size.shape != (2,):
+            raise ValueError(f"a cylinder obstacle needs size [r, length], got {size.tolist()}")
+        return Cylinder(size[0], size[1])
+    raise ValueError(f"obstacle shape must be one of {OBSTACLE_SHAPES}, got {shape!r}")
+
+
+def add_obstacle(plant, config):
+    """Register one obstacle (an ObstacleConfig: name, shape, size, xyz, rpy; world frame)
+    on the world body, collision and visual; returns its collision GeometryId."""
+    shape = _obstacle_shape(config.shape, config.size)
+    xyz = check_finite_array("obstacle xyz", config.xyz, (3,))
+    rpy = check_finite_array("obstacle rpy", config.rpy, (3,))
+    X = RigidTransform(RollPitchYaw(rpy), xyz)
+    world = plant.world_body()
+    gid = plant.RegisterCollisionGeometry(world, X, shape, config.name, _FRICTION)
+    plant.RegisterVisualGeometry(world, X, shape, f"{config.name}_visual", OBSTACLE_RGBA)
+    return gid
+
+
+def arm_geometry_ids(plant, model_instance):
+    """GeometryIds of every collision geometry on the bodies of ``model_instance``."""
+    ids = []
+    for body_index in plant.GetBodyIndices(model_instance):
+        ids.extend(plant.GetCollisionGeometriesForBody(plant.get_body(body_index)))
+    return tuple(ids)
+
+
+def add_scene(
+    plant,
+    arm,
+    pipe=None,
+    obstacles=(),
+    model_name="snake_arm",
+    pieces=WALL_PIECES,
+    thickness=WALL_THICKNESS,
+):
+    """Add the arm (welded at ``arm.X_WB``), the pipe wall and the obstacles to ``plant``.
+
+    ``plant`` must be registered with a SceneGraph and not yet finalized. Returns a
+    :class:`SceneRecord`.
+    """
+    if not isinstance(arm, SnakeArm):
+        raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+    if not plant.geometry_source_is_registered():
+        raise ValueError("plant must be registered with a SceneGraph (AddMultibodyPlant)")
+    instance = add_arm(plant, arm, model_name=model_name, weld=True)
+    pipe_ids = () if pipe is None else add_pipe(plant, pipe, arm.X_WB, pieces, thickness)
+    names = tuple(o.name for o in obstacles)
+    if len(set(names)) != len(names):
+        raise ValueError(f"obstacle names must be unique, got {list(names)}")
+    obstacle_ids = tuple(add_obstacle(plant, o) for o in obstacles)
+    return SceneRecord(
+        arm_instance=instance,
+        arm_geometry_ids=arm_geometry_ids(plant, instance),
+        pipe_geometry_ids=pipe_ids,
+        obstacle_geometry_ids=obstacle_ids,
+        obstacle_names=names,
+    )
+
+
+def environment_pairs(query_object, arm_ids, max_distance):
+    """SceneGraph's signed-distance pairs between the arm and everything else.
+
+    Returns a list of ``(other_id, distance, p_WCo, nhat_W)``: the witness point on
+    the non-arm geometry in world and the unit normal pointing from it toward the arm
+    (SceneGraph's ``nhat_BA_W`` points from B toward A: kept when the arm is A,
+    negated when the arm is B). Pairs within the arm are skipped (the model filters
+    them anyway).
+    """
+    arm_ids = arm_ids if isinstance(arm_ids, (set, frozenset)) else frozenset(arm_ids)
+    out = []
+    for pair in query_object.ComputeSignedDistancePairwiseClosestPoints(max_distance=max_distance):
+        a_is_arm = pair.id_A in arm_ids
+        if a_is_arm == (pair.id_B in arm_ids):
+            continue
+        if a_is_arm:
+            other, p_OC, nhat_W = pair.id_B, pair.p_BCb, np.asarray(pair.nhat_BA_W)
+        else:
+            other, p_OC, nhat_W = pair.id_A, pair.p_ACa, -np.asarray(pair.nhat_BA_W)
+        p_WC = query_object.GetPoseInWorld(other) @ np.asarray(p_OC)
+        out.append((other, float(pair.distance), p_WC, nhat_W))
+    return out
+
+
+def clearance_from_query(query_object, arm_ids, among=None, max_distance=1.0):
+    """Minimum signed distance (m) between the arm and the geometries ``among`` (all
+    non-arm geometries when None); +inf when none is within ``max_distance``."""
+    if not math.isfinite(max_distance) or max_distance < 0.0:
+        raise ValueError(f"max_distance must be finite and >= 0, got {max_distance!r}")
+    pairs = environment_pairs(query_object, arm_ids, max_distance)
+    among = None if among is None else frozenset(among)
+    return min(
+        (d for gid, d, _, _ in pairs if among is None or gid in among),
+        default=math.inf,
+    )

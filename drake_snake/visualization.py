@@ -1,0 +1,167 @@
+"""Meshcat and matplotlib helpers: pipe, target path and triad, recording to HTML, plots.
+
+Everything here draws; nothing decides. The station calls these when it is handed a
+Meshcat, the demo calls the recording and plotting ones.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Cylinder, Meshcat, MeshcatParams, Rgba
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import LeafSystem
+
+from drake_snake.arm import check_finite_array
+
+__all__ = [
+    "PATH_PATH",
+    "PIPE_PATH",
+    "TARGET_PATH",
+    "TargetTriadPublisher",
+    "draw_path",
+    "draw_pipe",
+    "draw_triad",
+    "make_meshcat",
+    "plot_joint_angles",
+    "start_recording",
+    "stop_recording",
+    "write_html",
+]
+
+#: Meshcat paths of what these helpers draw (the arm is MeshcatVisualizer's, under
+#: ``/drake/visualizer``).
+PIPE_PATH = "/drake_snake/pipe"
+PATH_PATH = "/drake_snake/target_path"
+TARGET_PATH = "/drake_snake/target"
+#: Frame rate of the recorded animation and of the target triad's publisher (Hz).
+RECORDING_FPS = 32.0
+
+
+def make_meshcat():
+    """A Meshcat server bound to localhost on a free port."""
+    return Meshcat(MeshcatParams(host="localhost", port=0))
+
+
+def draw_pipe(meshcat, pipe, X_WB=None, path=PIPE_PATH, rgba=None, sides=32):
+    """The pipe's bore as a semi-transparent, double-sided tube mesh (world frame)."""
+    from drake_snake.scene import tube_mesh
+
+    X_WB = np.eye(4) if X_WB is None else np.asarray(X_WB, dtype=float)
+    V = np.asarray(pipe.vertices, dtype=float) @ X_WB[:3, :3].T + X_WB[:3, 3]
+    points, faces = tube_mesh(V, float(pipe.radius), sides)
+    rgba = Rgba(0.55, 0.7, 0.85, 0.25) if rgba is None else rgba
+    meshcat.SetTriangleMesh(
+        path, np.asfortranarray(points.T), np.asfortranarray(faces.T), rgba, wireframe=False
+    )
+
+
+def draw_path(meshcat, points, path=PATH_PATH, rgba=None, line_width=2.0):
+    """A polyline through ``points`` (N, 3), e.g. the target positions."""
+    P = check_finite_array("points", points, (None, 3))
+    if P.shape[0] < 2:
+        raise ValueError("a path needs at least 2 points")
+    rgba = Rgba(0.1, 0.6, 0.1, 1.0) if rgba is None else rgba
+    meshcat.SetLine(path, np.asfortranarray(P.T), line_width, rgba)
+
+
+def draw_triad(meshcat, path=TARGET_PATH, length=0.08, radius=0.004, opacity=1.0):
+    """A frame triad (x red, y green, z blue cylinders) at ``path``; move it with SetTransform."""
+    h = 0.5 * length
+    # a Cylinder's axis is its z: turn it onto x (about y) and onto y (about x)
+    axes = (
+        ("x", RotationMatrix.MakeYRotation(math.pi / 2), [h, 0, 0], Rgba(1, 0, 0, opacity)),
+        ("y", RotationMatrix.MakeXRotation(-math.pi / 2), [0, h, 0], Rgba(0, 1, 0, opacity)),
+        ("z", RotationMatrix(), [0, 0, h], Rgba(0, 0, 1, opacity)),
+    )
+    for name, R, p, color in axes:
+        meshcat.SetObject(f"{path}/{name}", Cylinder(radius, length), color)
+        meshcat.SetTransform(f"{path}/{name}", RigidTransform(R, p))
+
+
+class TargetTriadPublisher(LeafSystem):
+    """Moves a Meshcat triad to the pose on its ``X_WT`` input (abstract RigidTransform).
+
+    Publishes periodically and at initialization; the time is passed to Meshcat so the
+    triad is part of a recording.
+    """
+
+    def __init__(self, meshcat, path=TARGET_PATH, period=1.0 / RECORDING_FPS):
+        super().__init__()
+        from pydrake.common.value import AbstractValue
+
+        self._meshcat = meshcat
+        self._path = path
+        self._port = self.DeclareAbstractInputPort("X_WT", AbstractValue.Make(RigidTransform()))
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
+        self.DeclareInitializationPublishEvent(self._publish)
+        draw_triad(meshcat, path)
+
+    def _publish(self, context):
+        X = self._port.Eval(context)
+        if np.all(np.isfinite(X.GetAsMatrix4())):
+            self._meshcat.SetTransform(self._path, X, context.get_time())
+
+
+def start_recording(meshcat, fps=RECORDING_FPS):
+    """Record every later SetTransform/SetProperty that carries a time (MeshcatVisualizer's do)."""
+    meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=True)
+
+
+def stop_recording(meshcat):
+    """Stop recording and publish the animation to the Meshcat scene (play it back there)."""
+    meshcat.StopRecording()
+    meshcat.PublishRecording()
+
+
+def write_html(meshcat, path):
+    """Write Meshcat's scene, with its published animation, as one standalone HTML file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(meshcat.StaticHtml(), encoding="utf-8")
+    return path
+
+
+def plot_joint_angles(times, q, path, limits=None, title="Joint angles"):
+    """Plot q(t) (yaw joints solid, pitch joints dashed) to a PNG; returns the path.
+
+    ``times`` (N,), ``q`` (N, nq) in radians (plotted in degrees); ``limits`` an
+    optional (lower, upper) pair of scalars or (nq,) arrays drawn as grey lines.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = check_finite_array("times", times, (None,))
+    Q = check_finite_array("q", q, (t.shape[0], None))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(10, 5), dpi=100)
+    cmap = plt.get_cmap("viridis")
+    n_modules = max(1, Q.shape[1] // 2)
+    for j in range(Q.shape[1]):
+        k = j // 2
+        ax.plot(
+            t,
+            np.degrees(Q[:, j]),
+            color=cmap(k / max(1, n_modules - 1)),
+            linestyle="-" if j % 2 == 0 else "--",
+            linewidth=1.2,
+            label=f"{'yaw' if j % 2 == 0 else 'pitch'} {k}",
+        )
+    if limits is not None:
+        for lim in limits:
+            for value in np.unique(np.atleast_1d(lim)):
+                ax.axhline(np.degrees(value), color="0.6", linewidth=0.8)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("joint angle [deg]")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(ncol=4, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
