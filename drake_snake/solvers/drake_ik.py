@@ -1,0 +1,199 @@
+"""Baseline: Drake's nonlinear-programming IK (``InverseKinematics``) with SNOPT or IPOPT.
+
+The one solver module that imports Drake. The arm's MultibodyPlant comes from the
+project's SDF generator (:func:`drake_snake.model.add_arm`) with its base welded at
+the origin, so the program is posed in the arm's base frame B like every other
+method; plants are cached per arm, the MathematicalProgram is built per solve.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
+
+from drake_snake.arm import SnakeArm
+from drake_snake.model import add_arm, joint_names
+from drake_snake.solvers import MethodOutput
+
+__all__ = ["FORMULATIONS", "arm_plant", "solve_drake_ik_ipopt", "solve_drake_ik_snopt"]
+
+#: "constraint": the target as constraints (position equality, orientation or
+#: pointing angle within a fraction of the tolerance); "cost": the target as costs
+#: (position cost + orientation / angle-between-vectors cost); "points": position
+#: equality plus the orientation as position constraints on points fixed in the tool
+#: frame, expressed in the target frame (well conditioned, unlike a trace bound).
+FORMULATIONS = ("constraint", "cost", "points")
+DEFAULT_FORMULATION = "constraint"
+
+#: weight (1/rad^2) of the quadratic cost pulling q toward the start, which resolves
+#: the redundancy; small against the target costs so that it cannot hold the tip off
+REGULARIZATION = 1e-3
+#: weights of the target costs in the "cost" formulation (1/m^2 and dimensionless)
+POSITION_COST = 1e4
+ORIENTATION_COST = 1e2
+#: constraint bounds as a fraction of the Problem's tolerance, leaving room for the
+#: solver's own feasibility tolerance
+TOLERANCE_FRACTION = 0.5
+#: amplitude (rad) of the bend given to an exactly straight start (singular for roll)
+STRAIGHT_PERTURBATION = 1e-2
+
+
+class ArmPlant:
+    """A finalized MultibodyPlant of one arm, its tool frame, and the q permutation."""
+
+    def __init__(self, arm):
+        plant = MultibodyPlant(time_step=0.0)
+        # the base is welded at the origin: the IK is posed in B, whatever arm.X_WB is
+        arm_B = SnakeArm(
+            arm.n_modules, arm.link_lengths, arm.link_radii, arm.q_lower, arm.q_upper
+        )
+        instance = add_arm(plant, arm_B)
+        plant.Finalize()
+        self.plant = plant
+        self.tool = plant.GetFrameByName("tool", instance)
+        # plant position index of SnakeArm's joint i (they coincide today, but the
+        # plant's ordering is Drake's business, so do not rely on it)
+        self.index = np.array(
+            [plant.GetJointByName(name, instance).position_start() for name in joint_names(arm)]
+        )
+        if plant.num_positions() != arm.nq or sorted(self.index) != list(range(arm.nq)):
+            raise RuntimeError("the arm plant's positions do not match SnakeArm's joints")
+
+    def to_plant(self, q):
+        q_plant = np.empty(len(self.index))
+        q_plant[self.index] = q
+        return q_plant
+
+    def from_plant(self, q_plant):
+        return np.asarray(q_plant, dtype=float)[self.index]
+
+    def X_BT(self, q, context=None):
+        """Tool pose (4x4) in B by the plant's kinematics, for checks against SnakeArm.fk."""
+        context = self.plant.CreateDefaultContext() if context is None else context
+        self.plant.SetPositions(context, self.to_plant(q))
+        return self.tool.CalcPoseInWorld(context).GetAsMatrix4()
+
+
+def _key(arm):
+    return (
+        arm.n_modules,
+        arm.link_lengths.tobytes(),
+        arm.link_radii.tobytes(),
+        arm.q_lower.tobytes(),
+        arm.q_upper.tobytes(),
+    )
+
+
+#: the plant cache: arm parameters -> ArmPlant, a few entries (oldest dropped first)
+_plants = {}
+MAX_CACHED_PLANTS = 16
+
+
+def arm_plant(arm):
+    """The cached :class:`ArmPlant` of ``arm`` (keyed by its parameters, not identity)."""
+    if not isinstance(arm, SnakeArm):
+        raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+    key = _key(arm)
+    if key not in _plants:
+        if len(_plants) >= MAX_CACHED_PLANTS:
+            _plants.pop(next(iter(_plants)))
+        _plants[key] = ArmPlant(arm)
+    return _plants[key]
+
+
+def _start(problem):
+    q = problem.q0.copy()
+    if not np.any(q):
+        # the straight arm is a singular point of the orientation constraints
+        k = np.arange(problem.arm.nq)
+        q = STRAIGHT_PERTURBATION * np.where(k % 2 == 0, 1.0, 0.5)
+        q = np.clip(q, problem.arm.q_lower, problem.arm.q_upper)
+    return q
+
+
+def _add_target(ik, ap, problem, formulation):
+    """Add the position and orientation terms of the target in the chosen formulation."""
+    world = ap.plant.world_frame()
+    p = problem.p_target
+    R_t = problem.X_BT[:3, :3]
+    zero = np.zeros(3)
+    if formulation == "constraint":
+        ik.AddPositionConstraint(ap.tool, zero, world, p, p)
+        bound = TOLERANCE_FRACTION * problem.tol_orientation
+        if problem.mode == "pose":
+            R = RotationMatrix(R_t)
+            ik.AddOrientationConstraint(world, R, ap.tool, RotationMatrix(), bound)
+        elif problem.mode == "pointing":
+            x = np.array([1.0, 0.0, 0.0])
+            ik.AddAngleBetweenVectorsConstraint(world, R_t[:, 0], ap.tool, x, 0.0, bound)
+    elif formulation == "points":
+        ik.AddPositionConstraint(ap.tool, zero, world, p, p)
+        if problem.mode == "position":
+            return
+        # tool-fixed points d*x_T (and d*y_T) seen from the target frame A: x_T along
+        # x_A needs their y, z to vanish, the roll needs d*y_T's z to vanish; the other
+        # coordinates are left free (bounded loosely), so no constraint is redundant
+        d = float(np.mean(problem.arm.link_lengths))
+        X_WA = RigidTransform(RotationMatrix(R_t), p)
+        loose = 2.0 * d
+        ik.AddPositionConstraint(
+            ap.tool, [d, 0.0, 0.0], world, X_WA, [0.0, 0.0, 0.0], [loose, 0.0, 0.0]
+        )
+        if problem.mode == "pose":
+            ik.AddPositionConstraint(
+                ap.tool, [0.0, d, 0.0], world, X_WA, [-loose, 0.0, 0.0], [loose, loose, 0.0]
+            )
+    else:
+        ik.AddPositionCost(world, p, ap.tool, zero, POSITION_COST * np.eye(3))
+        if problem.mode == "pose":
+            R = RotationMatrix(R_t)
+            ik.AddOrientationCost(world, R, ap.tool, RotationMatrix(), ORIENTATION_COST)
+        elif problem.mode == "pointing":
+            x = np.array([1.0, 0.0, 0.0])
+            ik.AddAngleBetweenVectorsCost(world, R_t[:, 0], ap.tool, x, ORIENTATION_COST)
+
+
+def _solve(problem, solver):
+    formulation = problem.options.get("formulation", DEFAULT_FORMULATION)
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
+    if not solver.available():
+        raise RuntimeError(f"{solver.solver_id().name()} is not available in this pydrake build")
+    ap = arm_plant(problem.arm)
+    ik = InverseKinematics(ap.plant, with_joint_limits=True)
+    _add_target(ik, ap, problem, formulation)
+    prog = ik.prog()
+    q_vars = ik.q()
+    q_start = _start(problem)
+    q_ref = ap.to_plant(problem.q0)
+    prog.AddQuadraticErrorCost(REGULARIZATION * np.eye(len(q_ref)), q_ref, q_vars)
+    prog.SetInitialGuess(q_vars, ap.to_plant(q_start))
+    options = SolverOptions()
+    for name, value in problem.options.get("solver_options", {}).items():
+        options.SetOption(solver.solver_id(), name, value)
+    result = solver.Solve(prog, None, options)
+    q = ap.from_plant(result.GetSolution(q_vars))
+    if not np.all(np.isfinite(q)):
+        q = q_start  # a failed solve may hand back NaN; never pass it on
+    return MethodOutput(q=q, iterations=1)
+
+
+def solve_drake_ik_snopt(problem):
+    """Drake ``InverseKinematics`` solved by SNOPT (options: formulation, solver_options).
+
+    Iterations are reported as 1 (SNOPT's details do not expose a count). The
+    pipe and obstacles of the Problem are ignored; ``finish`` reports OBSTRUCTED
+    when the result violates them.
+    """
+    return _solve(problem, SnoptSolver())
+
+
+def solve_drake_ik_ipopt(problem):
+    """Drake ``InverseKinematics`` solved by IPOPT (options: formulation, solver_options).
+
+    As :func:`solve_drake_ik_snopt`, with the interior-point solver.
+    """
+    return _solve(problem, IpoptSolver())

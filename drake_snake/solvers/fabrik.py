@@ -1,0 +1,312 @@
+"""Alg. 1 (§2.2): forward and backward reaching, shared by every FABRIK-family solver.
+
+One forward and one backward routine serve all solvers; the extra steps
+(pointing rotation of Alg. 2, the limit avoidance of §4.1, the environment
+projection of §4.2) are composed into them. The backward pass runs from the
+base with the joint frames, so its output is always an exact forward
+kinematics of joint angles within the limits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drake_snake.solvers import MethodOutput, Status
+from drake_snake.solvers._jit import as_c, jit, rotate_points_about, rotation_between
+from drake_snake.solvers.constraints import pack_constraints, project_joint_point
+from drake_snake.solvers.limits import (
+    advance_frame,
+    clamp_joint_and_rotate_rest,
+    clamp_joint_reverse,
+    retreat_frame,
+)
+
+#: pointing step of the forward pass
+POINT_NONE = 0  # position only (Alg. 1)
+POINT_ROTATE = 1  # Alg. 2: rotate the whole forward-reached arm about the tip
+POINT_ALIGN = 2  # traditional/segmented: place the last link along the pointing directly
+POINT_FRAME = 3  # rotate the whole forward-reached arm so its tool frame is the target's
+
+#: stop when the best error has not improved by this factor over STALL_WINDOW iterations
+STALL_WINDOW = 25
+STALL_FACTOR = 0.999
+
+
+@jit
+def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons):
+    """Forward pass: tip on the target, every point pulled after it towards the base.
+
+    F enters as the tool frame of the current arm and is carried down the chain
+    with the links, so the joint limits of joints n-1..1 are enforced here too
+    (the base joint is the backward pass's). The pointing step follows: none
+    (Alg. 1), the rigid rotation about the tip of Alg. 2 (POINT_ROTATE), the whole
+    tool frame (POINT_FRAME), or the traditional direct alignment (POINT_ALIGN).
+    """
+    n = a.shape[0]
+    verts, entry, normal, free_r, hs_p, hs_n, hs_off = cons
+    for i in range(3):
+        P[n, i] = target[i]
+    u = np.empty(3)
+    if pointing == POINT_ALIGN:
+        for i in range(3):
+            u[i] = R_t[i, 0]
+    else:
+        for i in range(3):
+            u[i] = P[n, i] - P[n - 1, i]
+        _normalize_or(u, F[:, 0])
+    Rot = np.empty((3, 3))
+    f0 = F[:, 0].copy()
+    rotation_between(f0, u, Rot)
+    _premultiply(Rot, F)
+    F_tip = F.copy()
+    for i in range(3):
+        P[n - 1, i] = P[n, i] - a[n - 1] * u[i]
+    if pointing != POINT_ALIGN and n > 1:
+        if project_joint_point(P[n - 1], n - 1, verts, entry, normal, free_r, hs_p, hs_n, hs_off):
+            for i in range(3):
+                u[i] = P[n, i] - P[n - 1, i]
+            _normalize_or(u, F[:, 0])
+            f0 = F[:, 0].copy()
+            rotation_between(f0, u, Rot)
+            _premultiply(Rot, F)
+            F_tip[:, :] = F
+            for i in range(3):
+                P[n - 1, i] = P[n, i] - a[n - 1] * u[i]
+    c = np.empty(3)
+    for k in range(n - 2, -1, -1):
+        for i in range(3):
+            u[i] = P[k + 1, i] - P[k, i]
+        _normalize_or(u, F[:, 0])
+        if k > 0:
+            for i in range(3):
+                c[i] = P[k + 1, i] - a[k] * u[i]
+            if project_joint_point(c, k, verts, entry, normal, free_r, hs_p, hs_n, hs_off):
+                for i in range(3):
+                    u[i] = P[k + 1, i] - c[i]
+                _normalize_or(u, F[:, 0])
+        yaw, pitch = clamp_joint_reverse(
+            P, k, F, u, lo[2 * k + 2], hi[2 * k + 2], lo[2 * k + 3], hi[2 * k + 3]
+        )
+        retreat_frame(F, yaw, pitch)
+        for i in range(3):
+            P[k, i] = P[k + 1, i] - a[k] * F[i, 0]
+    if pointing == POINT_ROTATE:
+        for i in range(3):
+            u[i] = P[n, i] - P[n - 1, i]
+        _normalize_or(u, F_tip[:, 0])
+        x_t = R_t[:, 0].copy()
+        rotation_between(u, x_t, Rot)
+        pivot = P[n].copy()
+        rotate_points_about(P, 0, n, pivot, Rot)
+    elif pointing == POINT_FRAME:
+        for i in range(3):
+            for j in range(3):
+                Rot[i, j] = R_t[i, 0] * F_tip[j, 0] + R_t[i, 1] * F_tip[j, 1] + R_t[i, 2] * F_tip[j, 2]
+        pivot = P[n].copy()
+        rotate_points_about(P, 0, n, pivot, Rot)
+
+
+@jit
+def _normalize_or(u, fallback):
+    L = math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+    if L < 1e-12:
+        for i in range(3):
+            u[i] = fallback[i]
+    else:
+        for i in range(3):
+            u[i] /= L
+
+
+@jit
+def _premultiply(Rot, F):
+    """F <- Rot F, in place."""
+    G = F.copy()
+    for i in range(3):
+        for j in range(3):
+            F[i, j] = Rot[i, 0] * G[0, j] + Rot[i, 1] * G[1, j] + Rot[i, 2] * G[2, j]
+
+
+@jit
+def backward_reach(P, a, lo, hi, q, R, cons):
+    """Backward pass from the base, with joint frames: each link is pointed at the next
+    point, pushed into the free space, limited (§4.1), and its Hooke angles recorded.
+    On return P is exactly the forward kinematics of q and R the tool rotation."""
+    n = a.shape[0]
+    verts, entry, normal, free_r, hs_p, hs_n, hs_off = cons
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = 1.0 if i == j else 0.0
+        P[0, i] = 0.0
+    d = np.empty(3)
+    c = np.empty(3)
+    for k in range(n):
+        for i in range(3):
+            d[i] = P[k + 1, i] - P[k, i]
+        L = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        if L < 1e-12:
+            for i in range(3):
+                d[i] = R[i, 0]
+        else:
+            for i in range(3):
+                d[i] /= L
+        if k + 1 < n:
+            for i in range(3):
+                c[i] = P[k, i] + a[k] * d[i]
+            if project_joint_point(c, k + 1, verts, entry, normal, free_r, hs_p, hs_n, hs_off):
+                for i in range(3):
+                    d[i] = c[i] - P[k, i]
+                L = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+                if L > 1e-12:
+                    for i in range(3):
+                        d[i] /= L
+        yaw, pitch = clamp_joint_and_rotate_rest(
+            P, k, R, d, lo[2 * k], hi[2 * k], lo[2 * k + 1], hi[2 * k + 1]
+        )
+        advance_frame(R, yaw, pitch)
+        q[2 * k] = yaw
+        q[2 * k + 1] = pitch
+        for i in range(3):
+            P[k + 1, i] = P[k, i] + a[k] * R[i, 0]
+
+
+@jit
+def chain_from_q(q, a, P, R):
+    """Forward kinematics into preallocated arrays: joint points P and tool rotation R."""
+    n = a.shape[0]
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = 1.0 if i == j else 0.0
+        P[0, i] = 0.0
+    for k in range(n):
+        advance_frame(R, q[2 * k], q[2 * k + 1])
+        for i in range(3):
+            P[k + 1, i] = P[k, i] + a[k] * R[i, 0]
+
+
+@jit
+def pointing_angle(R, x_t):
+    c = R[0, 0] * x_t[0] + R[1, 0] * x_t[1] + R[2, 0] * x_t[2]
+    w0 = R[1, 0] * x_t[2] - R[2, 0] * x_t[1]
+    w1 = R[2, 0] * x_t[0] - R[0, 0] * x_t[2]
+    w2 = R[0, 0] * x_t[1] - R[1, 0] * x_t[0]
+    return math.atan2(math.sqrt(w0 * w0 + w1 * w1 + w2 * w2), c)
+
+
+@jit
+def rotation_angle(R, R_t):
+    """Angle of the rotation R^T R_t."""
+    tr = 0.0
+    for i in range(3):
+        for j in range(3):
+            tr += R[i, j] * R_t[i, j]
+    # |axis * sin| from the skew part of R^T R_t
+    w0 = 0.0
+    w1 = 0.0
+    w2 = 0.0
+    for i in range(3):
+        w0 += R[i, 1] * R_t[i, 2] - R[i, 2] * R_t[i, 1]
+        w1 += R[i, 2] * R_t[i, 0] - R[i, 0] * R_t[i, 2]
+        w2 += R[i, 0] * R_t[i, 1] - R[i, 1] * R_t[i, 0]
+    return math.atan2(0.5 * math.sqrt(w0 * w0 + w1 * w1 + w2 * w2), 0.5 * (tr - 1.0))
+
+
+@jit
+def task_errors(P, R, target, R_t, orient):
+    """Position error and orientation error (0: none, 1: pointing, 2: full rotation)."""
+    n = P.shape[0] - 1
+    e_p = math.sqrt(
+        (P[n, 0] - target[0]) ** 2 + (P[n, 1] - target[1]) ** 2 + (P[n, 2] - target[2]) ** 2
+    )
+    if orient == 0:
+        e_o = 0.0
+    elif orient == 1:
+        x_t = R_t[:, 0].copy()
+        e_o = pointing_angle(R, x_t)
+    else:
+        e_o = rotation_angle(R, R_t)
+    return e_p, e_o
+
+
+@jit
+def reach_loop(q, a, lo, hi, target, R_t, pointing, orient, cons, max_iter, tol_p, tol_o):
+    """Iterate forward + backward passes from q until the tip position and the
+    orientation measure ``orient`` are within tolerance, the error stalls, or max_iter
+    is reached. q is updated in place to the best configuration found.
+    Returns (iterations, best position error, best orientation error)."""
+    n = a.shape[0]
+    P = np.empty((n + 1, 3))
+    R = np.empty((3, 3))
+    chain_from_q(q, a, P, R)
+    qw = q.copy()
+    e_p, e_o = task_errors(P, R, target, R_t, orient)
+    best = max(e_p / tol_p, e_o / tol_o)
+    best_p, best_o = e_p, e_o
+    mark = best
+    it = 0
+    while it < max_iter and best > 1.0:
+        it += 1
+        forward_reach(P, a, lo, hi, target, R_t, pointing, R, cons)
+        backward_reach(P, a, lo, hi, qw, R, cons)
+        e_p, e_o = task_errors(P, R, target, R_t, orient)
+        score = max(e_p / tol_p, e_o / tol_o)
+        if score < best:
+            best = score
+            best_p, best_o = e_p, e_o
+            q[:] = qw
+        if it % STALL_WINDOW == 0:
+            if best > STALL_FACTOR * mark:
+                break
+            mark = best
+    return it, best_p, best_o
+
+
+#: orientation measure per mode for reach_loop
+ORIENT = {"position": 0, "pointing": 1, "pose": 2}
+
+
+def unbend_straight(q0):
+    """A straight (or nearly straight) start cannot bend under FABRIK, whose passes keep
+    collinear points collinear: add a small deterministic bend."""
+    q = np.array(q0, dtype=float)
+    if np.max(np.abs(q)) < 1e-6:
+        k = np.arange(q.size // 2)
+        q[0::2] += 0.02 * np.sin(1.0 + 1.7 * k)
+        q[1::2] += 0.02 * np.cos(0.5 + 2.3 * k)
+    return q
+
+
+def kernel_args(problem):
+    """The plain arrays the kernels take, from a Problem."""
+    arm = problem.arm
+    cons = pack_constraints(arm, problem.pipe, problem.obstacles, problem.clearance_margin)
+    q = np.clip(unbend_straight(problem.q0), arm.q_lower, arm.q_upper)
+    return (
+        as_c(q),
+        as_c(arm.link_lengths),
+        as_c(arm.q_lower),
+        as_c(arm.q_upper),
+        as_c(problem.p_target),
+        as_c(problem.X_BT[:3, :3]),
+        cons,
+    )
+
+
+def reach_status(problem):
+    """UNREACHABLE when the target lies beyond the stretched arm."""
+    if np.linalg.norm(problem.p_target) > problem.arm.length:
+        return Status.UNREACHABLE
+    return None
+
+
+def solve_fabrik(problem):
+    """The traditional FABRIK baseline (§2.2; in pointing/pose mode the last link is put
+    along the desired direction directly, as §5.1 describes the traditional method)."""
+    q, a, lo, hi, target, R_t, cons = kernel_args(problem)
+    pointing = POINT_NONE if problem.mode == "position" else POINT_ALIGN
+    it, _, _ = reach_loop(
+        q, a, lo, hi, target, R_t, pointing, ORIENT[problem.mode], cons,
+        problem.max_iterations, problem.tol_position, problem.tol_orientation,
+    )  # fmt: skip
+    return MethodOutput(q=q, iterations=it, status=reach_status(problem))

@@ -1,0 +1,201 @@
+"""Local refinement of a FABRIK shape: minimum-norm damped Gauss-Newton steps (our addition).
+
+The paper's geometric passes converge linearly and can stall on joint limits;
+once they have set the arm's shape, a few minimum-norm steps
+``dq = J^T (J J^T + lambda^2 I)^-1 e`` close the last residual while changing that
+shape as little as possible. Joints at a limit leave the active set, so q never
+leaves the limits. Environment constraints are re-imposed by the caller.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drake_snake.solvers._jit import jit
+from drake_snake.solvers.fabrik import chain_from_q, task_errors
+from drake_snake.solvers.limits import advance_frame
+
+#: metres per radian when orientation and position errors share one step
+ORIENTATION_LENGTH = 0.2
+
+
+@jit
+def _jacobian(q, a, P, R, J):
+    """Geometric Jacobian of the tool (rows: linear xyz, angular xyz) into J (6, nq)."""
+    n = a.shape[0]
+    F = np.eye(3)
+    tip = P[n]
+    for k in range(n):
+        # yaw axis: z of the frame before module k; pitch axis: y after the yaw
+        for axis_col, jcol in ((2, 2 * k), (1, 2 * k + 1)):
+            if jcol == 2 * k + 1:
+                advance_frame(F, q[2 * k], 0.0)
+            w0, w1, w2 = F[0, axis_col], F[1, axis_col], F[2, axis_col]
+            r0, r1, r2 = tip[0] - P[k, 0], tip[1] - P[k, 1], tip[2] - P[k, 2]
+            J[0, jcol] = w1 * r2 - w2 * r1
+            J[1, jcol] = w2 * r0 - w0 * r2
+            J[2, jcol] = w0 * r1 - w1 * r0
+            J[3, jcol] = w0
+            J[4, jcol] = w1
+            J[5, jcol] = w2
+        advance_frame(F, 0.0, q[2 * k + 1])
+
+
+@jit
+def _error(P, R, target, R_t, orient, e):
+    """Task error e (6,): position, then orientation as a world rotation vector scaled
+    by ORIENTATION_LENGTH (pointing: the minimal rotation of the x axis)."""
+    n = P.shape[0] - 1
+    for i in range(3):
+        e[i] = target[i] - P[n, i]
+        e[3 + i] = 0.0
+    if orient == 1:
+        x0, x1, x2 = R[0, 0], R[1, 0], R[2, 0]
+        w0 = x1 * R_t[2, 0] - x2 * R_t[1, 0]
+        w1 = x2 * R_t[0, 0] - x0 * R_t[2, 0]
+        w2 = x0 * R_t[1, 0] - x1 * R_t[0, 0]
+        s = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+        c = x0 * R_t[0, 0] + x1 * R_t[1, 0] + x2 * R_t[2, 0]
+        ang = math.atan2(s, c)
+        if s > 1e-15:
+            f = ORIENTATION_LENGTH * ang / s
+            e[3], e[4], e[5] = f * w0, f * w1, f * w2
+    elif orient == 2:
+        # log of R_t R^T (world frame): from its skew part and trace
+        M = np.empty((3, 3))
+        for i in range(3):
+            for j in range(3):
+                M[i, j] = R_t[i, 0] * R[j, 0] + R_t[i, 1] * R[j, 1] + R_t[i, 2] * R[j, 2]
+        w0 = 0.5 * (M[2, 1] - M[1, 2])
+        w1 = 0.5 * (M[0, 2] - M[2, 0])
+        w2 = 0.5 * (M[1, 0] - M[0, 1])
+        s = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+        c = 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0)
+        ang = math.atan2(s, c)
+        if s > 1e-12:
+            f = ORIENTATION_LENGTH * ang / s
+            e[3], e[4], e[5] = f * w0, f * w1, f * w2
+        elif c < 0.0:
+            # a half turn: any axis of M + I
+            best = 0
+            for i in range(3):
+                if M[i, i] > M[best, best]:
+                    best = i
+            v = np.empty(3)
+            for i in range(3):
+                v[i] = M[i, best] + (1.0 if i == best else 0.0)
+            nv = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+            for i in range(3):
+                e[3 + i] = ORIENTATION_LENGTH * math.pi * v[i] / nv
+
+
+@jit
+def _solve_spd(A, b):
+    """Solve A y = b for a small symmetric positive definite A (Cholesky, in place)."""
+    m = A.shape[0]
+    for j in range(m):
+        s = A[j, j]
+        for k in range(j):
+            s -= A[j, k] * A[j, k]
+        d = math.sqrt(max(s, 1e-300))
+        A[j, j] = d
+        for i in range(j + 1, m):
+            t = A[i, j]
+            for k in range(j):
+                t -= A[i, k] * A[j, k]
+            A[i, j] = t / d
+    for i in range(m):
+        t = b[i]
+        for k in range(i):
+            t -= A[i, k] * b[k]
+        b[i] = t / A[i, i]
+    for i in range(m - 1, -1, -1):
+        t = b[i]
+        for k in range(i + 1, m):
+            t -= A[k, i] * b[k]
+        b[i] = t / A[i, i]
+    return b
+
+
+@jit
+def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o):
+    """Damped minimum-norm Gauss-Newton on q (in place) within the joint limits.
+    Returns (iterations, position error, orientation error) of the final q."""
+    n = a.shape[0]
+    nq = 2 * n
+    P = np.empty((n + 1, 3))
+    R = np.empty((3, 3))
+    J = np.empty((6, nq))
+    e = np.empty(6)
+    chain_from_q(q, a, P, R)
+    e_p, e_o = task_errors(P, R, target, R_t, orient)
+    m = 3 if orient == 0 else 6
+    lam2 = 1e-4
+    qn = q.copy()
+    free = np.ones(nq, dtype=np.bool_)
+    it = 0
+    while it < max_iter and (e_p > tol_p or e_o > tol_o):
+        it += 1
+        _jacobian(q, a, P, R, J)
+        _error(P, R, target, R_t, orient, e)
+        if orient == 1:
+            # the roll about the tool axis is free in pointing mode
+            x0, x1, x2 = R[0, 0], R[1, 0], R[2, 0]
+            for j in range(nq):
+                d = x0 * J[3, j] + x1 * J[4, j] + x2 * J[5, j]
+                J[3, j] -= d * x0
+                J[4, j] -= d * x1
+                J[5, j] -= d * x2
+        for i in range(3, 6):
+            for j in range(nq):
+                J[i, j] *= ORIENTATION_LENGTH
+        for j in range(nq):
+            free[j] = True
+        accepted = False
+        for _attempt in range(8):
+            # active set: joints pushed past a limit are frozen there and the step redone
+            for _pass in range(4):
+                A = np.zeros((m, m))
+                for r in range(m):
+                    for c in range(m):
+                        s = 0.0
+                        for j in range(nq):
+                            if free[j]:
+                                s += J[r, j] * J[c, j]
+                        A[r, c] = s
+                    A[r, r] += lam2
+                y = _solve_spd(A, e[:m].copy())
+                hit = False
+                for j in range(nq):
+                    if free[j]:
+                        s = 0.0
+                        for r in range(m):
+                            s += J[r, j] * y[r]
+                        qn[j] = q[j] + s
+                        if qn[j] < lo[j] or qn[j] > hi[j]:
+                            free[j] = False
+                            hit = True
+                            qn[j] = min(hi[j], max(lo[j], qn[j]))
+                    else:
+                        qn[j] = min(hi[j], max(lo[j], q[j]))
+                if not hit:
+                    break
+            for j in range(nq):
+                qn[j] = min(hi[j], max(lo[j], qn[j]))
+            chain_from_q(qn, a, P, R)
+            np_, no_ = task_errors(P, R, target, R_t, orient)
+            L2 = ORIENTATION_LENGTH * ORIENTATION_LENGTH
+            if np_ * np_ + L2 * no_ * no_ < e_p * e_p + L2 * e_o * e_o:
+                q[:] = qn
+                e_p, e_o = np_, no_
+                lam2 = max(1e-12, lam2 * 0.1)
+                accepted = True
+                break
+            lam2 *= 10.0
+        if not accepted:
+            chain_from_q(q, a, P, R)
+            break
+    chain_from_q(q, a, P, R)
+    return it, e_p, e_o
