@@ -1,0 +1,123 @@
+"""The built wheel carries the models, and package:// URLs resolve from it (issue 2, §3).
+
+Builds a wheel from a copy of the source tree (no network, no build isolation),
+checks its contents, then imports drake_snake from the unpacked wheel alone in a
+subprocess (``python -S``: no site-packages hooks, so no editable install can
+answer instead) and loads the arm through ``package://drake_snake/snake_arm.sdf``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import textwrap
+import zipfile
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+
+pytestmark = pytest.mark.packaging
+
+_NOT_SOURCE = shutil.ignore_patterns(
+    ".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", ".pytest_cache",
+    ".ruff_cache", "out", "*.nbi", "*.nbc",
+)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory):
+    """Path of a wheel built from a copy of the repository."""
+    tmp = tmp_path_factory.mktemp("wheel")
+    src = tmp / "src"
+    # a copy: building in the checkout would write build/ and *.egg-info there
+    shutil.copytree(REPO_ROOT, src, ignore=_NOT_SOURCE)
+    out = tmp / "dist"
+    cmd = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
+           "--no-index", "--no-cache-dir", "-q", "-w", str(out), str(src)]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    (path,) = out.glob("drake_snake-*.whl")
+    return path
+
+
+def test_wheel_contains_models_and_diagrams(wheel):
+    names = set(zipfile.ZipFile(wheel).namelist())
+    assert "drake_snake/models/package.xml" in names
+    assert "drake_snake/models/snake_arm.sdf" in names
+    for path in sorted((wheel.parent.parent / "src" / "diagrams").glob("*.yaml")):
+        assert f"drake_snake/diagrams/{path.name}" in names
+
+
+def test_wheel_contains_every_module(wheel):
+    # a subpackage missing from pyproject's package list would silently drop out
+    names = set(zipfile.ZipFile(wheel).namelist())
+    src = wheel.parent.parent / "src"  # the copy the wheel was built from
+    for path in sorted((src / "drake_snake").rglob("*.py")):
+        rel = path.relative_to(src).as_posix()
+        assert rel in names, f"{rel} is not in the wheel"
+
+
+def test_wheel_declares_console_script(wheel):
+    with zipfile.ZipFile(wheel) as zf:
+        (entry_points,) = [n for n in zf.namelist() if n.endswith(".dist-info/entry_points.txt")]
+        text = zf.read(entry_points).decode()
+    assert "drake-snake = drake_snake.cli:main" in text
+
+
+_CHECK = textwrap.dedent(
+    """
+    import importlib.resources, json, sys
+    import drake_snake
+    from drake_snake.model import PAPER_SDF_URL, add_arm
+    from drake_snake.resources import add_package, models_dir
+    from pydrake.multibody.parsing import PackageMap
+    from pydrake.multibody.plant import MultibodyPlant
+
+    package_map = add_package(PackageMap.MakeEmpty())
+    plant = MultibodyPlant(0.0)
+    instance = add_arm(plant)
+    plant.Finalize()
+    print(json.dumps({
+        "package": drake_snake.__file__,
+        "models_dir": str(models_dir()),
+        "resources_files": str(importlib.resources.files("drake_snake.models")),
+        "resolved": package_map.ResolveUrl(PAPER_SDF_URL),
+        "num_positions": plant.num_positions(),
+        "num_actuators": plant.num_actuators(),
+        "model": plant.GetModelInstanceName(instance),
+    }))
+    """
+)
+
+
+def test_package_url_resolves_from_unpacked_wheel(wheel, tmp_path):
+    site = tmp_path / "site"
+    zipfile.ZipFile(wheel).extractall(site)
+    # drake, numpy (and numba) come from this interpreter's site-packages, as plain
+    # directories on PYTHONPATH; -S skips the .pth files, so the editable install
+    # of the checkout is not on the path
+    deps = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(site), *sorted(deps)]))
+    proc = subprocess.run(
+        [sys.executable, "-S", "-c", _CHECK],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    info = json.loads(proc.stdout.strip().splitlines()[-1])
+    site = site.resolve()
+    assert Path(info["package"]).resolve().is_relative_to(site)
+    assert Path(info["models_dir"]).resolve() == site / "drake_snake" / "models"
+    assert Path(info["resources_files"]).resolve() == site / "drake_snake" / "models"
+    assert Path(info["resolved"]).resolve() == site / "drake_snake" / "models" / "snake_arm.sdf"
+    assert info["num_positions"] == 20 and info["num_actuators"] == 20
+    assert info["model"] == "snake_arm"
