@@ -18,14 +18,17 @@ from drake_snake.arm import SnakeArm
 from drake_snake.resources import PACKAGE_NAME, add_package, models_dir
 
 __all__ = [
+    "BASE_MASS",
     "CROSS_MASS",
     "LINK_DENSITY",
+    "PAPER_MODEL_NAME",
     "PAPER_SDF_FILENAME",
     "PAPER_SDF_URL",
     "add_arm",
     "arm_sdf",
     "joint_names",
     "link_names",
+    "paper_sdf_path",
     "write_paper_sdf",
 ]
 

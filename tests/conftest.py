@@ -3,14 +3,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from drake_snake import SnakeArm
-
-REPO_ROOT = Path(__file__).resolve().parents[1]
 
 
 def make_test_arms():
@@ -78,12 +75,6 @@ def rng():
 
 
 @pytest.fixture(scope="session")
-def test_arms():
+def sample_arms():
     """The dict of :func:`make_test_arms`."""
     return make_test_arms()
-
-
-@pytest.fixture(scope="session")
-def make_arm_plant():
-    """The :func:`build_arm_plant` factory, for tests that need a plant of their own."""
-    return build_arm_plant

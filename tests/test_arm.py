@@ -85,8 +85,8 @@ def test_zero_configuration_is_straight_along_base_x(arm_plant):
 # ---------------------------------------------------------------- Shape2angle round trips
 
 
-def test_points_round_trip(test_arms, rng):
-    for arm in test_arms.values():
+def test_points_round_trip(sample_arms, rng):
+    for arm in sample_arms.values():
         for _ in range(200):
             P = random_points(arm, rng)
             np.testing.assert_allclose(
@@ -94,8 +94,8 @@ def test_points_round_trip(test_arms, rng):
             )
 
 
-def test_angles_round_trip_well_conditioned(test_arms, rng):
-    for arm in test_arms.values():
+def test_angles_round_trip_well_conditioned(sample_arms, rng):
+    for arm in sample_arms.values():
         for _ in range(200):
             q = random_q_unlimited(arm, rng, np.radians(60.0))
             np.testing.assert_allclose(
@@ -103,10 +103,10 @@ def test_angles_round_trip_well_conditioned(test_arms, rng):
             )
 
 
-def test_angles_round_trip_near_pitch_singularity(test_arms, rng):
+def test_angles_round_trip_near_pitch_singularity(sample_arms, rng):
     # up to 89 deg of pitch: each near-singular module scales a rounding error in the
     # frames by about 1/cos(pitch), so the 25-module chain keeps ~1e-9 rad, not 1e-12
-    for arm in test_arms.values():
+    for arm in sample_arms.values():
         for _ in range(200):
             q = random_q_unlimited(arm, rng, np.radians(89.0))
             np.testing.assert_allclose(
@@ -114,8 +114,8 @@ def test_angles_round_trip_near_pitch_singularity(test_arms, rng):
             )
 
 
-def test_angles_at_pitch_singularity_reproduce_points(test_arms):
-    arm = test_arms["three"]
+def test_angles_at_pitch_singularity_reproduce_points(sample_arms):
+    arm = sample_arms["three"]
     q = np.radians([30.0, 90.0, 40.0, -20.0, -15.0, 10.0])
     P = arm.joint_points(q)
     q_back = arm.angles_from_points(P)

@@ -35,9 +35,9 @@ def test_write_paper_sdf_writes_the_generator_output(tmp_path):
     assert path.read_text(encoding="utf-8") == arm_sdf(SnakeArm.paper())
 
 
-def test_generated_sdf_parses_strictly(test_arms):
+def test_generated_sdf_parses_strictly(sample_arms):
     # strict parsing turns every parser warning (unknown element, bad inertia) into an error
-    for arm in test_arms.values():
+    for arm in sample_arms.values():
         plant = MultibodyPlant(0.0)
         parser = Parser(plant)
         parser.SetStrictParsing()
@@ -64,7 +64,7 @@ def test_data_dirs_exist():
     assert diagrams_dir().is_dir()
 
 
-def test_paper_arm_loads_from_url(test_arms):
+def test_paper_arm_loads_from_url():
     plant = MultibodyPlant(0.0)
     parser = Parser(plant)
     add_package(parser.package_map())
