@@ -16,7 +16,7 @@ from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 
 from drake_snake.arm import SnakeArm
 from drake_snake.model import add_arm, joint_names
-from drake_snake.solvers import MethodOutput
+from drake_snake.solvers import MethodOutput, orientation_error
 
 __all__ = ["FORMULATIONS", "arm_plant", "solve_drake_ik_ipopt", "solve_drake_ik_snopt"]
 
@@ -25,7 +25,7 @@ __all__ = ["FORMULATIONS", "arm_plant", "solve_drake_ik_ipopt", "solve_drake_ik_
 #: (position cost + orientation / angle-between-vectors cost); "points": position
 #: equality plus the orientation as position constraints on points fixed in the tool
 #: frame, expressed in the target frame (well conditioned, unlike a trace bound).
-FORMULATIONS = ("constraint", "cost", "points")
+FORMULATIONS = ("constraint", "cost", "points", "cost+points", "cost+constraint")
 DEFAULT_FORMULATION = "constraint"
 
 #: weight (1/rad^2) of the quadratic cost pulling q toward the start, which resolves
@@ -156,29 +156,54 @@ def _add_target(ik, ap, problem, formulation):
             ik.AddAngleBetweenVectorsCost(world, R_t[:, 0], ap.tool, x, ORIENTATION_COST)
 
 
-def _solve(problem, solver):
-    formulation = problem.options.get("formulation", DEFAULT_FORMULATION)
-    if formulation not in FORMULATIONS:
-        raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
-    if not solver.available():
-        raise RuntimeError(f"{solver.solver_id().name()} is not available in this pydrake build")
-    ap = arm_plant(problem.arm)
+def _merit(problem, q):
+    """The larger of the position and orientation errors, each over its tolerance."""
+    X = problem.arm.fk(q)
+    pos = float(np.linalg.norm(X[:3, 3] - problem.p_target))
+    ori = orientation_error(problem.mode, X[:3, :3], problem.X_BT[:3, :3])
+    return max(pos / problem.tol_position, ori / problem.tol_orientation)
+
+
+def _solve_once(problem, solver, ap, formulation, q_guess, weight, options):
     ik = InverseKinematics(ap.plant, with_joint_limits=True)
     _add_target(ik, ap, problem, formulation)
     prog = ik.prog()
     q_vars = ik.q()
-    q_start = _start(problem)
-    q_ref = ap.to_plant(problem.q0)
-    prog.AddQuadraticErrorCost(REGULARIZATION * np.eye(len(q_ref)), q_ref, q_vars)
-    prog.SetInitialGuess(q_vars, ap.to_plant(q_start))
+    if weight > 0.0:
+        q_ref = ap.to_plant(problem.q0)
+        prog.AddQuadraticErrorCost(weight * np.eye(len(q_ref)), q_ref, q_vars)
+    prog.SetInitialGuess(q_vars, ap.to_plant(q_guess))
+    result = solver.Solve(prog, None, options)
+    q = ap.from_plant(result.GetSolution(q_vars))
+    # a failed solve may hand back NaN, or a hair outside the limits (IPOPT relaxes them)
+    return np.clip(q, problem.arm.q_lower, problem.arm.q_upper) if np.all(np.isfinite(q)) else None
+
+
+def _solve(problem, solver):
+    formulation = problem.options.get("formulation", DEFAULT_FORMULATION)
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
+    weight = float(problem.options.get("regularization", REGULARIZATION))
+    if not np.isfinite(weight) or weight < 0.0:
+        raise ValueError(f"regularization must be a finite number >= 0, got {weight!r}")
+    if not solver.available():
+        raise RuntimeError(f"{solver.solver_id().name()} is not available in this pydrake build")
     options = SolverOptions()
     for name, value in problem.options.get("solver_options", {}).items():
         options.SetOption(solver.solver_id(), name, value)
-    result = solver.Solve(prog, None, options)
-    q = ap.from_plant(result.GetSolution(q_vars))
-    if not np.all(np.isfinite(q)):
-        q = q_start  # a failed solve may hand back NaN; never pass it on
-    return MethodOutput(q=q, iterations=1)
+    ap = arm_plant(problem.arm)
+    best_q = _start(problem)
+    best = _merit(problem, best_q)
+    solves = 0
+    # a "+" formulation runs its phases in turn, each warm-started from the best so far
+    for phase in formulation.split("+"):
+        if best <= 1.0:
+            break
+        q = _solve_once(problem, solver, ap, phase, best_q, weight, options)
+        solves += 1
+        if q is not None and (m := _merit(problem, q)) < best:
+            best_q, best = q, m
+    return MethodOutput(q=best_q, iterations=solves)
 
 
 def solve_drake_ik_snopt(problem):

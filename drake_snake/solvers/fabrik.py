@@ -186,6 +186,20 @@ def chain_from_q(q, a, P, R):
 
 
 @jit
+def chain_frames(q, a, P, Fr):
+    """Forward kinematics with every link frame: P (n+1, 3), Fr (n, 3, 3)."""
+    n = a.shape[0]
+    R = np.eye(3)
+    for i in range(3):
+        P[0, i] = 0.0
+    for k in range(n):
+        advance_frame(R, q[2 * k], q[2 * k + 1])
+        Fr[k, :, :] = R
+        for i in range(3):
+            P[k + 1, i] = P[k, i] + a[k] * R[i, 0]
+
+
+@jit
 def pointing_angle(R, x_t):
     c = R[0, 0] * x_t[0] + R[1, 0] * x_t[1] + R[2, 0] * x_t[2]
     w0 = R[1, 0] * x_t[2] - R[2, 0] * x_t[1]

@@ -120,8 +120,9 @@ def _solve_spd(A, b):
 
 
 @jit
-def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o):
-    """Damped minimum-norm Gauss-Newton on q (in place) within the joint limits.
+def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain):
+    """Damped minimum-norm Gauss-Newton on q (in place) within the joint limits; the
+    null-space term ``-shape_gain * q`` straightens the arm while the task converges.
     Returns (iterations, position error, orientation error) of the final q."""
     n = a.shape[0]
     nq = 2 * n
@@ -166,14 +167,21 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o):
                                 s += J[r, j] * J[c, j]
                         A[r, c] = s
                     A[r, r] += lam2
-                y = _solve_spd(A, e[:m].copy())
+                rhs = e[:m].copy()
+                for r in range(m):
+                    s = 0.0
+                    for j in range(nq):
+                        if free[j]:
+                            s += J[r, j] * q[j]
+                    rhs[r] += shape_gain * s
+                y = _solve_spd(A, rhs)
                 hit = False
                 for j in range(nq):
                     if free[j]:
                         s = 0.0
                         for r in range(m):
                             s += J[r, j] * y[r]
-                        qn[j] = q[j] + s
+                        qn[j] = q[j] + s - shape_gain * q[j]
                         if qn[j] < lo[j] or qn[j] > hi[j]:
                             free[j] = False
                             hit = True
@@ -199,3 +207,70 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o):
             break
     chain_from_q(q, a, P, R)
     return it, e_p, e_o
+
+
+@jit
+def _nullspace_step(q, a, lo, hi, R_t, orient, gain, qn):
+    """qn = q - gain * (I - J+ J) q: straighten the arm without (to first order)
+    moving the tool, within the joint limits."""
+    n = a.shape[0]
+    nq = 2 * n
+    P = np.empty((n + 1, 3))
+    R = np.empty((3, 3))
+    J = np.empty((6, nq))
+    chain_from_q(q, a, P, R)
+    _jacobian(q, a, P, R, J)
+    m = 3 if orient == 0 else 6
+    if orient == 1:
+        x0, x1, x2 = R[0, 0], R[1, 0], R[2, 0]
+        for j in range(nq):
+            d = x0 * J[3, j] + x1 * J[4, j] + x2 * J[5, j]
+            J[3, j] -= d * x0
+            J[4, j] -= d * x1
+            J[5, j] -= d * x2
+    for i in range(3, 6):
+        for j in range(nq):
+            J[i, j] *= ORIENTATION_LENGTH
+    A = np.zeros((m, m))
+    rhs = np.zeros(m)
+    for r in range(m):
+        for c in range(m):
+            s = 0.0
+            for j in range(nq):
+                s += J[r, j] * J[c, j]
+            A[r, c] = s
+        A[r, r] += 1e-10
+        s = 0.0
+        for j in range(nq):
+            s += J[r, j] * q[j]
+        rhs[r] = s
+    y = _solve_spd(A, rhs)
+    for j in range(nq):
+        s = 0.0
+        for r in range(m):
+            s += J[r, j] * y[r]
+        qn[j] = min(hi[j], max(lo[j], q[j] - gain * (q[j] - s)))
+
+
+@jit
+def straighten(q, a, lo, hi, target, R_t, orient, steps, gain, tol_p, tol_o):
+    """Shape control after convergence: null-space steps towards the straight arm, each
+    re-converged by :func:`refine`; a step is kept only if the task stays within
+    tolerance and sum(q^2) drops. Returns the refinement iterations used."""
+    qn = q.copy()
+    used = 0
+    norm0 = 0.0
+    for j in range(q.shape[0]):
+        norm0 += q[j] * q[j]
+    for _ in range(steps):
+        _nullspace_step(q, a, lo, hi, R_t, orient, gain, qn)
+        it, e_p, e_o = refine(qn, a, lo, hi, target, R_t, orient, 4, tol_p, tol_o, 0.0)
+        used += it + 1
+        norm1 = 0.0
+        for j in range(q.shape[0]):
+            norm1 += qn[j] * qn[j]
+        if e_p > tol_p or e_o > tol_o or norm1 >= norm0 * (1.0 - 1e-4):
+            break
+        q[:] = qn
+        norm0 = norm1
+    return used
