@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 __all__ = ["SnakeArm", "as_pose_matrix", "check_finite_array"]
@@ -10,12 +13,19 @@ __all__ = ["SnakeArm", "as_pose_matrix", "check_finite_array"]
 POINTS_LENGTH_TOL = 1e-6
 
 
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+_I3 = np.eye(3)
+
+
 def check_finite_array(name, value, shape=None):
     """Return ``value`` as a float array, raising ValueError naming ``name`` on bad input."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be numeric: {exc}") from None
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        arr = value
+    else:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name} must be numeric: {exc}") from None
     if shape is not None:
         if arr.ndim != len(shape) or any(
             s is not None and a != s for a, s in zip(arr.shape, shape, strict=True)
@@ -28,15 +38,20 @@ def check_finite_array(name, value, shape=None):
     return arr
 
 
+def _det3(R):
+    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+
 def as_pose_matrix(name, X, tol=1e-6):
     """A 4x4 homogeneous matrix from a 4x4 array or a pydrake RigidTransform, validated."""
     if hasattr(X, "GetAsMatrix4"):
         X = X.GetAsMatrix4()
     X = check_finite_array(name, X, (4, 4))
     R = X[:3, :3]
-    if not np.allclose(X[3], [0.0, 0.0, 0.0, 1.0], atol=tol):
+    if np.max(np.abs(X[3] - _LAST_ROW)) > tol:
         raise ValueError(f"{name} last row must be [0, 0, 0, 1]")
-    if np.max(np.abs(R.T @ R - np.eye(3))) > tol or np.linalg.det(R) < 0.0:
+    if np.max(np.abs(R.T @ R - _I3)) > tol or _det3(R) < 0.0:
         raise ValueError(f"{name} rotation is not orthonormal (tolerance {tol})")
     return X.copy()
 
@@ -49,6 +64,39 @@ def _rot_z(a):
 def _rot_y(a):
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+@numba.njit(cache=True)
+def _link_frames_kernel(q, a, out):
+    """out[k] = X_BL_k (4x4) for every link, by the contract of DESIGN.md §3."""
+    r00, r01, r02 = 1.0, 0.0, 0.0
+    r10, r11, r12 = 0.0, 1.0, 0.0
+    r20, r21, r22 = 0.0, 0.0, 1.0
+    px, py, pz = 0.0, 0.0, 0.0
+    for k in range(a.shape[0]):
+        cy, sy = math.cos(q[2 * k]), math.sin(q[2 * k])
+        cp, sp = math.cos(q[2 * k + 1]), math.sin(q[2 * k + 1])
+        # M = Rz(yaw) Ry(pitch)
+        m00, m01, m02 = cy * cp, -sy, cy * sp
+        m10, m11, m12 = sy * cp, cy, sy * sp
+        m20, m21, m22 = -sp, 0.0, cp
+        n00 = r00 * m00 + r01 * m10 + r02 * m20
+        n01 = r00 * m01 + r01 * m11 + r02 * m21
+        n02 = r00 * m02 + r01 * m12 + r02 * m22
+        n10 = r10 * m00 + r11 * m10 + r12 * m20
+        n11 = r10 * m01 + r11 * m11 + r12 * m21
+        n12 = r10 * m02 + r11 * m12 + r12 * m22
+        n20 = r20 * m00 + r21 * m10 + r22 * m20
+        n21 = r20 * m01 + r21 * m11 + r22 * m21
+        n22 = r20 * m02 + r21 * m12 + r22 * m22
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = n00, n01, n02, n10, n11, n12, n20, n21, n22
+        px += a[k] * r00
+        py += a[k] * r10
+        pz += a[k] * r20
+        out[k, 0, 0], out[k, 0, 1], out[k, 0, 2], out[k, 0, 3] = r00, r01, r02, px
+        out[k, 1, 0], out[k, 1, 1], out[k, 1, 2], out[k, 1, 3] = r10, r11, r12, py
+        out[k, 2, 0], out[k, 2, 1], out[k, 2, 2], out[k, 2, 3] = r20, r21, r22, pz
+        out[k, 3, 0], out[k, 3, 1], out[k, 3, 2], out[k, 3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
 def _broadcast(name, value, n, positive=False):
@@ -158,14 +206,7 @@ class SnakeArm:
         """Poses X_BL_k of every link frame (at the link's tip), shape (n_modules, 4, 4)."""
         q = self.check_q(q)
         out = np.empty((self._n, 4, 4))
-        R = np.eye(3)
-        p = np.zeros(3)
-        for k in range(self._n):
-            R = R @ _rot_z(q[2 * k]) @ _rot_y(q[2 * k + 1])
-            p = p + self._a[k] * R[:, 0]
-            out[k] = np.eye(4)
-            out[k, :3, :3] = R
-            out[k, :3, 3] = p
+        _link_frames_kernel(q, self._a, out)
         return out
 
     def fk(self, q):

@@ -211,11 +211,17 @@ def _frame_from_x(x, y_hint):
     return np.column_stack([x, y, np.cross(x, y)])
 
 
+_LOADED = {}
+
+
 def _load_method(method):
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
-    module_name, fn_name = METHODS[method].split(":")
-    return getattr(importlib.import_module(module_name), fn_name)
+    fn = _LOADED.get(method)
+    if fn is None:
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+        module_name, fn_name = METHODS[method].split(":")
+        fn = _LOADED[method] = getattr(importlib.import_module(module_name), fn_name)
+    return fn
 
 
 def _clearance(problem, q):
