@@ -44,6 +44,8 @@ METHODS = {
 
 #: default iteration caps per mode (each iteration is one forward + backward sweep
 #: for the FABRIK family, one linearisation for DLS).
+#: 0.01 deg, the paper's orientation tolerance
+DEFAULT_TOL_ORIENTATION = float(np.radians(0.01))
 DEFAULT_MAX_ITERATIONS = {"position": 200, "pointing": 300, "pose": 400}
 
 
@@ -241,7 +243,7 @@ def solve(
     q0=None,
     method="scfabrik",
     tol_position=1e-5,
-    tol_orientation=np.radians(0.01),
+    tol_orientation=DEFAULT_TOL_ORIENTATION,
     max_iterations=None,
     pipe=None,
     clearance_margin=0.0,
@@ -270,7 +272,11 @@ def solve(
             raise ValueError(f"{name} must be a positive finite number, got {value!r}")
     if max_iterations is None:
         max_iterations = DEFAULT_MAX_ITERATIONS[mode]
-    if isinstance(max_iterations, bool) or int(max_iterations) != max_iterations or max_iterations < 1:
+    if (
+        isinstance(max_iterations, bool)
+        or int(max_iterations) != max_iterations
+        or max_iterations < 1
+    ):
         raise ValueError(f"max_iterations must be a positive integer, got {max_iterations!r}")
     if not np.isfinite(clearance_margin) or clearance_margin < 0.0:
         raise ValueError(f"clearance_margin must be finite and >= 0, got {clearance_margin!r}")

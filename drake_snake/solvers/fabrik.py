@@ -103,7 +103,9 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons):
     elif pointing == POINT_FRAME:
         for i in range(3):
             for j in range(3):
-                Rot[i, j] = R_t[i, 0] * F_tip[j, 0] + R_t[i, 1] * F_tip[j, 1] + R_t[i, 2] * F_tip[j, 2]
+                Rot[i, j] = (
+                    R_t[i, 0] * F_tip[j, 0] + R_t[i, 1] * F_tip[j, 1] + R_t[i, 2] * F_tip[j, 2]
+                )
         pivot = P[n].copy()
         rotate_points_about(P, 0, n, pivot, Rot)
 

@@ -1,4 +1,4 @@
-"""Joint-limit avoidance of §4.1, Fig. 8: clamp a Hooke joint and rotate the rest of the arm with it."""
+"""Joint-limit avoidance (§4.1, Fig. 8): clamp a Hooke joint, rotate the rest of the arm with it."""
 
 from __future__ import annotations
 

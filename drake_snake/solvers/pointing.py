@@ -16,7 +16,9 @@ from drake_snake.solvers.fabrik import (
 def solve_improved(problem):
     """Position (Alg. 1) or position + pointing (Alg. 2) with limits and environment."""
     q, a, lo, hi, target, R_t, cons = kernel_args(problem)
-    pointing = problem.options.get("pointing", POINT_NONE if problem.mode == "position" else POINT_ROTATE)
+    pointing = problem.options.get(
+        "pointing", POINT_NONE if problem.mode == "position" else POINT_ROTATE
+    )
     it, _, _ = reach_loop(
         q, a, lo, hi, target, R_t, pointing, ORIENT[problem.mode], cons,
         problem.max_iterations, problem.tol_position, problem.tol_orientation,

@@ -60,11 +60,22 @@ def solve_scfabrik(problem):
             used += evals
             pointing = POINT_NONE
         geo = min(budget - used, GEOMETRIC_ITERATIONS)
-        it, e_p, e_o = reach_loop(q, a, lo, hi, target, R_t, pointing, orient, cons, geo, tol_p, tol_o)
+        it, e_p, e_o = reach_loop(
+            q, a, lo, hi, target, R_t, pointing, orient, cons, geo, tol_p, tol_o
+        )
         used += it
         if (e_p > tol_p or e_o > tol_o) and used < budget:
             it, e_p, e_o = refine(
-                q, a, lo, hi, target, R_t, orient, min(budget - used, REFINE_ITERATIONS), tol_p, tol_o,
+                q,
+                a,
+                lo,
+                hi,
+                target,
+                R_t,
+                orient,
+                min(budget - used, REFINE_ITERATIONS),
+                tol_p,
+                tol_o,
                 0.0,
             )
             used += it

@@ -104,7 +104,9 @@ def wind(theta, radius, qv, a, lo, hi, target, R_t, cons, q_out, virtual_iterati
     return signed_roll(R, R_t)
 
 
-def winding_search(theta_step, theta_max, radius, q_start, a, lo, hi, target, R_t, cons, secant_steps=4):
+def winding_search(
+    theta_step, theta_max, radius, q_start, a, lo, hi, target, R_t, cons, secant_steps=4
+):
     """Drive the winding angle by the measured roll error (Eq. 2-3): walk theta out from
     0 in both directions, warm-starting the virtual arm, until the roll error changes
     sign; then close the bracket with regula falsi (Illinois). Returns (q, theta,
@@ -122,7 +124,11 @@ def winding_search(theta_step, theta_max, radius, q_start, a, lo, hi, target, R_
             evals += 1
             if abs(err) < best[2]:
                 best = (q_out.copy(), theta, abs(err))
-            if prev_err is not None and np.sign(err) != np.sign(prev_err) and abs(err - prev_err) < np.pi:
+            if (
+                prev_err is not None
+                and np.sign(err) != np.sign(prev_err)
+                and abs(err - prev_err) < np.pi
+            ):
                 # bracketed: Illinois regula falsi on [prev_theta, theta]
                 lo_t, lo_e, hi_t, hi_e = prev_theta, prev_err, theta, err
                 qv_b = qv.copy()
