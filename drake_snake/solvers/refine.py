@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from drake_snake.solvers._jit import jit
+from drake_snake.solvers.constraints import _closest_on_polyline
 from drake_snake.solvers.fabrik import chain_from_q, task_errors
 from drake_snake.solvers.limits import advance_frame
 
@@ -92,6 +93,43 @@ def _error(P, R, target, R_t, orient, e):
 
 
 @jit
+def violation(P, cons):
+    """Total depth (m) by which the joint points and link midpoints leave the free space
+    (pipe bore past the entry plane, obstacle half-spaces); 0 when all are clear."""
+    verts, entry, normal, free_r, hs_p, hs_n, hs_off = cons
+    n = P.shape[0] - 1
+    total = 0.0
+    c = np.empty(3)
+    m = np.empty(3)
+    for k in range(1, 2 * n + 1):
+        # k odd: midpoint of link k // 2; k even: joint point k // 2
+        i = k // 2
+        if k % 2 == 1:
+            for j in range(3):
+                m[j] = 0.5 * (P[i, j] + P[i + 1, j])
+            lim = min(free_r[i], free_r[i + 1])
+            off = max(hs_off[i], hs_off[i + 1])
+        else:
+            for j in range(3):
+                m[j] = P[i, j]
+            lim = free_r[i]
+            off = hs_off[i]
+        if verts.shape[0] >= 2:
+            h = (m[0] - entry[0]) * normal[0] + (m[1] - entry[1]) * normal[1]
+            h += (m[2] - entry[2]) * normal[2]
+            if h > 0.0:
+                d = _closest_on_polyline(verts, m, c)
+                if d > lim:
+                    total += d - lim
+        for j in range(hs_p.shape[0]):
+            g = (m[0] - hs_p[j, 0]) * hs_n[j, 0] + (m[1] - hs_p[j, 1]) * hs_n[j, 1]
+            g += (m[2] - hs_p[j, 2]) * hs_n[j, 2]
+            if g < off:
+                total += off - g
+    return total
+
+
+@jit
 def _solve_spd(A, b):
     """Solve A y = b for a small symmetric positive definite A (Cholesky, in place)."""
     m = A.shape[0]
@@ -120,7 +158,7 @@ def _solve_spd(A, b):
 
 
 @jit
-def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain):
+def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain, cons):
     """Damped minimum-norm Gauss-Newton on q (in place) within the joint limits; the
     null-space term ``-shape_gain * q`` straightens the arm while the task converges.
     Returns (iterations, position error, orientation error) of the final q."""
@@ -132,6 +170,7 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain
     e = np.empty(6)
     chain_from_q(q, a, P, R)
     e_p, e_o = task_errors(P, R, target, R_t, orient)
+    viol = violation(P, cons)
     m = 3 if orient == 0 else 6
     lam2 = 1e-4
     qn = q.copy()
@@ -195,9 +234,11 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain
             chain_from_q(qn, a, P, R)
             np_, no_ = task_errors(P, R, target, R_t, orient)
             L2 = ORIENTATION_LENGTH * ORIENTATION_LENGTH
-            if np_ * np_ + L2 * no_ * no_ < e_p * e_p + L2 * e_o * e_o:
+            # a step may not take the arm (further) out of the free space
+            vn = violation(P, cons)
+            if np_ * np_ + L2 * no_ * no_ < e_p * e_p + L2 * e_o * e_o and vn <= viol + 1e-12:
                 q[:] = qn
-                e_p, e_o = np_, no_
+                e_p, e_o, viol = np_, no_, vn
                 lam2 = max(1e-12, lam2 * 0.1)
                 accepted = True
                 break
@@ -210,9 +251,9 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain
 
 
 @jit
-def _nullspace_step(q, a, lo, hi, R_t, orient, gain, qn):
-    """qn = q - gain * (I - J+ J) q: straighten the arm without (to first order)
-    moving the tool, within the joint limits."""
+def _nullspace_step(q, qref, a, lo, hi, R_t, orient, gain, qn):
+    """qn = q - gain * (I - J+ J) (q - qref): move the shape towards qref without (to
+    first order) moving the tool, within the joint limits."""
     n = a.shape[0]
     nq = 2 * n
     P = np.empty((n + 1, 3))
@@ -242,34 +283,45 @@ def _nullspace_step(q, a, lo, hi, R_t, orient, gain, qn):
         A[r, r] += 1e-10
         s = 0.0
         for j in range(nq):
-            s += J[r, j] * q[j]
+            s += J[r, j] * (q[j] - qref[j])
         rhs[r] = s
     y = _solve_spd(A, rhs)
     for j in range(nq):
         s = 0.0
         for r in range(m):
             s += J[r, j] * y[r]
-        qn[j] = min(hi[j], max(lo[j], q[j] - gain * (q[j] - s)))
+        qn[j] = min(hi[j], max(lo[j], q[j] - gain * (q[j] - qref[j] - s)))
 
 
 @jit
-def straighten(q, a, lo, hi, target, R_t, orient, steps, gain, tol_p, tol_o):
-    """Shape control after convergence: null-space steps towards the straight arm, each
+def straighten(q, qref, a, lo, hi, target, R_t, orient, steps, gain, tol_p, tol_o, cons):
+    """Shape control after convergence: null-space steps towards the reference shape
+    qref (the straight arm for a cold start, the previous solution when tracking), each
     re-converged by :func:`refine`; a step is kept only if the task stays within
-    tolerance and sum(q^2) drops. Returns the refinement iterations used."""
+    tolerance, the arm stays clear and |q - qref|^2 drops. Returns the iterations used."""
     qn = q.copy()
     used = 0
+    P = np.empty((a.shape[0] + 1, 3))
+    R = np.empty((3, 3))
+    chain_from_q(q, a, P, R)
+    viol0 = violation(P, cons)
     norm0 = 0.0
     for j in range(q.shape[0]):
-        norm0 += q[j] * q[j]
+        norm0 += (q[j] - qref[j]) ** 2
     for _ in range(steps):
-        _nullspace_step(q, a, lo, hi, R_t, orient, gain, qn)
-        it, e_p, e_o = refine(qn, a, lo, hi, target, R_t, orient, 4, tol_p, tol_o, 0.0)
+        _nullspace_step(q, qref, a, lo, hi, R_t, orient, gain, qn)
+        it, e_p, e_o = refine(qn, a, lo, hi, target, R_t, orient, 4, tol_p, tol_o, 0.0, cons)
         used += it + 1
         norm1 = 0.0
         for j in range(q.shape[0]):
-            norm1 += qn[j] * qn[j]
-        if e_p > tol_p or e_o > tol_o or norm1 >= norm0 * (1.0 - 1e-4):
+            norm1 += (qn[j] - qref[j]) ** 2
+        chain_from_q(qn, a, P, R)
+        if (
+            e_p > tol_p
+            or e_o > tol_o
+            or norm1 >= norm0 * (1.0 - 1e-4)
+            or violation(P, cons) > viol0 + 1e-12
+        ):
             break
         q[:] = qn
         norm0 = norm1

@@ -27,6 +27,8 @@ SHAPE_GAIN = 0.5
 SHAPE_STEPS = 6
 #: an attempt that starts from the arm wound around its virtual arm (Alg. 3)
 WINDING = -1
+#: warm starts first try the local refinement alone: the smallest change of shape
+LOCAL = -2
 #: the pointing steps tried in turn: the smooth position-only shape first, then
 #: the whole-frame rotation and the Alg. 2 pointing rotation as alternative shapes
 ATTEMPTS = {
@@ -41,50 +43,64 @@ WINDING_RADIUS = 0.07
 
 
 def solve_scfabrik(problem):
+    """Position, pointing or pose: geometric shaping passes, then local refinement.
+
+    Each attempt shapes the arm with the reaching passes (a pointing step of
+    ATTEMPTS, or the virtual-arm winding), refines locally, and straightens the
+    converged shape in the null space; the attempts run in turn until one converges
+    or the iteration budget is spent, and the best is returned.
+    """
     q0, a, lo, hi, target, R_t, cons = kernel_args(problem)
+    # shape control pulls towards the straight arm, or, when warm-started, towards the
+    # start (continuity along a path)
+    warm = bool(np.any(problem.q0 != 0.0))
+    qref = np.ascontiguousarray(problem.q0) if warm else np.zeros_like(q0)
     mode = problem.mode
     orient = ORIENT[mode]
     tol_p, tol_o = problem.tol_position, problem.tol_orientation
     budget = problem.max_iterations
+    shape_steps = problem.options.get("shape_steps", SHAPE_STEPS)
+    radius = problem.options.get("winding_radius", winding_radius(problem))
     best_q, best_score, used = q0.copy(), np.inf, 0
-    for pointing in problem.options.get("attempts", ATTEMPTS[mode]):
+    attempts = problem.options.get("attempts", ((LOCAL,) if warm else ()) + ATTEMPTS[mode])
+    for attempt in attempts:
         if used >= budget:
             break
         q = q0.copy()
-        if pointing == WINDING:
+        pointing, geo = attempt, min(budget - used, GEOMETRIC_ITERATIONS)
+        if attempt == LOCAL:
+            pointing, geo = POINT_NONE, 0
+        elif attempt == WINDING:
             qw, _, _, evals = winding_search(
-                WINDING_STEP, WINDING_MAX, problem.options.get("winding_radius", WINDING_RADIUS),
-                q0, a, lo, hi, target, R_t, cons,
-            )  # fmt: skip
+                WINDING_STEP, WINDING_MAX, radius, q0, a, lo, hi, target, R_t, cons
+            )
             q = qw if qw is not None else q
             used += evals
             pointing = POINT_NONE
-        geo = min(budget - used, GEOMETRIC_ITERATIONS)
         it, e_p, e_o = reach_loop(
             q, a, lo, hi, target, R_t, pointing, orient, cons, geo, tol_p, tol_o
         )
         used += it
         if (e_p > tol_p or e_o > tol_o) and used < budget:
-            it, e_p, e_o = refine(
-                q,
-                a,
-                lo,
-                hi,
-                target,
-                R_t,
-                orient,
-                min(budget - used, REFINE_ITERATIONS),
-                tol_p,
-                tol_o,
-                0.0,
-            )
+            n_ref = min(budget - used, REFINE_ITERATIONS)
+            it, e_p, e_o = refine(q, a, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, 0.0, cons)
             used += it
         score = max(e_p / tol_p, e_o / tol_o)
-        steps = problem.options.get("shape_steps", SHAPE_STEPS)
-        if score <= 1.0 and steps > 0:
-            used += straighten(q, a, lo, hi, target, R_t, orient, steps, SHAPE_GAIN, tol_p, tol_o)
+        if score <= 1.0 and shape_steps > 0:
+            used += straighten(
+                q, qref, a, lo, hi, target, R_t, orient, shape_steps, SHAPE_GAIN, tol_p, tol_o, cons
+            )
         if score < best_score:
             best_q, best_score = q, score
         if score <= 1.0:
             break
     return MethodOutput(q=best_q, iterations=max(used, 1), status=reach_status(problem))
+
+
+def winding_radius(problem):
+    """§3.2: the prism is chosen clear of the environment, so in a pipe its radius is
+    at most half the free bore; in free space WINDING_RADIUS."""
+    if problem.pipe is None:
+        return WINDING_RADIUS
+    free = problem.pipe.radius - float(np.max(problem.arm.link_radii)) - problem.clearance_margin
+    return float(min(WINDING_RADIUS, 0.5 * max(free, 0.0)))

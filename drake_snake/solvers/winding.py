@@ -92,7 +92,7 @@ def wind(theta, radius, qv, a, lo, hi, target, R_t, cons, q_out, virtual_iterati
     wide_lo = np.full(2 * n, -0.5 * math.pi)
     wide_hi = np.full(2 * n, 0.5 * math.pi)
     reach_loop(qv, av, wide_lo, wide_hi, target, R_t, POINT_NONE, 1, cons, 6, 1e-6, 1e-5)
-    refine(qv, av, wide_lo, wide_hi, target, R_t, 1, virtual_iterations, 1e-7, 1e-6, 0.0)
+    refine(qv, av, wide_lo, wide_hi, target, R_t, 1, virtual_iterations, 1e-7, 1e-6, 0.0, cons)
     V = np.empty((n + 1, 3))
     Fv = np.empty((n, 3, 3))
     chain_frames(qv, av, V, Fv)
