@@ -23,8 +23,9 @@ ORIENTATION_LENGTH = 0.2
 
 
 @jit
-def _jacobian(q, a, P, R, J):
-    """Geometric Jacobian of the tool (rows: linear xyz, angular xyz) into J (6, nq)."""
+def _jacobian(q, a, P, R, J, W):
+    """Geometric Jacobian of the tool (rows: linear xyz, angular xyz) into J (6, nq);
+    the joint axes into W (nq, 3) (joint 2k and 2k+1 both sit at P[k])."""
     n = a.shape[0]
     F = np.eye(3)
     tip = P[n]
@@ -34,6 +35,7 @@ def _jacobian(q, a, P, R, J):
             if jcol == 2 * k + 1:
                 advance_frame(F, q[2 * k], 0.0)
             w0, w1, w2 = F[0, axis_col], F[1, axis_col], F[2, axis_col]
+            W[jcol, 0], W[jcol, 1], W[jcol, 2] = w0, w1, w2
             r0, r1, r2 = tip[0] - P[k, 0], tip[1] - P[k, 1], tip[2] - P[k, 2]
             J[0, jcol] = w1 * r2 - w2 * r1
             J[1, jcol] = w2 * r0 - w0 * r2
@@ -42,6 +44,71 @@ def _jacobian(q, a, P, R, J):
             J[4, jcol] = w1
             J[5, jcol] = w2
         advance_frame(F, 0.0, q[2 * k + 1])
+
+
+@jit
+def _env_rows(P, W, cons, Jx, ex, max_rows):
+    """Rows asking violated check points back into the free space: for each joint point
+    and link midpoint that is too deep in the wall or an obstacle by depth d along the
+    inward unit n, the row n . dp/dq with target d. Returns the number of rows."""
+    verts, entry, normal, free_r, hs_p, hs_n, hs_off = cons
+    n = P.shape[0] - 1
+    nq = 2 * n
+    rows = 0
+    c = np.empty(3)
+    m = np.empty(3)
+    for k in range(1, 2 * n + 1):
+        i = k // 2
+        if k % 2 == 1:
+            for j in range(3):
+                m[j] = 0.5 * (P[i, j] + P[i + 1, j])
+            lim = min(free_r[i], free_r[i + 1])
+            off = max(hs_off[i], hs_off[i + 1])
+            moving = i + 1  # modules 0..i move a midpoint of link i
+        else:
+            for j in range(3):
+                m[j] = P[i, j]
+            lim = free_r[i]
+            off = hs_off[i]
+            moving = i
+        for which in range(1 + hs_p.shape[0]):
+            depth = 0.0
+            n0 = n1 = n2 = 0.0
+            if which == 0:
+                if verts.shape[0] < 2:
+                    continue
+                h = (m[0] - entry[0]) * normal[0] + (m[1] - entry[1]) * normal[1]
+                h += (m[2] - entry[2]) * normal[2]
+                if h <= 0.0:
+                    continue
+                d = _closest_on_polyline(verts, m, c)
+                if d <= lim or d < 1e-12:
+                    continue
+                depth = d - lim
+                n0, n1, n2 = (c[0] - m[0]) / d, (c[1] - m[1]) / d, (c[2] - m[2]) / d
+            else:
+                jh = which - 1
+                g = (m[0] - hs_p[jh, 0]) * hs_n[jh, 0] + (m[1] - hs_p[jh, 1]) * hs_n[jh, 1]
+                g += (m[2] - hs_p[jh, 2]) * hs_n[jh, 2]
+                if g >= off:
+                    continue
+                depth = off - g
+                n0, n1, n2 = hs_n[jh, 0], hs_n[jh, 1], hs_n[jh, 2]
+            if rows >= max_rows:
+                return rows
+            for j in range(nq):
+                if j // 2 < moving:
+                    o = j // 2
+                    r0, r1, r2 = m[0] - P[o, 0], m[1] - P[o, 1], m[2] - P[o, 2]
+                    v0 = W[j, 1] * r2 - W[j, 2] * r1
+                    v1 = W[j, 2] * r0 - W[j, 0] * r2
+                    v2 = W[j, 0] * r1 - W[j, 1] * r0
+                    Jx[rows, j] = n0 * v0 + n1 * v1 + n2 * v2
+                else:
+                    Jx[rows, j] = 0.0
+            ex[rows] = depth
+            rows += 1
+    return rows
 
 
 @jit
@@ -130,6 +197,15 @@ def violation(P, cons):
 
 
 @jit
+def config_violation(q, a, cons):
+    """:func:`violation` of the configuration q."""
+    P = np.empty((a.shape[0] + 1, 3))
+    R = np.empty((3, 3))
+    chain_from_q(q, a, P, R)
+    return violation(P, cons)
+
+
+@jit
 def _solve_spd(A, b):
     """Solve A y = b for a small symmetric positive definite A (Cholesky, in place)."""
     m = A.shape[0]
@@ -157,28 +233,37 @@ def _solve_spd(A, b):
     return b
 
 
+#: at most this many environment rows join the task rows of one step
+MAX_ENV_ROWS = 24
+
+
 @jit
 def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain, cons):
-    """Damped minimum-norm Gauss-Newton on q (in place) within the joint limits; the
-    null-space term ``-shape_gain * q`` straightens the arm while the task converges.
+    """Damped minimum-norm Gauss-Newton on q (in place) within the joint limits; points
+    that leave the free space add rows that push them back (the merit counts their
+    depth), and the null-space term ``-shape_gain * q`` straightens the arm.
     Returns (iterations, position error, orientation error) of the final q."""
     n = a.shape[0]
     nq = 2 * n
     P = np.empty((n + 1, 3))
     R = np.empty((3, 3))
     J = np.empty((6, nq))
+    W = np.empty((nq, 3))
     e = np.empty(6)
+    Jx = np.empty((MAX_ENV_ROWS, nq))
+    ex = np.empty(MAX_ENV_ROWS)
+    L2 = ORIENTATION_LENGTH * ORIENTATION_LENGTH
     chain_from_q(q, a, P, R)
     e_p, e_o = task_errors(P, R, target, R_t, orient)
     viol = violation(P, cons)
-    m = 3 if orient == 0 else 6
+    m_task = 3 if orient == 0 else 6
     lam2 = 1e-4
     qn = q.copy()
     free = np.ones(nq, dtype=np.bool_)
     it = 0
-    while it < max_iter and (e_p > tol_p or e_o > tol_o):
+    while it < max_iter and (e_p > tol_p or e_o > tol_o or viol > 1e-9):
         it += 1
-        _jacobian(q, a, P, R, J)
+        _jacobian(q, a, P, R, J, W)
         _error(P, R, target, R_t, orient, e)
         if orient == 1:
             # the roll about the tool axis is free in pointing mode
@@ -191,6 +276,16 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain
         for i in range(3, 6):
             for j in range(nq):
                 J[i, j] *= ORIENTATION_LENGTH
+        n_env = _env_rows(P, W, cons, Jx, ex, MAX_ENV_ROWS) if viol > 0.0 else 0
+        m = m_task + n_env
+        Ja = np.empty((m, nq))
+        ea = np.empty(m)
+        for r in range(m_task):
+            Ja[r, :] = J[r, :]
+            ea[r] = e[r]
+        for r in range(n_env):
+            Ja[m_task + r, :] = Jx[r, :]
+            ea[m_task + r] = ex[r]
         for j in range(nq):
             free[j] = True
         accepted = False
@@ -199,19 +294,20 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain
             for _pass in range(4):
                 A = np.zeros((m, m))
                 for r in range(m):
-                    for c in range(m):
+                    for c in range(r + 1):
                         s = 0.0
                         for j in range(nq):
                             if free[j]:
-                                s += J[r, j] * J[c, j]
+                                s += Ja[r, j] * Ja[c, j]
                         A[r, c] = s
+                        A[c, r] = s
                     A[r, r] += lam2
-                rhs = e[:m].copy()
+                rhs = ea.copy()
                 for r in range(m):
                     s = 0.0
                     for j in range(nq):
                         if free[j]:
-                            s += J[r, j] * q[j]
+                            s += Ja[r, j] * q[j]
                     rhs[r] += shape_gain * s
                 y = _solve_spd(A, rhs)
                 hit = False
@@ -219,7 +315,7 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain
                     if free[j]:
                         s = 0.0
                         for r in range(m):
-                            s += J[r, j] * y[r]
+                            s += Ja[r, j] * y[r]
                         qn[j] = q[j] + s - shape_gain * q[j]
                         if qn[j] < lo[j] or qn[j] > hi[j]:
                             free[j] = False
@@ -233,20 +329,17 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain
                 qn[j] = min(hi[j], max(lo[j], qn[j]))
             chain_from_q(qn, a, P, R)
             np_, no_ = task_errors(P, R, target, R_t, orient)
-            L2 = ORIENTATION_LENGTH * ORIENTATION_LENGTH
-            # a step may not take the arm (further) out of the free space
             vn = violation(P, cons)
-            if np_ * np_ + L2 * no_ * no_ < e_p * e_p + L2 * e_o * e_o and vn <= viol + 1e-12:
+            if np_ * np_ + L2 * no_ * no_ + vn * vn < e_p * e_p + L2 * e_o * e_o + viol * viol:
                 q[:] = qn
                 e_p, e_o, viol = np_, no_, vn
                 lam2 = max(1e-12, lam2 * 0.1)
                 accepted = True
                 break
             lam2 *= 10.0
+        chain_from_q(q, a, P, R)
         if not accepted:
-            chain_from_q(q, a, P, R)
             break
-    chain_from_q(q, a, P, R)
     return it, e_p, e_o
 
 
@@ -260,7 +353,7 @@ def _nullspace_step(q, qref, a, lo, hi, R_t, orient, gain, qn):
     R = np.empty((3, 3))
     J = np.empty((6, nq))
     chain_from_q(q, a, P, R)
-    _jacobian(q, a, P, R, J)
+    _jacobian(q, a, P, R, J, np.empty((nq, 3)))
     m = 3 if orient == 0 else 6
     if orient == 1:
         x0, x1, x2 = R[0, 0], R[1, 0], R[2, 0]

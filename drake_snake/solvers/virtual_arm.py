@@ -14,11 +14,13 @@ from drake_snake.solvers.fabrik import (
     reach_loop,
     reach_status,
 )
-from drake_snake.solvers.refine import refine, straighten
+from drake_snake.solvers.refine import config_violation, refine, straighten
 from drake_snake.solvers.winding import winding_search
 
 #: geometric sweeps per attempt before the local refinement takes over
 GEOMETRIC_ITERATIONS = 15
+#: metres of wall penetration that weigh like one tolerance of task error
+VIOLATION_SCALE = 1e-5
 #: refinement steps per attempt
 REFINE_ITERATIONS = 40
 #: null-space pull towards the straight arm during refinement (shape control)
@@ -81,11 +83,14 @@ def solve_scfabrik(problem):
             q, a, lo, hi, target, R_t, pointing, orient, cons, geo, tol_p, tol_o
         )
         used += it
-        if (e_p > tol_p or e_o > tol_o) and used < budget:
+        viol = config_violation(q, a, cons)
+        if (e_p > tol_p or e_o > tol_o or viol > 0.0) and used < budget:
             n_ref = min(budget - used, REFINE_ITERATIONS)
             it, e_p, e_o = refine(q, a, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, 0.0, cons)
             used += it
-        score = max(e_p / tol_p, e_o / tol_o)
+            viol = config_violation(q, a, cons)
+        # a configuration inside the wall never counts as converged
+        score = max(e_p / tol_p, e_o / tol_o, (1.0 + viol / VIOLATION_SCALE) if viol > 0 else 0)
         if score <= 1.0 and shape_steps > 0:
             used += straighten(
                 q, qref, a, lo, hi, target, R_t, orient, shape_steps, SHAPE_GAIN, tol_p, tol_o, cons
