@@ -74,19 +74,27 @@ def cmd_solve(args):
 
 
 def cmd_demo(args):
-    """Solve the pose of a known arm shape from the straight arm and print the outcome."""
-    arm = SnakeArm.paper()
-    X = arm.fk(np.radians(DEMO_Q_DEG))
-    print(f"{arm!r}: pose target from FK of a fixed joint vector, solved from the straight arm")
-    res = solve(arm, X, mode="pose", method=args.method)
-    _print_result(res, X)
-    return 0 if res.success else 1
+    """The curved-pipe scenario in closed loop: HTML replay, joint-angle PNG, summary."""
+    from drake_snake.demo import main_demo
+
+    return main_demo(args)
 
 
 def cmd_run(args):
-    """Run a scenario (arrives with the Drake station)."""
-    print(f"drake-snake run: not yet available (scenario {args.scenario!r})", file=sys.stderr)
-    return 2
+    """Run a scenario YAML (or built-in name) in closed loop, like the demo."""
+    from drake_snake.demo import main_run
+
+    return main_run(args)
+
+
+def _add_simulation_arguments(p):
+    p.add_argument("--html", default=None, help="where to write the HTML replay")
+    p.add_argument(
+        "--duration", type=float, default=None, help="seconds to simulate (default: the scenario's)"
+    )
+    p.add_argument(
+        "--no-meshcat", action="store_true", help="no Meshcat: no live view, no HTML replay"
+    )
 
 
 def cmd_bench(args):
@@ -108,6 +116,7 @@ def build_parser():
 
     p = sub.add_parser("demo", help="solve and print an example pose of the paper arm")
     p.add_argument("--method", choices=sorted(METHODS), default="scfabrik")
+    _add_simulation_arguments(p)
     p.set_defaults(handler=cmd_demo)
 
     p = sub.add_parser("solve", help="solve one tool pose of the paper arm")
@@ -129,6 +138,7 @@ def build_parser():
 
     p = sub.add_parser("run", help="run a scenario YAML in the Drake simulation")
     p.add_argument("scenario", help="a scenario YAML file or a built-in scenario name")
+    _add_simulation_arguments(p)
     p.set_defaults(handler=cmd_run)
 
     # everything after `bench` goes to drake_snake.bench.main (see main())

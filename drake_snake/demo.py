@@ -1,0 +1,293 @@
+"""Closed-loop runs of a scenario: simulate the station, measure, record, plot (issue 5).
+
+``run_scenario`` is what ``drake-snake demo`` and ``drake-snake run`` call. Every
+figure in its summary is measured on the simulated plant and SceneGraph, not taken
+from the solver: the tool pose is the plant's, the clearances are SceneGraph's signed
+distances between the arm's capsules and the wall pieces / obstacles.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from drake_snake.controller import STATUS_INDEX
+from drake_snake.scene import clearance_from_query
+from drake_snake.solvers import orientation_error
+from drake_snake.station import MakeSnakeStation
+from drake_snake.visualization import (
+    make_meshcat,
+    plot_joint_angles,
+    start_recording,
+    stop_recording,
+    write_html,
+)
+
+__all__ = [
+    "CLEARANCE_PROBE",
+    "DEFAULT_HTML",
+    "DEFAULT_PNG",
+    "format_summary",
+    "main_demo",
+    "main_run",
+    "run_scenario",
+]
+
+DEFAULT_SCENARIO = "curved_pipe"
+DEFAULT_HTML = Path("out") / "demo.html"
+DEFAULT_PNG = Path("out") / "joint_angles.png"
+#: SceneGraph max_distance (m) of the clearance measurement; farther is reported as
+#: "> CLEARANCE_PROBE" (a finite bound keeps the broadphase cheap).
+CLEARANCE_PROBE = 0.1
+
+
+class _Progress:
+    """A one-line percentage on stderr, redrawn at most every few percent."""
+
+    def __init__(self, total, enabled, label):
+        self._total = total
+        self._enabled = enabled
+        self._label = label
+        self._last = -1
+
+    def update(self, t, wall):
+        if not self._enabled:
+            return
+        pct = int(100.0 * t / self._total) if self._total > 0 else 100
+        if pct >= self._last + 5 or pct == 100:
+            self._last = pct
+            rtf = t / wall if wall > 0 else float("inf")
+            sys.stderr.write(f"\r{self._label}: {pct:3d}%  t = {t:6.2f} s  real-time x{rtf:4.1f}")
+            sys.stderr.flush()
+
+    def close(self):
+        if self._enabled:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def _sample_times(duration, period, extra):
+    ticks = np.arange(1, int(math.floor(duration / period + 1e-9)) + 1) * period
+    t = np.concatenate([ticks, [duration], [e for e in extra if 0.0 < e <= duration + 1e-12]])
+    return np.unique(np.round(t, 12))
+
+
+def _clearance(query, arm_ids, among):
+    if not among:
+        return math.inf
+    return clearance_from_query(query, arm_ids, among, CLEARANCE_PROBE)
+
+
+def run_scenario(
+    scenario,
+    duration=None,
+    html_path=None,
+    png_path=None,
+    meshcat=True,
+    progress=True,
+    station_options=None,
+):
+    """Simulate ``scenario`` in closed loop and return a summary dict (see :func:`format_summary`).
+
+    ``meshcat``: True makes a localhost Meshcat, a Meshcat instance is used as is,
+    False/None runs without visualization (no HTML then). ``html_path`` writes the
+    recorded replay, ``png_path`` the plant's joint angles over time.
+    ``station_options`` are passed on to :func:`MakeSnakeStation` (PD bandwidth...).
+
+    Measurements, taken every controller period: the plant's q, SceneGraph's minimum
+    signed distance from the arm to the pipe wall and to the obstacles (within
+    :data:`CLEARANCE_PROBE`). Tracking: at the end of every waypoint's hold (see
+    :class:`drake_snake.station.TargetSource`) the plant's tool pose against that
+    waypoint, position (m) and full rotation angle (rad).
+    """
+    if duration is None:
+        duration = float(scenario.duration())
+    if not math.isfinite(duration) or duration <= 0.0:
+        raise ValueError(f"duration must be positive and finite, got {duration!r}")
+    if meshcat is True:
+        meshcat = make_meshcat()
+    elif meshcat is False:
+        meshcat = None
+    if html_path is not None and meshcat is None:
+        raise ValueError("html_path needs a Meshcat (meshcat=True or a Meshcat instance)")
+
+    station = MakeSnakeStation(scenario, meshcat, **(station_options or {}))
+    plant = station.plant()
+    scene = station.scene
+    source = station.target_source()
+    arm = station.arm
+    simulator = Simulator(station)
+    context = simulator.get_mutable_context()
+    recording = html_path is not None
+    if recording:
+        start_recording(meshcat)
+    simulator.Initialize()
+
+    n_wp = source.waypoints.shape[0]
+    wp_times = {round(source.waypoint_time(i), 12): i for i in range(n_wp)}
+    times = _sample_times(duration, scenario.controller_period, wp_times)
+    plant_context = plant.GetMyContextFromRoot(context)
+    status_port = station.GetOutputPort("controller_status")
+    query_port = station.GetOutputPort("query_object")
+    pipe_ids = frozenset(scene.pipe_geometry_ids)
+    obstacle_ids = frozenset(scene.obstacle_geometry_ids)
+    arm_ids = frozenset(scene.arm_geometry_ids)
+    controller = station.controller()
+    log_t, log_q, log_qc, log_wall, log_obs, log_conv = [], [], [], [], [], []
+    track = []
+    bar = _Progress(duration, progress, f"drake-snake {scenario.name}")
+    wall_start = time.perf_counter()
+    for t in times:
+        simulator.AdvanceTo(float(t))
+        q = plant.GetPositions(plant_context, scene.arm_instance)
+        status = status_port.Eval(context)
+        query = query_port.Eval(context)
+        log_t.append(t)
+        log_q.append(q)
+        log_qc.append(controller.GetPositions(controller.GetMyContextFromRoot(context)))
+        log_wall.append(_clearance(query, arm_ids, pipe_ids))
+        log_obs.append(_clearance(query, arm_ids, obstacle_ids))
+        log_conv.append(status[STATUS_INDEX["converged"]])
+        i = wp_times.get(round(float(t), 12))
+        if i is not None:
+            X = station.tool_pose(context)
+            Xd = source.waypoints[i]
+            track.append(
+                (
+                    i,
+                    float(np.linalg.norm(X[:3, 3] - Xd[:3, 3])),
+                    orientation_error("pose", X[:3, :3], Xd[:3, :3]),
+                    float(status[STATUS_INDEX["position_error"]]),
+                    float(status[STATUS_INDEX["orientation_error"]]),
+                )
+            )
+        bar.update(float(t), time.perf_counter() - wall_start)
+    wall = time.perf_counter() - wall_start
+    bar.close()
+
+    files = {}
+    if recording:
+        stop_recording(meshcat)
+        files["html"] = str(write_html(meshcat, html_path))
+    Q = np.array(log_q)
+    if png_path is not None:
+        files["png"] = str(
+            plot_joint_angles(
+                np.array(log_t),
+                Q,
+                png_path,
+                limits=(arm.q_lower, arm.q_upper),
+                title=f"{scenario.name}: plant joint angles",
+            )
+        )
+    tr = np.array(track) if track else np.zeros((0, 5))
+    wall_c = np.array(log_wall)
+    obs_c = np.array(log_obs)
+    summary = {
+        "scenario": scenario.name,
+        "duration_s": float(duration),
+        "wall_time_s": wall,
+        "real_time_factor": float(duration / wall) if wall > 0 else math.inf,
+        "samples": len(log_t),
+        "waypoints_measured": int(tr.shape[0]),
+        "waypoints_total": n_wp,
+        "max_tool_position_error_m": float(tr[:, 1].max()) if tr.size else math.nan,
+        "max_tool_orientation_error_rad": float(tr[:, 2].max()) if tr.size else math.nan,
+        "max_solver_position_error_m": float(tr[:, 3].max()) if tr.size else math.nan,
+        "max_solver_orientation_error_rad": float(tr[:, 4].max()) if tr.size else math.nan,
+        "min_wall_clearance_m": float(wall_c.min()) if wall_c.size else math.inf,
+        "min_obstacle_clearance_m": float(obs_c.min()) if obs_c.size else math.inf,
+        "wall_penetration": bool(np.any(wall_c < 0.0)),
+        "obstacle_penetration": bool(np.any(obs_c < 0.0)),
+        "max_abs_q_rad": float(np.abs(Q).max()),
+        "joint_limit_rad": float(np.min(np.minimum(-arm.q_lower, arm.q_upper))),
+        "max_command_tracking_rad": float(np.abs(Q - np.array(log_qc)).max()),
+        "converged_fraction": float(np.mean(log_conv)),
+        "clearance_probe_m": CLEARANCE_PROBE,
+        "meshcat_url": meshcat.web_url() if meshcat is not None else None,
+        "files": files,
+    }
+    summary["_log"] = {
+        "t": np.array(log_t),
+        "q": Q,
+        "q_commanded": np.array(log_qc),
+        "wall_clearance": wall_c,
+        "obstacle_clearance": obs_c,
+        "tracking": tr,
+    }
+    return summary
+
+
+def _mm(x):
+    return "n/a" if not math.isfinite(x) else f"{x * 1e3:.4g} mm"
+
+
+def _clear(x, probe):
+    return f"> {probe * 1e3:.0f} mm (none nearer)" if math.isinf(x) else f"{x * 1e3:.4g} mm"
+
+
+def format_summary(s):
+    """The summary as the few lines the CLI prints."""
+    probe = s["clearance_probe_m"]
+    lines = [
+        f"scenario {s['scenario']}: {s['duration_s']:.3g} s simulated in {s['wall_time_s']:.3g} s "
+        f"(real-time factor {s['real_time_factor']:.2f})",
+        f"tracking at the end of each waypoint's hold ({s['waypoints_measured']} of "
+        f"{s['waypoints_total']} waypoints), plant tool pose vs target: max position error "
+        f"{_mm(s['max_tool_position_error_m'])}, max orientation error "
+        f"{math.degrees(s['max_tool_orientation_error_rad']):.3g} deg",
+        f"solver's own error at those instants: {_mm(s['max_solver_position_error_m'])}, "
+        f"{math.degrees(s['max_solver_orientation_error_rad']):.3g} deg; converged in "
+        f"{100 * s['converged_fraction']:.0f}% of the sampled updates",
+        f"SceneGraph min clearance: wall {_clear(s['min_wall_clearance_m'], probe)}"
+        f"{' (PENETRATION)' if s['wall_penetration'] else ''}, obstacles "
+        f"{_clear(s['min_obstacle_clearance_m'], probe)}"
+        f"{' (PENETRATION)' if s['obstacle_penetration'] else ''}",
+        f"max |q| {math.degrees(s['max_abs_q_rad']):.3g} deg (limit "
+        f"{math.degrees(s['joint_limit_rad']):.3g} deg); max |q_plant - q_commanded| "
+        f"{math.degrees(s['max_command_tracking_rad']):.3g} deg",
+    ]
+    for kind, path in s["files"].items():
+        lines.append(f"wrote {kind}: {path}")
+    return "\n".join(lines)
+
+
+def _run_cli(scenario, args, html_default, png_default):
+    method = getattr(args, "method", None)
+    if method is not None and method != scenario.controller.method:
+        scenario.controller.method = method
+    html = None if args.no_meshcat else Path(args.html or html_default)
+    png = Path(args.png) if getattr(args, "png", None) else png_default
+    summary = run_scenario(
+        scenario,
+        duration=args.duration,
+        html_path=html,
+        png_path=png,
+        meshcat=not args.no_meshcat,
+        progress=True,
+    )
+    print(format_summary(summary))
+    return 0
+
+
+def main_demo(args):
+    """``drake-snake demo``: the curved-pipe scenario, replay to out/demo.html, plot to PNG."""
+    from drake_snake.scenario import load_scenario
+
+    return _run_cli(load_scenario(DEFAULT_SCENARIO), args, DEFAULT_HTML, DEFAULT_PNG)
+
+
+def main_run(args):
+    """``drake-snake run SCENARIO``: any scenario YAML (or built-in name)."""
+    from drake_snake.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    out = Path("out")
+    return _run_cli(
+        scenario, args, out / f"{scenario.name}.html", out / f"{scenario.name}_joint_angles.png"
+    )

@@ -1,0 +1,330 @@
+"""MakeSnakeStation: the one place that wires the Drake systems together (DESIGN.md §1).
+
+Target source -> ScfabrikController -> the plant's built-in joint PD (desired state
+[q; 0]) -> MultibodyPlant/SceneGraph -> (geometry_query) back to the controller, and
+MeshcatVisualizer when a Meshcat is passed.
+
+Gravity is switched off. The station is a kinematic-tracking testbed for the IK (the
+paper's arm is a kinematic model and gives no masses); without gravity the PD holds
+every commanded q with zero steady-state error, so the plant's tool pose measures
+the IK and the loop, not a gravity sag that a feed-forward term would have to cancel.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.tree import PdControllerGains
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.trajectories import PiecewisePose
+
+from drake_snake.controller import ScfabrikController
+from drake_snake.scene import add_scene
+from drake_snake.solvers import solve
+from drake_snake.visualization import RECORDING_FPS, TargetTriadPublisher, draw_path
+
+__all__ = [
+    "DWELL_FRACTION",
+    "PD_BANDWIDTH",
+    "PD_DAMPING",
+    "MakeSnakeStation",
+    "SnakeStation",
+    "TargetSource",
+    "pd_gains",
+]
+
+#: Bandwidth (rad/s) and damping ratio of every joint's PD; the gains are scaled per
+#: joint by the row sums of |M| (see :func:`pd_gains`). The plant's PD is implicit in
+#: SAP, yet at 1 ms SAP stops converging once the arm has settled to round-off if the
+#: gains are much stiffer than this: on the paper arm 120 rad/s already fails (the
+#: threshold falls as |q| grows), 100 rad/s runs; 90 rad/s keeps a margin. The
+#: tracking that this buys is measured by ``drake-snake demo``.
+PD_BANDWIDTH = 90.0
+PD_DAMPING = 0.6
+#: Fraction of each segment that the target source holds the waypoint it reached:
+#: the PD gets that long to settle before the tracking is measured.
+DWELL_FRACTION = 0.7
+
+
+class TargetSource(LeafSystem):
+    """Plays the waypoints X_WT (N, 4, 4) over time (linear in position, slerp in rotation).
+
+    Holds the first waypoint until ``settle_time``; then each segment of
+    ``segment_duration`` s moves to the next waypoint during its first ``1 -
+    dwell_fraction`` and holds it for the rest, so waypoint i is held until
+    :meth:`waypoint_time` ``(i) = settle_time + i * segment_duration`` (when the
+    station measures the tracking); after the last one the target stays there.
+
+    .. pydrake_system::
+
+        name: TargetSource
+        output_ports:
+        - X_WT
+    """
+
+    def __init__(self, waypoints, settle_time, segment_duration, dwell_fraction=DWELL_FRACTION):
+        super().__init__()
+        W = np.asarray(waypoints, dtype=float)
+        if W.ndim != 3 or W.shape[1:] != (4, 4) or W.shape[0] < 1:
+            raise ValueError(f"waypoints must have shape (N, 4, 4), N >= 1, got {W.shape}")
+        for name, value in (("settle_time", settle_time), ("segment_duration", segment_duration)):
+            if not math.isfinite(value) or value < 0.0:
+                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+        if W.shape[0] > 1 and segment_duration <= 0.0:
+            raise ValueError("segment_duration must be positive when there are several waypoints")
+        if not (0.0 <= dwell_fraction < 1.0):
+            raise ValueError(f"dwell_fraction must be in [0, 1), got {dwell_fraction!r}")
+        self._waypoints = W
+        self._settle = float(settle_time)
+        self._segment = float(segment_duration)
+        poses = [RigidTransform(W[0])]
+        times = [self._settle]
+        move = (1.0 - dwell_fraction) * self._segment
+        for i in range(1, W.shape[0]):
+            t0 = self._settle + (i - 1) * self._segment
+            times.append(t0 + move)
+            poses.append(RigidTransform(W[i]))
+            if dwell_fraction > 0.0:
+                times.append(t0 + self._segment)
+                poses.append(RigidTransform(W[i]))
+        if len(poses) == 1:
+            times.append(self._settle + 1.0)
+            poses.append(poses[0])
+        self._trajectory = PiecewisePose.MakeLinear(times, poses)
+        self.DeclareAbstractOutputPort(
+            "X_WT",
+            lambda: AbstractValue.Make(RigidTransform()),
+            self._calc,
+            prerequisites_of_calc={self.time_ticket()},
+        )
+
+    @property
+    def waypoints(self):
+        return self._waypoints
+
+    @property
+    def end_time(self):
+        """When the last waypoint's hold ends (s)."""
+        return self.waypoint_time(self._waypoints.shape[0] - 1)
+
+    def waypoint_time(self, i):
+        """The end of waypoint i's hold (s)."""
+        return self._settle + self._segment * i
+
+    def pose(self, t):
+        """The target X_WT (RigidTransform) at time t (clamped to the trajectory's span)."""
+        return self._trajectory.GetPose(t)
+
+    def _calc(self, context, output):
+        output.set_value(self._trajectory.GetPose(context.get_time()))
+
+
+def pd_gains(plant, plant_context, model_instance, bandwidth=PD_BANDWIDTH, damping=PD_DAMPING):
+    """(kp, kd) per joint of ``model_instance``: m_j w^2 and 2 zeta m_j w.
+
+    m_j is row j's sum of |M| at the context's q (a Gershgorin bound of the inertia
+    the joint can see), not the diagonal entry: on a chain the proximal joints
+    drag the whole distal arm along, and diagonal scaling leaves slow coupled modes.
+    """
+    M = np.abs(plant.CalcMassMatrix(plant_context))
+    idx = [
+        plant.get_joint_actuator(a).joint().velocity_start()
+        for a in plant.GetJointActuatorIndices(model_instance)
+    ]
+    m = np.array([M[i].sum() for i in idx])
+    return m * bandwidth**2, 2.0 * damping * m * bandwidth
+
+
+class SnakeStation(Diagram):
+    """The station Diagram, with handles to its parts (built by :func:`MakeSnakeStation`).
+
+    Exported ports: outputs ``X_WT_target`` (abstract RigidTransform; absent when built
+    with ``target_source=False``, which exports the input ``X_WT_desired`` instead),
+    ``q_commanded`` (nq), ``desired_state`` (2 nq), ``controller_status`` (see
+    :data:`drake_snake.controller.STATUS_FIELDS`), ``arm_state`` (the plant's [q; v],
+    2 nq) and ``query_object`` (SceneGraph's QueryObject).
+    """
+
+    def __init__(self):
+        Diagram.__init__(self)
+
+    def plant(self):
+        return self._plant
+
+    def scene_graph(self):
+        return self._scene_graph
+
+    def controller(self):
+        return self._controller
+
+    def target_source(self):
+        return self._target_source
+
+    @property
+    def scene(self):
+        """The :class:`drake_snake.scene.SceneRecord` (arm instance, geometry ids)."""
+        return self._scene
+
+    @property
+    def arm(self):
+        return self._arm
+
+    @property
+    def pipe(self):
+        return self._pipe
+
+    @property
+    def scenario(self):
+        return self._scenario
+
+    @property
+    def q_initial(self):
+        """The q that the plant and the controller start from (IK of the first waypoint)."""
+        return self._q_initial.copy()
+
+    @property
+    def visualizer(self):
+        """The MeshcatVisualizer, or None."""
+        return self._visualizer
+
+    def tool_pose(self, root_context):
+        """The plant's tool pose X_WT (4x4) in ``root_context``."""
+        plant = self._plant
+        ctx = plant.GetMyContextFromRoot(root_context)
+        X_WT = plant.CalcRelativeTransform(ctx, plant.world_frame(), self._tool_frame)
+        return X_WT.GetAsMatrix4()
+
+
+def _initial_q(arm, pipe, params, X_WT0):
+    """IK of the first waypoint from the straight arm: where plant and controller start."""
+    X_BT = np.linalg.inv(arm.X_WB) @ X_WT0
+    res = solve(
+        arm,
+        X_BT,
+        mode=params.mode,
+        q0=np.zeros(arm.nq),
+        method=params.method,
+        tol_position=params.tol_position,
+        tol_orientation=params.tol_orientation,
+        max_iterations=params.max_iterations,
+        pipe=pipe if params.use_pipe else None,
+        clearance_margin=params.clearance_margin,
+    )
+    return res.q
+
+
+def MakeSnakeStation(
+    scenario,
+    meshcat=None,
+    target_source=True,
+    pd_bandwidth=PD_BANDWIDTH,
+    pd_damping=PD_DAMPING,
+    dwell_fraction=DWELL_FRACTION,
+):
+    """Build the closed-loop station Diagram of a :class:`drake_snake.scenario.Scenario`.
+
+    A discrete plant (``scenario.plant_time_step``, gravity off, see the module
+    docstring) of the arm, the pipe wall and the obstacles; each joint PD-controlled by
+    the plant's built-in PD on ``controller.desired_state``; the controller every
+    ``scenario.controller_period`` s with SceneGraph's query port connected; a
+    :class:`TargetSource` playing ``scenario.make_targets()``; MeshcatVisualizer, the
+    target path and the target triad only when ``meshcat`` is given. The plant and
+    the controller start at the IK solution of the first waypoint. Returns a
+    :class:`SnakeStation`.
+    """
+    arm = scenario.make_arm()
+    pipe = scenario.make_pipe()
+    targets = np.asarray(scenario.make_targets(), dtype=float)
+    params = scenario.controller
+    for name, value in (("pd_bandwidth", pd_bandwidth), ("pd_damping", pd_damping)):
+        if not math.isfinite(value) or value <= 0.0:
+            raise ValueError(f"{name} must be positive and finite, got {value!r}")
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=scenario.plant_time_step), builder
+    )
+    plant.set_name("plant")
+    scene_graph.set_name("scene_graph")
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    scene = add_scene(plant, arm, pipe, scenario.obstacles)
+    plant.Finalize()
+
+    q_initial = _initial_q(arm, pipe, params, targets[0])
+    instance = scene.arm_instance
+    plant.SetDefaultPositions(instance, q_initial)
+    gain_context = plant.CreateDefaultContext()
+    kp, kd = pd_gains(plant, gain_context, instance, pd_bandwidth, pd_damping)
+    for a, p, d in zip(plant.GetJointActuatorIndices(instance), kp, kd, strict=True):
+        plant.get_joint_actuator(a).set_controller_gains(PdControllerGains(p=p, d=d))
+
+    controller = builder.AddNamedSystem(
+        "controller",
+        ScfabrikController(
+            arm,
+            scenario.controller_period,
+            params,
+            plant=plant,
+            model_instance=instance,
+            pipe=pipe,
+            pipe_geometry_ids=scene.pipe_geometry_ids,
+            q_initial=q_initial,
+        ),
+    )
+    builder.Connect(scene_graph.get_query_output_port(), controller.get_geometry_query_input_port())
+    builder.Connect(
+        controller.get_desired_state_output_port(), plant.get_desired_state_input_port(instance)
+    )
+
+    source = None
+    if target_source:
+        source = builder.AddNamedSystem(
+            "target_source",
+            TargetSource(targets, scenario.settle_time, scenario.segment_duration, dwell_fraction),
+        )
+        builder.Connect(source.get_output_port(), controller.get_X_WT_desired_input_port())
+        builder.ExportOutput(source.get_output_port(), "X_WT_target")
+    else:
+        builder.ExportInput(controller.get_X_WT_desired_input_port(), "X_WT_desired")
+
+    visualizer = None
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder,
+            scene_graph,
+            meshcat,
+            MeshcatVisualizerParams(publish_period=1.0 / RECORDING_FPS),
+        )
+        draw_path(meshcat, targets[:, :3, 3])
+        triad = builder.AddNamedSystem("target_triad", TargetTriadPublisher(meshcat))
+        if source is not None:
+            builder.Connect(source.get_output_port(), triad.get_input_port())
+        else:
+            builder.ConnectInput("X_WT_desired", triad.get_input_port())
+
+    builder.ExportOutput(controller.get_q_commanded_output_port(), "q_commanded")
+    builder.ExportOutput(controller.get_desired_state_output_port(), "desired_state")
+    builder.ExportOutput(controller.get_status_output_port(), "controller_status")
+    builder.ExportOutput(plant.get_state_output_port(instance), "arm_state")
+    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
+
+    station = SnakeStation()
+    builder.BuildInto(station)
+    station.set_name("snake_station")
+    station._plant = plant
+    station._scene_graph = scene_graph
+    station._controller = controller
+    station._target_source = source
+    station._scene = scene
+    station._arm = arm
+    station._pipe = pipe
+    station._scenario = scenario
+    station._q_initial = q_initial
+    station._visualizer = visualizer
+    station._tool_frame = plant.GetFrameByName("tool", instance)
+    return station

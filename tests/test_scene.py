@@ -1,0 +1,184 @@
+"""The scene: pipe wall pieces outside the bore, obstacles, SceneGraph clearance."""
+
+import itertools
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_snake import SnakeArm
+from drake_snake.pipe import Pipe
+from drake_snake.scene import (
+    WALL_PIECES,
+    add_scene,
+    clearance_from_query,
+    environment_pairs,
+    pipe_wall_boxes,
+    tube_mesh,
+    wall_excess,
+    wall_polyline,
+)
+
+CENTERLINE = [[0.3, 0.0, 0.0], [1.0, 0.0, 0.0], [1.5, 0.6, 0.2], [2.2, 0.6, 0.6]]
+
+
+def _box_points(X, size, n=5):
+    g = np.linspace(-0.5, 0.5, n)
+    local = np.array(list(itertools.product(g, g, g))) * size
+    return local @ X[:3, :3].T + X[:3, 3]
+
+
+@pytest.mark.parametrize("blend", [0.0, 0.4])
+def test_wall_pieces_lie_outside_the_bore(blend):
+    pipe = Pipe(CENTERLINE, 0.14, blend)
+    V, r = wall_polyline(pipe)
+    boxes = pipe_wall_boxes(V, r)
+    assert len(boxes) > WALL_PIECES * (len(V) - 1) // 2
+    for X, size in boxes:
+        np.testing.assert_allclose(X[:3, :3].T @ X[:3, :3], np.eye(3), atol=1e-12)
+        assert np.linalg.det(X[:3, :3]) == pytest.approx(1.0)
+        P = _box_points(X, size)
+        P = P[pipe.entry_distance(P) >= 0.0]
+        if P.size:
+            assert pipe.distance(P).min() >= pipe.radius - 1e-9
+
+
+def test_wall_pieces_close_the_bore_around_a_straight_pipe():
+    # every point just beyond the polygon's corners (and within the wall's thickness)
+    # is inside some box: the ring has no gap to leak through
+    pipe = Pipe([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], 0.1)
+    V, r = wall_polyline(pipe)
+    boxes = pipe_wall_boxes(V, r)
+    rho = r + wall_excess(r) + 1e-3
+    phi = np.linspace(0.0, 2.0 * math.pi, 360, endpoint=False)
+    P = np.column_stack([np.full_like(phi, 0.5), rho * np.cos(phi), rho * np.sin(phi)])
+    covered = np.zeros(len(P), dtype=bool)
+    for X, size in boxes:
+        local = (P - X[:3, 3]) @ X[:3, :3]
+        covered |= np.all(np.abs(local) <= 0.5 * size + 1e-12, axis=1)
+    assert covered.all()
+
+
+def test_wall_excess_is_the_polygon_circumradius_gap():
+    assert wall_excess(0.14, 16) == pytest.approx(0.14 / math.cos(math.pi / 16) - 0.14)
+    assert wall_excess(0.14, 16) < 0.003
+
+
+def test_tube_mesh_rings_sit_on_the_bore():
+    pipe = Pipe(CENTERLINE, 0.14)
+    points, faces = tube_mesh(pipe.vertices, pipe.radius, sides=24)
+    assert points.shape == (24 * len(pipe.vertices), 3)
+    assert faces.shape == (2 * 24 * (len(pipe.vertices) - 1), 3)
+    assert faces.min() == 0 and faces.max() == len(points) - 1
+    # mitered rings: each ring lies on its segment's cylinder and outside the bore
+    V = pipe.vertices
+    for j in range(len(V)):
+        i = min(j, len(V) - 2)
+        t = (V[i + 1] - V[i]) / np.linalg.norm(V[i + 1] - V[i])
+        w = points[24 * j : 24 * (j + 1)] - V[i]
+        radial = w - np.outer(w @ t, t)
+        np.testing.assert_allclose(np.linalg.norm(radial, axis=1), pipe.radius, atol=1e-9)
+    assert pipe.distance(points).min() >= pipe.radius - 1e-9
+
+
+def test_bad_wall_arguments():
+    with pytest.raises(ValueError, match="pieces"):
+        pipe_wall_boxes(np.array(CENTERLINE), 0.1, pieces=2)
+    with pytest.raises(ValueError, match="thickness"):
+        pipe_wall_boxes(np.array(CENTERLINE), 0.1, thickness=0.0)
+    with pytest.raises(ValueError, match="radius"):
+        pipe_wall_boxes(np.array(CENTERLINE), -0.1)
+
+
+def _obstacle(**kw):
+    base = {"name": "thing", "shape": "box", "size": [0.1, 0.1, 0.1], "xyz": [1, 1, 1]}
+    base.update(kw)
+    base.setdefault("rpy", [0.0, 0.0, 0.0])
+    return SimpleNamespace(**base)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    arm = SnakeArm.paper()
+    pipe = Pipe([[0.3, 0.0, 0.0], [2.6, 0.0, 0.0]], 0.1)
+    obstacles = [
+        _obstacle(name="box", xyz=[-0.5, 0.0, 0.0]),
+        _obstacle(name="ball", shape="sphere", size=[0.05], xyz=[0.1, 0.0, 0.3]),
+        _obstacle(name="post", shape="cylinder", size=[0.03, 0.4], xyz=[0.1, 0.4, 0.0]),
+    ]
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    record = add_scene(plant, arm, pipe, obstacles)
+    plant.Finalize()
+    diagram = builder.Build()
+    return arm, pipe, record, diagram, plant, scene_graph
+
+
+def test_scene_record(scene):
+    arm, _, record, _, plant, _ = scene
+    assert len(record.arm_geometry_ids) == arm.n_modules  # one capsule per link
+    assert len(record.obstacle_geometry_ids) == 3
+    assert record.obstacle_names == ("box", "ball", "post")
+    assert len(record.pipe_geometry_ids) == WALL_PIECES + 1  # one ring and the end cap
+    assert plant.num_positions(record.arm_instance) == arm.nq
+    inspector_names = set(record.environment_geometry_ids)
+    assert inspector_names.isdisjoint(record.arm_geometry_ids)
+
+
+def test_scenegraph_clearance_matches_the_analytic_pipe(scene):
+    arm, pipe, record, diagram, plant, scene_graph = scene
+    ctx = diagram.CreateDefaultContext()
+    q = np.zeros(arm.nq)
+    q[0], q[3] = 0.01, -0.01  # leaning toward +y and +z, well inside the bore
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(ctx), q)
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(ctx))
+    analytic = pipe.clearance(arm, q)[1]
+    assert 0.0 < analytic < 0.1 - 0.0275 - 0.01
+    measured = clearance_from_query(query, record.arm_geometry_ids, record.pipe_geometry_ids)
+    # never pessimistic; optimistic by at most the polygon's corner gap
+    assert analytic - 1e-9 <= measured <= analytic + wall_excess(pipe.radius) + 1e-9
+    # obstacles: the ball is 0.3 - 0.05 - 0.0275 above link 0's axis
+    d_ball = clearance_from_query(
+        query, record.arm_geometry_ids, [record.obstacle_geometry_ids[1]], max_distance=1.0
+    )
+    assert d_ball == pytest.approx(0.3 - 0.05 - 0.0275, abs=1e-3)
+
+
+def test_arm_self_pairs_are_filtered(scene):
+    arm, _, record, diagram, plant, scene_graph = scene
+    ctx = diagram.CreateDefaultContext()
+    q = np.zeros(arm.nq)
+    q[1::2] = arm.q_upper[1::2]  # curled: links lie on each other
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(ctx), q)
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(ctx))
+    arm_ids = set(record.arm_geometry_ids)
+    for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=0.5):
+        assert not (pair.id_A in arm_ids and pair.id_B in arm_ids)
+    assert all(gid not in arm_ids for gid, *_ in environment_pairs(query, arm_ids, 0.5))
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"shape": "cone"}, "shape"),
+        ({"shape": "sphere", "size": [0.1, 0.2]}, "sphere"),
+        ({"shape": "cylinder", "size": [0.1]}, "cylinder"),
+        ({"size": [0.1, -0.1, 0.1]}, "positive"),
+        ({"xyz": [0.0, np.nan, 0.0]}, "xyz"),
+    ],
+)
+def test_bad_obstacles(kw, match):
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    with pytest.raises(ValueError, match=match):
+        add_scene(plant, SnakeArm.paper(), obstacles=[_obstacle(**kw)])
+
+
+def test_duplicate_obstacle_names():
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    with pytest.raises(ValueError, match="unique"):
+        add_scene(plant, SnakeArm.paper(), obstacles=[_obstacle(), _obstacle()])
