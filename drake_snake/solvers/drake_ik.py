@@ -25,12 +25,18 @@ __all__ = ["FORMULATIONS", "arm_plant", "solve_drake_ik_ipopt", "solve_drake_ik_
 #: (position cost + orientation / angle-between-vectors cost); "points": position
 #: equality plus the orientation as position constraints on points fixed in the tool
 #: frame, expressed in the target frame (well conditioned, unlike a trace bound).
+#: "a+b" solves a, then b warm-started from a's result. The default succeeded most
+#: on random reachable targets (benchmarks/baselines_quick.py --formulations).
 FORMULATIONS = ("constraint", "cost", "points", "cost+points", "cost+constraint")
-DEFAULT_FORMULATION = "constraint"
+DEFAULT_FORMULATION = "cost+points"
 
 #: weight (1/rad^2) of the quadratic cost pulling q toward the start, which resolves
 #: the redundancy; small against the target costs so that it cannot hold the tip off
 REGULARIZATION = 1e-3
+#: the same weight in the first phase of a two-phase formulation ("cost+points"):
+#: strong, so the cost phase lands near q0 and away from the limits (measured: it lifts
+#: SNOPT's pose success from ~85% to ~95% on the random reachable set)
+PRESOLVE_REGULARIZATION = 1e2
 #: weights of the target costs in the "cost" formulation (1/m^2 and dimensionless)
 POSITION_COST = 1e4
 ORIENTATION_COST = 1e2
@@ -47,9 +53,7 @@ class ArmPlant:
     def __init__(self, arm):
         plant = MultibodyPlant(time_step=0.0)
         # the base is welded at the origin: the IK is posed in B, whatever arm.X_WB is
-        arm_B = SnakeArm(
-            arm.n_modules, arm.link_lengths, arm.link_radii, arm.q_lower, arm.q_upper
-        )
+        arm_B = SnakeArm(arm.n_modules, arm.link_lengths, arm.link_radii, arm.q_lower, arm.q_upper)
         instance = add_arm(plant, arm_B)
         plant.Finalize()
         self.plant = plant
@@ -186,20 +190,31 @@ def _solve(problem, solver):
     weight = float(problem.options.get("regularization", REGULARIZATION))
     if not np.isfinite(weight) or weight < 0.0:
         raise ValueError(f"regularization must be a finite number >= 0, got {weight!r}")
+    presolve_weight = float(problem.options.get("presolve_regularization", PRESOLVE_REGULARIZATION))
+    if not np.isfinite(presolve_weight) or presolve_weight < 0.0:
+        raise ValueError(
+            f"presolve_regularization must be a finite number >= 0, got {presolve_weight!r}"
+        )
     if not solver.available():
         raise RuntimeError(f"{solver.solver_id().name()} is not available in this pydrake build")
+    solver_options = problem.options.get("solver_options", {})
+    if not isinstance(solver_options, dict):
+        raise ValueError(f"solver_options must be a dict, got {type(solver_options).__name__}")
     options = SolverOptions()
-    for name, value in problem.options.get("solver_options", {}).items():
+    for name, value in solver_options.items():
         options.SetOption(solver.solver_id(), name, value)
     ap = arm_plant(problem.arm)
     best_q = _start(problem)
     best = _merit(problem, best_q)
     solves = 0
-    # a "+" formulation runs its phases in turn, each warm-started from the best so far
-    for phase in formulation.split("+"):
+    # a "+" formulation runs its phases in turn, each warm-started from the best so far;
+    # the earlier phases pull hard toward q0, which keeps them off the joint limits
+    phases = formulation.split("+")
+    for i, phase in enumerate(phases):
         if best <= 1.0:
             break
-        q = _solve_once(problem, solver, ap, phase, best_q, weight, options)
+        w = weight if i == len(phases) - 1 else presolve_weight
+        q = _solve_once(problem, solver, ap, phase, best_q, w, options)
         solves += 1
         if q is not None and (m := _merit(problem, q)) < best:
             best_q, best = q, m
@@ -207,18 +222,18 @@ def _solve(problem, solver):
 
 
 def solve_drake_ik_snopt(problem):
-    """Drake ``InverseKinematics`` solved by SNOPT (options: formulation, solver_options).
+    """Drake ``InverseKinematics`` solved by SNOPT.
 
-    Iterations are reported as 1 (SNOPT's details do not expose a count). The
-    pipe and obstacles of the Problem are ignored; ``finish`` reports OBSTRUCTED
-    when the result violates them.
+    Options: ``formulation`` (one of :data:`FORMULATIONS`, default "cost+points"),
+    ``regularization`` and ``presolve_regularization`` (weights of the pull toward
+    q0), ``solver_options`` (a dict of SNOPT options). ``iterations`` counts the
+    nonlinear programs solved (SNOPT's details expose no iteration count); 0 when
+    the start already meets the tolerances. The Problem's pipe and obstacles are
+    ignored; ``finish`` reports OBSTRUCTED when the result violates them.
     """
     return _solve(problem, SnoptSolver())
 
 
 def solve_drake_ik_ipopt(problem):
-    """Drake ``InverseKinematics`` solved by IPOPT (options: formulation, solver_options).
-
-    As :func:`solve_drake_ik_snopt`, with the interior-point solver.
-    """
+    """Drake ``InverseKinematics`` solved by IPOPT; as :func:`solve_drake_ik_snopt`."""
     return _solve(problem, IpoptSolver())
