@@ -161,21 +161,17 @@ def solve_dls(problem):
     arm's mean link length) so that radians and metres weigh alike. When the damping
     saturates or the error stops shrinking (a local minimum, typically with joints
     pinned at their limits), the iteration restarts from a seeded random q in the
-    middle of the joint ranges (option ``seed``, default 0, so results are deterministic). Stops when the
-    Problem's tolerances are met as :func:`drake_snake.solvers.finish` measures them
-    or after ``problem.max_iterations`` trial steps in all; returns the best q seen.
-    This baseline ignores ``problem.pipe`` and ``problem.obstacles``: ``finish``
-    reports OBSTRUCTED when the result violates them.
+    middle of the joint ranges (option ``seed``, default 0: results are deterministic).
+    Stops when the Problem's tolerances are met as :func:`drake_snake.solvers.finish`
+    measures them or after ``problem.max_iterations`` trial steps in all; returns the
+    best q seen. This baseline ignores ``problem.pipe`` and ``problem.obstacles``:
+    ``finish`` reports OBSTRUCTED when the result violates them.
     """
     arm = problem.arm
     lo, hi = arm.q_lower, arm.q_upper
-    length_scale = float(
-        problem.options.get("length_scale", arm.length / arm.n_modules)
-    )
+    length_scale = float(problem.options.get("length_scale", arm.length / arm.n_modules))
     if not np.isfinite(length_scale) or length_scale <= 0.0:
-        raise ValueError(
-            f"length_scale must be a positive finite number, got {length_scale!r}"
-        )
+        raise ValueError(f"length_scale must be a positive finite number, got {length_scale!r}")
     rng = np.random.default_rng(problem.options.get("seed", 0))
 
     def evaluate(q):
@@ -207,10 +203,7 @@ def solve_dls(problem):
                 best_q, best_cost = q, cost
             done = converged(X_BT)
             history.append(cost)
-            stuck = (
-                len(history) > STALL_WINDOW
-                and cost > STALL_RATIO * history[-STALL_WINDOW]
-            )
+            stuck = len(history) > STALL_WINDOW and cost > STALL_RATIO * history[-STALL_WINDOW]
         else:
             lam *= LAMBDA_UP
             stuck = lam > LAMBDA_MAX
