@@ -104,11 +104,19 @@ def track(
     results = []
     extra = 0
     X_prev = None
+    local = dict(kwargs, local_only=True) if method == "scfabrik" else kwargs
     for X in targets:
-        res = solve(arm, X, q0=q_prev, **kwargs)
+        # continuity first: the local step from the last shape, then shorter local
+        # steps, and only then the solver's global attempts (which may change shape)
+        res = solve(arm, X, q0=q_prev, **(local if X_prev is not None else kwargs))
         if not res.success and X_prev is not None:
-            res, used = _subdivided(arm, X_prev, X, q_prev, res, kwargs)
+            res, used = _subdivided(arm, X_prev, X, q_prev, res, local)
             extra += used
+            if not res.success:
+                retry = solve(arm, X, q0=q_prev, **kwargs)
+                extra += 1
+                if _score(retry) < _score(res):
+                    res = retry
         results.append(res)
         # never warm-start from a configuration that cuts the wall
         if res.success or res.status is not Status.OBSTRUCTED:

@@ -10,6 +10,7 @@ from drake_snake.solvers.fabrik import (
     POINT_FRAME,
     POINT_NONE,
     POINT_ROTATE,
+    backward_reach,
     kernel_args,
     reach_loop,
     reach_status,
@@ -31,6 +32,8 @@ SHAPE_STEPS = 6
 WINDING = -1
 #: warm starts first try the local refinement alone: the smallest change of shape
 LOCAL = -2
+#: in a pipe, a cold start first lays the arm along the centerline behind the tip
+FOLLOW = -3
 #: the pointing steps tried in turn: the smooth position-only shape first, then
 #: the whole-frame rotation and the Alg. 2 pointing rotation as alternative shapes
 ATTEMPTS = {
@@ -64,7 +67,11 @@ def solve_scfabrik(problem):
     shape_steps = problem.options.get("shape_steps", SHAPE_STEPS)
     radius = problem.options.get("winding_radius", winding_radius(problem))
     best_q, best_score, used = q0.copy(), np.inf, 0
-    attempts = problem.options.get("attempts", ((LOCAL,) if warm else ()) + ATTEMPTS[mode])
+    if problem.options.get("local_only", False):
+        attempts = (LOCAL,)
+    else:
+        first = (LOCAL,) if warm else ((FOLLOW,) if problem.pipe is not None else ())
+        attempts = problem.options.get("attempts", first + ATTEMPTS[mode])
     for attempt in attempts:
         if used >= budget:
             break
@@ -72,6 +79,9 @@ def solve_scfabrik(problem):
         pointing, geo = attempt, min(budget - used, GEOMETRIC_ITERATIONS)
         if attempt == LOCAL:
             pointing, geo = POINT_NONE, 0
+        elif attempt == FOLLOW:
+            q = centerline_start(problem, a, lo, hi, cons)
+            pointing = POINT_NONE
         elif attempt == WINDING:
             qw, _, _, evals = winding_search(
                 WINDING_STEP, WINDING_MAX, radius, q0, a, lo, hi, target, R_t, cons
@@ -100,6 +110,28 @@ def solve_scfabrik(problem):
         if score <= 1.0:
             break
     return MethodOutput(q=best_q, iterations=max(used, 1), status=reach_status(problem))
+
+
+def centerline_start(problem, a, lo, hi, cons):
+    """A pipe-shaped start (follow the leader): joint points stepped back from the tip
+    along the centerline by link lengths (and straight out of the mouth), made an
+    exact configuration by one backward pass from the base."""
+    pipe = problem.pipe
+    n = problem.arm.n_modules
+    _, s_tip, _ = pipe.closest_point(problem.p_target)
+    P = np.empty((n + 1, 3))
+    P[n] = problem.p_target
+    s = s_tip
+    for i in range(n - 1, -1, -1):
+        s -= a[i]
+        if s >= 0.0:
+            P[i] = pipe.point_at(s)[0]
+        else:
+            P[i] = pipe.entry_point + s * pipe.entry_normal
+    q = np.empty(2 * n)
+    R = np.empty((3, 3))
+    backward_reach(np.ascontiguousarray(P), a, lo, hi, q, R, cons)
+    return q
 
 
 def winding_radius(problem):
