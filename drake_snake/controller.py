@@ -280,9 +280,12 @@ class ScfabrikController(LeafSystem):
                 "plant and model_instance, so it cannot tell the arm's geometries apart"
             )
         query_object = self._query_port.Eval(context)
-        pairs = environment_pairs(query_object, self._arm_ids, self._params.influence_distance)
-        min_clearance = min((d for _, d, _, _ in pairs), default=math.inf)
+        # with the analytic pipe in the solver the wall pieces only count for clearance
         skip = self._pipe_ids if self._solver_pipe is not None else frozenset()
+        pairs = environment_pairs(
+            query_object, self._arm_ids, self._params.influence_distance, distance_only=skip
+        )
+        min_clearance = min((d for _, d, _, _ in pairs), default=math.inf)
         rows = [(p, n) for gid, _, p, n in pairs if gid not in skip]
         if not rows:
             return None, min_clearance

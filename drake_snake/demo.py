@@ -17,7 +17,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from drake_snake.controller import STATUS_INDEX
-from drake_snake.scene import clearance_from_query
+from drake_snake.scene import clearances_from_query
 from drake_snake.solvers import orientation_error
 from drake_snake.station import MakeSnakeStation
 from drake_snake.visualization import (
@@ -75,12 +75,6 @@ def _sample_times(duration, period, extra):
     ticks = np.arange(1, int(math.floor(duration / period + 1e-9)) + 1) * period
     t = np.concatenate([ticks, [duration], [e for e in extra if 0.0 < e <= duration + 1e-12]])
     return np.unique(np.round(t, 12))
-
-
-def _clearance(query, arm_ids, among):
-    if not among:
-        return math.inf
-    return clearance_from_query(query, arm_ids, among, CLEARANCE_PROBE)
 
 
 def run_scenario(
@@ -150,8 +144,11 @@ def run_scenario(
         log_t.append(t)
         log_q.append(q)
         log_qc.append(controller.GetPositions(controller.GetMyContextFromRoot(context)))
-        log_wall.append(_clearance(query, arm_ids, pipe_ids))
-        log_obs.append(_clearance(query, arm_ids, obstacle_ids))
+        c = clearances_from_query(
+            query, arm_ids, {"wall": pipe_ids, "obstacles": obstacle_ids}, CLEARANCE_PROBE
+        )
+        log_wall.append(c["wall"])
+        log_obs.append(c["obstacles"])
         log_conv.append(status[STATUS_INDEX["converged"]])
         i = wp_times.get(round(float(t), 12))
         if i is not None:

@@ -44,6 +44,7 @@ __all__ = [
     "add_scene",
     "arm_geometry_ids",
     "clearance_from_query",
+    "clearances_from_query",
     "environment_pairs",
     "pipe_wall_boxes",
     "tube_mesh",
@@ -334,20 +335,29 @@ def add_scene(
     )
 
 
-def environment_pairs(query_object, arm_ids, max_distance):
+def _arm_pairs(query_object, arm_ids, max_distance):
+    """(pair, arm_is_A) for SceneGraph's pairs with exactly one arm geometry."""
+    arm_ids = arm_ids if isinstance(arm_ids, (set, frozenset)) else frozenset(arm_ids)
+    for pair in query_object.ComputeSignedDistancePairwiseClosestPoints(max_distance=max_distance):
+        a_is_arm = pair.id_A in arm_ids
+        if a_is_arm != (pair.id_B in arm_ids):
+            yield pair, a_is_arm
+
+
+def environment_pairs(query_object, arm_ids, max_distance, distance_only=frozenset()):
     """SceneGraph's signed-distance pairs between the arm and everything else.
 
     Returns a list of ``(other_id, distance, p_WCo, nhat_W)``: the witness point on
     the non-arm geometry in world and the unit normal pointing from it toward the arm
     (SceneGraph's ``nhat_BA_W`` points from B toward A: kept when the arm is A,
     negated when the arm is B). Pairs within the arm are skipped (the model filters
-    them anyway).
+    them anyway). For geometries in ``distance_only`` the witness point and normal are
+    None (they cost a pose look-up each).
     """
-    arm_ids = arm_ids if isinstance(arm_ids, (set, frozenset)) else frozenset(arm_ids)
     out = []
-    for pair in query_object.ComputeSignedDistancePairwiseClosestPoints(max_distance=max_distance):
-        a_is_arm = pair.id_A in arm_ids
-        if a_is_arm == (pair.id_B in arm_ids):
+    for pair, a_is_arm in _arm_pairs(query_object, arm_ids, max_distance):
+        if (pair.id_B if a_is_arm else pair.id_A) in distance_only:
+            out.append((pair.id_B if a_is_arm else pair.id_A, float(pair.distance), None, None))
             continue
         if a_is_arm:
             other, p_OC, nhat_W = pair.id_B, pair.p_BCb, np.asarray(pair.nhat_BA_W)
@@ -358,14 +368,33 @@ def environment_pairs(query_object, arm_ids, max_distance):
     return out
 
 
+def clearances_from_query(query_object, arm_ids, groups, max_distance=1.0):
+    """{name: minimum signed distance (m) between the arm and the geometry ids of that
+    group}, from one SceneGraph query; +inf for a group with nothing within
+    ``max_distance``."""
+    if not math.isfinite(max_distance) or max_distance < 0.0:
+        raise ValueError(f"max_distance must be finite and >= 0, got {max_distance!r}")
+    sets = {name: frozenset(ids) for name, ids in groups.items()}
+    out = dict.fromkeys(sets, math.inf)
+    if not any(sets.values()):
+        return out
+    for pair, a_is_arm in _arm_pairs(query_object, arm_ids, max_distance):
+        other = pair.id_B if a_is_arm else pair.id_A
+        for name, ids in sets.items():
+            if other in ids and pair.distance < out[name]:
+                out[name] = float(pair.distance)
+    return out
+
+
 def clearance_from_query(query_object, arm_ids, among=None, max_distance=1.0):
     """Minimum signed distance (m) between the arm and the geometries ``among`` (all
     non-arm geometries when None); +inf when none is within ``max_distance``."""
     if not math.isfinite(max_distance) or max_distance < 0.0:
         raise ValueError(f"max_distance must be finite and >= 0, got {max_distance!r}")
-    pairs = environment_pairs(query_object, arm_ids, max_distance)
     among = None if among is None else frozenset(among)
-    return min(
-        (d for gid, d, _, _ in pairs if among is None or gid in among),
-        default=math.inf,
-    )
+    best = math.inf
+    for pair, a_is_arm in _arm_pairs(query_object, arm_ids, max_distance):
+        other = pair.id_B if a_is_arm else pair.id_A
+        if (among is None or other in among) and pair.distance < best:
+            best = float(pair.distance)
+    return best

@@ -26,7 +26,7 @@ from pydrake.trajectories import PiecewisePose
 from drake_snake.controller import ScfabrikController
 from drake_snake.scene import add_scene
 from drake_snake.solvers import solve
-from drake_snake.visualization import RECORDING_FPS, TargetTriadPublisher, draw_path
+from drake_snake.visualization import RECORDING_FPS, TargetTriadPublisher, draw_path, set_camera
 
 __all__ = [
     "DWELL_FRACTION",
@@ -301,6 +301,10 @@ def MakeSnakeStation(
             MeshcatVisualizerParams(publish_period=1.0 / RECORDING_FPS),
         )
         draw_path(meshcat, targets[:, :3, 3])
+        seen = [arm.X_WB[:3, 3][None, :], targets[:, :3, 3]]
+        if pipe is not None:
+            seen.append(pipe.vertices @ arm.X_WB[:3, :3].T + arm.X_WB[:3, 3])
+        set_camera(meshcat, np.vstack(seen))
         triad = builder.AddNamedSystem("target_triad", TargetTriadPublisher(meshcat))
         if source is not None:
             builder.Connect(source.get_output_port(), triad.get_input_port())

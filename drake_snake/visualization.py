@@ -26,6 +26,7 @@ __all__ = [
     "draw_triad",
     "make_meshcat",
     "plot_joint_angles",
+    "set_camera",
     "start_recording",
     "stop_recording",
     "write_html",
@@ -56,6 +57,18 @@ def draw_pipe(meshcat, pipe, X_WB=None, path=PIPE_PATH, rgba=None, sides=32):
     meshcat.SetTriangleMesh(
         path, np.asfortranarray(points.T), np.asfortranarray(faces.T), rgba, wireframe=False
     )
+
+
+def set_camera(meshcat, points, direction=(-0.6, -1.0, 0.8), distance_scale=1.2):
+    """Aim Meshcat's camera at the middle of ``points`` (N, 3) from ``direction``, far
+    enough back to see all of them."""
+    P = check_finite_array("points", points, (None, 3))
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    d = np.asarray(direction, dtype=float)
+    d /= np.linalg.norm(d)
+    reach = max(0.5, float(np.linalg.norm(hi - lo)))
+    meshcat.SetCameraPose(centre + distance_scale * reach * d, centre)
 
 
 def draw_path(meshcat, points, path=PATH_PATH, rgba=None, line_width=2.0):
