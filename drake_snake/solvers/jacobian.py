@@ -172,7 +172,10 @@ def solve_dls(problem):
     length_scale = float(problem.options.get("length_scale", arm.length / arm.n_modules))
     if not np.isfinite(length_scale) or length_scale <= 0.0:
         raise ValueError(f"length_scale must be a positive finite number, got {length_scale!r}")
-    rng = np.random.default_rng(problem.options.get("seed", 0))
+    seed = problem.options.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    rng = np.random.default_rng(seed)
 
     def evaluate(q):
         X_BT, axes, points = _kinematics(arm, q)
