@@ -176,10 +176,13 @@ def test_passes_respect_limits_and_reproduce_fk(paper_arm):
         P = np.cumsum(np.vstack([np.zeros(3), rng.normal(size=(paper_arm.n_modules, 3))]), axis=0)
         R = np.eye(3)
         X = paper_arm.fk(rng.uniform(lo, hi))
-        forward_reach(P, a, lo, hi, X[:3, 3].copy(), X[:3, :3].copy(), POINT_FRAME, R, cons)
+        v3, m33 = np.empty((6, 3)), np.empty((3, 3, 3))
+        forward_reach(
+            P, a, lo, hi, X[:3, 3].copy(), X[:3, :3].copy(), POINT_FRAME, R, cons, v3, m33
+        )
         np.testing.assert_allclose(np.linalg.norm(np.diff(P, axis=0), axis=1), a, atol=1e-12)
         q = np.empty(paper_arm.nq)
-        backward_reach(P, a, lo, hi, q, R, cons)
+        backward_reach(P, a, lo, hi, q, R, cons, v3, m33)
         assert paper_arm.within_limits(q)
         np.testing.assert_allclose(P, paper_arm.joint_points(q), atol=1e-12)
         np.testing.assert_allclose(R, paper_arm.fk(q)[:3, :3], atol=1e-12)

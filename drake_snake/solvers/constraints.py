@@ -67,19 +67,18 @@ def _closest_on_polyline(verts, p, out):
 
 
 @jit
-def project_joint_point(p, k, verts, entry, normal, free_r, hs_p, hs_n, hs_off):
+def project_joint_point(p, k, verts, entry, normal, free_r, hs_p, hs_n, hs_off, c):
     """Move joint point p (index k) into the free space, in place; True if it moved.
 
     Pipe: a point past the entry plane farther than free_r[k] from the centerline
     goes radially back to the free bore. Half-spaces: a point closer than
-    hs_off[k] to an obstacle plane is pushed out along its normal.
+    hs_off[k] to an obstacle plane is pushed out along its normal. c (3,) is scratch.
     """
     moved = False
     if verts.shape[0] >= 2:
         h = (p[0] - entry[0]) * normal[0] + (p[1] - entry[1]) * normal[1]
         h += (p[2] - entry[2]) * normal[2]
         if h > 0.0:
-            c = np.empty(3)
             d = _closest_on_polyline(verts, p, c)
             lim = free_r[k]
             if d > lim:

@@ -35,7 +35,7 @@ STALL_FACTOR = 0.999
 
 
 @jit
-def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons):
+def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons, v3, m33):
     """Forward pass: tip on the target, every point pulled after it towards the base.
 
     F enters as the tool frame of the current arm and is carried down the chain
@@ -43,12 +43,14 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons):
     (the base joint is the backward pass's). The pointing step follows: none
     (Alg. 1), the rigid rotation about the tip of Alg. 2 (POINT_ROTATE), the whole
     tool frame (POINT_FRAME), or the traditional direct alignment (POINT_ALIGN).
+    v3 (6, 3) and m33 (3, 3, 3) are scratch, so that the sweep allocates nothing.
     """
     n = a.shape[0]
     verts, entry, normal, free_r, hs_p, hs_n, hs_off = cons
     for i in range(3):
         P[n, i] = target[i]
-    u = np.empty(3)
+    u, c, sc = v3[0], v3[1], v3[2]
+    Rot, F_tip, G = m33[0], m33[1], m33[2]
     if pointing == POINT_ALIGN:
         for i in range(3):
             u[i] = R_t[i, 0]
@@ -56,25 +58,23 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons):
         for i in range(3):
             u[i] = P[n, i] - P[n - 1, i]
         _normalize_or(u, F[:, 0])
-    Rot = np.empty((3, 3))
-    f0 = F[:, 0].copy()
-    rotation_between(f0, u, Rot)
-    _premultiply(Rot, F)
-    F_tip = F.copy()
+    rotation_between(F[:, 0], u, Rot)
+    _premultiply(Rot, F, G)
+    F_tip[:, :] = F
     for i in range(3):
         P[n - 1, i] = P[n, i] - a[n - 1] * u[i]
     if pointing != POINT_ALIGN and n > 1:
-        if project_joint_point(P[n - 1], n - 1, verts, entry, normal, free_r, hs_p, hs_n, hs_off):
+        if project_joint_point(
+            P[n - 1], n - 1, verts, entry, normal, free_r, hs_p, hs_n, hs_off, sc
+        ):
             for i in range(3):
                 u[i] = P[n, i] - P[n - 1, i]
             _normalize_or(u, F[:, 0])
-            f0 = F[:, 0].copy()
-            rotation_between(f0, u, Rot)
-            _premultiply(Rot, F)
+            rotation_between(F[:, 0], u, Rot)
+            _premultiply(Rot, F, G)
             F_tip[:, :] = F
             for i in range(3):
                 P[n - 1, i] = P[n, i] - a[n - 1] * u[i]
-    c = np.empty(3)
     for k in range(n - 2, -1, -1):
         for i in range(3):
             u[i] = P[k + 1, i] - P[k, i]
@@ -82,12 +82,12 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons):
         if k > 0:
             for i in range(3):
                 c[i] = P[k + 1, i] - a[k] * u[i]
-            if project_joint_point(c, k, verts, entry, normal, free_r, hs_p, hs_n, hs_off):
+            if project_joint_point(c, k, verts, entry, normal, free_r, hs_p, hs_n, hs_off, sc):
                 for i in range(3):
                     u[i] = P[k + 1, i] - c[i]
                 _normalize_or(u, F[:, 0])
         yaw, pitch = clamp_joint_reverse(
-            P, k, F, u, lo[2 * k + 2], hi[2 * k + 2], lo[2 * k + 3], hi[2 * k + 3]
+            P, k, F, u, lo[2 * k + 2], hi[2 * k + 2], lo[2 * k + 3], hi[2 * k + 3], sc, Rot
         )
         retreat_frame(F, yaw, pitch)
         for i in range(3):
@@ -96,10 +96,8 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons):
         for i in range(3):
             u[i] = P[n, i] - P[n - 1, i]
         _normalize_or(u, F_tip[:, 0])
-        x_t = R_t[:, 0].copy()
-        rotation_between(u, x_t, Rot)
-        pivot = P[n].copy()
-        rotate_points_about(P, 0, n, pivot, Rot)
+        rotation_between(u, R_t[:, 0], Rot)
+        rotate_points_about(P, 0, n, P[n], Rot)
     elif pointing == POINT_FRAME:
         for i in range(3):
             for j in range(3):
@@ -122,16 +120,16 @@ def _normalize_or(u, fallback):
 
 
 @jit
-def _premultiply(Rot, F):
-    """F <- Rot F, in place."""
-    G = F.copy()
+def _premultiply(Rot, F, G):
+    """F <- Rot F, in place (G is scratch)."""
+    G[:, :] = F
     for i in range(3):
         for j in range(3):
             F[i, j] = Rot[i, 0] * G[0, j] + Rot[i, 1] * G[1, j] + Rot[i, 2] * G[2, j]
 
 
 @jit
-def backward_reach(P, a, lo, hi, q, R, cons):
+def backward_reach(P, a, lo, hi, q, R, cons, v3, m33):
     """Backward pass from the base, with joint frames: each link is pointed at the next
     point, pushed into the free space, limited (§4.1), and its Hooke angles recorded.
     On return P is exactly the forward kinematics of q and R the tool rotation."""
@@ -141,8 +139,7 @@ def backward_reach(P, a, lo, hi, q, R, cons):
         for j in range(3):
             R[i, j] = 1.0 if i == j else 0.0
         P[0, i] = 0.0
-    d = np.empty(3)
-    c = np.empty(3)
+    d, c, sc = v3[0], v3[1], v3[2]
     for k in range(n):
         for i in range(3):
             d[i] = P[k + 1, i] - P[k, i]
@@ -156,7 +153,7 @@ def backward_reach(P, a, lo, hi, q, R, cons):
         if k + 1 < n:
             for i in range(3):
                 c[i] = P[k, i] + a[k] * d[i]
-            if project_joint_point(c, k + 1, verts, entry, normal, free_r, hs_p, hs_n, hs_off):
+            if project_joint_point(c, k + 1, verts, entry, normal, free_r, hs_p, hs_n, hs_off, sc):
                 for i in range(3):
                     d[i] = c[i] - P[k, i]
                 L = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
@@ -164,7 +161,7 @@ def backward_reach(P, a, lo, hi, q, R, cons):
                     for i in range(3):
                         d[i] /= L
         yaw, pitch = clamp_joint_and_rotate_rest(
-            P, k, R, d, lo[2 * k], hi[2 * k], lo[2 * k + 1], hi[2 * k + 1]
+            P, k, R, d, lo[2 * k], hi[2 * k], lo[2 * k + 1], hi[2 * k + 1], v3[3], m33[0]
         )
         advance_frame(R, yaw, pitch)
         q[2 * k] = yaw
@@ -238,8 +235,7 @@ def task_errors(P, R, target, R_t, orient):
     if orient == 0:
         e_o = 0.0
     elif orient == 1:
-        x_t = R_t[:, 0].copy()
-        e_o = pointing_angle(R, x_t)
+        e_o = pointing_angle(R, R_t[:, 0])
     else:
         e_o = rotation_angle(R, R_t)
     return e_p, e_o
@@ -256,6 +252,8 @@ def reach_loop(q, a, lo, hi, target, R_t, pointing, orient, cons, max_iter, tol_
     R = np.empty((3, 3))
     chain_from_q(q, a, P, R)
     qw = q.copy()
+    v3 = np.empty((6, 3))
+    m33 = np.empty((3, 3, 3))
     e_p, e_o = task_errors(P, R, target, R_t, orient)
     best = max(e_p / tol_p, e_o / tol_o)
     best_p, best_o = e_p, e_o
@@ -263,8 +261,8 @@ def reach_loop(q, a, lo, hi, target, R_t, pointing, orient, cons, max_iter, tol_
     it = 0
     while it < max_iter and best > 1.0:
         it += 1
-        forward_reach(P, a, lo, hi, target, R_t, pointing, R, cons)
-        backward_reach(P, a, lo, hi, qw, R, cons)
+        forward_reach(P, a, lo, hi, target, R_t, pointing, R, cons, v3, m33)
+        backward_reach(P, a, lo, hi, qw, R, cons, v3, m33)
         e_p, e_o = task_errors(P, R, target, R_t, orient)
         score = max(e_p / tol_p, e_o / tol_o)
         if score < best:

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from drake_snake.solvers._jit import jit, rotate_points_about, rotation_between
 
 
@@ -38,10 +36,11 @@ def advance_frame(R, yaw, pitch):
 
 
 @jit
-def clamp_joint_and_rotate_rest(P, k, R, d, lo_y, hi_y, lo_p, hi_p):
+def clamp_joint_and_rotate_rest(P, k, R, d, lo_y, hi_y, lo_p, hi_p, dn, Rot):
     """Limit joint k (§4.1): clamp its yaw/pitch into the box and, if it moved, rotate
     the rest of the arm P[k+1:] rigidly about P[k] with the link (Fig. 8), so that the
-    distal shape is kept instead of one point being clipped. Returns (yaw, pitch)."""
+    distal shape is kept instead of one point being clipped. dn (3,) and Rot (3, 3) are
+    scratch. Returns (yaw, pitch)."""
     yaw, pitch = hooke_angles(R, d)
     cy = min(hi_y, max(lo_y, yaw))
     cp = min(hi_p, max(lo_p, pitch))
@@ -50,10 +49,8 @@ def clamp_joint_and_rotate_rest(P, k, R, d, lo_y, hi_y, lo_p, hi_p):
         ux = math.cos(cy) * math.cos(cp)
         uy = math.sin(cy) * math.cos(cp)
         uz = -math.sin(cp)
-        dn = np.empty(3)
         for i in range(3):
             dn[i] = R[i, 0] * ux + R[i, 1] * uy + R[i, 2] * uz
-        Rot = np.empty((3, 3))
         rotation_between(d, dn, Rot)
         rotate_points_about(P, k + 1, P.shape[0], P[k], Rot)
         for i in range(3):
@@ -78,13 +75,14 @@ def retreat_frame(F, yaw, pitch):
 
 
 @jit
-def clamp_joint_reverse(P, k, F, u, lo_y, hi_y, lo_p, hi_p):
+def clamp_joint_reverse(P, k, F, u, lo_y, hi_y, lo_p, hi_p, un, Rot):
     """The forward-pass twin of :func:`clamp_joint_and_rotate_rest` for joint k+1, whose
     child frame F (link k+1) is known and whose parent link k has unit direction u.
 
     In the child frame the parent's direction is (cos p cos y, -sin y, sin p cos y);
     when the joint leaves its box, the proximal arm P[0:k+1] (not yet placed) is
-    rotated rigidly about P[k+1] with the clamped link (§4.1). Returns (yaw, pitch)."""
+    rotated rigidly about P[k+1] with the clamped link (§4.1). un (3,) and Rot (3, 3)
+    are scratch. Returns (yaw, pitch)."""
     w0 = F[0, 0] * u[0] + F[1, 0] * u[1] + F[2, 0] * u[2]
     w1 = F[0, 1] * u[0] + F[1, 1] * u[1] + F[2, 1] * u[2]
     w2 = F[0, 2] * u[0] + F[1, 2] * u[1] + F[2, 2] * u[2]
@@ -96,10 +94,8 @@ def clamp_joint_reverse(P, k, F, u, lo_y, hi_y, lo_p, hi_p):
         vx = math.cos(cp) * math.cos(cy)
         vy = -math.sin(cy)
         vz = math.sin(cp) * math.cos(cy)
-        un = np.empty(3)
         for i in range(3):
             un[i] = F[i, 0] * vx + F[i, 1] * vy + F[i, 2] * vz
-        Rot = np.empty((3, 3))
         rotation_between(u, un, Rot)
         # u points from P[k] to P[k+1]; rotating the proximal points about P[k+1] by the
         # rotation taking u to un moves them with the clamped link

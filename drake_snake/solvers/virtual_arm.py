@@ -19,13 +19,13 @@ from drake_snake.solvers.refine import config_violation, refine, straighten
 from drake_snake.solvers.winding import winding_search
 
 #: geometric sweeps per attempt before the local refinement takes over
-GEOMETRIC_ITERATIONS = 15
+GEOMETRIC_ITERATIONS = 6
 #: metres of wall penetration that weigh like one tolerance of task error
 VIOLATION_SCALE = 1e-5
 #: refinement steps per attempt
 REFINE_ITERATIONS = 40
 #: null-space pull towards the straight arm during refinement (shape control)
-SHAPE_GAIN = 0.5
+SHAPE_GAIN = 0.8
 #: at most this many null-space straightening steps after convergence
 SHAPE_STEPS = 6
 #: an attempt that starts from the arm wound around its virtual arm (Alg. 3)
@@ -76,7 +76,8 @@ def solve_scfabrik(problem):
         if used >= budget:
             break
         q = q0.copy()
-        pointing, geo = attempt, min(budget - used, GEOMETRIC_ITERATIONS)
+        pointing = attempt
+        geo = min(budget - used, problem.options.get("geometric_iterations", GEOMETRIC_ITERATIONS))
         if attempt == LOCAL:
             pointing, geo = POINT_NONE, 0
         elif attempt == FOLLOW:
@@ -103,7 +104,19 @@ def solve_scfabrik(problem):
         score = max(e_p / tol_p, e_o / tol_o, (1.0 + viol / VIOLATION_SCALE) if viol > 0 else 0)
         if score <= 1.0 and shape_steps > 0:
             used += straighten(
-                q, qref, a, lo, hi, target, R_t, orient, shape_steps, SHAPE_GAIN, tol_p, tol_o, cons
+                q,
+                qref,
+                a,
+                lo,
+                hi,
+                target,
+                R_t,
+                orient,
+                shape_steps,
+                problem.options.get("shape_gain", SHAPE_GAIN),
+                tol_p,
+                tol_o,
+                cons,
             )
         if score < best_score:
             best_q, best_score = q, score
@@ -130,7 +143,9 @@ def centerline_start(problem, a, lo, hi, cons):
             P[i] = pipe.entry_point + s * pipe.entry_normal
     q = np.empty(2 * n)
     R = np.empty((3, 3))
-    backward_reach(np.ascontiguousarray(P), a, lo, hi, q, R, cons)
+    backward_reach(
+        np.ascontiguousarray(P), a, lo, hi, q, R, cons, np.empty((6, 3)), np.empty((3, 3, 3))
+    )
     return q
 
 

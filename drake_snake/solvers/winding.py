@@ -100,7 +100,7 @@ def wind(theta, radius, qv, a, lo, hi, target, R_t, cons, q_out, virtual_iterati
     wound_points(V, Fv, rho, phi, N)
     merge_joints(N, a)
     R = np.empty((3, 3))
-    backward_reach(N, a, lo, hi, q_out, R, cons)
+    backward_reach(N, a, lo, hi, q_out, R, cons, np.empty((6, 3)), np.empty((3, 3, 3)))
     return signed_roll(R, R_t)
 
 
