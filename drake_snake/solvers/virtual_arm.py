@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_snake.solvers import MethodOutput
+from drake_snake.solvers import MethodOutput, Status
 from drake_snake.solvers.fabrik import (
     ORIENT,
     POINT_FRAME,
@@ -66,7 +66,13 @@ def solve_scfabrik(problem):
     budget = problem.max_iterations
     shape_steps = problem.options.get("shape_steps", SHAPE_STEPS)
     radius = problem.options.get("winding_radius", winding_radius(problem))
-    best_q, best_score, used = q0.copy(), np.inf, 0
+    used = 0
+    # with an environment, the best configuration that stays clear wins over any
+    # that does not (a clear start counts): an obstructed target still gets a clear q
+    constrained = problem.pipe is not None or problem.obstacles is not None
+    best = {True: (None, np.inf), False: (None, np.inf)}
+    if constrained and _is_clear(problem, problem.q0):
+        best[True] = (problem.q0.copy(), np.inf)
     if problem.options.get("local_only", False):
         attempts = (LOCAL,)
     else:
@@ -118,11 +124,34 @@ def solve_scfabrik(problem):
                 tol_o,
                 cons,
             )
-        if score < best_score:
-            best_q, best_score = q, score
-        if score <= 1.0:
+        clear = _is_clear(problem, q) if constrained else True
+        if score < best[clear][1]:
+            best[clear] = (q, score)
+        if score <= 1.0 and clear:
             break
-    return MethodOutput(q=best_q, iterations=max(used, 1), status=reach_status(problem))
+    if best[True][0] is not None:
+        best_q = best[True][0]
+        status = reach_status(problem)
+        if constrained and best[True][1] > 1.0 and best[False][1] <= 1.0:
+            status = Status.OBSTRUCTED  # met only by configurations that cut the wall
+    else:
+        best_q = best[False][0] if best[False][0] is not None else q0
+        status = reach_status(problem)
+    return MethodOutput(q=best_q, iterations=max(used, 1), status=status)
+
+
+def _is_clear(problem, q):
+    """Exact check: every constrained link keeps the clearance margin."""
+    P = problem.arm.joint_points(q)
+    radii = problem.arm.link_radii
+    if problem.pipe is not None:
+        if problem.pipe.clearance_of_points(P, radii)[1] < problem.clearance_margin - 1e-9:
+            return False
+    if problem.obstacles is not None and len(problem.obstacles):
+        d = problem.obstacles.signed_distances(P, radii)
+        if np.min(d) < problem.clearance_margin - 1e-9:
+            return False
+    return True
 
 
 def centerline_start(problem, a, lo, hi, cons):
