@@ -18,9 +18,10 @@ from drake_snake.solvers._jit import as_c, jit, rotate_points_about, rotation_be
 from drake_snake.solvers.constraints import pack_constraints, project_joint_point
 from drake_snake.solvers.limits import (
     advance_frame,
+    advance_frame_cs,
     clamp_joint_and_rotate_rest,
     clamp_joint_reverse,
-    retreat_frame,
+    retreat_frame_cs,
 )
 
 #: pointing step of the forward pass
@@ -86,10 +87,10 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons, v3, m33):
                 for i in range(3):
                     u[i] = P[k + 1, i] - c[i]
                 _normalize_or(u, F[:, 0])
-        yaw, pitch = clamp_joint_reverse(
+        _, _, cy, sy, cp, sp = clamp_joint_reverse(
             P, k, F, u, lo[2 * k + 2], hi[2 * k + 2], lo[2 * k + 3], hi[2 * k + 3], sc, Rot
         )
-        retreat_frame(F, yaw, pitch)
+        retreat_frame_cs(F, cy, sy, cp, sp)
         for i in range(3):
             P[k, i] = P[k + 1, i] - a[k] * F[i, 0]
     if pointing == POINT_ROTATE:
@@ -160,10 +161,10 @@ def backward_reach(P, a, lo, hi, q, R, cons, v3, m33):
                 if L > 1e-12:
                     for i in range(3):
                         d[i] /= L
-        yaw, pitch = clamp_joint_and_rotate_rest(
+        yaw, pitch, cy, sy, cp, sp = clamp_joint_and_rotate_rest(
             P, k, R, d, lo[2 * k], hi[2 * k], lo[2 * k + 1], hi[2 * k + 1], v3[3], m33[0]
         )
-        advance_frame(R, yaw, pitch)
+        advance_frame_cs(R, cy, sy, cp, sp)
         q[2 * k] = yaw
         q[2 * k + 1] = pitch
         for i in range(3):
