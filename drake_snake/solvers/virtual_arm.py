@@ -34,12 +34,13 @@ WINDING = -1
 LOCAL = -2
 #: in a pipe, a cold start first lays the arm along the centerline behind the tip
 FOLLOW = -3
-#: the pointing steps tried in turn: the smooth position-only shape first, then
-#: the whole-frame rotation and the Alg. 2 pointing rotation as alternative shapes
+#: the shaping steps tried in turn (each attempt ends in refinement): for pose the
+#: whole-frame rotation first (it converges most often alone), then the smooth
+#: position-only shape, the Alg. 2 pointing rotation, and the virtual-arm winding
 ATTEMPTS = {
     "position": (POINT_NONE,),
     "pointing": (POINT_NONE, POINT_ROTATE, POINT_FRAME),
-    "pose": (POINT_NONE, WINDING, POINT_FRAME, POINT_ROTATE),
+    "pose": (POINT_FRAME, POINT_NONE, POINT_ROTATE, WINDING),
 }
 #: the winding search of §3.2: theta step and range (rad), prism radius (m)
 WINDING_STEP = np.radians(90.0)
