@@ -185,6 +185,8 @@ def test_passes_respect_limits_and_reproduce_fk(paper_arm):
         backward_reach(P, a, lo, hi, q, R, cons, v3, m33)
         assert paper_arm.within_limits(q)
         np.testing.assert_allclose(P, paper_arm.joint_points(q), atol=1e-12)
+        # the backward pass is Shape2angle: the same angles as angles_from_points
+        np.testing.assert_allclose(paper_arm.angles_from_points(P), q, atol=1e-9)
         np.testing.assert_allclose(R, paper_arm.fk(q)[:3, :3], atol=1e-12)
 
 

@@ -35,6 +35,7 @@ MODES = ("position", "pointing", "pose")
 METHODS = {
     "scfabrik": "drake_snake.solvers.virtual_arm:solve_scfabrik",
     "fabrik": "drake_snake.solvers.fabrik:solve_fabrik",
+    "improved": "drake_snake.solvers.pointing:solve_improved",
     "two_layer": "drake_snake.solvers.two_layer:solve_two_layer",
     "dls": "drake_snake.solvers.jacobian:solve_dls",
     "drake_ik": "drake_snake.solvers.drake_ik:solve_drake_ik_snopt",

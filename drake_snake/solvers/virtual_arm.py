@@ -79,6 +79,8 @@ def solve_scfabrik(problem):
     else:
         first = (LOCAL,) if warm else ((FOLLOW,) if problem.pipe is not None else ())
         attempts = problem.options.get("attempts", first + ATTEMPTS[mode])
+    if reach_status(problem) is Status.UNREACHABLE:
+        attempts = attempts[:1]  # beyond reach: the first attempt's stretch is the best effort
     for attempt in attempts:
         if used >= budget:
             break
