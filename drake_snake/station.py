@@ -46,6 +46,8 @@ __all__ = [
 #: tracking that this buys is measured by ``drake-snake demo``.
 PD_BANDWIDTH = 90.0
 PD_DAMPING = 0.6
+#: How far (rad) the plant's joint stops sit outside the IK's joint limits.
+JOINT_STOP_MARGIN = 0.01
 #: Fraction of each segment that the target source holds the waypoint it reached:
 #: the PD gets that long to settle before the tracking is measured.
 DWELL_FRACTION = 0.7
@@ -200,6 +202,22 @@ class SnakeStation(Diagram):
         return X_WT.GetAsMatrix4()
 
 
+def _widen_joint_stops(plant, instance, margin=JOINT_STOP_MARGIN):
+    """Move the plant's joint stops ``margin`` rad outside the arm's limits.
+
+    The solver returns q clipped into the limits, so a joint the IK drives to its
+    limit commands the PD to exactly the stop; SAP then holds a PD constraint and a
+    limit constraint at the same point and stops converging once the arm is at rest.
+    """
+    for j in plant.GetJointIndices(instance):
+        joint = plant.get_mutable_joint(j)
+        if joint.num_positions() != 1:
+            continue
+        joint.set_position_limits(
+            joint.position_lower_limits() - margin, joint.position_upper_limits() + margin
+        )
+
+
 def _initial_q(arm, pipe, params, X_WT0):
     """IK of the first waypoint from the straight arm: where plant and controller start."""
     X_BT = np.linalg.inv(arm.X_WB) @ X_WT0
@@ -225,6 +243,7 @@ def MakeSnakeStation(
     pd_bandwidth=PD_BANDWIDTH,
     pd_damping=PD_DAMPING,
     dwell_fraction=DWELL_FRACTION,
+    connect_geometry_query=True,
 ):
     """Build the closed-loop station Diagram of a :class:`drake_snake.scenario.Scenario`.
 
@@ -236,6 +255,12 @@ def MakeSnakeStation(
     target path and the target triad only when ``meshcat`` is given. The plant and
     the controller start at the IK solution of the first waypoint. Returns a
     :class:`SnakeStation`.
+
+    Options: ``target_source=False`` exports the controller's ``X_WT_desired`` input
+    instead of playing the waypoints; ``pd_bandwidth`` / ``pd_damping`` shape the joint
+    gains (:func:`pd_gains`); ``dwell_fraction`` is the target source's hold;
+    ``connect_geometry_query=False`` leaves the controller blind to SceneGraph (the
+    analytic pipe still constrains it), to show what the obstacle distances buy.
     """
     arm = scenario.make_arm()
     pipe = scenario.make_pipe()
@@ -253,6 +278,7 @@ def MakeSnakeStation(
     scene_graph.set_name("scene_graph")
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     scene = add_scene(plant, arm, pipe, scenario.obstacles)
+    _widen_joint_stops(plant, scene.arm_instance)
     plant.Finalize()
 
     q_initial = _initial_q(arm, pipe, params, targets[0])
@@ -276,7 +302,10 @@ def MakeSnakeStation(
             q_initial=q_initial,
         ),
     )
-    builder.Connect(scene_graph.get_query_output_port(), controller.get_geometry_query_input_port())
+    if connect_geometry_query:
+        builder.Connect(
+            scene_graph.get_query_output_port(), controller.get_geometry_query_input_port()
+        )
     builder.Connect(
         controller.get_desired_state_output_port(), plant.get_desired_state_input_port(instance)
     )
