@@ -7,8 +7,10 @@ import math
 import numba
 import numpy as np
 
-#: every kernel is compiled once and cached on disk beside the package
-jit = numba.njit(cache=True, fastmath=False, nogil=True)
+#: every kernel is compiled once and cached on disk beside the package;
+# error_model="numpy": a degenerate division yields inf/nan (never kept as the best q)
+# instead of raising from inside a kernel
+jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
 
 
 @jit
