@@ -22,6 +22,7 @@ NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
 NOTEBOOKS = (
     "01_solve_a_pose",
     "02_roll_by_winding",
+    "03_compose_a_diagram",
 )
 #: Per-cell time limit (s) of the kernel; a notebook that hangs fails instead.
 CELL_TIMEOUT = 600
