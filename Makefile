@@ -7,7 +7,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.drake-snake-installed
 
-.PHONY: demo test bench lint clean venv
+.PHONY: demo test bench lint clean venv browser
 
 demo: $(STAMP)
 	$(BIN)/drake-snake demo
@@ -17,6 +17,11 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/drake-snake bench
+
+# The demo's HTML replay in headless chromium (tests/test_browser.py); `make test`
+# runs it too. Needs Debian's chromium: .ci/run installs it.
+browser: $(STAMP)
+	$(BIN)/python -m pytest -q tests/test_browser.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
