@@ -91,7 +91,9 @@ class Pipe:
                 f"centerline folds back on itself at point {int(folded[0]) + 1} (180 deg turn)"
             )
         self._primitives = self._build_primitives(pts, dirs, seg_len, turns, blend)
-        self._prim_s = np.concatenate([[0.0], np.cumsum([p["length"] for p in self._primitives])])
+        self._prim_s = _readonly(
+            np.concatenate([[0.0], np.cumsum([p["length"] for p in self._primitives])])
+        )
         self._length = float(self._prim_s[-1])
         verts = self._sample_primitives()
         self._vertices = _readonly(verts)
@@ -235,6 +237,12 @@ class Pipe:
     def length(self):
         """Arc length of the (smooth) centerline (m)."""
         return self._length
+
+    @property
+    def breakpoints(self):
+        """Arc lengths where the smooth centerline's lines and arcs begin and end
+        (0 and :attr:`length` included), read-only."""
+        return self._prim_s
 
     def __repr__(self):
         return (

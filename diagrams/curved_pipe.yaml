@@ -1,0 +1,53 @@
+# Scenario (a) of issue 4 (paper §5.3-5.4): a curved pipe entered from the open.
+#
+# The paper's arm (10 modules x 0.2 m, link radius 27.5 mm, +-45 deg joints) stands
+# with its base 0.4 m in front of the pipe's mouth (two links in the open), the pipe
+# axis along the base's x axis. The pipe runs straight for 0.15 m and then turns
+# 90 deg left in the base's x-y plane on an arc of radius 1.0 m (arc from s = 0.15 m
+# to s = 1.721 m along the centerline), then runs straight again. Bore radius 0.14 m.
+#
+# The tool follows the arc of the centerline from s = 1.64 m back to s = 1.48 m
+# (60 waypoints, 2.7 mm apart; the tangent turns 9.2 deg), pointing along the
+# tangent with constant roll 0 (the base's y axis carried along without twist).
+#
+# Why these numbers: with its base fixed, the arm can change how deep its tip is in
+# the pipe only by the slack its shape can take up (bulging in the open, crossing
+# the bend from the outer to the inner wall, winding in the bore). At s = 1.64 m the
+# arm lies along the centerline almost taut; below s ~ 1.46 m the slack forces
+# joints to their limits. In between every pose is reached inside the bore with
+# >= 5 mm clearance, joints <= 22 deg, and joint changes < 1.2 deg per waypoint
+# (see the pipe engineer's report, issue 4).
+name: curved_pipe
+arm:
+  n_modules: 10
+  link_length: 0.2
+  link_radius: 0.0275
+  joint_limit: 0.7853981633974483   # 45 deg
+  base_xyz: [0.0, 0.0, 0.0]
+  base_rpy: [0.0, 0.0, 0.0]
+pipe:
+  # world frame; the first point is the mouth (the entry plane passes through it)
+  centerline: [[0.4, 0.0, 0.0], [1.55, 0.0, 0.0], [1.55, 1.5, 0.0]]
+  radius: 0.14
+  blend_radius: 1.0
+obstacles: []
+targets:
+  kind: centerline
+  s_start: 1.64
+  s_end: 1.48
+  count: 60
+  roll: 0.0
+controller:
+  method: scfabrik
+  mode: pose
+  tol_position: 1.0e-5
+  tol_orientation: 1.7453292519943296e-4   # 0.01 deg
+  max_iterations: 400
+  clearance_margin: 0.005
+  influence_distance: 0.05
+  use_q_measured: false
+  use_pipe: true
+controller_period: 0.01
+plant_time_step: 0.001
+segment_duration: 0.1
+settle_time: 0.5
