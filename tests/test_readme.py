@@ -1,0 +1,148 @@
+"""README.md cannot rot: its snippets run, its scenario loads and runs, its links resolve."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+PICTURE = "docs/images/demo.png"
+
+_FENCE = re.compile(r"^```(\w*)\n(.*?)^```\s*$", re.S | re.M)
+
+#: Run in a subprocess: every ```python block in order, in one namespace (later blocks
+#: use what earlier ones defined), each compiled under its own name for tracebacks.
+RUNNER = """\
+import json
+import sys
+import warnings
+
+from pydrake.common.deprecation import DrakeDeprecationWarning
+
+warnings.simplefilter("error", DrakeDeprecationWarning)
+namespace = {"__name__": "__main__"}
+for i, block in enumerate(json.loads(sys.stdin.read())):
+    exec(compile(block, f"README.md python block {i + 1}", "exec"), namespace)
+    print(f"block {i + 1} ok", flush=True)
+"""
+
+
+def readme_text():
+    return README.read_text(encoding="utf-8")
+
+
+def code_blocks(text, language):
+    return [body for lang, body in _FENCE.findall(text) if lang == language]
+
+
+def sections(text):
+    """(heading, body) of every level-2 section, in order."""
+    parts = re.split(r"^## +(.+?)\s*$", text, flags=re.M)
+    return list(zip(parts[1::2], parts[2::2], strict=True))
+
+
+def _slug(heading):
+    """GitHub's anchor of a heading: lower case, punctuation dropped, spaces to hyphens."""
+    s = re.sub(r"[^\w\- ]", "", heading.strip().lower())
+    return s.replace(" ", "-")
+
+
+def test_quick_start_is_the_first_section_with_the_two_commands():
+    first_heading, body = sections(readme_text())[0]
+    assert first_heading == "Quick start"
+    blocks = _FENCE.findall(body)
+    assert [(lang, code.strip()) for lang, code in blocks] == [("sh", "make demo\nmake test")]
+
+
+def test_the_picture_is_committed_and_shows_the_arm():
+    text = readme_text()
+    assert re.search(r"!\[[^\]]+\]\(" + re.escape(PICTURE) + r"\)", text)
+    path = ROOT / PICTURE
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # the same check as the browser test: the arm's colours are in the picture
+    spec = importlib.util.spec_from_file_location("_browser", ROOT / "tests" / "test_browser.py")
+    browser = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(browser)
+    import matplotlib.image
+
+    counts = browser.colour_pixel_counts(matplotlib.image.imread(path), browser.arm_colours())
+    assert min(counts) >= browser.MIN_PIXELS, counts
+
+
+def test_local_links_and_anchors_resolve():
+    text = readme_text()
+    anchors = {_slug(h) for h in re.findall(r"^#+ +(.+?)\s*$", text, flags=re.M)}
+    links = re.findall(r"\]\(([^)\s]+)\)", text)
+    assert links
+    for link in links:
+        if re.match(r"[a-z]+://", link):
+            continue
+        if link.startswith("#"):
+            assert link[1:] in anchors, f"no heading for the link {link}"
+        else:
+            assert (ROOT / link.split("#")[0]).exists(), f"the link {link} points nowhere"
+
+
+def test_python_snippets_run(tmp_path):
+    blocks = code_blocks(readme_text(), "python")
+    assert len(blocks) >= 3  # solve, track, the controller in a diagram
+    env = dict(os.environ, DRAKE_SNAKE_TEST="1", _DRAKE_DEPRECATION_IS_ERROR="1")
+    env["MPLBACKEND"] = "Agg"
+    proc = subprocess.run(
+        [sys.executable, "-c", RUNNER],
+        input=json.dumps(blocks),
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert proc.returncode == 0, proc.stderr[-6000:]
+    assert f"block {len(blocks)} ok" in proc.stdout
+
+
+@pytest.fixture(scope="module")
+def readme_scenarios(tmp_path_factory):
+    from drake_snake.scenario import load_scenario
+
+    blocks = code_blocks(readme_text(), "yaml")
+    assert blocks, "the README shows the scenario format"
+    tmp = tmp_path_factory.mktemp("readme_yaml")
+    loaded = []
+    for i, block in enumerate(blocks):
+        path = tmp / f"readme_{i}.yaml"
+        path.write_text(block, encoding="utf-8")
+        loaded.append(load_scenario(path))
+    return loaded
+
+
+def test_yaml_snippet_is_a_scenario_that_runs(readme_scenarios):
+    from drake_snake.demo import run_scenario
+
+    for scenario in readme_scenarios:
+        duration = scenario.settle_time + 2 * scenario.segment_duration
+        summary = run_scenario(scenario, duration=duration, meshcat=False, progress=False)
+        assert summary["waypoints_measured"] == 3
+        # the example is one that works: it tracks and keeps out of the wall
+        assert summary["max_tool_position_error_m"] < 1e-3
+        assert not summary["wall_penetration"]
+        assert not summary["obstacle_penetration"]
+
+
+def test_yaml_snippet_names_every_top_level_field(readme_scenarios):
+    """The format shown is the whole format: every Scenario field appears in the example."""
+    from dataclasses import fields
+
+    from drake_snake.scenario import Scenario
+
+    text = code_blocks(readme_text(), "yaml")[0]
+    shown = set(re.findall(r"^(\w+):", text, flags=re.M))
+    assert shown == {f.name for f in fields(Scenario)}
