@@ -101,7 +101,7 @@ QUICK = Sizes(
     random=12,
     random_drake={"drake_ik_snopt": 3, "drake_ik_ipopt": 2},
     path_steps=8,
-    path_drake_steps={"drake_ik_snopt": 4, "drake_ik_ipopt": 3},
+    path_drake_steps={"drake_ik_snopt": 4, "drake_ik_ipopt": 2},
     pipe_waypoints=4,
     pipe_drake_stride={"drake_ik_snopt": 2, "drake_ik_ipopt": 4},
     table_iii=10,
@@ -112,7 +112,7 @@ FULL = Sizes(
     random=1000,
     random_drake={"drake_ik_snopt": 200, "drake_ik_ipopt": 100},
     path_steps=200,
-    path_drake_steps={"drake_ik_snopt": 200, "drake_ik_ipopt": 100},
+    path_drake_steps={"drake_ik_snopt": 200, "drake_ik_ipopt": 30},
     pipe_waypoints=None,
     pipe_drake_stride={"drake_ik_snopt": 2, "drake_ik_ipopt": 10},
     table_iii=300,
@@ -603,33 +603,58 @@ def section_table_iv(bench, scenarios):
 
 
 def section_roll_shapes(bench, scenario):
-    """Figs. 16 and 18: the 5-DOF solution (position + pointing) at T0 and the 6-DOF one
-    (with the commanded roll) at T1, warm-started from T0, in the roll-in-place pipe."""
-    name, arm, pipe, margin, targets = (
-        scenario.name,
-        scenario.arm,
-        scenario.pipe,
-        scenario.margin,
-        scenario.targets,
-    )
-    X0 = targets[0]
-    # T1: the waypoint whose roll differs most from the first (the extreme of the sweep)
-    angles = [
-        abs(math.atan2(X0[:3, 2] @ X[:3, 1], X0[:3, 1] @ X[:3, 1])) for X in targets
-    ]  # roll about the fixed pointing axis
-    X1 = targets[int(np.argmax(angles))]
-    shapes = {"scenario": name, "roll_deg": math.degrees(max(angles)), "q": {}}
+    """Figs. 16 and 18 (§5.4): the change of the joint angles when the roll is solved.
+
+    T0 is the 5-DOF solution (position + pointing) of the first roll-in-place
+    waypoint, by SCFABRIK, shared by every method so that they start from the same
+    shape; T1 is each method's 6-DOF solution (with the roll) of the waypoint whose
+    roll differs most from T0's, warm-started from T0.
+    """
+    from drake_snake.solvers._jit import as_c
+    from drake_snake.solvers.winding import signed_roll
+
+    arm, pipe, margin, targets = scenario.arm, scenario.pipe, scenario.margin, scenario.targets
+    kw = dict(pipe=pipe, clearance_margin=margin)
+    r0 = bench.guarded("roll T0", solve, arm, targets[0], mode="pointing", **kw)
+    if r0 is None:
+        return
+    R0 = as_c(arm.fk(r0.q)[:3, :3])
+    # the roll each waypoint needs from T0's tool frame (all share the pointing)
+    need = [signed_roll(R0, as_c(X[:3, :3])) for X in targets]
+    i1 = int(np.argmax(np.abs(need)))
+    shapes = {
+        "scenario": scenario.name,
+        "waypoint": i1,
+        "roll_deg": math.degrees(need[i1]),
+        "q0": r0.q,
+        "t0_success": r0.success,
+        "q": {},
+    }
     for m in ("two_layer", "scfabrik", "dls"):
         if m not in bench.methods:
             continue
-        kw = dict(pipe=pipe, clearance_margin=margin)
-        r0 = bench.guarded(f"roll T0 {m}", solve, arm, X0, mode="pointing", method=m, **kw)
-        if r0 is None:
-            continue
-        r1 = bench.guarded(f"roll T1 {m}", solve, arm, X1, mode="pose", method=m, q0=r0.q, **kw)
+        r1 = bench.guarded(
+            f"roll T1 {m}", solve, arm, targets[i1], mode="pose", method=m, q0=r0.q, **kw
+        )
         if r1 is None:
             continue
-        shapes["q"][m] = (r0.q, r1.q, r0.success, r1.success, r1.clearance)
+        shapes["q"][m] = r1.q
+        bench.add(
+            "roll_shapes",
+            {
+                "section": "roll_shapes",
+                "set": f"{scenario.name} (T0 waypoint 0, T1 waypoint {i1})",
+                "method": m,
+                "roll_deg": math.degrees(need[i1]),
+                "status": r1.status.value,
+                "success": float(r1.success),
+                "max_joint_change_deg": float(np.degrees(np.max(np.abs(r1.q - r0.q)))),
+                "variance_t0_deg2": eq6_variance(r0.q),
+                "variance_t1_deg2": eq6_variance(r1.q),
+                "clearance_mm": 1e3 * r1.clearance,
+                "pipe_aware": m not in PIPE_BLIND,
+            },
+        )
     bench.plots["roll_shapes"] = shapes
 
 
@@ -658,7 +683,7 @@ MAIN_COLUMNS = [
     ("t med ms", "time_median_ms", ".3g"),
     ("t p95 ms", "time_p95_ms", ".3g"),
     ("iters", "iterations_median", ".0f"),
-    ("max|q| med deg", "max_abs_q_median_deg", ".1f"),
+    ("max abs q med deg", "max_abs_q_median_deg", ".1f"),
     ("var med deg2", "variance_median_deg2", ".1f"),
 ]
 
@@ -671,10 +696,14 @@ def _cell(row, key, spec):
 
 
 def markdown_table(rows, columns):
-    """A GitHub-markdown table of ``rows`` (dicts) with (header, key, format) columns."""
+    """A GitHub-markdown table of ``rows`` (dicts) with (header, key, format) columns;
+    a "|" inside a cell is escaped."""
     head = "| " + " | ".join(c[0] for c in columns) + " |"
     rule = "|" + "|".join("---" for _ in columns) + "|"
-    body = ["| " + " | ".join(_cell(r, k, f) for _, k, f in columns) + " |" for r in rows]
+    body = [
+        "| " + " | ".join(_cell(r, k, f).replace("|", "\\|") for _, k, f in columns) + " |"
+        for r in rows
+    ]
     return "\n".join([head, rule, *body])
 
 
@@ -708,6 +737,26 @@ def tables_text(bench):
             markdown_table(R["pipe"], cols),
             "",
         ]
+    if R.get("roll_shapes"):
+        cols = [
+            ("method", "method", "s"),
+            ("status", "status", "s"),
+            ("roll added deg", "roll_deg", ".1f"),
+            ("largest joint change deg", "max_joint_change_deg", ".1f"),
+            ("var T0 deg2", "variance_t0_deg2", ".1f"),
+            ("var T1 deg2", "variance_t1_deg2", ".1f"),
+            ("clearance mm", "clearance_mm", ".1f"),
+            ("pipe-aware", "pipe_aware", ""),
+        ]
+        out += [
+            f"### Figs. 16/18-like: solving the roll in the pipe ({R['roll_shapes'][0]['set']})",
+            "",
+            "T0: SCFABRIK's position + pointing solution, shared; T1: each method's full pose,"
+            " warm-started from T0.",
+            "",
+            markdown_table(R["roll_shapes"], cols),
+            "",
+        ]
     if R.get("scaling"):
         cols = [
             ("modules", "modules", "d"),
@@ -732,8 +781,8 @@ def tables_text(bench):
             ("t med ms", "time_median_ms", ".3g"),
             ("iters", "iterations_median", ".0f"),
             ("max angle, target 1 deg", "max_joint_angle_first_deg", ".1f"),
-            ("max|q| med deg", "max_abs_q_median_deg", ".1f"),
-            ("max|q| worst deg", "max_abs_q_worst_deg", ".1f"),
+            ("max abs q med deg", "max_abs_q_median_deg", ".1f"),
+            ("max abs q worst deg", "max_abs_q_worst_deg", ".1f"),
             ("var med deg2", "variance_median_deg2", ".1f"),
         ]
         p = PAPER["table_iii"]
@@ -773,7 +822,100 @@ def tables_text(bench):
             f"{sc['time_s'] * 1e3:.1f} ms.",
             "",
         ]
+    comparison = paper_comparison(bench)
+    if comparison:
+        cols = [("claim", "claim", "s"), ("paper (MATLAB)", "paper", "s"), ("ours", "ours", "s")]
+        out += [
+            "### The paper's figures beside ours",
+            "",
+            markdown_table(comparison, cols),
+            "",
+        ]
     return "\n".join(out)
+
+
+def _find(rows, **match):
+    return next((r for r in rows if all(r.get(k) == v for k, v in match.items())), None)
+
+
+def paper_comparison(bench):
+    """Rows (claim, paper, ours) for the paper's Tables III and IV and the Drake IK timing."""
+    R = bench.rows
+    out = []
+    t3 = R.get("table_iii", [])
+    p3 = PAPER["table_iii"]
+    for label, m, key in (
+        ("traditional FABRIK", "fabrik", "traditional FABRIK (ref. [22])"),
+        ("SCFABRIK", "scfabrik", "SCFABRIK"),
+    ):
+        r = _find(t3, method=m, mode="pointing", arm="free")
+        if r is None:
+            continue
+        out.append(
+            {
+                "claim": f"Table III max joint angle, {label} (position + pointing, no limits)",
+                "paper": f"{p3[key]['max_joint_angle_deg']:.2f} deg (one target)",
+                "ours": f"{r['max_joint_angle_first_deg']:.1f} deg on target 1; |largest| median "
+                f"{_fmt(r['max_abs_q_median_deg'], '.1f')}, worst "
+                f"{_fmt(r['max_abs_q_worst_deg'], '.1f')} deg over {r['targets']} targets",
+            }
+        )
+        out.append(
+            {
+                "claim": f"Table III time, {label}",
+                "paper": f"{1e3 * p3[key]['time_s']:.1f} ms (15 iterations)",
+                "ours": f"{_fmt(r['time_median_ms'], '.3g')} ms median "
+                f"({_fmt(r['iterations_median'], '.0f')} iterations)",
+            }
+        )
+    r = _find(t3, method="two_layer", mode="pose", arm="free")
+    if r is not None:
+        out.append(
+            {
+                "claim": "max joint angle, two-layer (full pose, no limits)",
+                "paper": "-",
+                "ours": f"{r['max_joint_angle_first_deg']:.1f} deg on target 1; |largest| median "
+                f"{_fmt(r['max_abs_q_median_deg'], '.1f')} deg, success {_pct(r['success'])}",
+            }
+        )
+    t4 = R.get("table_iv", [])
+    p4 = PAPER["table_iv"]
+    for label, m, key in (
+        ("two-layer", "two_layer", "two-layer (ref. [22])"),
+        ("SCFABRIK", "scfabrik", "SCFABRIK"),
+    ):
+        r = _find(t4, method=m)
+        if r is None:
+            continue
+        out.append(
+            {
+                "claim": f"Table IV joint-angle variance (Eq. 6), {label}, one pipe target",
+                "paper": f"{p4[key]['variance_deg2']:.2f} deg2",
+                "ours": f"{r['variance_deg2']:.2f} deg2 ({r['status']}, {r['set']})",
+            }
+        )
+        out.append(
+            {
+                "claim": f"Table IV time, {label}",
+                "paper": f"{1e3 * p4[key]['time_s']:.1f} ms",
+                "ours": f"{_fmt(r['time_median_ms'], '.3g')} ms median of {r['repeats']}",
+            }
+        )
+    rnd = R.get("random", [])
+    sc = _find(rnd, method="scfabrik")
+    for m in DRAKE_METHODS + ("dls", "two_layer"):
+        r = _find(rnd, method=m)
+        if sc is None or r is None:
+            continue
+        out.append(
+            {
+                "claim": f"random pose targets: SCFABRIK vs {m} (median time, success)",
+                "paper": "-",
+                "ours": f"{_fmt(sc['time_median_ms'], '.3g')} ms, {_pct(sc['success'])} vs "
+                f"{_fmt(r['time_median_ms'], '.3g')} ms, {_pct(r['success'])}",
+            }
+        )
+    return out
 
 
 # ---------------------------------------------------------------------- output files
@@ -811,6 +953,7 @@ def write_outputs(bench, out_dir, machine, elapsed, quick):
         "tolerances": {"position_m": 1e-5, "orientation_deg": 0.01},
         "paper": PAPER,
         "sections": bench.rows,
+        "paper_comparison": paper_comparison(bench),
         "notes": bench.notes,
         "errors": bench.errors,
     }
@@ -903,19 +1046,19 @@ def draw_plots(bench, out_dir):
     if roll and roll["q"]:
         ms = list(roll["q"])
         fig, axes = plt.subplots(1, len(ms), figsize=(5.2 * len(ms), 4), squeeze=False)
+        rows = {r["method"]: r for r in bench.rows.get("roll_shapes", [])}
         for ax, m in zip(axes[0], ms, strict=True):
-            q0, q1, ok0, ok1, clear = roll["q"][m]
-            _plot_q(ax, q0, f"T0: position + pointing ({'ok' if ok0 else 'failed'})", "tab:blue")
+            r = rows[m]
+            _plot_q(ax, roll["q0"], "T0: position + pointing (SCFABRIK)", "tab:blue")
             _plot_q(
-                ax,
-                q1,
-                f"T1: + roll {roll['roll_deg']:.0f} deg ({'ok' if ok1 else 'failed'})",
-                "tab:red",
+                ax, roll["q"][m], f"T1: + roll {roll['roll_deg']:.0f} deg, {r['status']}", "tab:red"
             )
-            fig_no = {"two_layer": "Fig. 16-like", "scfabrik": "Fig. 18-like"}.get(m, "")
-            _joint_axes(
-                ax, q0.size, f"{fig_no} {m}, {roll['scenario']}, clearance {1e3 * clear:.1f} mm"
+            fig_no = {"two_layer": "Fig. 16-like: ", "scfabrik": "Fig. 18-like: "}.get(m, "")
+            title = (
+                f"{fig_no}{m}, {roll['scenario']}\nlargest joint change "
+                f"{r['max_joint_change_deg']:.1f} deg, clearance {r['clearance_mm']:.1f} mm"
             )
+            _joint_axes(ax, roll["q0"].size, title)
             ax.legend(fontsize=8)
         fig.tight_layout()
         written.append(_save(fig, out_dir / "fig16_18_roll_in_pipe.png", plt))
