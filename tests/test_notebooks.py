@@ -23,6 +23,7 @@ NOTEBOOKS = (
     "01_solve_a_pose",
     "02_roll_by_winding",
     "03_compose_a_diagram",
+    "04_pipe_tracking",
 )
 #: Per-cell time limit (s) of the kernel; a notebook that hangs fails instead.
 CELL_TIMEOUT = 600
