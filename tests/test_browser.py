@@ -50,8 +50,8 @@ def chromium_path():
     return "/usr/bin/chromium" if os.access("/usr/bin/chromium", os.X_OK) else None
 
 
-@pytest.fixture(scope="module")
-def chromium():
+def require_chromium():
+    """The chromium executable; skips the test without one, fails it when CI is set."""
     path = chromium_path()
     if path is None:
         message = "chromium is not installed (apt-get install -y chromium; .ci/run does it)"
@@ -59,6 +59,11 @@ def chromium():
             pytest.fail(f"CI is set and {message}")
         pytest.skip(message)
     return path
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    return require_chromium()
 
 
 def arm_colours():
@@ -147,6 +152,16 @@ def demo_screenshot(chromium, tmp_path_factory):
     if keep:  # e.g. to look at what the test saw
         shutil.copyfile(png, keep)
     return png
+
+
+def test_a_missing_browser_skips_only_outside_ci(monkeypatch):
+    monkeypatch.setattr(sys.modules[__name__], "chromium_path", lambda: None)
+    monkeypatch.setenv("CI", "true")
+    with pytest.raises(pytest.fail.Exception, match="CI is set"):
+        require_chromium()
+    monkeypatch.delenv("CI")
+    with pytest.raises(pytest.skip.Exception):
+        require_chromium()
 
 
 def test_colour_counter_tells_the_arm_from_the_background():
