@@ -9,7 +9,7 @@ Geometry model (the contract the solver and the tracker rely on):
   :meth:`Pipe.project_point`, :meth:`Pipe.distance`) use the polyline :attr:`Pipe.vertices`.
   For a sharp pipe that is the given polyline itself; for a blended pipe each arc is
   sampled by an inscribed polyline whose largest deviation from the true arc (chord
-  error) is at most ``chord_tolerance`` (default 1e-5 m), so every distance is exact for
+  error) is at most ``chord_tolerance`` (default 1e-4 m), so every distance is exact for
   the polyline and within ``chord_tolerance`` of the distance to the smooth curve.
 * The **arc-length API** (:meth:`Pipe.point_at`, :meth:`Pipe.closest_point`,
   :attr:`Pipe.length`) is exact on the smooth curve (lines and true arcs), so that
@@ -33,7 +33,7 @@ from drake_snake.arm import check_finite_array
 __all__ = ["DEFAULT_CHORD_TOLERANCE", "MIN_POINT_SPACING", "Pipe"]
 
 #: Largest distance (m) between a blended arc and the polyline that samples it.
-DEFAULT_CHORD_TOLERANCE = 1e-5
+DEFAULT_CHORD_TOLERANCE = 1e-4
 #: Consecutive centerline points closer than this (m) are "repeated" (a ValueError).
 MIN_POINT_SPACING = 1e-9
 # turns sharper than this (rad from straight) fold the pipe back on itself
@@ -487,18 +487,18 @@ def _envelope2(a, e, t, verts, dirs, lens, S, ns):
 
 
 @_jit
-def _piece_quadratics(a, e, verts, dirs, lens, Q, Iv):
+def _piece_quadratics(a, e, verts, dirs, lens, Q, Iv, S, ns):
     """d_j^2(a + t e) = Q[j, r, 0] t^2 + Q[j, r, 1] t + Q[j, r, 2] for t in Iv[j, r].
 
     Region r of piece j: 0 = the projection falls before the piece's start (distance
     to the start vertex), 1 = beside the piece (distance to its line, from the
     perpendicular components, which avoids cancellation), 2 = past its end.
     The projection parameter s(t) = s0 + t s1 is linear in t, so each region is an
-    interval of t; an empty one is [inf, -inf].
+    interval of t; an empty one is [inf, -inf]. Only the pieces S[:ns] are filled in.
     """
-    m = lens.shape[0]
     ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
-    for j in range(m):
+    for k in range(ns):
+        j = S[k]
         ux, uy, uz = dirs[j, 0], dirs[j, 1], dirs[j, 2]
         w0x, w0y, w0z = a[0] - verts[j, 0], a[1] - verts[j, 1], a[2] - verts[j, 2]
         w1x, w1y, w1z = a[0] - verts[j + 1, 0], a[1] - verts[j + 1, 1], a[2] - verts[j + 1, 2]
@@ -634,12 +634,9 @@ def _max_min_dist2(a, e, tlo, thi, verts, dirs, lens, Q, Iv, sets, counts, st1, 
     bounds max f (each d_j is convex), and a piece whose smallest value there
     exceeds ub is never the minimum, so it drops out of the interval's halves too.
     An interval with one piece left is decided by its ends; one with few pieces (or
-    at the depth / node budget) by all its pieces' crossings (_leaf2).
+    at the depth / node budget) by all its pieces' crossings (_leaf2). The root's
+    candidate pieces are sets[0, :counts[0]] (see _candidate_pieces).
     """
-    m = lens.shape[0]
-    for j in range(m):
-        sets[0, j] = j
-    counts[0] = m
     best = -1.0
     st1[0], st2[0], std[0] = tlo, thi, 1
     top = 1
@@ -651,8 +648,11 @@ def _max_min_dist2(a, e, tlo, thi, verts, dirs, lens, Q, Iv, sets, counts, st1, 
         n_par = counts[d - 1]
         p1x, p1y, p1z = a[0] + t1 * e[0], a[1] + t1 * e[1], a[2] + t1 * e[2]
         p2x, p2y, p2z = a[0] + t2 * e[0], a[1] + t2 * e[1], a[2] + t2 * e[2]
+        tm = 0.5 * (t1 + t2)
+        pmx, pmy, pmz = a[0] + tm * e[0], a[1] + tm * e[1], a[2] + tm * e[2]
         f1 = np.inf
         f2 = np.inf
+        fm = np.inf
         ub2 = np.inf
         for k in range(n_par):
             j = sets[d - 1, k]
@@ -660,8 +660,10 @@ def _max_min_dist2(a, e, tlo, thi, verts, dirs, lens, Q, Iv, sets, counts, st1, 
             d2 = _piece_d2(p2x, p2y, p2z, verts, dirs, lens, j)
             f1 = min(f1, d1)
             f2 = min(f2, d2)
+            fm = min(fm, _piece_d2(pmx, pmy, pmz, verts, dirs, lens, j))
             ub2 = min(ub2, max(d1, d2))
-        best = max(best, f1, f2)
+        # the midpoint value raises the bar early, so that more intervals are cut
+        best = max(best, f1, f2, fm)
         if ub2 <= best:
             continue  # nothing on this interval can beat the best end value
         ns = 0
@@ -682,11 +684,43 @@ def _max_min_dist2(a, e, tlo, thi, verts, dirs, lens, Q, Iv, sets, counts, st1, 
         if ns <= _LEAF_PIECES or d >= _MAX_DEPTH or nodes >= _NODE_BUDGET or t2 - t1 < 1e-12:
             best = _leaf2(a, e, t1, t2, best, ub2, verts, dirs, lens, Q, Iv, sets[d], ns)
             continue
-        mid = 0.5 * (t1 + t2)
-        st1[top], st2[top], std[top] = mid, t2, d + 1
-        st1[top + 1], st2[top + 1], std[top + 1] = t1, mid, d + 1
+        st1[top], st2[top], std[top] = tm, t2, d + 1
+        st1[top + 1], st2[top + 1], std[top + 1] = t1, tm, d + 1
         top += 2
     return best
+
+
+@_jit
+def _candidate_pieces(a, e, tlo, thi, verts, dirs, lens, S):
+    """The pieces that can be the nearest to some point of the clipped segment, into S.
+
+    With ub = min_j max(d_j(tlo), d_j(thi)) (an upper bound of max f, each d_j being
+    convex), a piece whose distance to the whole segment is surely above ub is never
+    the nearest; the test uses the cheap lower bound |midpoint - midpoint| - both
+    half lengths. Returns the number kept.
+    """
+    m = lens.shape[0]
+    p1x, p1y, p1z = a[0] + tlo * e[0], a[1] + tlo * e[1], a[2] + tlo * e[2]
+    p2x, p2y, p2z = a[0] + thi * e[0], a[1] + thi * e[1], a[2] + thi * e[2]
+    ub2 = np.inf
+    for j in range(m):
+        d1 = _piece_d2(p1x, p1y, p1z, verts, dirs, lens, j)
+        d2 = _piece_d2(p2x, p2y, p2z, verts, dirs, lens, j)
+        ub2 = min(ub2, max(d1, d2))
+    # round-off slack: keeping a piece too many costs time, dropping one is wrong
+    ub = math.sqrt(ub2) * (1.0 + 1e-9) + 1e-12
+    cx, cy, cz = a[0] + 0.5 * e[0], a[1] + 0.5 * e[1], a[2] + 0.5 * e[2]
+    half = 0.5 * math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+    ns = 0
+    for j in range(m):
+        h = 0.5 * lens[j]
+        dx = verts[j, 0] + h * dirs[j, 0] - cx
+        dy = verts[j, 1] + h * dirs[j, 1] - cy
+        dz = verts[j, 2] + h * dirs[j, 2] - cz
+        if math.sqrt(dx * dx + dy * dy + dz * dz) - half - h <= ub:
+            S[ns] = j
+            ns += 1
+    return ns
 
 
 @_jit
@@ -720,7 +754,9 @@ def _segment_max_distances(A, B, entry, normal, verts, dirs, lens):
             tlo = min(1.0, ha / (ha - hb))
         elif hb < 0.0:
             thi = max(0.0, ha / (ha - hb))
-        _piece_quadratics(A[i], e, verts, dirs, lens, Q, Iv)
+        ns = _candidate_pieces(A[i], e, tlo, thi, verts, dirs, lens, sets[0])
+        counts[0] = ns
+        _piece_quadratics(A[i], e, verts, dirs, lens, Q, Iv, sets[0], ns)
         best = _max_min_dist2(
             A[i], e, tlo, thi, verts, dirs, lens, Q, Iv, sets, counts, st1, st2, std
         )

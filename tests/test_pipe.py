@@ -223,8 +223,9 @@ def test_segment_distance_is_exact_against_dense_sampling(blended):
 
 
 def test_segment_distance_is_exact_in_a_finely_blended_pipe():
-    # the real geometry: 1e-5 m chord tolerance, links inside the bore across the bend
-    pipe = Pipe(CORNER * 1.5, 0.14, blend_radius=0.6)
+    # links inside the bore across a bend sampled finer than the default (many short,
+    # nearly collinear pieces: the hard case for round-off and for the pruning)
+    pipe = Pipe(CORNER * 1.5, 0.14, blend_radius=0.6, chord_tolerance=1e-5)
     assert pipe.vertices.shape[0] > 100
     rng = np.random.default_rng(5)
     interior = 0
