@@ -13,7 +13,7 @@ import math
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import QueryObject
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_snake.arm import SnakeArm
@@ -38,6 +38,8 @@ __all__ = [
 #: - ``min_clearance``: m, the minimum signed distance SceneGraph reports between the
 #:   arm and any environment geometry within ``influence_distance``; +inf when none is
 #:   that close or ``geometry_query`` is not connected
+#: - ``min_wall_clearance``, ``min_obstacle_clearance``: the same minimum split between
+#:   the pipe wall pieces (``pipe_geometry_ids``) and every other geometry
 #: - ``solver_clearance``: m, the clearance the solver measured on its own model
 #:   (analytic pipe and the obstacle half-spaces); +inf when it had neither
 #: - ``target_valid``: 0 when the last target was not finite (q was held), else 1
@@ -50,6 +52,8 @@ STATUS_FIELDS = (
     "position_error",
     "orientation_error",
     "min_clearance",
+    "min_wall_clearance",
+    "min_obstacle_clearance",
     "solver_clearance",
     "target_valid",
     "status_code",
@@ -74,9 +78,30 @@ def _initial_status():
     s[STATUS_INDEX["position_error"]] = math.inf
     s[STATUS_INDEX["orientation_error"]] = math.inf
     s[STATUS_INDEX["min_clearance"]] = math.inf
+    s[STATUS_INDEX["min_wall_clearance"]] = math.inf
+    s[STATUS_INDEX["min_obstacle_clearance"]] = math.inf
     s[STATUS_INDEX["solver_clearance"]] = math.inf
     s[STATUS_INDEX["status_code"]] = -1.0
     return s
+
+
+#: How often a failed tracking step is split into shorter sub-steps (2, 4, 8 pieces).
+MAX_SUBDIVISIONS = 3
+
+
+def _interpolate(X_a, X_b, s):
+    """The pose a fraction s of the way from X_a to X_b (line and slerp)."""
+    qa = RotationMatrix(X_a[:3, :3]).ToQuaternion()
+    qb = RotationMatrix(X_b[:3, :3]).ToQuaternion()
+    X = np.eye(4)
+    X[:3, :3] = RotationMatrix(qa.slerp(s, qb)).matrix()
+    X[:3, 3] = (1.0 - s) * X_a[:3, 3] + s * X_b[:3, 3]
+    return X
+
+
+def _rank(res):
+    """Order of preference between two results: success first, then the smaller error."""
+    return (not res.success, res.position_error / 1e-5 + res.orientation_error / 1e-4)
 
 
 def _check_params(params, arm):
@@ -125,6 +150,11 @@ class ScfabrikController(LeafSystem):
     :mod:`drake_snake.scene`) are left out of the constraints whenever the analytic
     ``pipe`` is handed to the solver, which models the bore exactly; they still count
     for the measured clearance.
+
+    Discrete state: q (group 0), the status (group 1) and the base-frame target of
+    the last update (group 2), all written by the one periodic update. The first
+    update, and the first after a rejected target, solves freely from q; every later
+    one is a tracking step from the last target (Alg. 4, see :meth:`_solve`).
 
     Outputs (all from state, no direct feedthrough): ``q_commanded`` (nq),
     ``desired_state`` = [q; 0] (2 nq, for a plant's PD desired-state port) and
@@ -184,6 +214,8 @@ class ScfabrikController(LeafSystem):
         )
         self._q_index = self.DeclareDiscreteState(BasicVector(q_initial))
         self._status_index = self.DeclareDiscreteState(BasicVector(_initial_status()))
+        # the base-frame target of the last solved update: where a tracking step starts
+        self._target_index = self.DeclareDiscreteState(BasicVector(np.eye(4)[:3].reshape(-1)))
         self._q_out = self.DeclareStateOutputPort("q_commanded", self._q_index)
         # [q; 0]: the plant's PD holds q with zero desired velocity; the output depends on
         # the discrete state only, declared through its ticket so it is no feedthrough
@@ -271,9 +303,10 @@ class ScfabrikController(LeafSystem):
         return EventStatus.Succeeded()
 
     def _environment(self, context):
-        """Obstacle half-spaces (base frame) and the measured minimum clearance."""
+        """Obstacle half-spaces (base frame) and the measured minimum clearances
+        (pipe wall, everything else)."""
         if not self._query_port.HasValue(context):
-            return None, math.inf
+            return None, (math.inf, math.inf)
         if not self._arm_ids:
             raise ValueError(
                 "geometry_query is connected but the ScfabrikController was built without "
@@ -285,14 +318,55 @@ class ScfabrikController(LeafSystem):
         pairs = environment_pairs(
             query_object, self._arm_ids, self._params.influence_distance, distance_only=skip
         )
-        min_clearance = min((d for _, d, _, _ in pairs), default=math.inf)
+        wall = min((d for g, d, _, _ in pairs if g in self._pipe_ids), default=math.inf)
+        other = min((d for g, d, _, _ in pairs if g not in self._pipe_ids), default=math.inf)
+        clearances = (wall, other)
         rows = [(p, n) for gid, _, p, n in pairs if gid not in skip]
         if not rows:
-            return None, min_clearance
+            return None, clearances
         R_BW, p_BW = self._X_BW[:3, :3], self._X_BW[:3, 3]
         points = np.array([R_BW @ p + p_BW for p, _ in rows])
         normals = np.array([R_BW @ n for _, n in rows])
-        return Obstacles(points, normals), min_clearance
+        return Obstacles(points, normals), clearances
+
+    def _solve(self, X_BT, q0, obstacles, X_prev):
+        """One step of Alg. 4, as :func:`drake_snake.tracking.track` takes it: when
+        tracking from the last target ``X_prev``, SCFABRIK's local step from the last
+        shape first (continuity), then the move split into 2, 4, 8 local sub-steps, and
+        the solver's global attempts (which may change the shape) only after that."""
+        p = self._params
+        kwargs = dict(
+            mode=p.mode,
+            q0=q0,
+            method=p.method,
+            tol_position=p.tol_position,
+            tol_orientation=p.tol_orientation,
+            max_iterations=p.max_iterations,
+            pipe=self._solver_pipe,
+            clearance_margin=p.clearance_margin,
+            obstacles=obstacles,
+        )
+        if X_prev is None or p.method != "scfabrik":
+            return solve(self._arm, X_BT, **kwargs)
+        local = solve(self._arm, X_BT, local_only=True, **kwargs)
+        if local.success:
+            return local
+        best = local
+        for level in range(1, MAX_SUBDIVISIONS + 1):
+            # shorter local steps along the move from the last target (Alg. 4)
+            q = q0
+            for i in range(1, 2**level + 1):
+                X_i = _interpolate(X_prev, X_BT, i / 2**level)
+                res = solve(self._arm, X_i, local_only=True, **dict(kwargs, q0=q))
+                if not res.success:
+                    break
+                q = res.q
+            if res.success:
+                return res
+            if i == 2**level and _rank(res) < _rank(best):
+                best = res
+        full = solve(self._arm, X_BT, **kwargs)
+        return full if _rank(full) < _rank(best) else best
 
     def _update(self, context, discrete_state):
         q_prev = context.get_discrete_state(self._q_index).get_value().copy()
@@ -301,9 +375,11 @@ class ScfabrikController(LeafSystem):
                 "ScfabrikController: the required input port 'X_WT_desired' is not connected"
             )
         X_WT = self._X_port.Eval(context).GetAsMatrix4()
-        obstacles, min_clearance = self._environment(context)
+        obstacles, (wall, other) = self._environment(context)
         status = _initial_status()
-        status[STATUS_INDEX["min_clearance"]] = min_clearance
+        status[STATUS_INDEX["min_clearance"]] = min(wall, other)
+        status[STATUS_INDEX["min_wall_clearance"]] = wall
+        status[STATUS_INDEX["min_obstacle_clearance"]] = other
         status[STATUS_INDEX["num_obstacle_constraints"]] = (
             0 if obstacles is None else len(obstacles)
         )
@@ -317,20 +393,16 @@ class ScfabrikController(LeafSystem):
             discrete_state.get_mutable_vector(self._q_index).SetFromVector(q_prev)
             discrete_state.get_mutable_vector(self._status_index).SetFromVector(status)
             return EventStatus.Succeeded()
-        p = self._params
-        res = solve(
-            self._arm,
-            self._X_BW @ X_WT,
-            mode=p.mode,
-            q0=q0,
-            method=p.method,
-            tol_position=p.tol_position,
-            tol_orientation=p.tol_orientation,
-            max_iterations=p.max_iterations,
-            pipe=self._solver_pipe,
-            clearance_margin=p.clearance_margin,
-            obstacles=obstacles,
-        )
+        # the first update (nothing solved yet) may reshape the arm freely; later ones
+        # are tracking steps from the last target
+        X_BT = self._X_BW @ X_WT
+        last = context.get_discrete_state(self._status_index).get_value()
+        X_prev = None
+        if last[STATUS_INDEX["status_code"]] >= 0.0:
+            X_prev = np.eye(4)
+            X_prev[:3] = context.get_discrete_state(self._target_index).get_value().reshape(3, 4)
+        res = self._solve(X_BT, q0, obstacles, X_prev)
+        discrete_state.get_mutable_vector(self._target_index).SetFromVector(X_BT[:3].reshape(-1))
         status[STATUS_INDEX["converged"]] = 1.0 if res.success else 0.0
         status[STATUS_INDEX["iterations"]] = res.iterations
         status[STATUS_INDEX["position_error"]] = res.position_error

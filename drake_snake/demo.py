@@ -94,8 +94,10 @@ def run_scenario(
     ``station_options`` are passed on to :func:`MakeSnakeStation` (PD bandwidth...).
 
     Measurements, taken every controller period: the plant's q, SceneGraph's minimum
-    signed distance from the arm to the pipe wall and to the obstacles (within
-    :data:`CLEARANCE_PROBE`). Tracking: at the end of every waypoint's hold (see
+    signed distance from the arm to the pipe wall and to the obstacles. With the
+    controller's ``geometry_query`` connected these are the distances it measured at
+    each update (within ``influence_distance``); otherwise the run queries SceneGraph
+    itself (within :data:`CLEARANCE_PROBE`). Tracking: at the end of every waypoint's hold (see
     :class:`drake_snake.station.TargetSource`) the plant's tool pose against that
     waypoint, position (m) and full rotation angle (rad).
     """
@@ -132,6 +134,8 @@ def run_scenario(
     obstacle_ids = frozenset(scene.obstacle_geometry_ids)
     arm_ids = frozenset(scene.arm_geometry_ids)
     controller = station.controller()
+    measured_by_controller = station.geometry_query_connected
+    probe = scenario.controller.influence_distance if measured_by_controller else CLEARANCE_PROBE
     log_t, log_q, log_qc, log_wall, log_obs, log_conv = [], [], [], [], [], []
     track = []
     bar = _Progress(duration, progress, f"drake-snake {scenario.name}")
@@ -140,15 +144,22 @@ def run_scenario(
         simulator.AdvanceTo(float(t))
         q = plant.GetPositions(plant_context, scene.arm_instance)
         status = status_port.Eval(context)
-        query = query_port.Eval(context)
         log_t.append(t)
         log_q.append(q)
         log_qc.append(controller.GetPositions(controller.GetMyContextFromRoot(context)))
-        c = clearances_from_query(
-            query, arm_ids, {"wall": pipe_ids, "obstacles": obstacle_ids}, CLEARANCE_PROBE
-        )
-        log_wall.append(c["wall"])
-        log_obs.append(c["obstacles"])
+        if measured_by_controller:
+            # the controller queried SceneGraph at its last update: no second query
+            log_wall.append(status[STATUS_INDEX["min_wall_clearance"]])
+            log_obs.append(status[STATUS_INDEX["min_obstacle_clearance"]])
+        else:
+            c = clearances_from_query(
+                query_port.Eval(context),
+                arm_ids,
+                {"wall": pipe_ids, "obstacles": obstacle_ids},
+                CLEARANCE_PROBE,
+            )
+            log_wall.append(c["wall"])
+            log_obs.append(c["obstacles"])
         log_conv.append(status[STATUS_INDEX["converged"]])
         i = wp_times.get(round(float(t), 12))
         if i is not None:
@@ -205,7 +216,7 @@ def run_scenario(
         "joint_limit_rad": float(np.min(np.minimum(-arm.q_lower, arm.q_upper))),
         "max_command_tracking_rad": float(np.abs(Q - np.array(log_qc)).max()),
         "converged_fraction": float(np.mean(log_conv)),
-        "clearance_probe_m": CLEARANCE_PROBE,
+        "clearance_probe_m": probe,
         "meshcat_url": meshcat.web_url() if meshcat is not None else None,
         "files": files,
     }

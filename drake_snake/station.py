@@ -190,6 +190,12 @@ class SnakeStation(Diagram):
         return self._q_initial.copy()
 
     @property
+    def geometry_query_connected(self):
+        """Whether the controller reads SceneGraph's distances (its status then reports
+        them at every update)."""
+        return self._geometry_query_connected
+
+    @property
     def visualizer(self):
         """The MeshcatVisualizer, or None."""
         return self._visualizer
@@ -360,4 +366,5 @@ def MakeSnakeStation(
     station._q_initial = q_initial
     station._visualizer = visualizer
     station._tool_frame = plant.GetFrameByName("tool", instance)
+    station._geometry_query_connected = bool(connect_geometry_query)
     return station

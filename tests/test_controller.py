@@ -1,0 +1,384 @@
+"""ScfabrikController, tested the way Drake tests its systems (DESIGN.md §3)."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from drake_snake import Obstacles, SnakeArm, solve
+from drake_snake.controller import (
+    STATUS_FIELDS,
+    STATUS_INDEX,
+    STATUS_SIZE,
+    ControllerParams,
+    ScfabrikController,
+    status_as_dict,
+)
+from drake_snake.pipe import Pipe
+from drake_snake.scene import add_scene, environment_pairs
+
+TIME_STEP = 0.01
+X_WB = RigidTransform(RollPitchYaw(0.1, -0.2, 0.3), [0.2, -0.1, 0.5]).GetAsMatrix4()
+
+
+@pytest.fixture(scope="module")
+def arm():
+    # a base frame away from world, so the world -> base conversion is exercised
+    return SnakeArm.paper(X_WB=X_WB)
+
+
+@pytest.fixture(scope="module")
+def controller(arm):
+    # built once: a Python system is never freed in drake 1.51 (DESIGN.md §3)
+    return ScfabrikController(arm, TIME_STEP)
+
+
+def _q_reachable(arm):
+    return np.radians(np.tile([6.0, -4.0], arm.n_modules)) * np.linspace(1.0, -1.0, arm.nq)
+
+
+def test_ports_names_sizes_and_accessors(controller, arm):
+    c = controller
+    assert [c.get_input_port(i).get_name() for i in range(c.num_input_ports())] == [
+        "X_WT_desired",
+        "q_measured",
+        "geometry_query",
+    ]
+    assert [c.get_output_port(i).get_name() for i in range(c.num_output_ports())] == [
+        "q_commanded",
+        "desired_state",
+        "status",
+    ]
+    assert c.get_X_WT_desired_input_port().get_index() == 0
+    assert c.get_q_measured_input_port().size() == arm.nq
+    assert c.get_geometry_query_input_port().get_name() == "geometry_query"
+    assert c.get_q_commanded_output_port().size() == arm.nq
+    assert c.get_desired_state_output_port().size() == 2 * arm.nq
+    assert c.get_status_output_port().size() == STATUS_SIZE == len(STATUS_FIELDS)
+    assert c.num_discrete_state_groups() == 3  # q, status, last target
+
+
+def test_no_direct_feedthrough(controller):
+    for i in range(controller.num_input_ports()):
+        for j in range(controller.num_output_ports()):
+            assert not controller.HasDirectFeedthrough(i, j), (i, j)
+
+
+def test_one_periodic_update_at_time_step(controller):
+    attr = controller.GetUniquePeriodicDiscreteUpdateAttribute()
+    assert attr.period_sec() == TIME_STEP
+    assert attr.offset_sec() == 0.0
+
+
+def test_update_equals_a_direct_solve_call(controller, arm):
+    ctx = controller.CreateDefaultContext()
+    X_WT = arm.X_WB @ arm.fk(_q_reachable(arm))
+    controller.get_X_WT_desired_input_port().FixValue(ctx, RigidTransform(X_WT))
+    q_warm = np.radians(np.tile([3.0, 2.0], arm.n_modules))
+    controller.SetPositions(ctx, q_warm)
+    values = controller.EvalUniquePeriodicDiscreteUpdate(ctx)
+    p = controller.params
+    res = solve(
+        arm,
+        np.linalg.inv(arm.X_WB) @ X_WT,
+        mode=p.mode,
+        q0=q_warm,
+        method=p.method,
+        tol_position=p.tol_position,
+        tol_orientation=p.tol_orientation,
+        max_iterations=p.max_iterations,
+        clearance_margin=p.clearance_margin,
+    )
+    np.testing.assert_allclose(values.get_vector(0).get_value(), res.q, rtol=0, atol=1e-12)
+    status = status_as_dict(values.get_vector(1).get_value())
+    assert res.success
+    assert status["converged"] == 1.0
+    assert status["target_valid"] == 1.0
+    assert status["iterations"] == res.iterations
+    assert status["position_error"] == pytest.approx(res.position_error, abs=1e-15)
+    assert status["orientation_error"] == pytest.approx(res.orientation_error, abs=1e-15)
+    assert math.isinf(status["min_clearance"])  # geometry_query not connected
+
+
+def test_later_updates_are_local_tracking_steps(controller, arm):
+    # after a first update, the next one starts from the state's q and target and
+    # takes SCFABRIK's local step (Alg. 4), equal to the direct local_only call
+    ctx = controller.CreateDefaultContext()
+    q1 = _q_reachable(arm)
+    X1 = arm.X_WB @ arm.fk(q1)
+    port = controller.get_X_WT_desired_input_port()
+    port.FixValue(ctx, RigidTransform(X1))
+    controller.SetPositions(ctx, q1)
+    ctx.SetDiscreteState(controller.EvalUniquePeriodicDiscreteUpdate(ctx))
+    q_state = controller.GetPositions(ctx)
+    np.testing.assert_allclose(
+        ctx.get_discrete_state(2).get_value().reshape(3, 4),
+        (np.linalg.inv(arm.X_WB) @ X1)[:3],
+        atol=1e-15,
+    )
+    q2 = q1 + np.radians(0.5)
+    X2 = arm.X_WB @ arm.fk(q2)
+    port.FixValue(ctx, RigidTransform(X2))
+    values = controller.EvalUniquePeriodicDiscreteUpdate(ctx)
+    p = controller.params
+    res = solve(
+        arm,
+        np.linalg.inv(arm.X_WB) @ X2,
+        mode=p.mode,
+        q0=q_state,
+        method=p.method,
+        tol_position=p.tol_position,
+        tol_orientation=p.tol_orientation,
+        max_iterations=p.max_iterations,
+        clearance_margin=p.clearance_margin,
+        local_only=True,
+    )
+    assert res.success
+    np.testing.assert_allclose(values.get_vector(0).get_value(), res.q, rtol=0, atol=1e-12)
+
+
+def test_outputs_come_from_state(controller, arm):
+    ctx = controller.CreateDefaultContext()
+    q = _q_reachable(arm)
+    controller.SetPositions(ctx, q)
+    np.testing.assert_array_equal(controller.get_q_commanded_output_port().Eval(ctx), q)
+    x = controller.get_desired_state_output_port().Eval(ctx)
+    np.testing.assert_array_equal(x, np.concatenate([q, np.zeros(arm.nq)]))
+    status = controller.get_status_output_port().Eval(ctx)
+    assert status[STATUS_INDEX["status_code"]] == -1.0  # nothing solved yet
+
+
+def test_unconnected_target_port_is_a_clear_error(controller):
+    ctx = controller.CreateDefaultContext()
+    with pytest.raises(RuntimeError, match="X_WT_desired.*not connected"):
+        controller.EvalUniquePeriodicDiscreteUpdate(ctx)
+
+
+def test_nan_target_holds_the_last_q_and_says_so(controller, arm):
+    ctx = controller.CreateDefaultContext()
+    q = _q_reachable(arm)
+    controller.SetPositions(ctx, q)
+    controller.get_X_WT_desired_input_port().FixValue(
+        ctx, RigidTransform(RollPitchYaw(0, 0, 0), [np.nan, 0.0, 1.0])
+    )
+    values = controller.EvalUniquePeriodicDiscreteUpdate(ctx)
+    np.testing.assert_array_equal(values.get_vector(0).get_value(), q)
+    status = status_as_dict(values.get_vector(1).get_value())
+    assert status["target_valid"] == 0.0
+    assert status["converged"] == 0.0
+    assert status["status_code"] == -1.0
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"time_step": 0.0}, "time_step"),
+        ({"time_step": -0.01}, "time_step"),
+        ({"time_step": float("nan")}, "time_step"),
+        ({"params": ControllerParams(mode="bogus")}, "mode"),
+        ({"params": ControllerParams(method="bogus")}, "method"),
+        ({"params": ControllerParams(max_iterations=0)}, "max_iterations"),
+        ({"params": ControllerParams(tol_position=0.0)}, "tol_position"),
+        ({"params": ControllerParams(influence_distance=-1.0)}, "influence_distance"),
+        ({"params": ControllerParams(clearance_margin=-1e-3)}, "clearance_margin"),
+        ({"q_initial": np.zeros(3)}, "q_initial"),
+        ({"q_initial": np.full(20, 2.0)}, "q_initial"),
+    ],
+)
+def test_bad_configuration_is_a_value_error(arm, kwargs, match):
+    args = {"time_step": TIME_STEP}
+    args.update(kwargs)
+    time_step = args.pop("time_step")
+    with pytest.raises(ValueError, match=match):
+        ScfabrikController(arm, time_step, **args)
+
+
+def test_wrong_nq_against_the_plant_is_a_value_error(arm):
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    small = SnakeArm(3, 0.2, 0.0275, -0.7, 0.7)
+    record = add_scene(plant, small)
+    plant.Finalize()
+    with pytest.raises(ValueError, match="positions"):
+        ScfabrikController(arm, TIME_STEP, plant=plant, model_instance=record.arm_instance)
+    with pytest.raises(ValueError, match="together"):
+        ScfabrikController(arm, TIME_STEP, plant=plant)
+
+
+def test_set_positions_validates(controller):
+    ctx = controller.CreateDefaultContext()
+    with pytest.raises(ValueError, match="shape"):
+        controller.SetPositions(ctx, np.zeros(4))
+    with pytest.raises(ValueError, match="limits"):
+        controller.SetPositions(ctx, np.full(20, 1.0))
+
+
+def test_initialization_seeds_q_from_q_measured(arm):
+    builder = DiagramBuilder()
+    c = builder.AddSystem(ScfabrikController(arm, TIME_STEP))
+    q_m = _q_reachable(arm)
+    src = builder.AddSystem(ConstantVectorSource(q_m))
+    builder.Connect(src.get_output_port(), c.get_q_measured_input_port())
+    builder.ExportInput(c.get_X_WT_desired_input_port(), "X_WT_desired")
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    diagram.get_input_port(0).FixValue(ctx, RigidTransform(arm.X_WB @ arm.fk(q_m)))
+    sim.Initialize()
+    np.testing.assert_array_equal(c.GetPositions(c.GetMyContextFromRoot(ctx)), q_m)
+
+
+def test_initialization_without_q_measured_keeps_the_set_q(controller, arm):
+    ctx = controller.CreateDefaultContext()
+    q = _q_reachable(arm)
+    controller.SetPositions(ctx, q)
+    controller.get_X_WT_desired_input_port().FixValue(ctx, RigidTransform(arm.X_WB @ arm.fk(q)))
+    sim = Simulator(controller, ctx)
+    sim.Initialize()
+    np.testing.assert_array_equal(controller.GetPositions(ctx), q)
+
+
+# ---------------------------------------------------------------- SceneGraph distances
+class _Sphere:
+    name = "ball"
+    shape = "sphere"
+    rpy = (0.0, 0.0, 0.0)
+
+    def __init__(self, radius, xyz):
+        self.size = [radius]
+        self.xyz = list(xyz)
+
+
+@pytest.fixture(scope="module")
+def obstacle_rig():
+    """A diagram: plant with the free arm + a ball next to link 4, the controller reading
+    SceneGraph's query port; plus the same with a pipe whose wall is near the arm."""
+    arm = SnakeArm.paper()
+    q = np.zeros(arm.nq)
+    p_link = arm.joint_points(q)[4] + [0.1, 0.0, 0.0]
+    ball = _Sphere(0.05, p_link + [0.0, 0.0, 0.0275 + 0.05 + 0.02])  # 20 mm above link 4
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    record = add_scene(plant, arm, obstacles=[ball])
+    plant.Finalize()
+    c = builder.AddSystem(
+        ScfabrikController(arm, TIME_STEP, plant=plant, model_instance=record.arm_instance)
+    )
+    builder.Connect(scene_graph.get_query_output_port(), c.get_geometry_query_input_port())
+    builder.ExportInput(c.get_X_WT_desired_input_port(), "X_WT_desired")
+    diagram = builder.Build()
+    return arm, diagram, plant, scene_graph, c, record, q
+
+
+def test_scenegraph_pairs_become_solver_half_spaces(obstacle_rig):
+    arm, diagram, plant, scene_graph, c, record, q = obstacle_rig
+    ctx = diagram.CreateDefaultContext()
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(ctx), q)
+    # a target that bends the arm up toward the ball
+    q_up = np.zeros(arm.nq)
+    q_up[1::2] = np.radians(-4.0)
+    X_WT = arm.fk(q_up)
+    diagram.get_input_port(0).FixValue(ctx, RigidTransform(X_WT))
+    cc = c.GetMyContextFromRoot(ctx)
+    c.SetPositions(cc, q)
+    values = c.EvalUniquePeriodicDiscreteUpdate(cc)
+    status = status_as_dict(values.get_vector(1).get_value())
+
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(ctx))
+    pairs = environment_pairs(query, record.arm_geometry_ids, c.params.influence_distance)
+    assert len(pairs) >= 1
+    assert {gid for gid, *_ in pairs} == set(record.obstacle_geometry_ids)
+    assert status["num_obstacle_constraints"] == len(pairs)
+    assert status["min_clearance"] == pytest.approx(min(d for _, d, _, _ in pairs))
+    assert status["min_clearance"] == pytest.approx(0.02, abs=1e-6)
+    # the witness point lies on the ball and the normal points from it to the arm (down)
+    ball_centre = np.asarray(query.GetPoseInWorld(record.obstacle_geometry_ids[0]).translation())
+    for _, _, p_W, n_W in pairs:
+        assert np.linalg.norm(p_W - ball_centre) == pytest.approx(0.05, abs=1e-9)
+        assert n_W[2] < -0.99
+
+    obstacles = Obstacles(
+        np.array([p for *_, p, _ in pairs]), np.array([n for *_, n in pairs])
+    )  # base frame = world here
+    p = c.params
+    res = solve(
+        arm,
+        X_WT,
+        mode=p.mode,
+        q0=q,
+        method=p.method,
+        tol_position=p.tol_position,
+        tol_orientation=p.tol_orientation,
+        max_iterations=p.max_iterations,
+        clearance_margin=p.clearance_margin,
+        obstacles=obstacles,
+    )
+    np.testing.assert_allclose(values.get_vector(0).get_value(), res.q, rtol=0, atol=1e-12)
+    assert status["solver_clearance"] == pytest.approx(res.clearance)
+
+
+def test_geometry_query_needs_the_plant(obstacle_rig):
+    arm, _, _, scene_graph, _, _, _ = obstacle_rig
+    builder = DiagramBuilder()
+    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    add_scene(plant, arm)
+    plant.Finalize()
+    c = builder.AddSystem(ScfabrikController(arm, TIME_STEP))
+    builder.Connect(sg.get_query_output_port(), c.get_geometry_query_input_port())
+    builder.ExportInput(c.get_X_WT_desired_input_port(), "X")
+    diagram = builder.Build()
+    ctx = diagram.CreateDefaultContext()
+    diagram.get_input_port(0).FixValue(ctx, RigidTransform(arm.fk(np.zeros(arm.nq))))
+    with pytest.raises(ValueError, match="plant and model_instance"):
+        c.EvalUniquePeriodicDiscreteUpdate(c.GetMyContextFromRoot(ctx))
+
+
+@pytest.fixture(scope="module")
+def pipe_rig():
+    """The arm lying in a straight pipe whose wall is within the influence distance."""
+    arm = SnakeArm.paper()
+    pipe = Pipe([[0.3, 0.0, 0.0], [2.6, 0.0, 0.0]], 0.07)  # 42.5 mm from link surface
+    out = {}
+    for use_pipe in (True, False):
+        builder = DiagramBuilder()
+        plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+        record = add_scene(plant, arm, pipe)
+        plant.Finalize()
+        c = builder.AddSystem(
+            ScfabrikController(
+                arm,
+                TIME_STEP,
+                ControllerParams(use_pipe=use_pipe),
+                plant=plant,
+                model_instance=record.arm_instance,
+                pipe=pipe,
+                pipe_geometry_ids=record.pipe_geometry_ids,
+            )
+        )
+        builder.Connect(sg.get_query_output_port(), c.get_geometry_query_input_port())
+        builder.ExportInput(c.get_X_WT_desired_input_port(), "X")
+        out[use_pipe] = (builder.Build(), c)
+    return arm, pipe, out
+
+
+@pytest.mark.parametrize("use_pipe", [True, False])
+def test_pipe_wall_pairs_are_constraints_only_without_the_analytic_pipe(pipe_rig, use_pipe):
+    arm, pipe, rigs = pipe_rig
+    diagram, c = rigs[use_pipe]
+    ctx = diagram.CreateDefaultContext()
+    q = np.zeros(arm.nq)
+    diagram.get_input_port(0).FixValue(ctx, RigidTransform(arm.fk(q)))
+    values = c.EvalUniquePeriodicDiscreteUpdate(c.GetMyContextFromRoot(ctx))
+    status = status_as_dict(values.get_vector(1).get_value())
+    analytic = pipe.clearance(arm, q)[1]
+    # the measured clearance is SceneGraph's, the wall's pieces lie outside the bore
+    assert analytic - 1e-9 <= status["min_clearance"] <= analytic + 0.01
+    if use_pipe:
+        assert status["num_obstacle_constraints"] == 0
+    else:
+        assert status["num_obstacle_constraints"] > 0
