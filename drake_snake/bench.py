@@ -373,7 +373,7 @@ def section_random(bench):
         bench.progress.finish(f"success {100 * row['success']:.1f}%")
         if m in ("scfabrik", "fabrik", "two_layer", "dls", "drake_ik_snopt"):
             # the first target is the representative one of the joint-angle plot
-            bench.plots.setdefault("random_first", {})[m] = out[0][0].q
+            bench.plots.setdefault("random_first", {})[m] = (out[0][0].q, out[0][0].success)
     bench.plots["random_first_target"] = targets[0]
 
 
@@ -1025,8 +1025,9 @@ def draw_plots(bench, out_dir):
         _joint_axes(axes[0], 20, "Fig. 11-like: position + pointing, no joint limits, target 1")
         axes[0].legend(fontsize=8)
         first = bench.plots.get("random_first", {})
-        for m, q in first.items():
-            _plot_q(axes[1], q, m, COLORS[m], "-o" if m == "scfabrik" else "-.")
+        for m, (q, ok) in first.items():
+            label = f"{m} ({'solved' if ok else 'not solved'})"
+            _plot_q(axes[1], q, label, COLORS[m], "-o" if m == "scfabrik" else "-.")
         _joint_axes(axes[1], 20, "full pose, +-45 deg limits, random-set target 1")
         axes[1].legend(fontsize=8)
         fig.tight_layout()
@@ -1110,6 +1111,13 @@ def draw_plots(bench, out_dir):
                 )
         from matplotlib.ticker import NullFormatter, ScalarFormatter
 
+        every = [r["time_median_ms"] for r in rows if r["time_median_ms"]]
+        ticks = [
+            t
+            for t in (0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500)
+            if min(every) / 1.5 <= t <= max(every) * 1.5
+        ]
+        ax.set_yticks(ticks)
         ax.yaxis.set_major_formatter(ScalarFormatter())
         ax.yaxis.set_minor_formatter(NullFormatter())
         ax.xaxis.set_major_formatter(ScalarFormatter())
