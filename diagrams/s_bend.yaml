@@ -5,8 +5,8 @@
 # (corners rounded by arcs of radius 1.0 m: s = 0.582-1.106 m and 1.170-1.693 m),
 # and so offsets the bore by 0.3 m in the vertical x-z plane, then runs straight.
 #
-# The tool follows the centerline from s = 1.56 m (on the second arc) to s = 1.70 m
-# (just past it), 60 waypoints 2.4 mm apart, pointing along the tangent with roll 0
+# The tool follows the centerline from s = 1.55 m (on the second arc) to s = 1.69 m
+# (the end of that arc), 60 waypoints 2.4 mm apart, pointing along the tangent with roll 0
 # (for a curve in the base's x-z plane that is the frame of a pitch-only arm), while
 # the body passes through both bends. As in curved_pipe.yaml, the fixed base lets
 # the tip's depth change only by the slack the shape can absorb, so the range sits
@@ -28,8 +28,8 @@ pipe:
 obstacles: []
 targets:
   kind: centerline
-  s_start: 1.56
-  s_end: 1.70
+  s_start: 1.55
+  s_end: 1.69
   count: 60
   roll: 0.0
 controller:
