@@ -140,6 +140,7 @@ def run_scenario(
     track = []
     bar = _Progress(duration, progress, f"drake-snake {scenario.name}")
     wall_start = time.perf_counter()
+    cpu_start = time.process_time()
     for t in times:
         simulator.AdvanceTo(float(t))
         q = plant.GetPositions(plant_context, scene.arm_instance)
@@ -176,6 +177,7 @@ def run_scenario(
             )
         bar.update(float(t), time.perf_counter() - wall_start)
     wall = time.perf_counter() - wall_start
+    cpu = time.process_time() - cpu_start
     bar.close()
 
     files = {}
@@ -201,6 +203,10 @@ def run_scenario(
         "duration_s": float(duration),
         "wall_time_s": wall,
         "real_time_factor": float(duration / wall) if wall > 0 else math.inf,
+        # CPU seconds of this process: the figure that does not depend on how busy a
+        # shared machine is (the wall-clock one does)
+        "cpu_time_s": cpu,
+        "real_time_factor_cpu": float(duration / cpu) if cpu > 0 else math.inf,
         "samples": len(log_t),
         "waypoints_measured": int(tr.shape[0]),
         "waypoints_total": n_wp,
@@ -244,7 +250,8 @@ def format_summary(s):
     probe = s["clearance_probe_m"]
     lines = [
         f"scenario {s['scenario']}: {s['duration_s']:.3g} s simulated in {s['wall_time_s']:.3g} s "
-        f"(real-time factor {s['real_time_factor']:.2f})",
+        f"(real-time factor {s['real_time_factor']:.2f}; {s['cpu_time_s']:.3g} s of CPU, "
+        f"{s['real_time_factor_cpu']:.2f} x real time per CPU second)",
         f"tracking at the end of each waypoint's hold ({s['waypoints_measured']} of "
         f"{s['waypoints_total']} waypoints), plant tool pose vs target: max position error "
         f"{_mm(s['max_tool_position_error_m'])}, max orientation error "
