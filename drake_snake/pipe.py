@@ -1,4 +1,6 @@
-"""The pipe of paper §3.2 / §4.2 / §5.3: a centerline polyline with a bore radius (pure numpy).
+"""The pipe of paper §3.2 / §4.2 / §5.3: a centerline polyline with a bore radius.
+
+numpy only (no Drake); the exact link clearance is a numba kernel, like the solver's.
 
 Geometry model (the contract the solver and the tracker rely on):
 
@@ -18,7 +20,8 @@ Geometry model (the contract the solver and the tracker rely on):
   are past the **entry plane** (the plane through the first centerline point whose
   normal is the first segment's direction). Points with signed distance < 0 to that
   plane are before the entry, in the open, and unconstrained. The far end is closed by
-  a hemispherical cap (the distance to the last vertex).
+  a hemispherical cap (the distance to the last vertex). A link (segment) counts only
+  with its part past the entry plane.
 """
 
 from __future__ import annotations
