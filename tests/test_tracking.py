@@ -95,6 +95,29 @@ def test_obstacle_half_space_reshapes_the_arm(arm):
         )
 
 
+def test_obstacle_rows_bind_only_their_link(arm):
+    """A witness plane measured for one link binds that link only; bound to every link
+    it would forbid the tool's own target, which lies beyond it."""
+    X = arm.fk(np.tile([0.3, -0.25], arm.n_modules))
+    free = solve(arm, X, mode="pose")
+    P = arm.joint_points(free.q)
+    k = 5  # a middle link, pushed 3 cm along -z from where the free solution has it
+    mid = 0.5 * (P[k] + P[k + 1])
+    point = mid + np.array([0.0, 0.0, 0.03 + arm.link_radii[k]])
+    normal = [0.0, 0.0, -1.0]
+    every = solve(arm, X, obstacles=Obstacles([point], [normal]), clearance_margin=MARGIN)
+    one = Obstacles([point], [normal], links=[k])
+    res = solve(arm, X, obstacles=one, clearance_margin=MARGIN)
+    assert res.success, (res.status, res.clearance)
+    d = one.signed_distances(arm.joint_points(res.q), arm.link_radii)
+    assert d[k] >= MARGIN - 1e-9 and np.all(np.isinf(np.delete(d, k)))
+    X_tip = X[:3, 3]
+    assert X_tip[2] > point[2]  # the target is on the obstacle's side of the plane
+    assert not every.success
+    with pytest.raises(ValueError, match="links"):
+        solve(arm, X, obstacles=Obstacles([point], [normal], links=[arm.n_modules]))
+
+
 def test_track_bad_input(arm, straight_pipe):
     with pytest.raises(ValueError, match="X_BT_targets"):
         track(arm, np.zeros((3, 4)))

@@ -61,16 +61,19 @@ class Status(enum.Enum):
 class Obstacles:
     """Half-space constraints from nearby obstacles (e.g. SceneGraph witness points).
 
-    Row i says: every point of every link (a segment of radius ``link_radius``)
-    must satisfy ``dot(normals[i], x - points[i]) >= link_radius + margin``.
-    ``points`` lie on the obstacle surface, ``normals`` are unit vectors pointing
-    away from the obstacle, both in the arm's base frame B. A segment satisfies a
-    half-space constraint exactly when both its end points do, so the solvers
-    enforce these constraints on the joint points.
+    Row i says: every point of link ``links[i]`` (a segment of radius
+    ``link_radius``) must satisfy ``dot(normals[i], x - points[i]) >= link_radius +
+    margin``; ``links[i] = -1`` (the default) binds every link. ``points`` lie on the
+    obstacle surface, ``normals`` are unit vectors pointing away from the obstacle,
+    both in the arm's base frame B. A segment satisfies a half-space constraint
+    exactly when both its end points do, so the solvers enforce these constraints on
+    the joint points. A witness pair from SceneGraph is a linearisation that holds
+    near the link it was measured for: give that link's index.
     """
 
     points: np.ndarray
     normals: np.ndarray
+    links: np.ndarray | None = None
 
     def __post_init__(self):
         p = check_finite_array("obstacles.points", self.points, (None, 3))
@@ -78,8 +81,20 @@ class Obstacles:
         norms = np.linalg.norm(n, axis=1)
         if np.any(norms < 1e-9):
             raise ValueError("obstacles.normals must be non-zero")
+        if self.links is None:
+            links = np.full(p.shape[0], -1, dtype=np.int64)
+        else:
+            links = np.asarray(self.links)
+            if links.shape != (p.shape[0],) or not np.issubdtype(links.dtype, np.integer):
+                raise ValueError(
+                    f"obstacles.links must be {p.shape[0]} integer link indices (-1: all)"
+                )
+            links = links.astype(np.int64)
+            if np.any(links < -1):
+                raise ValueError("obstacles.links must be >= -1")
         object.__setattr__(self, "points", p)
         object.__setattr__(self, "normals", n / norms[:, None])
+        object.__setattr__(self, "links", links)
 
     @classmethod
     def empty(cls):
@@ -94,8 +109,12 @@ class Obstacles:
         n_links = P.shape[0] - 1
         if len(self) == 0:
             return np.full(n_links, np.inf)
+        if np.any(self.links >= n_links):
+            raise ValueError(f"obstacles.links names a link beyond the arm's {n_links}")
         h = (P @ self.normals.T) - np.sum(self.normals * self.points, axis=1)  # (npts, m)
         seg = np.minimum(h[:-1], h[1:])  # a segment's lowest point is an end point
+        binds = (self.links[None, :] < 0) | (self.links[None, :] == np.arange(n_links)[:, None])
+        seg = np.where(binds, seg, np.inf)
         return np.min(seg, axis=1) - radii
 
 
@@ -287,6 +306,8 @@ def solve(
         except (TypeError, ValueError):
             raise ValueError("obstacles must be an Obstacles or a (points, normals) pair") from None
         obstacles = Obstacles(points, normals)
+    if obstacles is not None and len(obstacles) and np.max(obstacles.links) >= arm.n_modules:
+        raise ValueError(f"obstacles.links must name links 0..{arm.n_modules - 1} (or -1)")
     if pipe is not None:
         pipe.check_arm(arm, clearance_margin)
     problem = Problem(

@@ -20,8 +20,9 @@ def pack_constraints(arm, pipe=None, obstacles=None, margin=0.0):
     """The constraint arrays for the kernels.
 
     Returns (pipe_verts (m,3), pipe_entry (3,), pipe_normal (3,), free_r (n+1,),
-    hs_points (h,3), hs_normals (h,3), hs_offset (n+1,)). Joint point k is shared by
-    links k-1 and k, so it gets the larger of their radii.
+    hs_points (h,3), hs_normals (h,3), hs_offset (n+1,), hs_link (h,)). Joint point k
+    is shared by links k-1 and k, so it gets the larger of their radii; a half-space
+    row binds the link hs_link[j] (both its end points), or every link when -1.
     """
     r = arm.link_radii
     r_pt = np.empty(arm.n_modules + 1)
@@ -41,11 +42,20 @@ def pack_constraints(arm, pipe=None, obstacles=None, margin=0.0):
     if obstacles is not None and len(obstacles):
         hs_p = as_c(obstacles.points)
         hs_n = as_c(obstacles.normals)
+        hs_link = np.ascontiguousarray(obstacles.links, dtype=np.int64)
     else:
         hs_p = np.zeros((0, 3))
         hs_n = np.zeros((0, 3))
+        hs_link = np.zeros(0, dtype=np.int64)
     hs_off = as_c(r_pt + margin)
-    return verts, entry, normal, free_r, hs_p, hs_n, hs_off
+    return verts, entry, normal, free_r, hs_p, hs_n, hs_off, hs_link
+
+
+@jit
+def row_binds_point(link, k):
+    """A half-space row for ``link`` (-1: all) binds joint point k, an end of links
+    k-1 and k."""
+    return link < 0 or link == k or link == k - 1
 
 
 @jit
@@ -67,13 +77,14 @@ def _closest_on_polyline(verts, p, out):
 
 
 @jit
-def project_joint_point(p, k, verts, entry, normal, free_r, hs_p, hs_n, hs_off, c):
+def project_joint_point(p, k, cons, c):
     """Move joint point p (index k) into the free space, in place; True if it moved.
 
     Pipe: a point past the entry plane farther than free_r[k] from the centerline
     goes radially back to the free bore. Half-spaces: a point closer than
     hs_off[k] to an obstacle plane is pushed out along its normal. c (3,) is scratch.
     """
+    verts, entry, normal, free_r, hs_p, hs_n, hs_off, hs_link = cons
     moved = False
     if verts.shape[0] >= 2:
         h = (p[0] - entry[0]) * normal[0] + (p[1] - entry[1]) * normal[1]
@@ -87,6 +98,8 @@ def project_joint_point(p, k, verts, entry, normal, free_r, hs_p, hs_n, hs_off, 
                     p[i] = c[i] + s * (p[i] - c[i])
                 moved = True
     for j in range(hs_p.shape[0]):
+        if not row_binds_point(hs_link[j], k):
+            continue
         g = (p[0] - hs_p[j, 0]) * hs_n[j, 0] + (p[1] - hs_p[j, 1]) * hs_n[j, 1]
         g += (p[2] - hs_p[j, 2]) * hs_n[j, 2]
         if g < hs_off[k]:

@@ -47,7 +47,6 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons, v3, m33):
     v3 (6, 3) and m33 (3, 3, 3) are scratch, so that the sweep allocates nothing.
     """
     n = a.shape[0]
-    verts, entry, normal, free_r, hs_p, hs_n, hs_off = cons
     for i in range(3):
         P[n, i] = target[i]
     u, c, sc = v3[0], v3[1], v3[2]
@@ -65,9 +64,7 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons, v3, m33):
     for i in range(3):
         P[n - 1, i] = P[n, i] - a[n - 1] * u[i]
     if pointing != POINT_ALIGN and n > 1:
-        if project_joint_point(
-            P[n - 1], n - 1, verts, entry, normal, free_r, hs_p, hs_n, hs_off, sc
-        ):
+        if project_joint_point(P[n - 1], n - 1, cons, sc):
             for i in range(3):
                 u[i] = P[n, i] - P[n - 1, i]
             _normalize_or(u, F[:, 0])
@@ -83,7 +80,7 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons, v3, m33):
         if k > 0:
             for i in range(3):
                 c[i] = P[k + 1, i] - a[k] * u[i]
-            if project_joint_point(c, k, verts, entry, normal, free_r, hs_p, hs_n, hs_off, sc):
+            if project_joint_point(c, k, cons, sc):
                 for i in range(3):
                     u[i] = P[k + 1, i] - c[i]
                 _normalize_or(u, F[:, 0])
@@ -135,7 +132,6 @@ def backward_reach(P, a, lo, hi, q, R, cons, v3, m33):
     point, pushed into the free space, limited (§4.1), and its Hooke angles recorded.
     On return P is exactly the forward kinematics of q and R the tool rotation."""
     n = a.shape[0]
-    verts, entry, normal, free_r, hs_p, hs_n, hs_off = cons
     for i in range(3):
         for j in range(3):
             R[i, j] = 1.0 if i == j else 0.0
@@ -154,7 +150,7 @@ def backward_reach(P, a, lo, hi, q, R, cons, v3, m33):
         if k + 1 < n:
             for i in range(3):
                 c[i] = P[k, i] + a[k] * d[i]
-            if project_joint_point(c, k + 1, verts, entry, normal, free_r, hs_p, hs_n, hs_off, sc):
+            if project_joint_point(c, k + 1, cons, sc):
                 for i in range(3):
                     d[i] = c[i] - P[k, i]
                 L = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from drake_snake.solvers._jit import jit
-from drake_snake.solvers.constraints import _closest_on_polyline
+from drake_snake.solvers.constraints import _closest_on_polyline, row_binds_point
 from drake_snake.solvers.fabrik import chain_from_q, task_errors
 from drake_snake.solvers.limits import advance_frame
 
@@ -47,11 +47,21 @@ def _jacobian(q, a, P, R, J, W):
 
 
 @jit
+def _row_binds(link, k):
+    """Check point k (odd: midpoint of link k // 2; even: joint point k // 2) is bound
+    by a half-space row of ``link`` (-1: every link)."""
+    i = k // 2
+    if k % 2 == 1:
+        return link < 0 or link == i
+    return row_binds_point(link, i)
+
+
+@jit
 def _env_rows(P, W, cons, Jx, ex, max_rows):
     """Rows asking violated check points back into the free space: for each joint point
     and link midpoint that is too deep in the wall or an obstacle by depth d along the
     inward unit n, the row n . dp/dq with target d. Returns the number of rows."""
-    verts, entry, normal, free_r, hs_p, hs_n, hs_off = cons
+    verts, entry, normal, free_r, hs_p, hs_n, hs_off, hs_link = cons
     n = P.shape[0] - 1
     nq = 2 * n
     rows = 0
@@ -88,6 +98,8 @@ def _env_rows(P, W, cons, Jx, ex, max_rows):
                 n0, n1, n2 = (c[0] - m[0]) / d, (c[1] - m[1]) / d, (c[2] - m[2]) / d
             else:
                 jh = which - 1
+                if not _row_binds(hs_link[jh], k):
+                    continue
                 g = (m[0] - hs_p[jh, 0]) * hs_n[jh, 0] + (m[1] - hs_p[jh, 1]) * hs_n[jh, 1]
                 g += (m[2] - hs_p[jh, 2]) * hs_n[jh, 2]
                 if g >= off:
@@ -163,7 +175,7 @@ def _error(P, R, target, R_t, orient, e):
 def violation(P, cons):
     """Total depth (m) by which the joint points and link midpoints leave the free space
     (pipe bore past the entry plane, obstacle half-spaces); 0 when all are clear."""
-    verts, entry, normal, free_r, hs_p, hs_n, hs_off = cons
+    verts, entry, normal, free_r, hs_p, hs_n, hs_off, hs_link = cons
     n = P.shape[0] - 1
     total = 0.0
     c = np.empty(3)
@@ -189,6 +201,8 @@ def violation(P, cons):
                 if d > lim:
                     total += d - lim
         for j in range(hs_p.shape[0]):
+            if not _row_binds(hs_link[j], k):
+                continue
             g = (m[0] - hs_p[j, 0]) * hs_n[j, 0] + (m[1] - hs_p[j, 1]) * hs_n[j, 1]
             g += (m[2] - hs_p[j, 2]) * hs_n[j, 2]
             if g < off:
