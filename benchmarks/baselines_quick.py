@@ -19,11 +19,7 @@ import time
 import numpy as np
 
 from drake_snake import SnakeArm, solve
-
-
-def random_targets(arm, n, seed):
-    rng = np.random.default_rng(seed)
-    return [arm.fk(rng.uniform(arm.q_lower, arm.q_upper)) for _ in range(n)]
+from drake_snake.bench import random_set
 
 
 def measure(arm, targets, mode, method, **options):
@@ -64,7 +60,7 @@ def main(argv=None):
 
     logging.getLogger("drake").setLevel(logging.ERROR)
     arm = SnakeArm.paper()
-    targets = random_targets(arm, args.n, args.seed)
+    targets = random_set(arm, args.n, args.seed)
     print(f"{args.n} random reachable {args.mode} targets, paper arm, cold start", flush=True)
     # the first Drake solve builds and caches the plant; keep that out of the timings
     solve(arm, targets[0], mode=args.mode, method="drake_ik_snopt")
