@@ -147,6 +147,9 @@ class MethodOutput:
     q: np.ndarray
     iterations: int
     status: Status | None = None
+    #: the exact clearance of q, when the method already measured it with the same
+    #: Pipe/Obstacles (saves finish() a second measurement); None otherwise
+    clearance: float | None = None
 
 
 @dataclass(frozen=True)
@@ -335,12 +338,14 @@ def finish(problem, out, method):
         # a method must never hand back NaN; fall back to the start rather than leak it
         q = problem.q0.copy()
     # round-off can leave a method a hair outside; the q returned is the clipped one
+    q_in = q
     q = np.clip(q, arm.q_lower, arm.q_upper)
+    unclipped = bool(np.array_equal(q, q_in))
     within = arm.within_limits(q)
     X = arm.fk(q)
     pos_err = float(np.linalg.norm(X[:3, 3] - problem.p_target))
     ori_err = orientation_error(problem.mode, X[:3, :3], problem.X_BT[:3, :3])
-    clearance = _clearance(problem, q)
+    clearance = out.clearance if out.clearance is not None and unclipped else _clearance(problem, q)
     met = pos_err <= problem.tol_position and ori_err <= problem.tol_orientation
     clear = clearance >= problem.clearance_margin - 1e-9
     if met and clear:

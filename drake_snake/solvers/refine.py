@@ -61,7 +61,7 @@ def _env_rows(P, W, cons, Jx, ex, max_rows):
     """Rows asking violated check points back into the free space: for each joint point
     and link midpoint that is too deep in the wall or an obstacle by depth d along the
     inward unit n, the row n . dp/dq with target d. Returns the number of rows."""
-    verts, entry, normal, free_r, hs_p, hs_n, hs_off, hs_link = cons
+    verts, seg_len, entry, normal, free_r, hs_p, hs_n, hs_off, hs_link = cons
     n = P.shape[0] - 1
     nq = 2 * n
     rows = 0
@@ -91,7 +91,7 @@ def _env_rows(P, W, cons, Jx, ex, max_rows):
                 h += (m[2] - entry[2]) * normal[2]
                 if h <= 0.0:
                     continue
-                d = _closest_on_polyline(verts, m, c)
+                d = _closest_on_polyline(verts, seg_len, m, c)
                 if d <= lim or d < 1e-12:
                     continue
                 depth = d - lim
@@ -175,7 +175,7 @@ def _error(P, R, target, R_t, orient, e):
 def violation(P, cons):
     """Total depth (m) by which the joint points and link midpoints leave the free space
     (pipe bore past the entry plane, obstacle half-spaces); 0 when all are clear."""
-    verts, entry, normal, free_r, hs_p, hs_n, hs_off, hs_link = cons
+    verts, seg_len, entry, normal, free_r, hs_p, hs_n, hs_off, hs_link = cons
     n = P.shape[0] - 1
     total = 0.0
     c = np.empty(3)
@@ -197,7 +197,7 @@ def violation(P, cons):
             h = (m[0] - entry[0]) * normal[0] + (m[1] - entry[1]) * normal[1]
             h += (m[2] - entry[2]) * normal[2]
             if h > 0.0:
-                d = _closest_on_polyline(verts, m, c)
+                d = _closest_on_polyline(verts, seg_len, m, c)
                 if d > lim:
                     total += d - lim
         for j in range(hs_p.shape[0]):

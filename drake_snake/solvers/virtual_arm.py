@@ -72,8 +72,7 @@ def solve_scfabrik(problem):
     # that does not (a clear start counts): an obstructed target still gets a clear q
     constrained = problem.pipe is not None or problem.obstacles is not None
     best = {True: (None, np.inf), False: (None, np.inf)}
-    if constrained and _is_clear(problem, problem.q0):
-        best[True] = (problem.q0.copy(), np.inf)
+    clearances = {}
     if problem.options.get("local_only", False):
         attempts = (LOCAL,)
     else:
@@ -127,11 +126,20 @@ def solve_scfabrik(problem):
                 tol_o,
                 cons,
             )
-        clear = _is_clear(problem, q) if constrained else True
+        clear = True
+        if constrained:
+            c = clearances[id(q)] = _clearance(problem, q)
+            clear = c >= problem.clearance_margin - 1e-9
         if score < best[clear][1]:
             best[clear] = (q, score)
         if score <= 1.0 and clear:
             break
+    if best[True][0] is None and best[True][1] == np.inf and constrained:
+        # no attempt stayed clear: fall back on the start if it is clear
+        c = _clearance(problem, problem.q0)
+        if c >= problem.clearance_margin - 1e-9:
+            best[True] = (problem.q0.copy(), np.inf)
+            clearances[id(best[True][0])] = c
     if best[True][0] is not None:
         best_q = best[True][0]
         status = reach_status(problem)
@@ -140,21 +148,21 @@ def solve_scfabrik(problem):
     else:
         best_q = best[False][0] if best[False][0] is not None else q0
         status = reach_status(problem)
-    return MethodOutput(q=best_q, iterations=max(used, 1), status=status)
+    return MethodOutput(
+        q=best_q, iterations=max(used, 1), status=status, clearance=clearances.get(id(best_q))
+    )
 
 
-def _is_clear(problem, q):
-    """Exact check: every constrained link keeps the clearance margin."""
+def _clearance(problem, q):
+    """Exact minimum clearance of the constrained links (pipe and obstacles)."""
     P = problem.arm.joint_points(q)
     radii = problem.arm.link_radii
+    c = np.inf
     if problem.pipe is not None:
-        if problem.pipe.clearance_of_points(P, radii)[1] < problem.clearance_margin - 1e-9:
-            return False
+        c = problem.pipe.clearance_of_points(P, radii)[1]
     if problem.obstacles is not None and len(problem.obstacles):
-        d = problem.obstacles.signed_distances(P, radii)
-        if np.min(d) < problem.clearance_margin - 1e-9:
-            return False
-    return True
+        c = min(c, float(np.min(problem.obstacles.signed_distances(P, radii))))
+    return float(c)
 
 
 def centerline_start(problem, a, lo, hi, cons):
