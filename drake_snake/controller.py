@@ -18,7 +18,7 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_snake.arm import SnakeArm
 from drake_snake.scenario import ControllerParams
-from drake_snake.scene import arm_geometry_ids, environment_pairs
+from drake_snake.scene import arm_geometry_ids, arm_link_of_geometry, environment_pairs
 from drake_snake.solvers import METHODS, MODES, Obstacles, Status, solve
 
 __all__ = [
@@ -26,6 +26,7 @@ __all__ = [
     "STATUS_SIZE",
     "ControllerParams",
     "ScfabrikController",
+    "half_spaces",
     "status_as_dict",
 ]
 
@@ -97,6 +98,20 @@ def _interpolate(X_a, X_b, s):
     X[:3, :3] = RotationMatrix(qa.slerp(s, qb)).matrix()
     X[:3, 3] = (1.0 - s) * X_a[:3, 3] + s * X_b[:3, 3]
     return X
+
+
+def half_spaces(pairs, X_BW, link_of, skip=frozenset()):
+    """SceneGraph pairs (:class:`drake_snake.scene.EnvironmentPair`) as base-frame
+    :class:`Obstacles` rows, each binding the link it was measured for; pairs with a
+    geometry in ``skip`` are left out. None when no row remains."""
+    rows = [e for e in pairs if e.other_id not in skip]
+    if not rows:
+        return None
+    R_BW, p_BW = X_BW[:3, :3], X_BW[:3, 3]
+    points = np.array([R_BW @ e.p_WC + p_BW for e in rows])
+    normals = np.array([R_BW @ e.nhat_W for e in rows])
+    links = np.array([link_of.get(e.arm_id, -1) for e in rows], dtype=np.int64)
+    return Obstacles(points, normals, links)
 
 
 def _rank(res):
@@ -191,6 +206,7 @@ class ScfabrikController(LeafSystem):
         self._pipe = pipe
         nq = arm.nq
         self._arm_ids = frozenset()
+        self._link_of = {}
         if plant is not None:
             n_plant = plant.num_positions(model_instance)
             if n_plant != nq:
@@ -198,6 +214,8 @@ class ScfabrikController(LeafSystem):
                     f"the plant's model instance has {n_plant} positions, the arm has nq = {nq}"
                 )
             self._arm_ids = frozenset(arm_geometry_ids(plant, model_instance))
+            # a witness pair binds the link it was measured for (Obstacles.links)
+            self._link_of = arm_link_of_geometry(plant, model_instance, arm)
         self._pipe_ids = frozenset(pipe_geometry_ids)
         if q_initial is None:
             q_initial = np.zeros(nq)
@@ -318,16 +336,11 @@ class ScfabrikController(LeafSystem):
         pairs = environment_pairs(
             query_object, self._arm_ids, self._params.influence_distance, distance_only=skip
         )
-        wall = min((d for g, d, _, _ in pairs if g in self._pipe_ids), default=math.inf)
-        other = min((d for g, d, _, _ in pairs if g not in self._pipe_ids), default=math.inf)
+        ids = self._pipe_ids
+        wall = min((e.distance for e in pairs if e.other_id in ids), default=math.inf)
+        other = min((e.distance for e in pairs if e.other_id not in ids), default=math.inf)
         clearances = (wall, other)
-        rows = [(p, n) for gid, _, p, n in pairs if gid not in skip]
-        if not rows:
-            return None, clearances
-        R_BW, p_BW = self._X_BW[:3, :3], self._X_BW[:3, 3]
-        points = np.array([R_BW @ p + p_BW for p, _ in rows])
-        normals = np.array([R_BW @ n for _, n in rows])
-        return Obstacles(points, normals), clearances
+        return half_spaces(pairs, self._X_BW, self._link_of, skip), clearances
 
     def _solve(self, X_BT, q0, obstacles, X_prev):
         """One step of Alg. 4, as :func:`drake_snake.tracking.track` takes it: when

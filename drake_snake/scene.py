@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.common import MemoryFile
@@ -38,11 +39,13 @@ from drake_snake.model import add_arm
 
 __all__ = [
     "OBSTACLE_SHAPES",
+    "EnvironmentPair",
     "SceneRecord",
     "add_obstacle",
     "add_pipe",
     "add_scene",
     "arm_geometry_ids",
+    "arm_link_of_geometry",
     "clearance_from_query",
     "clearances_from_query",
     "environment_pairs",
@@ -302,6 +305,18 @@ def arm_geometry_ids(plant, model_instance):
     return tuple(ids)
 
 
+def arm_link_of_geometry(plant, model_instance, arm):
+    """{GeometryId: link index k} for the collision geometries on the bodies ``link_k``."""
+    from drake_snake.model import link_names
+
+    out = {}
+    for k, name in enumerate(link_names(arm)):
+        body = plant.GetBodyByName(name, model_instance)
+        for gid in plant.GetCollisionGeometriesForBody(body):
+            out[gid] = k
+    return out
+
+
 def add_scene(
     plant,
     arm,
@@ -344,11 +359,21 @@ def _arm_pairs(query_object, arm_ids, max_distance):
             yield pair, a_is_arm
 
 
+class EnvironmentPair(NamedTuple):
+    """One arm-to-environment pair of SceneGraph's signed-distance query (world frame)."""
+
+    other_id: object  # GeometryId of the non-arm geometry
+    distance: float  # signed distance (m), < 0 in penetration
+    p_WC: object  # witness point on the other geometry, (3,), or None
+    nhat_W: object  # unit normal from the other geometry toward the arm, (3,), or None
+    arm_id: object  # GeometryId of the arm's geometry
+
+
 def environment_pairs(query_object, arm_ids, max_distance, distance_only=frozenset()):
     """SceneGraph's signed-distance pairs between the arm and everything else.
 
-    Returns a list of ``(other_id, distance, p_WCo, nhat_W)``: the witness point on
-    the non-arm geometry in world and the unit normal pointing from it toward the arm
+    Returns a list of :class:`EnvironmentPair`: the witness point on the non-arm
+    geometry in world and the unit normal pointing from it toward the arm
     (SceneGraph's ``nhat_BA_W`` points from B toward A: kept when the arm is A,
     negated when the arm is B). Pairs within the arm are skipped (the model filters
     them anyway). For geometries in ``distance_only`` the witness point and normal are
@@ -356,15 +381,16 @@ def environment_pairs(query_object, arm_ids, max_distance, distance_only=frozens
     """
     out = []
     for pair, a_is_arm in _arm_pairs(query_object, arm_ids, max_distance):
-        if (pair.id_B if a_is_arm else pair.id_A) in distance_only:
-            out.append((pair.id_B if a_is_arm else pair.id_A, float(pair.distance), None, None))
+        other, arm = (pair.id_B, pair.id_A) if a_is_arm else (pair.id_A, pair.id_B)
+        if other in distance_only:
+            out.append(EnvironmentPair(other, float(pair.distance), None, None, arm))
             continue
         if a_is_arm:
-            other, p_OC, nhat_W = pair.id_B, pair.p_BCb, np.asarray(pair.nhat_BA_W)
+            p_OC, nhat_W = pair.p_BCb, np.asarray(pair.nhat_BA_W)
         else:
-            other, p_OC, nhat_W = pair.id_A, pair.p_ACa, -np.asarray(pair.nhat_BA_W)
+            p_OC, nhat_W = pair.p_ACa, -np.asarray(pair.nhat_BA_W)
         p_WC = query_object.GetPoseInWorld(other) @ np.asarray(p_OC)
-        out.append((other, float(pair.distance), p_WC, nhat_W))
+        out.append(EnvironmentPair(other, float(pair.distance), p_WC, nhat_W, arm))
     return out
 
 

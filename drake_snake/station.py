@@ -23,8 +23,8 @@ from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.trajectories import PiecewisePose
 
-from drake_snake.controller import ScfabrikController
-from drake_snake.scene import add_scene
+from drake_snake.controller import ScfabrikController, half_spaces
+from drake_snake.scene import add_scene, arm_link_of_geometry, environment_pairs
 from drake_snake.solvers import solve
 from drake_snake.visualization import RECORDING_FPS, TargetTriadPublisher, draw_path, set_camera
 
@@ -224,14 +224,18 @@ def _widen_joint_stops(plant, instance, margin=JOINT_STOP_MARGIN):
         )
 
 
-def _initial_q(arm, pipe, params, X_WT0):
-    """IK of the first waypoint from the straight arm: where plant and controller start."""
+#: Rounds of (SceneGraph query, solve) that settle the starting q among obstacles.
+INITIAL_ROUNDS = 8
+
+
+def _initial_q(scenario, arm, pipe, params, X_WT0, use_scene_graph=True):
+    """Where plant and controller start: the IK of the first waypoint from the straight
+    arm, re-solved against SceneGraph's obstacle half-spaces at the current q until
+    they stop changing the answer (what the controller would do over its first
+    updates, done before t = 0 so that the arm does not start inside an obstacle)."""
     X_BT = np.linalg.inv(arm.X_WB) @ X_WT0
-    res = solve(
-        arm,
-        X_BT,
+    kwargs = dict(
         mode=params.mode,
-        q0=np.zeros(arm.nq),
         method=params.method,
         tol_position=params.tol_position,
         tol_orientation=params.tol_orientation,
@@ -239,7 +243,28 @@ def _initial_q(arm, pipe, params, X_WT0):
         pipe=pipe if params.use_pipe else None,
         clearance_margin=params.clearance_margin,
     )
-    return res.q
+    q = solve(arm, X_BT, q0=np.zeros(arm.nq), **kwargs).q
+    if not scenario.obstacles or not use_scene_graph:
+        return q
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.0), builder)
+    scene = add_scene(plant, arm, None, scenario.obstacles)
+    plant.Finalize()
+    diagram = builder.Build()
+    ctx = diagram.CreateDefaultContext()
+    plant_ctx = plant.GetMyMutableContextFromRoot(ctx)
+    sg_ctx = scene_graph.GetMyContextFromRoot(ctx)
+    link_of = arm_link_of_geometry(plant, scene.arm_instance, arm)
+    X_BW = np.linalg.inv(arm.X_WB)
+    for _ in range(INITIAL_ROUNDS):
+        plant.SetPositions(plant_ctx, scene.arm_instance, q)
+        query = scene_graph.get_query_output_port().Eval(sg_ctx)
+        pairs = environment_pairs(query, scene.arm_geometry_ids, params.influence_distance)
+        if min((e.distance for e in pairs), default=np.inf) >= params.clearance_margin:
+            break
+        res = solve(arm, X_BT, q0=q, obstacles=half_spaces(pairs, X_BW, link_of), **kwargs)
+        q = res.q
+    return q
 
 
 def MakeSnakeStation(
@@ -265,8 +290,9 @@ def MakeSnakeStation(
     Options: ``target_source=False`` exports the controller's ``X_WT_desired`` input
     instead of playing the waypoints; ``pd_bandwidth`` / ``pd_damping`` shape the joint
     gains (:func:`pd_gains`); ``dwell_fraction`` is the target source's hold;
-    ``connect_geometry_query=False`` leaves the controller blind to SceneGraph (the
-    analytic pipe still constrains it), to show what the obstacle distances buy.
+    ``connect_geometry_query=False`` leaves the controller (and the choice of the
+    starting q) blind to SceneGraph (the analytic pipe still constrains it), to show
+    what the obstacle distances buy.
     """
     arm = scenario.make_arm()
     pipe = scenario.make_pipe()
@@ -287,7 +313,7 @@ def MakeSnakeStation(
     _widen_joint_stops(plant, scene.arm_instance)
     plant.Finalize()
 
-    q_initial = _initial_q(arm, pipe, params, targets[0])
+    q_initial = _initial_q(scenario, arm, pipe, params, targets[0], connect_geometry_query)
     instance = scene.arm_instance
     plant.SetDefaultPositions(instance, q_initial)
     gain_context = plant.CreateDefaultContext()

@@ -292,19 +292,24 @@ def test_scenegraph_pairs_become_solver_half_spaces(obstacle_rig):
     query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(ctx))
     pairs = environment_pairs(query, record.arm_geometry_ids, c.params.influence_distance)
     assert len(pairs) >= 1
-    assert {gid for gid, *_ in pairs} == set(record.obstacle_geometry_ids)
+    assert {e.other_id for e in pairs} == set(record.obstacle_geometry_ids)
     assert status["num_obstacle_constraints"] == len(pairs)
-    assert status["min_clearance"] == pytest.approx(min(d for _, d, _, _ in pairs))
+    assert status["min_clearance"] == pytest.approx(min(e.distance for e in pairs))
     assert status["min_clearance"] == pytest.approx(0.02, abs=1e-6)
     # the witness point lies on the ball and the normal points from it to the arm (down)
     ball_centre = np.asarray(query.GetPoseInWorld(record.obstacle_geometry_ids[0]).translation())
-    for _, _, p_W, n_W in pairs:
-        assert np.linalg.norm(p_W - ball_centre) == pytest.approx(0.05, abs=1e-9)
-        assert n_W[2] < -0.99
+    link_of = {gid: k for k, gid in enumerate(record.arm_geometry_ids)}
+    for e in pairs:
+        assert np.linalg.norm(e.p_WC - ball_centre) == pytest.approx(0.05, abs=1e-9)
+        assert e.nhat_W[2] < -0.99
+        assert link_of[e.arm_id] in (3, 4, 5)  # the links under the ball
 
+    # base frame = world here; each row binds the link SceneGraph measured it for
     obstacles = Obstacles(
-        np.array([p for *_, p, _ in pairs]), np.array([n for *_, n in pairs])
-    )  # base frame = world here
+        np.array([e.p_WC for e in pairs]),
+        np.array([e.nhat_W for e in pairs]),
+        np.array([link_of[e.arm_id] for e in pairs]),
+    )
     p = c.params
     res = solve(
         arm,

@@ -157,7 +157,7 @@ def test_arm_self_pairs_are_filtered(scene):
     arm_ids = set(record.arm_geometry_ids)
     for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=0.5):
         assert not (pair.id_A in arm_ids and pair.id_B in arm_ids)
-    assert all(gid not in arm_ids for gid, *_ in environment_pairs(query, arm_ids, 0.5))
+    assert all(e.other_id not in arm_ids for e in environment_pairs(query, arm_ids, 0.5))
 
 
 @pytest.mark.parametrize(

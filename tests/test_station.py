@@ -162,15 +162,13 @@ def test_blind_to_scenegraph_the_arm_cuts_the_obstacle(obstacle_runs):
     assert runs[False]["max_solver_position_error_m"] < 1e-4
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Obstacles half-spaces bind every joint point; the bar over the arm's middle "
-    "needs rows that bind only the link SceneGraph paired them with (see issue 5 report)",
-)
 def test_with_scenegraph_distances_the_obstacle_stays_clear(obstacle_runs):
+    # the same targets with geometry_query connected: SceneGraph's witness pairs become
+    # half-spaces on the links near the bar, which bow under it; the clearance is
+    # SceneGraph's (measured at every controller update)
     scenario, runs = obstacle_runs
     margin = scenario.controller.clearance_margin
-    assert runs[True]["min_obstacle_clearance_m"] >= margin - 1e-3
+    assert runs[True]["min_obstacle_clearance_m"] >= margin - 1e-4
     assert not runs[True]["obstacle_penetration"]
     assert runs[True]["max_tool_position_error_m"] < 1e-4
 
