@@ -142,7 +142,17 @@ def run_scenario(
     wall_start = time.perf_counter()
     cpu_start = time.process_time()
     for t in times:
-        simulator.AdvanceTo(float(t))
+        try:
+            simulator.AdvanceTo(float(t))
+        except RuntimeError as exc:
+            if "SAP solver failed to converge" not in str(exc):
+                raise
+            # see station.PD_BANDWIDTH: stiff joint PD at rest can stall the plant's SAP
+            raise RuntimeError(
+                f"the plant's SAP solver stalled at t = {context.get_time():.3f} s; softer "
+                "joint gains usually cure it, e.g. run_scenario(..., station_options="
+                "{'pd_bandwidth': 60.0})"
+            ) from exc
         q = plant.GetPositions(plant_context, scene.arm_instance)
         status = status_port.Eval(context)
         log_t.append(t)
