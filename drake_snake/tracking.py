@@ -113,7 +113,7 @@ def track(
             res, used = _subdivided(arm, X_prev, X, q_prev, res, local)
             extra += used
             if not res.success:
-                retry = solve(arm, X, q0=q_prev, **kwargs)
+                retry = solve(arm, X, q0=q_prev, prefer_continuity=True, **kwargs)
                 extra += 1
                 if _score(retry) < _score(res):
                     res = retry

@@ -20,8 +20,8 @@ from drake_snake.solvers.winding import winding_search
 
 #: geometric sweeps per attempt before the local refinement takes over
 GEOMETRIC_ITERATIONS = 6
-#: metres of wall penetration that weigh like one tolerance of task error
-VIOLATION_SCALE = 1e-5
+#: check-point penetration (m) below which the refinement is not called for it alone
+VIOLATION_TOL = 1e-9
 #: refinement steps per attempt
 REFINE_ITERATIONS = 40
 #: null-space pull towards the straight arm during refinement (shape control)
@@ -32,8 +32,9 @@ SHAPE_STEPS = 6
 WINDING = -1
 #: warm starts first try the local refinement alone: the smallest change of shape
 LOCAL = -2
-#: in a pipe, a cold start first lays the arm along the centerline behind the tip
+#: in a pipe, a cold start first winds the arm around the centerline behind the tip
 FOLLOW = -3
+FOLLOW_OTHER_WAY = -4
 #: the shaping steps tried in turn (each attempt ends in refinement): for pose the
 #: whole-frame rotation first (it converges most often alone), then the smooth
 #: position-only shape, the Alg. 2 pointing rotation, and the virtual-arm winding
@@ -60,12 +61,20 @@ def solve_scfabrik(problem):
     # shape control pulls towards the straight arm, or, when warm-started, towards the
     # start (continuity along a path)
     warm = bool(np.any(problem.q0 != 0.0))
-    qref = np.ascontiguousarray(problem.q0) if warm else np.zeros_like(q0)
+    straighten_warm = problem.options.get("straighten_warm", 0.0)
+    if warm:
+        # a little of the straight arm mixed into the previous shape: continuity first,
+        # but a wound or bent arm relaxes over a path instead of staying wound
+        qref = np.ascontiguousarray((1.0 - straighten_warm) * problem.q0)
+    else:
+        qref = np.zeros_like(q0)
     mode = problem.mode
     orient = ORIENT[mode]
     tol_p, tol_o = problem.tol_position, problem.tol_orientation
     budget = problem.max_iterations
     shape_steps = problem.options.get("shape_steps", SHAPE_STEPS)
+    # tracking's last resort: try every attempt, keep the converged one nearest q0
+    continuity = bool(problem.options.get("prefer_continuity", False)) and warm
     radius = problem.options.get("winding_radius", winding_radius(problem))
     used = 0
     # with an environment, the best configuration that stays clear wins over any
@@ -76,7 +85,9 @@ def solve_scfabrik(problem):
     if problem.options.get("local_only", False):
         attempts = (LOCAL,)
     else:
-        first = (LOCAL,) if warm else ((FOLLOW,) if problem.pipe is not None else ())
+        pipe_first = problem.options.get("pipe_attempts", (FOLLOW, FOLLOW_OTHER_WAY))
+        in_pipe = tuple(pipe_first) if problem.pipe is not None else ()
+        first = ((LOCAL,) if warm else ()) + in_pipe
         attempts = problem.options.get("attempts", first + ATTEMPTS[mode])
     if reach_status(problem) is Status.UNREACHABLE:
         attempts = attempts[:1]  # beyond reach: the first attempt's stretch is the best effort
@@ -88,8 +99,8 @@ def solve_scfabrik(problem):
         geo = min(budget - used, problem.options.get("geometric_iterations", GEOMETRIC_ITERATIONS))
         if attempt == LOCAL:
             pointing, geo = POINT_NONE, 0
-        elif attempt == FOLLOW:
-            q = centerline_start(problem, a, lo, hi, cons)
+        elif attempt in (FOLLOW, FOLLOW_OTHER_WAY):
+            q = centerline_start(problem, a, lo, hi, cons, 1.0 if attempt == FOLLOW else -1.0)
             pointing = POINT_NONE
         elif attempt == WINDING:
             qw, _, _, evals = winding_search(
@@ -102,14 +113,13 @@ def solve_scfabrik(problem):
             q, a, lo, hi, target, R_t, pointing, orient, cons, geo, tol_p, tol_o
         )
         used += it
-        viol = config_violation(q, a, cons)
-        if (e_p > tol_p or e_o > tol_o or viol > 0.0) and used < budget:
+        viol = config_violation(q, a, cons) if constrained else 0.0
+        if (e_p > tol_p or e_o > tol_o or viol > VIOLATION_TOL) and used < budget:
             n_ref = min(budget - used, REFINE_ITERATIONS)
             it, e_p, e_o = refine(q, a, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, 0.0, cons)
             used += it
-            viol = config_violation(q, a, cons)
-        # a configuration inside the wall never counts as converged
-        score = max(e_p / tol_p, e_o / tol_o, (1.0 + viol / VIOLATION_SCALE) if viol > 0 else 0)
+        # the task error decides convergence; the exact clearance below decides "clear"
+        score = max(e_p / tol_p, e_o / tol_o)
         if score <= 1.0 and shape_steps > 0:
             used += straighten(
                 q,
@@ -130,9 +140,12 @@ def solve_scfabrik(problem):
         if constrained:
             c = clearances[id(q)] = _clearance(problem, q)
             clear = c >= problem.clearance_margin - 1e-9
+        if continuity and score <= 1.0:
+            # among converged answers, the one that moves the joints least wins
+            score = 1e-3 * (1.0 + float(np.max(np.abs(q - problem.q0))))
         if score < best[clear][1]:
             best[clear] = (q, score)
-        if score <= 1.0 and clear:
+        if score <= 1.0 and clear and not continuity:
             break
     if best[True][0] is None and best[True][1] == np.inf and constrained:
         # no attempt stayed clear: fall back on the start if it is clear
@@ -165,22 +178,60 @@ def _clearance(problem, q):
     return float(c)
 
 
-def centerline_start(problem, a, lo, hi, cons):
-    """A pipe-shaped start (follow the leader): joint points stepped back from the tip
-    along the centerline by link lengths (and straight out of the mouth), made an
-    exact configuration by one backward pass from the base."""
+def _path_point(pipe, s):
+    """Centerline point and tangent at arc length s, continued straight out of the mouth."""
+    if s >= 0.0:
+        return pipe.point_at(min(s, pipe.length))
+    return pipe.entry_point + s * pipe.entry_normal, pipe.entry_normal.copy()
+
+
+def centerline_start(problem, a, lo, hi, cons, sign=1.0):
+    """§3.2 with the pipe as the prism: the arm wound around the centerline behind the tip.
+
+    The base's distance along the path to the tool is shorter than the arm; the
+    difference (the slack) is taken up by winding the arm in a helix around the
+    centerline: each link advances a' along it (Eq. 4: a'^2 = a^2 - (2 R sin(alpha/2))^2,
+    with R at most the free bore and alpha = theta / n, Eq. 5), the first and last links
+    tapering onto the axis. With no slack this is follow-the-leader. One backward pass
+    from the base makes it an exact configuration within the limits.
+    """
     pipe = problem.pipe
     n = problem.arm.n_modules
-    _, s_tip, _ = pipe.closest_point(problem.p_target)
+    c_tip, s_tip, _ = pipe.closest_point(problem.p_target)
+    # the base's place along the path: its distance before the mouth along the axis
+    s_base = float(np.dot(-pipe.entry_point, pipe.entry_normal))
+    s_base = min(0.0, s_base) if s_base > -1e9 else 0.0
+    path = max(s_tip - s_base, 1e-6)
+    scale = min(1.0, path / float(np.sum(a)))
+    advance = a * scale
+    chord = np.sqrt(np.maximum(a**2 - advance**2, 0.0))
+    free = pipe.radius - float(np.max(problem.arm.link_radii)) - problem.clearance_margin
+    # the thinnest prism that takes up the slack at a quarter turn per link, so the arm
+    # keeps room to move inside the bore; at most most of the free bore
+    inner = chord[1:-2]
+    need = float(np.max(inner)) if inner.size else 0.0
+    radius = max(0.0, min(0.8 * free, need / (2.0 * np.sin(0.5 * WINDING_STEP))))
+    rho = np.full(n + 1, radius)
+    rho[0] = rho[-1] = rho[-2] = 0.0
+    # the azimuth step that makes each interior chord (both ends on the helix) fit
+    if radius > 0 and inner.size:
+        alpha = 2.0 * np.arcsin(np.clip(need / (2.0 * radius), 0.0, 1.0))
+    else:
+        alpha = 0.0
+    alpha *= sign
+    s_i = s_tip - np.concatenate([[0.0], np.cumsum(advance[::-1])])[::-1]
     P = np.empty((n + 1, 3))
+    y_hint = np.array([0.0, 0.0, 1.0])
+    for i in range(n + 1):
+        c, t = _path_point(pipe, s_i[i])
+        e1 = y_hint - np.dot(y_hint, t) * t
+        if np.linalg.norm(e1) < 1e-6:
+            e1 = np.array([0.0, 1.0, 0.0]) - t[1] * t
+        e1 /= np.linalg.norm(e1)
+        y_hint = e1  # carried along the path: no twist from one joint to the next
+        e2 = np.cross(t, e1)
+        P[i] = c + rho[i] * (np.cos(i * alpha) * e1 + np.sin(i * alpha) * e2)
     P[n] = problem.p_target
-    s = s_tip
-    for i in range(n - 1, -1, -1):
-        s -= a[i]
-        if s >= 0.0:
-            P[i] = pipe.point_at(s)[0]
-        else:
-            P[i] = pipe.entry_point + s * pipe.entry_normal
     q = np.empty(2 * n)
     R = np.empty((3, 3))
     backward_reach(
