@@ -13,13 +13,14 @@ import math
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import QueryObject
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_snake.arm import SnakeArm
 from drake_snake.scenario import ControllerParams
 from drake_snake.scene import arm_geometry_ids, arm_link_of_geometry, environment_pairs
-from drake_snake.solvers import METHODS, MODES, Obstacles, Status, solve
+from drake_snake.solvers import METHODS, MODES, Obstacles, Status
+from drake_snake.tracking import tracking_step
 
 __all__ = [
     "STATUS_FIELDS",
@@ -86,20 +87,6 @@ def _initial_status():
     return s
 
 
-#: How often a failed tracking step is split into shorter sub-steps (2, 4, 8 pieces).
-MAX_SUBDIVISIONS = 3
-
-
-def _interpolate(X_a, X_b, s):
-    """The pose a fraction s of the way from X_a to X_b (line and slerp)."""
-    qa = RotationMatrix(X_a[:3, :3]).ToQuaternion()
-    qb = RotationMatrix(X_b[:3, :3]).ToQuaternion()
-    X = np.eye(4)
-    X[:3, :3] = RotationMatrix(qa.slerp(s, qb)).matrix()
-    X[:3, 3] = (1.0 - s) * X_a[:3, 3] + s * X_b[:3, 3]
-    return X
-
-
 def half_spaces(pairs, X_BW, link_of, skip=frozenset()):
     """SceneGraph pairs (:class:`drake_snake.scene.EnvironmentPair`) as base-frame
     :class:`Obstacles` rows, each binding the link it was measured for; pairs with a
@@ -112,11 +99,6 @@ def half_spaces(pairs, X_BW, link_of, skip=frozenset()):
     normals = np.array([R_BW @ e.nhat_W for e in rows])
     links = np.array([link_of.get(e.arm_id, -1) for e in rows], dtype=np.int64)
     return Obstacles(points, normals, links)
-
-
-def _rank(res):
-    """Order of preference between two results: success first, then the smaller error."""
-    return (not res.success, res.position_error / 1e-5 + res.orientation_error / 1e-4)
 
 
 def _check_params(params, arm):
@@ -343,14 +325,11 @@ class ScfabrikController(LeafSystem):
         return half_spaces(pairs, self._X_BW, self._link_of, skip), clearances
 
     def _solve(self, X_BT, q0, obstacles, X_prev):
-        """One step of Alg. 4, as :func:`drake_snake.tracking.track` takes it: when
-        tracking from the last target ``X_prev``, SCFABRIK's local step from the last
-        shape first (continuity), then the move split into 2, 4, 8 local sub-steps, and
-        the solver's global attempts (which may change the shape) only after that."""
+        """One step of Alg. 4, exactly as :func:`drake_snake.tracking.track` takes it
+        (:func:`drake_snake.tracking.tracking_step`)."""
         p = self._params
         kwargs = dict(
             mode=p.mode,
-            q0=q0,
             method=p.method,
             tol_position=p.tol_position,
             tol_orientation=p.tol_orientation,
@@ -359,27 +338,7 @@ class ScfabrikController(LeafSystem):
             clearance_margin=p.clearance_margin,
             obstacles=obstacles,
         )
-        if X_prev is None or p.method != "scfabrik":
-            return solve(self._arm, X_BT, **kwargs)
-        local = solve(self._arm, X_BT, local_only=True, **kwargs)
-        if local.success:
-            return local
-        best = local
-        for level in range(1, MAX_SUBDIVISIONS + 1):
-            # shorter local steps along the move from the last target (Alg. 4)
-            q = q0
-            for i in range(1, 2**level + 1):
-                X_i = _interpolate(X_prev, X_BT, i / 2**level)
-                res = solve(self._arm, X_i, local_only=True, **dict(kwargs, q0=q))
-                if not res.success:
-                    break
-                q = res.q
-            if res.success:
-                return res
-            if i == 2**level and _rank(res) < _rank(best):
-                best = res
-        full = solve(self._arm, X_BT, **kwargs)
-        return full if _rank(full) < _rank(best) else best
+        return tracking_step(self._arm, X_BT, q0, X_prev, **kwargs)[0]
 
     def _update(self, context, discrete_state):
         q_prev = context.get_discrete_state(self._q_index).get_value().copy()

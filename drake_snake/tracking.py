@@ -9,7 +9,7 @@ import numpy as np
 from drake_snake.arm import SnakeArm, as_pose_matrix, check_finite_array
 from drake_snake.solvers import IkResult, Status, solve
 
-__all__ = ["TrackResult", "track"]
+__all__ = ["TrackResult", "interpolate_pose", "track", "tracking_step"]
 
 #: how often a failed step may be split into shorter sub-steps (2, 4, 8 ... pieces)
 MAX_SUBDIVISIONS = 3
@@ -43,7 +43,7 @@ class TrackResult:
         return float(np.mean([r.success for r in self.results])) if self.results else 1.0
 
 
-def _interpolate(X_a, X_b, s):
+def interpolate_pose(X_a, X_b, s):
     """The pose a fraction s of the way from X_a to X_b (straight line, geodesic rotation)."""
     R_rel = X_a[:3, :3].T @ X_b[:3, :3]
     c = np.clip(0.5 * (np.trace(R_rel) - 1.0), -1.0, 1.0)
@@ -104,19 +104,9 @@ def track(
     results = []
     extra = 0
     X_prev = None
-    local = dict(kwargs, local_only=True) if method == "scfabrik" else kwargs
     for X in targets:
-        # continuity first: the local step from the last shape, then shorter local
-        # steps, and only then the solver's global attempts (which may change shape)
-        res = solve(arm, X, q0=q_prev, **(local if X_prev is not None else kwargs))
-        if not res.success and X_prev is not None:
-            res, used = _subdivided(arm, X_prev, X, q_prev, res, local)
-            extra += used
-            if not res.success:
-                retry = solve(arm, X, q0=q_prev, prefer_continuity=True, **kwargs)
-                extra += 1
-                if _score(retry) < _score(res):
-                    res = retry
+        res, used = tracking_step(arm, X, q_prev, X_prev, **kwargs)
+        extra += used
         results.append(res)
         # never warm-start from a configuration that cuts the wall
         if res.success or res.status is not Status.OBSTRUCTED:
@@ -132,6 +122,27 @@ def track(
     )
 
 
+def tracking_step(arm, X_BT, q0, X_prev=None, **solve_kwargs):
+    """One step of Alg. 4 from the last solution q0 (reached for the last target X_prev).
+
+    With scfabrik: the local step from the last shape first (continuity), then the
+    move from X_prev split into 2, 4, 8 local sub-steps, and only then the solver's
+    global attempts, keeping among their converged answers the one nearest q0. The
+    first step of a run (X_prev None), and other methods, are a plain solve.
+    Returns (IkResult, number of extra solves)."""
+    if X_prev is None or solve_kwargs.get("method", "scfabrik") != "scfabrik":
+        return solve(arm, X_BT, q0=q0, **solve_kwargs), 0
+    local = dict(solve_kwargs, local_only=True)
+    res = solve(arm, X_BT, q0=q0, **local)
+    if res.success:
+        return res, 0
+    res, used = _subdivided(arm, X_prev, X_BT, q0, res, local)
+    if res.success:
+        return res, used
+    retry = solve(arm, X_BT, q0=q0, prefer_continuity=True, **solve_kwargs)
+    return (retry if _score(retry) < _score(res) else res), used + 1
+
+
 def _subdivided(arm, X_a, X_b, q_a, first: IkResult, kwargs):
     """Re-solve the move X_a -> X_b in 2, 4, 8 ... sub-steps; the best final result."""
     best, used = first, 0
@@ -140,7 +151,7 @@ def _subdivided(arm, X_a, X_b, q_a, first: IkResult, kwargs):
         q = q_a
         res = None
         for i in range(1, pieces + 1):
-            res = solve(arm, _interpolate(X_a, X_b, i / pieces), q0=q, **kwargs)
+            res = solve(arm, interpolate_pose(X_a, X_b, i / pieces), q0=q, **kwargs)
             used += 1
             if not res.success:
                 break
@@ -153,7 +164,8 @@ def _subdivided(arm, X_a, X_b, q_a, first: IkResult, kwargs):
 
 
 def _score(res):
-    return (res.position_error / 1e-5) + (res.orientation_error / 1e-4)
+    """Preference between results: success first, then the smaller task error."""
+    return (not res.success, res.position_error / 1e-5 + res.orientation_error / 1e-4)
 
 
 def _as_list(X_BT_targets):
