@@ -53,6 +53,7 @@ def main(argv=None):
         action="store_true",
         help="compare the Drake IK formulations instead of the methods",
     )
+    parser.add_argument("--methods", default=None, help="comma-separated methods to run")
     args = parser.parse_args(argv)
     # IPOPT warns through Drake's logger on every iteration-limit stop; pydrake sets
     # the logger up on import, so import it before quietening it
@@ -67,12 +68,12 @@ def main(argv=None):
     if args.formulations:
         from drake_snake.solvers.drake_ik import FORMULATIONS
 
-        for method in ("drake_ik_snopt", "drake_ik_ipopt"):
+        for method in (args.methods or "drake_ik_snopt,drake_ik_ipopt").split(","):
             for formulation in FORMULATIONS:
                 stats = measure(arm, targets, args.mode, method, formulation=formulation)
                 report(f"{method} {formulation}", stats)
     else:
-        for method in ("dls", "drake_ik_snopt", "drake_ik_ipopt"):
+        for method in (args.methods or "dls,drake_ik_snopt,drake_ik_ipopt").split(","):
             report(method, measure(arm, targets, args.mode, method))
     return 0
 

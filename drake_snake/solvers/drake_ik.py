@@ -18,7 +18,13 @@ from drake_snake.arm import SnakeArm
 from drake_snake.model import add_arm, joint_names
 from drake_snake.solvers import MethodOutput, orientation_error
 
-__all__ = ["FORMULATIONS", "arm_plant", "solve_drake_ik_ipopt", "solve_drake_ik_snopt"]
+__all__ = [
+    "FORMULATIONS",
+    "SNOPT_OPTIONS",
+    "arm_plant",
+    "solve_drake_ik_ipopt",
+    "solve_drake_ik_snopt",
+]
 
 #: "constraint": the target as constraints (position equality, orientation or
 #: pointing angle within a fraction of the tolerance); "cost": the target as costs
@@ -34,8 +40,9 @@ DEFAULT_FORMULATION = "cost+points"
 #: the redundancy; small against the target costs so that it cannot hold the tip off
 REGULARIZATION = 1e-3
 #: the same weight in the first phase of a two-phase formulation ("cost+points"):
-#: strong, so the cost phase lands near q0 and away from the limits (measured: it lifts
-#: SNOPT's pose success from ~85% to ~95% on the random reachable set)
+#: strong, so the cost phase is well conditioned and lands near q0, away from the
+#: limits; the constraint phase then removes its bias (measured on random pose
+#: targets: IPOPT's median solve drops from ~1.4 s to ~85 ms, SNOPT's halves)
 PRESOLVE_REGULARIZATION = 1e2
 #: weights of the target costs in the "cost" formulation (1/m^2 and dimensionless)
 POSITION_COST = 1e4
@@ -43,6 +50,10 @@ ORIENTATION_COST = 1e2
 #: constraint bounds as a fraction of the Problem's tolerance, leaving room for the
 #: solver's own feasibility tolerance
 TOLERANCE_FRACTION = 0.5
+#: SNOPT's defaults let the first quasi-Newton step (identity Hessian, steep cost)
+#: jump ~2 rad into a corner of the joint box, where it stalls with the tip far off;
+#: a 0.2 step limit lifts pose success on random targets from ~94% to ~99.5%
+SNOPT_OPTIONS = {"Major step limit": 0.2}
 #: amplitude (rad) of the bend given to an exactly straight start (singular for roll)
 STRAIGHT_PERTURBATION = 1e-2
 
@@ -200,8 +211,9 @@ def _solve(problem, solver):
     solver_options = problem.options.get("solver_options", {})
     if not isinstance(solver_options, dict):
         raise ValueError(f"solver_options must be a dict, got {type(solver_options).__name__}")
+    defaults = SNOPT_OPTIONS if solver.solver_id() == SnoptSolver.id() else {}
     options = SolverOptions()
-    for name, value in solver_options.items():
+    for name, value in {**defaults, **solver_options}.items():
         options.SetOption(solver.solver_id(), name, value)
     ap = arm_plant(problem.arm)
     best_q = _start(problem)
@@ -226,10 +238,11 @@ def solve_drake_ik_snopt(problem):
 
     Options: ``formulation`` (one of :data:`FORMULATIONS`, default "cost+points"),
     ``regularization`` and ``presolve_regularization`` (weights of the pull toward
-    q0), ``solver_options`` (a dict of SNOPT options). ``iterations`` counts the
-    nonlinear programs solved (SNOPT's details expose no iteration count); 0 when
-    the start already meets the tolerances. The Problem's pipe and obstacles are
-    ignored; ``finish`` reports OBSTRUCTED when the result violates them.
+    q0), ``solver_options`` (a dict of solver options, over :data:`SNOPT_OPTIONS`).
+    ``iterations`` counts the nonlinear programs solved (the solvers' details expose
+    no iteration count); 0 when the start already meets the tolerances. The Problem's
+    pipe and obstacles are ignored; ``finish`` reports OBSTRUCTED when the result
+    violates them.
     """
     return _solve(problem, SnoptSolver())
 
