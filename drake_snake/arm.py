@@ -7,7 +7,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["SnakeArm", "as_pose_matrix", "check_finite_array"]
+__all__ = ["SnakeArm", "as_pose_matrix", "check_finite_array", "finite_scalar"]
 
 #: Segment-length tolerance (m) accepted by :meth:`SnakeArm.angles_from_points`.
 POINTS_LENGTH_TOL = 1e-6
@@ -41,6 +41,19 @@ def check_finite_array(name, value, shape=None):
 def _det3(R):
     (a, b, c), (d, e, f), (g, h, i) = R.tolist()
     return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+
+def finite_scalar(name, value):
+    """``value`` as a finite float, raising ValueError naming ``name`` otherwise."""
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return v
 
 
 def as_pose_matrix(name, X, tol=1e-6):

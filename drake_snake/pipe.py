@@ -31,7 +31,7 @@ import math
 import numba
 import numpy as np
 
-from drake_snake.arm import check_finite_array
+from drake_snake.arm import check_finite_array, finite_scalar
 
 __all__ = ["DEFAULT_CHORD_TOLERANCE", "MIN_POINT_SPACING", "Pipe"]
 
@@ -428,14 +428,7 @@ def _points(name, P):
     return P
 
 
-def _finite_scalar(name, value):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
+_finite_scalar = finite_scalar
 
 
 def _positive(name, value):

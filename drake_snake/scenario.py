@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_snake.arm import SnakeArm, check_finite_array
+from drake_snake.arm import SnakeArm, check_finite_array, finite_scalar
 from drake_snake.pipe import Pipe
 from drake_snake.resources import diagrams_dir
 
@@ -405,16 +405,7 @@ def _rot_z(a):
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def _number(name, value):
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
+_number = finite_scalar
 
 
 def _count(name, value):

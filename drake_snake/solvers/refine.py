@@ -57,6 +57,25 @@ def _row_binds(link, k):
 
 
 @jit
+def _task_jacobian(q, a, P, R, J, W, orient):
+    """The Jacobian of the task error rows: the tool's, with the roll about the tool
+    axis removed in pointing mode (it is free there) and the angular rows scaled by
+    ORIENTATION_LENGTH like the error."""
+    nq = q.shape[0]
+    _jacobian(q, a, P, R, J, W)
+    if orient == 1:
+        x0, x1, x2 = R[0, 0], R[1, 0], R[2, 0]
+        for j in range(nq):
+            d = x0 * J[3, j] + x1 * J[4, j] + x2 * J[5, j]
+            J[3, j] -= d * x0
+            J[4, j] -= d * x1
+            J[5, j] -= d * x2
+    for i in range(3, 6):
+        for j in range(nq):
+            J[i, j] *= ORIENTATION_LENGTH
+
+
+@jit
 def _env_rows(P, W, cons, Jx, ex, max_rows):
     """Rows asking violated check points back into the free space: for each joint point
     and link midpoint that is too deep in the wall or an obstacle by depth d along the
@@ -277,19 +296,8 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain
     it = 0
     while it < max_iter and (e_p > tol_p or e_o > tol_o or viol > 1e-9):
         it += 1
-        _jacobian(q, a, P, R, J, W)
+        _task_jacobian(q, a, P, R, J, W, orient)
         _error(P, R, target, R_t, orient, e)
-        if orient == 1:
-            # the roll about the tool axis is free in pointing mode
-            x0, x1, x2 = R[0, 0], R[1, 0], R[2, 0]
-            for j in range(nq):
-                d = x0 * J[3, j] + x1 * J[4, j] + x2 * J[5, j]
-                J[3, j] -= d * x0
-                J[4, j] -= d * x1
-                J[5, j] -= d * x2
-        for i in range(3, 6):
-            for j in range(nq):
-                J[i, j] *= ORIENTATION_LENGTH
         n_env = _env_rows(P, W, cons, Jx, ex, MAX_ENV_ROWS) if viol > 0.0 else 0
         m = m_task + n_env
         Ja = np.empty((m, nq))
@@ -367,18 +375,8 @@ def _nullspace_step(q, qref, a, lo, hi, R_t, orient, gain, qn):
     R = np.empty((3, 3))
     J = np.empty((6, nq))
     chain_from_q(q, a, P, R)
-    _jacobian(q, a, P, R, J, np.empty((nq, 3)))
+    _task_jacobian(q, a, P, R, J, np.empty((nq, 3)), orient)
     m = 3 if orient == 0 else 6
-    if orient == 1:
-        x0, x1, x2 = R[0, 0], R[1, 0], R[2, 0]
-        for j in range(nq):
-            d = x0 * J[3, j] + x1 * J[4, j] + x2 * J[5, j]
-            J[3, j] -= d * x0
-            J[4, j] -= d * x1
-            J[5, j] -= d * x2
-    for i in range(3, 6):
-        for j in range(nq):
-            J[i, j] *= ORIENTATION_LENGTH
     A = np.zeros((m, m))
     rhs = np.zeros(m)
     for r in range(m):
