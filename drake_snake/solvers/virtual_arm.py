@@ -35,13 +35,16 @@ LOCAL = -2
 #: in a pipe, a cold start first winds the arm around the centerline behind the tip
 FOLLOW = -3
 FOLLOW_OTHER_WAY = -4
+#: last resorts: restarts from fixed, spread-out shapes (deterministic, no RNG state)
+RESTART_1 = -5
+RESTART_2 = -6
 #: the shaping steps tried in turn (each attempt ends in refinement): for pose the
 #: whole-frame rotation first (it converges most often alone), then the smooth
 #: position-only shape, the Alg. 2 pointing rotation, and the virtual-arm winding
 ATTEMPTS = {
     "position": (POINT_NONE,),
     "pointing": (POINT_NONE, POINT_ROTATE, POINT_FRAME),
-    "pose": (POINT_FRAME, POINT_NONE, POINT_ROTATE, WINDING),
+    "pose": (POINT_FRAME, POINT_NONE, POINT_ROTATE, WINDING, RESTART_1, RESTART_2),
 }
 #: the winding search of §3.2: theta step and range (rad), prism radius (m)
 WINDING_STEP = np.radians(90.0)
@@ -102,6 +105,11 @@ def solve_scfabrik(problem):
         elif attempt in (FOLLOW, FOLLOW_OTHER_WAY):
             q = centerline_start(problem, a, lo, hi, cons, 1.0 if attempt == FOLLOW else -1.0)
             pointing = POINT_NONE
+        elif attempt in (RESTART_1, RESTART_2):
+            k = np.arange(q0.size)
+            phase = 1.3 if attempt == RESTART_1 else 2.9
+            q = np.ascontiguousarray(np.clip(0.5 * hi * np.sin(phase * (k + 1)), lo, hi))
+            pointing = POINT_FRAME
         elif attempt == WINDING:
             qw, _, _, evals = winding_search(
                 WINDING_STEP, WINDING_MAX, radius, q0, a, lo, hi, target, R_t, cons
