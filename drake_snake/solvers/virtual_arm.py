@@ -78,6 +78,10 @@ def solve_scfabrik(problem):
     shape_steps = problem.options.get("shape_steps", SHAPE_STEPS)
     # tracking's last resort: try every attempt, keep the converged one nearest q0
     continuity = bool(problem.options.get("prefer_continuity", False)) and warm
+    # a cold start in a pipe tries every attempt and keeps the straightest converged
+    # shape (the slack can be taken up by winding or by bending; the solver cannot tell
+    # in advance which is gentler)
+    best_shape = problem.pipe is not None and not warm
     radius = problem.options.get("winding_radius", winding_radius(problem))
     used = 0
     # with an environment, the best configuration that stays clear wins over any
@@ -151,9 +155,11 @@ def solve_scfabrik(problem):
         if continuity and score <= 1.0:
             # among converged answers, the one that moves the joints least wins
             score = 1e-3 * (1.0 + float(np.max(np.abs(q - problem.q0))))
+        elif best_shape and score <= 1.0:
+            score = 1e-3 * (1.0 + float(np.dot(q, q)))
         if score < best[clear][1]:
             best[clear] = (q, score)
-        if score <= 1.0 and clear and not continuity:
+        if score <= 1.0 and clear and not (continuity or best_shape):
             break
     if best[True][0] is None and best[True][1] == np.inf and constrained:
         # no attempt stayed clear: fall back on the start if it is clear
