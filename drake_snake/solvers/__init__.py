@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import enum
 import importlib
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -182,15 +183,17 @@ def orientation_error(mode, R_actual, R_target):
     if mode == "position":
         return 0.0
     if mode == "pointing":
-        c = float(np.dot(R_actual[:, 0], R_target[:, 0]))
-        s = float(np.linalg.norm(np.cross(R_actual[:, 0], R_target[:, 0])))
-        return float(np.arctan2(s, c))
-    R = R_actual.T @ R_target
-    # angle from the quaternion-like formula, accurate near 0 and near pi
-    c = 0.5 * (np.trace(R) - 1.0)
-    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    s = 0.5 * float(np.linalg.norm(w))
-    return float(np.arctan2(s, c))
+        (a0, a1, a2), (b0, b1, b2) = R_actual[:, 0].tolist(), R_target[:, 0].tolist()
+        c = a0 * b0 + a1 * b1 + a2 * b2
+        s = math.sqrt(
+            (a1 * b2 - a2 * b1) ** 2 + (a2 * b0 - a0 * b2) ** 2 + (a0 * b1 - a1 * b0) ** 2
+        )
+        return math.atan2(s, c)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = (R_actual.T @ R_target).tolist()
+    # the angle from both the trace and the skew part: accurate near 0 and near pi
+    c = 0.5 * (r00 + r11 + r22 - 1.0)
+    s = 0.5 * math.sqrt((r21 - r12) ** 2 + (r02 - r20) ** 2 + (r10 - r01) ** 2)
+    return math.atan2(s, c)
 
 
 def _target_matrix(mode, X_BT_target):
@@ -341,9 +344,10 @@ def finish(problem, out, method):
     q_in = q
     q = np.clip(q, arm.q_lower, arm.q_upper)
     unclipped = bool(np.array_equal(q, q_in))
-    within = arm.within_limits(q)
+    within = True  # by the clip above: the q returned is always within the limits
     X = arm.fk(q)
-    pos_err = float(np.linalg.norm(X[:3, 3] - problem.p_target))
+    dx, dy, dz = (X[:3, 3] - problem.p_target).tolist()
+    pos_err = math.sqrt(dx * dx + dy * dy + dz * dz)
     ori_err = orientation_error(problem.mode, X[:3, :3], problem.X_BT[:3, :3])
     clearance = out.clearance if out.clearance is not None and unclipped else _clearance(problem, q)
     met = pos_err <= problem.tol_position and ori_err <= problem.tol_orientation

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from drake_snake.solvers import MethodOutput, Status
+from drake_snake.solvers._jit import jit
 from drake_snake.solvers.fabrik import (
     ORIENT,
     POINT_FRAME,
@@ -52,6 +53,30 @@ WINDING_MAX = np.radians(720.0)
 WINDING_RADIUS = 0.07
 
 
+@jit
+def shape_and_refine(
+    q, qref, a, lo, hi, target, R_t, pointing, orient, cons, geo, budget,
+    tol_p, tol_o, shape_steps, shape_gain, constrained,
+):  # fmt: skip
+    """One attempt in one compiled call: the geometric shaping sweeps, the local
+    refinement when the task (or, in an environment, the free space) is not met yet,
+    and the null-space straightening once converged. q is updated in place.
+    Returns (iterations, position error, orientation error)."""
+    used, e_p, e_o = reach_loop(
+        q, a, lo, hi, target, R_t, pointing, orient, cons, geo, tol_p, tol_o
+    )
+    viol = config_violation(q, a, cons) if constrained else 0.0
+    if (e_p > tol_p or e_o > tol_o or viol > VIOLATION_TOL) and used < budget:
+        n_ref = min(budget - used, REFINE_ITERATIONS)
+        it, e_p, e_o = refine(q, a, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, 0.0, cons)
+        used += it
+    if e_p <= tol_p and e_o <= tol_o and shape_steps > 0:
+        used += straighten(
+            q, qref, a, lo, hi, target, R_t, orient, shape_steps, shape_gain, tol_p, tol_o, cons
+        )
+    return used, e_p, e_o
+
+
 def solve_scfabrik(problem):
     """Position, pointing or pose: geometric shaping passes, then local refinement.
 
@@ -76,6 +101,7 @@ def solve_scfabrik(problem):
     tol_p, tol_o = problem.tol_position, problem.tol_orientation
     budget = problem.max_iterations
     shape_steps = problem.options.get("shape_steps", SHAPE_STEPS)
+    shape_gain = problem.options.get("shape_gain", SHAPE_GAIN)
     # tracking's last resort: try every attempt, keep the converged one nearest q0
     continuity = bool(problem.options.get("prefer_continuity", False)) and warm
     # a cold start in a pipe tries every attempt and keeps the straightest converged
@@ -121,33 +147,13 @@ def solve_scfabrik(problem):
             q = qw if qw is not None else q
             used += evals
             pointing = POINT_NONE
-        it, e_p, e_o = reach_loop(
-            q, a, lo, hi, target, R_t, pointing, orient, cons, geo, tol_p, tol_o
-        )
+        it, e_p, e_o = shape_and_refine(
+            q, qref, a, lo, hi, target, R_t, pointing, orient, cons, geo, budget - used,
+            tol_p, tol_o, shape_steps, shape_gain, constrained,
+        )  # fmt: skip
         used += it
-        viol = config_violation(q, a, cons) if constrained else 0.0
-        if (e_p > tol_p or e_o > tol_o or viol > VIOLATION_TOL) and used < budget:
-            n_ref = min(budget - used, REFINE_ITERATIONS)
-            it, e_p, e_o = refine(q, a, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, 0.0, cons)
-            used += it
         # the task error decides convergence; the exact clearance below decides "clear"
         score = max(e_p / tol_p, e_o / tol_o)
-        if score <= 1.0 and shape_steps > 0:
-            used += straighten(
-                q,
-                qref,
-                a,
-                lo,
-                hi,
-                target,
-                R_t,
-                orient,
-                shape_steps,
-                problem.options.get("shape_gain", SHAPE_GAIN),
-                tol_p,
-                tol_o,
-                cons,
-            )
         clear = True
         if constrained:
             c = clearances[id(q)] = _clearance(problem, q)
