@@ -33,7 +33,9 @@ def check_finite_array(name, value, shape=None):
             dims = ["N" if s is None else str(s) for s in shape]
             want = "(" + ", ".join(dims) + ("," if len(dims) == 1 else "") + ")"
             raise ValueError(f"{name} must have shape {want}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    # a finite sum means every entry is finite (NaN and inf propagate); only when it is
+    # not is the exact, slower test needed (a sum can overflow on huge finite values)
+    if not math.isfinite(float(arr.sum())) and not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} contains NaN or inf")
     return arr
 
