@@ -114,7 +114,7 @@ def build_parser():
     parser.add_argument("--version", action="version", version=drake_snake.__version__)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("demo", help="solve and print an example pose of the paper arm")
+    p = sub.add_parser("demo", help="simulate the curved-pipe scenario, write the replay and plot")
     p.add_argument("--method", choices=sorted(METHODS), default="scfabrik")
     _add_simulation_arguments(p)
     p.set_defaults(handler=cmd_demo)
