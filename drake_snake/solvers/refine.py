@@ -47,6 +47,21 @@ def _jacobian(q, a, P, R, J, W):
 
 
 @jit
+def _check_point(P, k, free_r, hs_off, m):
+    """Check point k into m (odd k: the midpoint of link k // 2; even k: joint point
+    k // 2), with its free bore radius, its obstacle offset, and how many modules move
+    it. Returns (free radius, offset, moving modules)."""
+    i = k // 2
+    if k % 2 == 1:
+        for j in range(3):
+            m[j] = 0.5 * (P[i, j] + P[i + 1, j])
+        return min(free_r[i], free_r[i + 1]), max(hs_off[i], hs_off[i + 1]), i + 1
+    for j in range(3):
+        m[j] = P[i, j]
+    return free_r[i], hs_off[i], i
+
+
+@jit
 def _row_binds(link, k):
     """Check point k (odd: midpoint of link k // 2; even: joint point k // 2) is bound
     by a half-space row of ``link`` (-1: every link)."""
@@ -87,19 +102,7 @@ def _env_rows(P, W, cons, Jx, ex, max_rows):
     c = np.empty(3)
     m = np.empty(3)
     for k in range(1, 2 * n + 1):
-        i = k // 2
-        if k % 2 == 1:
-            for j in range(3):
-                m[j] = 0.5 * (P[i, j] + P[i + 1, j])
-            lim = min(free_r[i], free_r[i + 1])
-            off = max(hs_off[i], hs_off[i + 1])
-            moving = i + 1  # modules 0..i move a midpoint of link i
-        else:
-            for j in range(3):
-                m[j] = P[i, j]
-            lim = free_r[i]
-            off = hs_off[i]
-            moving = i
+        lim, off, moving = _check_point(P, k, free_r, hs_off, m)
         for which in range(1 + hs_p.shape[0]):
             depth = 0.0
             n0 = n1 = n2 = 0.0
@@ -200,18 +203,7 @@ def violation(P, cons):
     c = np.empty(3)
     m = np.empty(3)
     for k in range(1, 2 * n + 1):
-        # k odd: midpoint of link k // 2; k even: joint point k // 2
-        i = k // 2
-        if k % 2 == 1:
-            for j in range(3):
-                m[j] = 0.5 * (P[i, j] + P[i + 1, j])
-            lim = min(free_r[i], free_r[i + 1])
-            off = max(hs_off[i], hs_off[i + 1])
-        else:
-            for j in range(3):
-                m[j] = P[i, j]
-            lim = free_r[i]
-            off = hs_off[i]
+        lim, off, _ = _check_point(P, k, free_r, hs_off, m)
         if verts.shape[0] >= 2:
             h = (m[0] - entry[0]) * normal[0] + (m[1] - entry[1]) * normal[1]
             h += (m[2] - entry[2]) * normal[2]
