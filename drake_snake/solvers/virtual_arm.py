@@ -81,9 +81,17 @@ def solve_scfabrik(problem):
     """Position, pointing or pose: geometric shaping passes, then local refinement.
 
     Each attempt shapes the arm with the reaching passes (a pointing step of
-    ATTEMPTS, or the virtual-arm winding), refines locally, and straightens the
-    converged shape in the null space; the attempts run in turn until one converges
-    or the iteration budget is spent, and the best is returned.
+    ATTEMPTS, the virtual-arm winding, in a pipe the arm wound around the centerline),
+    refines locally, and straightens the converged shape in the null space; the
+    attempts run in turn until one converges (and, with an environment, is clear) or
+    the iteration budget is spent, and the best is returned.
+
+    Options (keyword arguments of :func:`drake_snake.solve`): ``local_only`` (only the
+    local refinement from q0: the tracking step), ``prefer_continuity`` (try every
+    attempt, keep the converged answer nearest q0), ``best_shape`` (cold starts: try
+    every attempt, keep the straightest; default on in a pipe), ``attempts`` (override
+    the list), ``shape_steps`` / ``shape_gain`` (null-space straightening),
+    ``geometric_iterations``, ``winding_radius`` (prism radius, m), ``pipe_attempts``.
     """
     q0, a, lo, hi, target, R_t, cons = kernel_args(problem)
     # shape control pulls towards the straight arm, or, when warm-started, towards the
@@ -107,7 +115,7 @@ def solve_scfabrik(problem):
     # a cold start in a pipe tries every attempt and keeps the straightest converged
     # shape (the slack can be taken up by winding or by bending; the solver cannot tell
     # in advance which is gentler)
-    best_shape = problem.pipe is not None and not warm
+    best_shape = not warm and problem.options.get("best_shape", problem.pipe is not None)
     radius = problem.options.get("winding_radius", winding_radius(problem))
     used = 0
     # with an environment, the best configuration that stays clear wins over any
