@@ -1,9 +1,47 @@
-"""drake_snake: SCFABRIK inverse kinematics for hyper-redundant arms, as a Drake block."""
+"""drake_snake: SCFABRIK inverse kinematics for hyper-redundant arms, as a Drake block.
+
+The solver core (``SnakeArm``, ``solve``, ``track``, ``Pipe``) imports no Drake; the
+Drake block (``ScfabrikController``, ``MakeSnakeStation``, ``Scenario``,
+``load_scenario``) is imported on first use.
+"""
+
+import importlib
 
 from drake_snake.arm import SnakeArm
 from drake_snake.pipe import Pipe
 from drake_snake.solvers import IkResult, Obstacles, Status, solve
 from drake_snake.tracking import TrackResult, track
 
-__all__ = ["IkResult", "Obstacles", "Pipe", "SnakeArm", "Status", "TrackResult", "solve", "track"]
+#: names served lazily, so that ``import drake_snake`` does not load pydrake
+_LAZY = {
+    "ScfabrikController": "drake_snake.controller",
+    "ControllerParams": "drake_snake.scenario",
+    "MakeSnakeStation": "drake_snake.station",
+    "Scenario": "drake_snake.scenario",
+    "load_scenario": "drake_snake.scenario",
+    "add_arm": "drake_snake.model",
+}
+
+__all__ = [
+    "ControllerParams",
+    "IkResult",
+    "MakeSnakeStation",
+    "Obstacles",
+    "Pipe",
+    "Scenario",
+    "ScfabrikController",
+    "SnakeArm",
+    "Status",
+    "TrackResult",
+    "add_arm",
+    "load_scenario",
+    "solve",
+    "track",
+]
 __version__ = "0.1.0"
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'drake_snake' has no attribute {name!r}")

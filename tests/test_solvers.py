@@ -218,3 +218,20 @@ def test_winding_changes_the_roll(paper_arm):
         )
         assert paper_arm.within_limits(q)
     assert np.ptp(rolls) > np.radians(5.0)
+
+
+def test_solver_core_imports_no_drake():
+    """The numpy solver core (and the package's import) never loads pydrake."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np, drake_snake as ds\n"
+        "arm = ds.SnakeArm.paper()\n"
+        "for m in ('position', 'pointing', 'pose'):\n"
+        "    ds.solve(arm, arm.fk(np.full(arm.nq, 0.1)), mode=m)\n"
+        "ds.track(arm, [arm.fk(np.full(arm.nq, 0.1))], pipe=ds.Pipe([[0, 0, 0], [3, 0, 0]], 0.5))\n"
+        "print(sorted(m for m in sys.modules if m.startswith('pydrake')))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout
