@@ -60,7 +60,7 @@ def draw_pipe(meshcat, pipe, X_WB=None, path=PIPE_PATH, rgba=None, sides=32):
     )
 
 
-def set_camera(meshcat, points, direction=(-0.6, -1.0, 0.8), distance_scale=1.2):
+def set_camera(meshcat, points, direction=(-0.6, -1.0, 0.8), distance_scale=0.9):
     """Aim Meshcat's camera at the middle of ``points`` (N, 3) from ``direction``, far
     enough back to see all of them."""
     P = check_finite_array("points", points, (None, 3))
