@@ -252,13 +252,18 @@ def _load_method(method):
     return fn
 
 
-def _clearance(problem, q):
+def measured_clearance(problem, q):
+    """Exact minimum clearance (m) of q's constrained links to the problem's pipe and
+    obstacles; +inf without either."""
+    if problem.pipe is None and (problem.obstacles is None or not len(problem.obstacles)):
+        return float("inf")
+    P = problem.arm.joint_points(q)
+    radii = problem.arm.link_radii
     c = float("inf")
     if problem.pipe is not None:
-        c = min(c, float(problem.pipe.clearance(problem.arm, q)[1]))
+        c = float(problem.pipe.clearance_of_points(P, radii)[1])
     if problem.obstacles is not None and len(problem.obstacles):
-        P = problem.arm.joint_points(q)
-        c = min(c, float(np.min(problem.obstacles.signed_distances(P, problem.arm.link_radii))))
+        c = min(c, float(np.min(problem.obstacles.signed_distances(P, radii))))
     return c
 
 
@@ -349,7 +354,9 @@ def finish(problem, out, method):
     dx, dy, dz = (X[:3, 3] - problem.p_target).tolist()
     pos_err = math.sqrt(dx * dx + dy * dy + dz * dz)
     ori_err = orientation_error(problem.mode, X[:3, :3], problem.X_BT[:3, :3])
-    clearance = out.clearance if out.clearance is not None and unclipped else _clearance(problem, q)
+    clearance = out.clearance
+    if clearance is None or not unclipped:
+        clearance = measured_clearance(problem, q)
     met = pos_err <= problem.tol_position and ori_err <= problem.tol_orientation
     clear = clearance >= problem.clearance_margin - 1e-9
     if met and clear:

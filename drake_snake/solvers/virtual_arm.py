@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_snake.solvers import MethodOutput, Status
+from drake_snake.solvers import MethodOutput, Status, measured_clearance
 from drake_snake.solvers._jit import jit
 from drake_snake.solvers.fabrik import (
     ORIENT,
@@ -164,7 +164,7 @@ def solve_scfabrik(problem):
         score = max(e_p / tol_p, e_o / tol_o)
         clear = True
         if constrained:
-            c = clearances[id(q)] = _clearance(problem, q)
+            c = clearances[id(q)] = measured_clearance(problem, q)
             clear = c >= problem.clearance_margin - 1e-9
         if continuity and score <= 1.0:
             # among converged answers, the one that moves the joints least wins
@@ -177,7 +177,7 @@ def solve_scfabrik(problem):
             break
     if best[True][0] is None and best[True][1] == np.inf and constrained:
         # no attempt stayed clear: fall back on the start if it is clear
-        c = _clearance(problem, problem.q0)
+        c = measured_clearance(problem, problem.q0)
         if c >= problem.clearance_margin - 1e-9:
             best[True] = (problem.q0.copy(), np.inf)
             clearances[id(best[True][0])] = c
@@ -192,18 +192,6 @@ def solve_scfabrik(problem):
     return MethodOutput(
         q=best_q, iterations=max(used, 1), status=status, clearance=clearances.get(id(best_q))
     )
-
-
-def _clearance(problem, q):
-    """Exact minimum clearance of the constrained links (pipe and obstacles)."""
-    P = problem.arm.joint_points(q)
-    radii = problem.arm.link_radii
-    c = np.inf
-    if problem.pipe is not None:
-        c = problem.pipe.clearance_of_points(P, radii)[1]
-    if problem.obstacles is not None and len(problem.obstacles):
-        c = min(c, float(np.min(problem.obstacles.signed_distances(P, radii))))
-    return float(c)
 
 
 def _path_point(pipe, s):
