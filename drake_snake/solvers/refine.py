@@ -258,6 +258,8 @@ def _solve_spd(A, b):
     return b
 
 
+#: check-point penetration (m) that counts as clear of the wall and obstacles
+VIOLATION_TOL = 1e-9
 #: at most this many environment rows join the task rows of one step
 MAX_ENV_ROWS = 24
 
@@ -286,7 +288,7 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain
     qn = q.copy()
     free = np.ones(nq, dtype=np.bool_)
     it = 0
-    while it < max_iter and (e_p > tol_p or e_o > tol_o or viol > 1e-9):
+    while it < max_iter and (e_p > tol_p or e_o > tol_o or viol > VIOLATION_TOL):
         it += 1
         _task_jacobian(q, a, P, R, J, W, orient)
         _error(P, R, target, R_t, orient, e)

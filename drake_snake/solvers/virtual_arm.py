@@ -16,13 +16,11 @@ from drake_snake.solvers.fabrik import (
     reach_loop,
     reach_status,
 )
-from drake_snake.solvers.refine import config_violation, refine, straighten
+from drake_snake.solvers.refine import VIOLATION_TOL, config_violation, refine, straighten
 from drake_snake.solvers.winding import winding_search
 
 #: geometric sweeps per attempt before the local refinement takes over
 GEOMETRIC_ITERATIONS = 6
-#: check-point penetration (m) below which the refinement is not called for it alone
-VIOLATION_TOL = 1e-9
 #: refinement steps per attempt
 REFINE_ITERATIONS = 40
 #: null-space pull towards the straight arm during refinement (shape control)
