@@ -1,4 +1,4 @@
-# Scenario (a) of issue 4 (paper §5.3-5.4): a curved pipe entered from the open.
+# Scenario (a) (paper §5.3-5.4): a curved pipe entered from the open.
 #
 # The paper's arm (10 modules x 0.2 m, link radius 27.5 mm, +-45 deg joints) stands
 # with its base 0.4 m in front of the pipe's mouth (two links in the open), the pipe
@@ -16,15 +16,16 @@
 # arm lies along the centerline almost taut; below s ~ 1.46 m the slack forces
 # joints to their limits. In between every pose is reached inside the bore with
 # >= 5 mm clearance, joints <= 22 deg, and joint changes < 1.2 deg per waypoint
-# (see the pipe engineer's report, issue 4).
+#.
 name: curved_pipe
 arm:
   n_modules: 10
   link_length: 0.2
   link_radius: 0.0275
   joint_limit: 0.7853981633974483   # 45 deg
-  base_xyz: [0.0, 0.0, 0.0]
-  base_rpy: [0.0, 0.0, 0.0]
+  X_WB:                              # the base pose in the world
+    translation: [0.0, 0.0, 0.0]
+    rotation: !Rpy {deg: [0, 0, 0]}
 pipe:
   # world frame; the first point is the mouth (the entry plane passes through it)
   centerline: [[0.4, 0.0, 0.0], [1.55, 0.0, 0.0], [1.55, 1.5, 0.0]]
@@ -48,6 +49,12 @@ controller:
   use_q_measured: false
   use_pipe: true
 controller_period: 0.01
-plant_time_step: 0.001
 segment_duration: 0.1
 settle_time: 0.5
+plant_config:                        # Drake's MultibodyPlantConfig
+  time_step: 0.001
+simulator_config:                    # Drake's SimulatorConfig
+  target_realtime_rate: 0.0          # as fast as it goes; 1.0 for wall-clock speed
+visualization:                       # Drake's VisualizationConfig (ApplyVisualizationConfig)
+  publish_period: 0.03125            # 32 Hz, the replay's frame rate
+  publish_proximity: true            # the collision capsules and wall boxes, toggled in Meshcat

@@ -1,4 +1,4 @@
-# Scenario (c) of issue 4: an S-bend, the tool following the centerline.
+# Scenario (c): an S-bend, the tool following the centerline.
 #
 # The paper's arm stands 0.3 m in front of the pipe's mouth (bore radius 0.14 m).
 # The pipe runs 0.85 m along the base's x axis, climbs 30 deg, levels off again
@@ -11,16 +11,16 @@
 # the body passes through both bends. As in curved_pipe.yaml, the fixed base lets
 # the tip's depth change only by the slack the shape can absorb, so the range sits
 # near the deepest reach (s ~ 1.72 m). Every waypoint is reached inside the bore
-# with >= 5 mm clearance and joint changes below 1 deg per waypoint (see the pipe
-# engineer's report, issue 4).
+# with >= 5 mm clearance and joint changes below 1 deg per waypoint.
 name: s_bend
 arm:
   n_modules: 10
   link_length: 0.2
   link_radius: 0.0275
   joint_limit: 0.7853981633974483   # 45 deg
-  base_xyz: [0.0, 0.0, 0.0]
-  base_rpy: [0.0, 0.0, 0.0]
+  X_WB:                              # the base pose in the world
+    translation: [0.0, 0.0, 0.0]
+    rotation: !Rpy {deg: [0, 0, 0]}
 pipe:
   centerline: [[0.3, 0.0, 0.0], [1.15, 0.0, 0.0], [1.669615, 0.0, 0.3], [2.469615, 0.0, 0.3]]
   radius: 0.14
@@ -43,6 +43,12 @@ controller:
   use_q_measured: false
   use_pipe: true
 controller_period: 0.01
-plant_time_step: 0.001
 segment_duration: 0.1
 settle_time: 0.5
+plant_config:                        # Drake's MultibodyPlantConfig
+  time_step: 0.001
+simulator_config:                    # Drake's SimulatorConfig
+  target_realtime_rate: 0.0          # as fast as it goes; 1.0 for wall-clock speed
+visualization:                       # Drake's VisualizationConfig (ApplyVisualizationConfig)
+  publish_period: 0.03125            # 32 Hz, the replay's frame rate
+  publish_proximity: true            # the collision capsules and wall boxes, toggled in Meshcat

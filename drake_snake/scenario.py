@@ -1,12 +1,18 @@
-"""Scenario data (issue 4 §4; paper §5.3-5.4): arm, pipe, obstacles, targets, controller.
+"""Scenario data (paper §5.3-5.4): arm, pipe, obstacles, targets, controller, and Drake's
+own configuration of the plant, the simulator and the visualization.
 
-Every scenario is data: a YAML file loaded with ``pydrake.common.yaml.yaml_load_typed``
-into the :class:`Scenario` dataclass (unknown keys are rejected, naming them). SI
-units throughout (metres, radians); poses in the world frame W unless stated.
+A scenario is a YAML file loaded with ``pydrake.common.yaml.yaml_load_typed`` into the
+:class:`Scenario` dataclass. It embeds Drake's config structs as they are
+(``directives`` of extra models, ``plant_config``, ``simulator_config``,
+``visualization``) and Drake's transform schema (``pydrake.common.schema.Transform``:
+``{translation: [x, y, z], rotation: !Rpy {deg: [r, p, y]}}``) for every pose; the
+arm, pipe, obstacles, targets and controller are typed dataclasses. An unknown key
+anywhere is a ValueError naming its full path (``arm.n_modulez``). SI units
+throughout (metres, radians); poses in the world frame W unless stated.
 
-Frames: the arm's base B sits at ``X_WB`` (``arm.base_xyz``, ``arm.base_rpy``); the
-pipe centerline is given in W and :meth:`Scenario.make_pipe` expresses it in B (what
-the solver takes); the targets X_WT are in W.
+Frames: the arm's base B sits at ``arm.X_WB``; the pipe centerline is given in W and
+:meth:`Scenario.make_pipe` expresses it in B (what the solver takes); the targets
+X_WT are in W.
 
 Roll convention of the "centerline" and "roll_in_place" targets: the tool x axis is
 the centerline tangent; roll 0 is the frame carried along the centerline without
@@ -17,11 +23,21 @@ bends in the base's x-y plane this is the frame a yaw-only arm would have.
 
 # no `from __future__ import annotations`: yaml_load_typed reads the field types at runtime
 
+import collections.abc
+import dataclasses
 import math
+import types
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from pydrake.common.schema import Transform
+from pydrake.multibody.parsing import ModelDirective
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+from pydrake.visualization import VisualizationConfig
 
 from drake_snake.arm import SnakeArm, check_finite_array, finite_scalar
 from drake_snake.pipe import Pipe
@@ -38,6 +54,7 @@ __all__ = [
     "load_scenario",
     "pose_from_xyz_rpy",
     "scenario_dir",
+    "transform_matrix",
     "transported_frames",
 ]
 
@@ -45,32 +62,56 @@ TARGET_KINDS = ("centerline", "roll_in_place", "poses")
 OBSTACLE_SHAPES = {"box": 3, "sphere": 1, "cylinder": 2}
 
 
+def transform_matrix(name: str, transform: Transform) -> np.ndarray:
+    """The 4x4 pose of a deterministic ``schema.Transform`` given in the world frame.
+
+    ValueError naming ``name`` when it is random (a Uniform/Gaussian rotation or
+    translation), is relative to another frame than the world, or not finite.
+    """
+    if not isinstance(transform, Transform):
+        raise ValueError(f"{name} must be a pydrake.common.schema.Transform")
+    if transform.base_frame not in (None, "", "world"):
+        raise ValueError(
+            f"{name} must be given in the world frame, got base_frame {transform.base_frame!r}"
+        )
+    if not transform.IsDeterministic():
+        raise ValueError(f"{name} must be deterministic (no random translation or rotation)")
+    X = transform.GetDeterministicValue().GetAsMatrix4()
+    return check_finite_array(name, X, (4, 4))
+
+
+def _transform(X: Any) -> Transform:
+    """A ``schema.Transform`` from a RigidTransform or 4x4 matrix (for code, not YAML)."""
+    from pydrake.math import RigidTransform
+
+    return Transform(RigidTransform(np.asarray(X, dtype=float)))
+
+
 @dataclass
 class ArmConfig:
     """The snake arm (paper §2.1, Table II) and where its base B stands in the world.
 
-    ``joint_limit`` is a symmetric +-limit on every joint (rad); ``base_xyz`` and
-    ``base_rpy`` (roll, pitch, yaw about fixed x, y, z; rad) give X_WB.
+    ``joint_limit`` is a symmetric +-limit on every joint (rad); ``X_WB`` (Drake's
+    transform schema) is the base pose in the world.
     """
 
     n_modules: int = 10
     link_length: float = 0.2
     link_radius: float = 0.0275
     joint_limit: float = 0.7853981633974483
-    base_xyz: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    base_rpy: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    X_WB: Transform = field(default_factory=Transform)
 
-    def X_WB(self):
-        """The base pose in the world, 4x4."""
-        return pose_from_xyz_rpy(self.base_xyz, self.base_rpy, "arm.base")
+    def base_pose(self) -> np.ndarray:
+        """The base pose X_WB in the world, 4x4."""
+        return transform_matrix("arm.X_WB", self.X_WB)
 
-    def make_arm(self):
+    def make_arm(self) -> SnakeArm:
         """The :class:`SnakeArm` this describes (ValueError on bad values)."""
         lim = _number("arm.joint_limit", self.joint_limit)
         if not lim > 0.0:
             raise ValueError(f"arm.joint_limit must be positive, got {self.joint_limit!r}")
         return SnakeArm(
-            self.n_modules, self.link_length, self.link_radius, -lim, lim, X_WB=self.X_WB()
+            self.n_modules, self.link_length, self.link_radius, -lim, lim, X_WB=self.base_pose()
         )
 
 
@@ -88,7 +129,7 @@ class PipeConfig:
     radius: float = 0.14
     blend_radius: float = 0.0
 
-    def make_pipe_world(self):
+    def make_pipe_world(self) -> Pipe:
         """The pipe expressed in the world frame W."""
         return Pipe(self.centerline, self.radius, self.blend_radius)
 
@@ -96,19 +137,30 @@ class PipeConfig:
 @dataclass
 class ObstacleConfig:
     """An extra obstacle in the world: ``shape`` "box" (size [lx, ly, lz]), "sphere"
-    (size [r]) or "cylinder" (size [r, length], axis = its z), at pose (xyz, rpy)."""
+    (size [r]) or "cylinder" (size [r, length], axis = its z), at pose ``X_WO``."""
 
     name: str = "obstacle"
     shape: str = "box"
     size: list[float] = field(default_factory=lambda: [0.1, 0.1, 0.1])
-    xyz: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    rpy: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    X_WO: Transform = field(default_factory=Transform)
 
-    def X_WO(self):
-        """The obstacle's pose in the world, 4x4."""
-        return pose_from_xyz_rpy(self.xyz, self.rpy, f"obstacle {self.name!r}")
+    def pose(self) -> np.ndarray:
+        """The obstacle's pose X_WO in the world, 4x4."""
+        return transform_matrix(f"obstacle {self.name!r} X_WO", self.X_WO)
 
-    def validate(self):
+    @property
+    def xyz(self) -> list[float]:
+        """The translation of X_WO (m)."""
+        return self.pose()[:3, 3].tolist()
+
+    @property
+    def rpy(self) -> list[float]:
+        """The rotation of X_WO as Drake roll-pitch-yaw angles (rad)."""
+        from pydrake.math import RollPitchYaw, RotationMatrix
+
+        return RollPitchYaw(RotationMatrix(self.pose()[:3, :3])).vector().tolist()
+
+    def validate(self) -> None:
         """ValueError if the shape or its size is not one of the supported kinds."""
         if self.shape not in OBSTACLE_SHAPES:
             raise ValueError(
@@ -121,7 +173,7 @@ class ObstacleConfig:
                 f"obstacle {self.name!r} ({self.shape}) size must be "
                 f"{OBSTACLE_SHAPES[self.shape]} positive numbers, got {list(self.size)}"
             )
-        self.X_WO()
+        self.pose()
 
 
 @dataclass
@@ -135,7 +187,8 @@ class TargetsConfig:
       * "roll_in_place": ``count`` poses all at arc length ``s_start``, the roll going
         ``roll_start -> roll_end -> roll_start`` linearly (a triangle in the waypoint
         index; with an odd count the middle waypoint is exactly ``roll_end``);
-      * "poses": the explicit list ``poses`` of [x, y, z, roll, pitch, yaw] (world).
+      * "poses": the explicit list ``poses`` of tool poses X_WT (Drake's transform
+        schema, world frame).
     """
 
     kind: str = "centerline"
@@ -145,7 +198,7 @@ class TargetsConfig:
     roll: float = 0.0
     roll_start: float = 0.0
     roll_end: float = 0.0
-    poses: list[list[float]] = field(default_factory=list)
+    poses: list[Transform] = field(default_factory=list)
 
 
 @dataclass
@@ -181,9 +234,28 @@ class ControllerParams:
             raise ValueError("controller.max_iterations must be a positive integer")
 
 
+def _default_plant_config() -> MultibodyPlantConfig:
+    return MultibodyPlantConfig(time_step=0.001)
+
+
+def _default_visualization() -> VisualizationConfig:
+    # 32 Hz: the frame rate of the recorded replay (visualization.RECORDING_FPS)
+    return VisualizationConfig(publish_period=1.0 / 32.0)
+
+
 @dataclass
 class Scenario:
-    """One run: arm, optional pipe, obstacles, targets, controller and timing.
+    """One run: arm, optional pipe, obstacles, targets, controller and timing, plus
+    Drake's own configuration of the plant, the simulator and the visualization.
+
+    ``name`` defaults to the file's stem when loaded from a file. ``directives`` add
+    further models (Drake's ``ModelDirective``: ``add_model``, ``add_weld``, ...) to the
+    plant; their collision geometry is an obstacle to the controller like any other.
+    ``plant_config`` (``MultibodyPlantConfig``; its ``time_step`` > 0: the plant is
+    discrete), ``simulator_config`` (``SimulatorConfig``; e.g.
+    ``target_realtime_rate``) and ``visualization`` (``VisualizationConfig``, applied
+    with ``ApplyVisualizationConfig``: illustration and proximity layers in Meshcat,
+    each toggled in its menu) are Drake's.
 
     Timing: the target source holds the first waypoint for ``settle_time`` s, then
     spends ``segment_duration`` s on each following waypoint, so waypoint i is reached
@@ -191,38 +263,46 @@ class Scenario:
     lasts :meth:`duration` s.
     """
 
-    name: str = "curved_pipe"
+    name: str = ""
     arm: ArmConfig = field(default_factory=ArmConfig)
     pipe: PipeConfig | None = None
     obstacles: list[ObstacleConfig] = field(default_factory=list)
+    directives: list[ModelDirective] = field(default_factory=list)
     targets: TargetsConfig = field(default_factory=TargetsConfig)
     controller: ControllerParams = field(default_factory=ControllerParams)
     controller_period: float = 0.01
-    plant_time_step: float = 0.001
     segment_duration: float = 0.1
     settle_time: float = 0.5
+    plant_config: MultibodyPlantConfig = field(default_factory=_default_plant_config)
+    simulator_config: SimulatorConfig = field(default_factory=SimulatorConfig)
+    visualization: VisualizationConfig = field(default_factory=_default_visualization)
+
+    @property
+    def plant_time_step(self) -> float:
+        """The plant's discrete time step, ``plant_config.time_step`` (s)."""
+        return float(self.plant_config.time_step)
 
     # ------------------------------------------------------------------ builders
-    def make_arm(self):
-        """The :class:`SnakeArm`, with X_WB from ``arm.base_xyz`` / ``arm.base_rpy``."""
+    def make_arm(self) -> SnakeArm:
+        """The :class:`SnakeArm`, with X_WB from ``arm.X_WB``."""
         return self.arm.make_arm()
 
-    def make_pipe_world(self):
+    def make_pipe_world(self) -> Pipe | None:
         """The :class:`Pipe` in the world frame W (for drawing), or None without a pipe."""
         return None if self.pipe is None else self.pipe.make_pipe_world()
 
-    def make_pipe(self):
+    def make_pipe(self) -> Pipe | None:
         """The :class:`Pipe` in the arm's base frame B (what solve() takes), or None."""
         if self.pipe is None:
             return None
-        X_BW = np.linalg.inv(self.arm.X_WB())
+        X_BW = np.linalg.inv(self.arm.base_pose())
         pts = check_finite_array("pipe.centerline", self.pipe.centerline)
         if pts.ndim != 2 or pts.shape[1] != 3:
             raise ValueError(f"pipe.centerline must have shape (k, 3), got {pts.shape}")
         pts_B = pts @ X_BW[:3, :3].T + X_BW[:3, 3]
         return Pipe(pts_B, self.pipe.radius, self.pipe.blend_radius)
 
-    def make_targets(self):
+    def make_targets(self) -> np.ndarray:
         """The tool waypoints X_WT in the world, (N, 4, 4)."""
         t = self.targets
         kind = t.kind
@@ -230,13 +310,11 @@ class Scenario:
             raise ValueError(f"targets.kind must be one of {TARGET_KINDS}, got {kind!r}")
         count = _count("targets.count", t.count)
         if kind == "poses":
-            rows = check_finite_array("targets.poses", t.poses)
-            if rows.ndim != 2 or rows.shape[1] != 6 or rows.shape[0] < 1:
-                raise ValueError(
-                    "targets.poses must be a non-empty list of [x, y, z, roll, pitch, yaw], "
-                    f"got shape {rows.shape}"
-                )
-            return np.array([pose_from_xyz_rpy(r[:3], r[3:], "targets.poses") for r in rows])
+            if not t.poses:
+                raise ValueError("targets.poses must be a non-empty list of poses X_WT")
+            return np.array(
+                [transform_matrix(f"targets.poses[{i}]", X) for i, X in enumerate(t.poses)]
+            )
         pipe = self.make_pipe_world()
         if pipe is None:
             raise ValueError(f"targets.kind {kind!r} needs a pipe (scenario {self.name!r})")
@@ -251,7 +329,7 @@ class Scenario:
             u = np.linspace(0.0, 1.0, count)
             s = np.full(count, s_start)
             roll = r0 + (r1 - r0) * (1.0 - np.abs(2.0 * u - 1.0))
-        R = transported_frames(pipe, s, self.arm.X_WB()[:3, 1])
+        R = transported_frames(pipe, s, self.arm.base_pose()[:3, 1])
         X = np.tile(np.eye(4), (count, 1, 1))
         for i in range(count):
             X[i, :3, 3] = pipe.point_at(s[i])[0]
@@ -266,24 +344,32 @@ class Scenario:
         return s
 
     # ------------------------------------------------------------------ timing
-    def waypoint_times(self):
+    def waypoint_times(self) -> np.ndarray:
         """When the target source reaches each waypoint (s), (N,)."""
         n = self.make_targets().shape[0]
         self._check_timing()
         return self.settle_time + self.segment_duration * np.arange(n)
 
-    def duration(self):
+    def duration(self) -> float:
         """Total run time: ``settle_time + (N - 1) * segment_duration`` (s)."""
         return float(self.waypoint_times()[-1])
 
     def _check_timing(self):
-        for name in ("controller_period", "plant_time_step", "segment_duration"):
+        for name in ("controller_period", "segment_duration"):
             if not _number(name, getattr(self, name)) > 0.0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
+        if not _number("plant_config.time_step", self.plant_config.time_step) > 0.0:
+            raise ValueError(
+                "plant_config.time_step must be positive (a discrete plant), "
+                f"got {self.plant_config.time_step!r}"
+            )
         if not _number("settle_time", self.settle_time) >= 0.0:
             raise ValueError(f"settle_time must be >= 0, got {self.settle_time!r}")
+        rate = self.simulator_config.target_realtime_rate
+        if not _number("simulator_config.target_realtime_rate", rate) >= 0.0:
+            raise ValueError(f"simulator_config.target_realtime_rate must be >= 0, got {rate!r}")
 
-    def validate(self):
+    def validate(self) -> "Scenario":
         """Build everything once; ValueError naming the first bad field."""
         self.make_arm()
         self.make_pipe()
@@ -299,23 +385,24 @@ class Scenario:
 
 
 # ---------------------------------------------------------------------- loading
-def scenario_dir():
+def scenario_dir() -> Path:
     """The folder of the built-in scenario YAMLs (the repo's ``diagrams/``)."""
-    return diagrams_dir()
+    return Path(diagrams_dir())
 
 
-def builtin_scenario_names():
+def builtin_scenario_names() -> list[str]:
     """Names of the built-in scenarios (the YAML files in :func:`scenario_dir`), sorted."""
     return sorted(p.stem for p in Path(scenario_dir()).glob("*.yaml"))
 
 
-def load_scenario(path_or_name):
+def load_scenario(path_or_name: "str | Path") -> Scenario:
     """A :class:`Scenario` from a YAML file, or a built-in one by bare name ("curved_pipe").
 
-    Unknown or mistyped keys, and values that do not build (see
-    :meth:`Scenario.validate`), are a ValueError that names them.
+    Without a ``name:`` the scenario is named after the file's stem. Unknown keys
+    (named by their full path, e.g. ``arm.n_modulez``), mistyped values, and values
+    that do not build (see :meth:`Scenario.validate`) are a ValueError.
     """
-    from pydrake.common.yaml import yaml_load_typed
+    from pydrake.common.yaml import yaml_load, yaml_load_typed
 
     text = str(path_or_name)
     path = Path(text)
@@ -327,13 +414,79 @@ def load_scenario(path_or_name):
     if not path.is_file():
         raise ValueError(f"scenario file {str(path)!r} does not exist")
     try:
+        check_keys(yaml_load(filename=str(path)), Scenario)
         scenario = yaml_load_typed(schema=Scenario, filename=str(path), defaults=Scenario())
-    except (RuntimeError, TypeError, ValueError) as exc:
+    except (AssertionError, RuntimeError, TypeError, ValueError) as exc:
         raise ValueError(f"{path.name}: {exc}") from None
+    if not scenario.name:
+        scenario.name = path.stem
     try:
         return scenario.validate()
     except ValueError as exc:
         raise ValueError(f"{path.name}: {exc}") from None
+
+
+# ---------------------------------------------------------------------- key check
+def _schema_fields(schema: Any) -> dict[str, Any] | None:
+    """{field name: type} of a dataclass or a Drake config struct; None for others."""
+    if dataclasses.is_dataclass(schema) and isinstance(schema, type):
+        hints = typing.get_type_hints(schema)
+        return {f.name: hints[f.name] for f in dataclasses.fields(schema)}
+    drake_fields = getattr(schema, "__fields__", None)
+    if isinstance(drake_fields, tuple) and all(hasattr(f, "name") for f in drake_fields):
+        return {f.name: f.type for f in drake_fields}
+    return None
+
+
+def _pick_variant(value: Any, schema: Any) -> Any:
+    """The member of a Union (Optional, a tagged variant) that a YAML value selects."""
+    if typing.get_origin(schema) is not typing.Union and not isinstance(schema, types.UnionType):
+        return schema
+    members = [m for m in typing.get_args(schema) if m is not type(None)]
+    if isinstance(value, dict) and "_tag" in value:
+        tag = str(value["_tag"]).lstrip("!")
+        for m in members:
+            if getattr(m, "__name__", None) == tag:
+                return m
+        return None
+    return members[0] if len(members) == 1 or isinstance(value, dict) else None
+
+
+def check_keys(value: Any, schema: Any, path: str = "") -> None:
+    """ValueError naming the full path (``arm.n_modulez``) of the first key in the
+    untyped YAML data ``value`` that the schema has no field for.
+
+    Walks dataclasses and Drake's config structs, lists, maps, Optionals and tagged
+    variants (``!Rpy``); values of other types are left to ``yaml_load_typed``.
+    """
+    schema = _pick_variant(value, schema)
+    if schema is None or value is None:
+        return
+    origin = typing.get_origin(schema)
+    if origin is list and isinstance(value, list):
+        (item,) = typing.get_args(schema) or (None,)
+        for i, v in enumerate(value):
+            check_keys(v, item, f"{path}[{i}]")
+        return
+    if origin in (dict, collections.abc.Mapping) and isinstance(value, dict):
+        args = typing.get_args(schema)
+        for k, v in value.items():
+            check_keys(v, args[1] if len(args) == 2 else None, f"{path}.{k}" if path else str(k))
+        return
+    fields = _schema_fields(schema)
+    if fields is None:
+        return
+    if not isinstance(value, dict):
+        name = getattr(schema, "__name__", str(schema))
+        raise ValueError(f"{path or 'the file'} must be a mapping of {name} fields, got {value!r}")
+    for key, v in value.items():
+        if key == "_tag":
+            continue
+        where = f"{path}.{key}" if path else str(key)
+        if key not in fields:
+            known = ", ".join(sorted(fields))
+            raise ValueError(f"unknown key {where!r} (the keys there are: {known})")
+        check_keys(v, fields[key], where)
 
 
 # ---------------------------------------------------------------------- geometry helpers

@@ -1,4 +1,4 @@
-"""MakeSnakeStation: the one place that wires the Drake systems together (DESIGN.md §1).
+"""MakeSnakeStation: the one place that wires the Drake systems together.
 
 Target source -> ScfabrikController -> the plant's built-in joint PD (desired state
 [q; 0]) -> MultibodyPlant/SceneGraph -> (geometry_query) back to the controller, and
@@ -12,21 +12,26 @@ the IK and the loop, not a gravity sag that a feed-forward term would have to ca
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
+from pydrake.geometry import MeshcatVisualizer
+from pydrake.lcm import DrakeLcm
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
+from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.trajectories import PiecewisePose
+from pydrake.visualization import ApplyVisualizationConfig
 
 from drake_snake.controller import ScfabrikController, half_spaces
+from drake_snake.resources import add_package
 from drake_snake.scene import add_scene, arm_link_of_geometry, environment_pairs
 from drake_snake.solvers import solve
-from drake_snake.visualization import RECORDING_FPS, TargetTriadPublisher, draw_path, set_camera
+from drake_snake.visualization import TargetTriadPublisher, draw_path, set_camera
 
 __all__ = [
     "DWELL_FRACTION",
@@ -224,6 +229,23 @@ def _widen_joint_stops(plant, instance, margin=JOINT_STOP_MARGIN):
         )
 
 
+def _add_directives(plant, scenario):
+    """Add the scenario's ``directives`` (Drake's ModelDirectives) to ``plant``; returns
+    the collision GeometryIds of the models they added (obstacles to the controller).
+
+    The parser knows package ``drake_snake`` (``package://drake_snake/...``)."""
+    if not scenario.directives:
+        return ()
+    parser = Parser(plant)
+    add_package(parser.package_map())
+    added = ProcessModelDirectives(ModelDirectives(directives=scenario.directives), parser)
+    ids = []
+    for info in added:
+        for body_index in plant.GetBodyIndices(info.model_instance):
+            ids.extend(plant.GetCollisionGeometriesForBody(plant.get_body(body_index)))
+    return tuple(ids)
+
+
 #: Rounds of (SceneGraph query, solve) that settle the starting q among obstacles.
 INITIAL_ROUNDS = 8
 
@@ -244,11 +266,12 @@ def _initial_q(scenario, arm, pipe, params, X_WT0, use_scene_graph=True):
         clearance_margin=params.clearance_margin,
     )
     q = solve(arm, X_BT, q0=np.zeros(arm.nq), **kwargs).q
-    if not scenario.obstacles or not use_scene_graph:
+    if not (scenario.obstacles or scenario.directives) or not use_scene_graph:
         return q
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.0), builder)
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     scene = add_scene(plant, arm, None, scenario.obstacles)
+    _add_directives(plant, scenario)
     plant.Finalize()
     diagram = builder.Build()
     ctx = diagram.CreateDefaultContext()
@@ -278,12 +301,15 @@ def MakeSnakeStation(
 ):
     """Build the closed-loop station Diagram of a :class:`drake_snake.scenario.Scenario`.
 
-    A discrete plant (``scenario.plant_time_step``, gravity off, see the module
-    docstring) of the arm, the pipe wall and the obstacles; each joint PD-controlled by
-    the plant's built-in PD on ``controller.desired_state``; the controller every
+    A discrete plant (``scenario.plant_config``, gravity off, see the module
+    docstring) of the arm, the pipe wall, the obstacles and the models of
+    ``scenario.directives`` (whose collision geometry counts as obstacles); each joint
+    PD-controlled by the plant's built-in PD on ``controller.desired_state``; the controller every
     ``scenario.controller_period`` s with SceneGraph's query port connected; a
-    :class:`TargetSource` playing ``scenario.make_targets()``; MeshcatVisualizer, the
-    target path and the target triad only when ``meshcat`` is given. The plant and
+    :class:`TargetSource` playing ``scenario.make_targets()``; the visualizers of
+    ``scenario.visualization`` (Drake's ``ApplyVisualizationConfig``: illustration,
+    proximity, ...), the target path and the target triad only when ``meshcat`` is
+    given. The plant and
     the controller start at the IK solution of the first waypoint. Returns a
     :class:`SnakeStation`.
 
@@ -303,13 +329,16 @@ def MakeSnakeStation(
             raise ValueError(f"{name} must be positive and finite, got {value!r}")
 
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=scenario.plant_time_step), builder
-    )
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     plant.set_name("plant")
     scene_graph.set_name("scene_graph")
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     scene = add_scene(plant, arm, pipe, scenario.obstacles)
+    directive_ids = _add_directives(plant, scenario)
+    if directive_ids:
+        scene = dataclasses.replace(
+            scene, obstacle_geometry_ids=scene.obstacle_geometry_ids + directive_ids
+        )
     _widen_joint_stops(plant, scene.arm_instance)
     plant.Finalize()
 
@@ -354,12 +383,18 @@ def MakeSnakeStation(
         builder.ExportInput(controller.get_X_WT_desired_input_port(), "X_WT_desired")
 
     visualizer = None
+    lcm = None
     if meshcat is not None:
-        visualizer = MeshcatVisualizer.AddToBuilder(
-            builder,
-            scene_graph,
-            meshcat,
-            MeshcatVisualizerParams(publish_period=1.0 / RECORDING_FPS),
+        # Meshcat only: the LCM visualizers publish to a null bus
+        lcm = DrakeLcm("memq://null")
+        ApplyVisualizationConfig(scenario.visualization, builder, meshcat=meshcat, lcm=lcm)
+        visualizer = next(
+            (
+                system
+                for system in builder.GetSystems()
+                if isinstance(system, MeshcatVisualizer) and "illustration" in system.get_name()
+            ),
+            None,
         )
         draw_path(meshcat, targets[:, :3, 3])
         seen = [arm.X_WB[:3, 3][None, :], targets[:, :3, 3]]
@@ -391,6 +426,7 @@ def MakeSnakeStation(
     station._scenario = scenario
     station._q_initial = q_initial
     station._visualizer = visualizer
+    station._lcm = lcm  # kept alive as long as the station that publishes to it
     station._tool_frame = plant.GetFrameByName("tool", instance)
     station._geometry_query_connected = bool(connect_geometry_query)
     return station

@@ -34,7 +34,7 @@ __all__ = [
 ]
 
 #: Meshcat paths of what these helpers draw (the arm is MeshcatVisualizer's, under
-#: ``/drake/visualizer``).
+#: ``/drake/illustration`` (and ``/drake/proximity``)).
 PIPE_PATH = "/drake_snake/pipe"
 PATH_PATH = "/drake_snake/target_path"
 TARGET_PATH = "/drake_snake/target"

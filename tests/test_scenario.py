@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -71,11 +72,107 @@ def test_builtin_scenarios_use_the_paper_arm(name, scenarios):
 
 def test_unknown_key_is_rejected_naming_it(tmp_path):
     top = _write(tmp_path, "name: x\nbogus_key: 1\n")
-    with pytest.raises(ValueError, match="bogus_key"):
+    with pytest.raises(ValueError, match="'bogus_key'"):
         load_scenario(top)
     nested = _write(tmp_path, "arm:\n  n_modulez: 10\n", "nested.yaml")
-    with pytest.raises(ValueError, match="n_modulez"):
+    with pytest.raises(ValueError, match=r"'arm\.n_modulez'"):
         load_scenario(nested)
+
+
+@pytest.mark.parametrize(
+    ("yaml_text", "path"),
+    [
+        ("plant_config: {time_stepp: 0.001}\n", "plant_config.time_stepp"),
+        ("simulator_config: {target_realtime: 1.0}\n", "simulator_config.target_realtime"),
+        ("visualization: {publish_proxmity: true}\n", "visualization.publish_proxmity"),
+        ("arm: {X_WB: {rotation: !Rpy {degs: [0, 0, 1]}}}\n", "arm.X_WB.rotation.degs"),
+        (
+            "obstacles:\n  - {name: a}\n  - {name: b, X_WO: {xyz: [0, 0, 0]}}\n",
+            "obstacles[1].X_WO.xyz",
+        ),
+        (
+            "directives:\n  - add_model: {name: m, file: 'package://x/y.sdf', weld: 1}\n",
+            "directives[0].add_model.weld",
+        ),
+        (
+            "targets: {kind: poses, poses: [{translation: [1, 0, 0], rpy: 1}]}\n",
+            "targets.poses[0].rpy",
+        ),
+        ("controller: {tol_positon: 1.0e-5}\n", "controller.tol_positon"),
+    ],
+)
+def test_unknown_key_is_named_by_its_full_path(tmp_path, yaml_text, path):
+    """Deep in Drake's own config structs too (dataclasses, lists, tagged variants)."""
+    with pytest.raises(ValueError, match=f"unknown key '{re.escape(path)}'"):
+        load_scenario(_write(tmp_path, yaml_text))
+
+
+def test_name_defaults_to_the_file_stem(tmp_path):
+    text = (scenario_dir() / "curved_pipe.yaml").read_text(encoding="utf-8")
+    unnamed = "\n".join(line for line in text.splitlines() if not line.startswith("name:"))
+    sc = load_scenario(_write(tmp_path, unnamed, "my_pipe_run.yaml"))
+    assert sc.name == "my_pipe_run"
+    assert load_scenario(_write(tmp_path, "name: given\n" + unnamed, "other.yaml")).name == "given"
+
+
+def test_drake_config_structs_are_read(tmp_path):
+    from pydrake.multibody.plant import MultibodyPlantConfig
+    from pydrake.systems.analysis import SimulatorConfig
+    from pydrake.visualization import VisualizationConfig
+
+    sc = load_scenario(
+        _write(
+            tmp_path,
+            "pipe:\n  centerline: [[0.1, 0, 0], [2.5, 0, 0]]\n"
+            "targets: {kind: centerline, s_start: 1.0, s_end: 1.2, count: 3}\n"
+            "plant_config: {time_step: 0.002, discrete_contact_approximation: lagged}\n"
+            "simulator_config: {target_realtime_rate: 0.5, publish_every_time_step: true}\n"
+            "visualization: {publish_proximity: false, publish_period: 0.05}\n"
+            "directives:\n"
+            "  - add_model: {name: extra_arm, file: 'package://drake_snake/snake_arm.sdf'}\n"
+            "  - add_weld: {parent: world, child: 'extra_arm::base',\n"
+            "      X_PC: {translation: [0, 3, 0], rotation: !Rpy {deg: [0, 0, 45]}}}\n",
+        )
+    )
+    assert isinstance(sc.plant_config, MultibodyPlantConfig)
+    assert sc.plant_config.time_step == 0.002 == sc.plant_time_step
+    assert sc.plant_config.discrete_contact_approximation == "lagged"
+    assert isinstance(sc.simulator_config, SimulatorConfig)
+    assert sc.simulator_config.target_realtime_rate == 0.5
+    assert sc.simulator_config.publish_every_time_step
+    assert isinstance(sc.visualization, VisualizationConfig)
+    assert not sc.visualization.publish_proximity and sc.visualization.publish_period == 0.05
+    assert sc.visualization.publish_illustration  # the defaults stay where not given
+    assert [d.add_model.name for d in sc.directives if d.add_model] == ["extra_arm"]
+    (weld,) = [d.add_weld for d in sc.directives if d.add_weld]
+    X = weld.X_PC.GetDeterministicValue()
+    np.testing.assert_allclose(X.translation(), [0, 3, 0])
+    np.testing.assert_allclose(X.rotation().ToRollPitchYaw().yaw_angle(), math.pi / 4)
+
+
+def test_poses_use_drakes_transform_schema(tmp_path):
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    sc = load_scenario(
+        _write(
+            tmp_path,
+            "targets:\n  kind: poses\n  poses:\n"
+            "    - {translation: [1.5, 0.1, 0.2]}\n"
+            "    - {translation: [1.5, 0.1, 0.2], rotation: !Rpy {deg: [10, 20, 30]}}\n"
+            "    - translation: [1.4, 0.0, 0.3]\n"
+            "      rotation: !AngleAxis {angle_deg: 90, axis: [0, 0, 1]}\n"
+            "obstacles:\n  - name: ball\n    shape: sphere\n    size: [0.05]\n"
+            "    X_WO: {translation: [0.5, 0.5, 0], rotation: !Rpy {deg: [0, 0, 30]}}\n",
+        )
+    )
+    X = sc.make_targets()
+    np.testing.assert_allclose(X[0], RigidTransform([1.5, 0.1, 0.2]).GetAsMatrix4(), atol=1e-15)
+    expect = RigidTransform(RollPitchYaw(np.radians([10, 20, 30])), [1.5, 0.1, 0.2])
+    np.testing.assert_allclose(X[1], expect.GetAsMatrix4(), atol=1e-15)
+    np.testing.assert_allclose(X[2][:3, :3], [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-15)
+    (ball,) = sc.obstacles
+    np.testing.assert_allclose(ball.xyz, [0.5, 0.5, 0])
+    np.testing.assert_allclose(ball.rpy, [0, 0, math.radians(30)], atol=1e-15)
 
 
 def test_wrong_type_is_rejected(tmp_path):
@@ -116,11 +213,15 @@ def test_a_partial_yaml_keeps_the_defaults(tmp_path):
         ("pipe:\n  centerline: [[0, 0, 0], [1, 0, 0]]\ntargets:\n  count: 0\n", "count"),
         ("pipe:\n  centerline: [[0, 0, 0]]\n", "at least 2 points"),
         ("pipe:\n  centerline: [[0, 0, 0], [1, 0, 0]]\n  radius: -1\n", "radius"),
-        ("targets:\n  kind: poses\n  poses: [[1, 0, 0]]\n", "targets.poses"),
+        ("targets:\n  kind: poses\n  poses: [[1, 0, 0]]\n", "poses"),
         ("targets:\n  kind: poses\n", "targets.poses"),
         ("arm:\n  n_modules: 0\n", "n_modules"),
         ("arm:\n  joint_limit: 0.0\n", "joint_limit"),
-        ("arm:\n  base_xyz: [0, 0]\n", "base xyz"),
+        ("arm:\n  X_WB: {translation: [0, 0]}\n", "translation"),
+        ("arm:\n  X_WB: {base_frame: elsewhere}\n", "arm.X_WB must be given in the world"),
+        ("arm:\n  X_WB: {rotation: !Uniform {}}\n", "arm.X_WB must be deterministic"),
+        ("plant_config:\n  time_step: 0.0\n", "plant_config.time_step"),
+        ("simulator_config:\n  target_realtime_rate: -1.0\n", "target_realtime_rate"),
         ("obstacles:\n  - shape: cone\n", "shape"),
         ("obstacles:\n  - shape: sphere\n    size: [0.1, 0.2]\n", "size"),
         ("obstacles:\n  - {name: a}\n  - {name: a}\n", "unique"),
@@ -132,7 +233,7 @@ def test_a_partial_yaml_keeps_the_defaults(tmp_path):
     ],
 )
 def test_bad_values_are_value_errors_naming_them(tmp_path, yaml_text, match):
-    base = "targets:\n  kind: poses\n  poses: [[1, 0, 0, 0, 0, 0]]\n"
+    base = "targets:\n  kind: poses\n  poses: [{translation: [1, 0, 0]}]\n"
     if "targets:" in yaml_text:
         base = ""
     path = _write(tmp_path, base + yaml_text)
@@ -251,6 +352,7 @@ def test_obstacle_scenario_has_a_bar_next_to_the_body_not_the_tool(scenarios):
     np.testing.assert_allclose(gaps, gaps[0], rtol=1e-3)  # poses written to 1 um
     assert gaps[0] <= 0.01
     # the bar is between base and tool, clear of the tool's path ...
+    np.testing.assert_array_equal(bar.pose()[:3, :3], np.eye(3))
     lo = np.array(bar.xyz) - 0.5 * np.array(bar.size)
     hi = np.array(bar.xyz) + 0.5 * np.array(bar.size)
     assert np.all(p[:, 0] > hi[0] + 0.5)
@@ -304,7 +406,8 @@ def test_base_pose_reaches_the_arm(scenarios):
     from pydrake.math import RigidTransform, RollPitchYaw
 
     sc = scenarios["straight_roll"]
-    expect = RigidTransform(RollPitchYaw(sc.arm.base_rpy), sc.arm.base_xyz).GetAsMatrix4()
+    # the YAML says translation [0, 0, 0.5], rotation !Rpy {deg: [0, 0, 90]}
+    expect = RigidTransform(RollPitchYaw(0.0, 0.0, math.pi / 2), [0.0, 0.0, 0.5]).GetAsMatrix4()
     np.testing.assert_allclose(sc.make_arm().X_WB, expect, atol=1e-15)
 
 

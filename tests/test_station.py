@@ -197,8 +197,8 @@ def test_meshcat_recording_to_html(tmp_path):
     paths = _meshcat_paths(html)
     arm = scenario.make_arm()
     for k in range(arm.n_modules):
-        assert f"/drake/visualizer/snake_arm/link_{k}" in paths
-    assert "/drake/visualizer/pipe_illustration" in paths
+        assert f"/drake/illustration/snake_arm/link_{k}" in paths
+    assert "/drake/illustration/pipe_illustration" in paths
     assert "/drake_snake/target_path" in paths
     assert "/drake_snake/target" in paths
     # the recording is an animation with the arm's transforms in it
