@@ -1,4 +1,4 @@
-"""The ``drake-snake`` command: demo | solve | run SCENARIO | bench (DESIGN.md §2)."""
+"""The ``drake-snake`` command: demo | solve | run SCENARIO | bench."""
 
 from __future__ import annotations
 
@@ -6,6 +6,8 @@ import argparse
 import importlib
 import importlib.util
 import sys
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -31,7 +33,9 @@ DEMO_Q_DEG = (20.0, -10.0, 15.0, -20.0, 10.0, 15.0, -10.0, 25.0, -20.0, 10.0) + 
 )
 
 
-def target_from_xyz_rpy(xyz, rpy_deg=(0.0, 0.0, 0.0)):
+def target_from_xyz_rpy(
+    xyz: Sequence[float], rpy_deg: Sequence[float] = (0.0, 0.0, 0.0)
+) -> np.ndarray:
     """A 4x4 pose from a position (m) and roll-pitch-yaw angles (deg), R = Rz(y) Ry(p) Rx(r)."""
     p = np.asarray(xyz, dtype=float)
     a = np.asarray(rpy_deg, dtype=float)
@@ -50,7 +54,7 @@ def target_from_xyz_rpy(xyz, rpy_deg=(0.0, 0.0, 0.0)):
     return X
 
 
-def _print_result(res, X_target):
+def _print_result(res: Any, X_target: np.ndarray) -> None:
     """Print an IkResult: q in degrees, status and the errors measured by FK."""
     np.set_printoptions(precision=3, suppress=True, linewidth=100)
     print(f"target position [m]: {X_target[:3, 3]}")
@@ -64,7 +68,7 @@ def _print_result(res, X_target):
         print(f"  module {k:2d}: {q[2 * k]:8.3f} {q[2 * k + 1]:8.3f}")
 
 
-def cmd_solve(args):
+def cmd_solve(args: Any) -> int:
     """Solve one target pose for the paper arm (base frame = world)."""
     arm = SnakeArm.paper()
     X = target_from_xyz_rpy((args.x, args.y, args.z), args.rpy)
@@ -73,31 +77,72 @@ def cmd_solve(args):
     return 0 if res.success else 1
 
 
-def cmd_demo(args):
+def cmd_demo(args: Any) -> int:
     """The curved-pipe scenario in closed loop: HTML replay, joint-angle PNG, summary."""
     from drake_snake.demo import main_demo
 
     return main_demo(args)
 
 
-def cmd_run(args):
+def cmd_run(args: Any) -> int:
     """Run a scenario YAML (or built-in name) in closed loop, like the demo."""
     from drake_snake.demo import main_run
 
     return main_run(args)
 
 
-def _add_simulation_arguments(p):
-    p.add_argument("--html", default=None, help="where to write the HTML replay")
+def _add_simulation_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--method",
+        choices=sorted(METHODS),
+        default=None,
+        help="the controller's IK method (default: the scenario's)",
+    )
     p.add_argument(
         "--duration", type=float, default=None, help="seconds to simulate (default: the scenario's)"
     )
     p.add_argument(
+        "--out",
+        default=None,
+        metavar="DIR",
+        help="folder for the replay and the plot (default: ./out)",
+    )
+    p.add_argument(
+        "--html",
+        default=None,
+        metavar="PATH",
+        help="where to write the HTML replay (default: in --out)",
+    )
+    p.add_argument(
+        "--png",
+        default=None,
+        metavar="PATH",
+        help="where to write the joint-angle plot (default: in --out)",
+    )
+    p.add_argument(
         "--no-meshcat", action="store_true", help="no Meshcat: no live view, no HTML replay"
+    )
+    p.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress line on stderr (none is drawn off a terminal anyway)",
+    )
+    p.add_argument(
+        "--realtime",
+        type=float,
+        default=None,
+        metavar="RATE",
+        help="the simulator's target real-time rate (1.0: wall-clock speed, to "
+        "watch live in Meshcat; default: the scenario's, 0 = as fast as it goes)",
+    )
+    p.add_argument(
+        "--keep-open",
+        action="store_true",
+        help="after the run keep Meshcat up (its URL printed) until Ctrl-C",
     )
 
 
-def cmd_bench(args):
+def cmd_bench(args: Any) -> int:
     """Hand over to drake_snake.bench.main, with the arguments after `bench`."""
     if importlib.util.find_spec("drake_snake.bench") is None:
         print("drake-snake bench: not yet available (no drake_snake.bench module)", file=sys.stderr)
@@ -106,7 +151,7 @@ def cmd_bench(args):
     return bench.main(list(args.extra))
 
 
-def build_parser():
+def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of the ``drake-snake`` command."""
     parser = argparse.ArgumentParser(
         prog="drake-snake", description="SCFABRIK inverse kinematics for snake arms, on Drake."
@@ -115,7 +160,6 @@ def build_parser():
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("demo", help="simulate the curved-pipe scenario, write the replay and plot")
-    p.add_argument("--method", choices=sorted(METHODS), default="scfabrik")
     _add_simulation_arguments(p)
     p.set_defaults(handler=cmd_demo)
 
@@ -141,21 +185,26 @@ def build_parser():
     _add_simulation_arguments(p)
     p.set_defaults(handler=cmd_run)
 
-    # everything after `bench` goes to drake_snake.bench.main (see main())
-    p = sub.add_parser("bench", help="run the benchmarks (tables like the paper's III/IV)")
+    # everything after `bench`, --help included, goes to drake_snake.bench.main (see main())
+    p = sub.add_parser(
+        "bench",
+        help="run the benchmarks (tables like the paper's III/IV; `bench --help` lists options)",
+        add_help=False,
+    )
     p.set_defaults(handler=cmd_bench)
     return parser
 
 
-def main(argv=None):
+def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``drake-snake`` console script; returns the exit status."""
     parser = build_parser()
-    # parse_known_args, because the benchmark has options of its own; any other
-    # command rejects unknown arguments as parse_args would
-    args, extra = parser.parse_known_args(argv)
-    if extra and args.command != "bench":
-        parser.error(f"unrecognized arguments: {' '.join(extra)}")
-    args.extra = extra
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["bench"]:
+        # the benchmark parses its own options, so that `bench --help` lists them all
+        args = argparse.Namespace(command="bench", handler=cmd_bench, extra=argv[1:])
+    else:
+        args = parser.parse_args(argv)
+        args.extra = []
     try:
         return args.handler(args)
     except ValueError as exc:

@@ -1,4 +1,4 @@
-"""Closed-loop runs of a scenario: simulate the station, measure, record, plot (issue 5).
+"""Closed-loop runs of a scenario: simulate the station, measure, record, plot.
 
 ``run_scenario`` is what ``drake-snake demo`` and ``drake-snake run`` call. Every
 figure in its summary is measured on the simulated plant and SceneGraph, not taken
@@ -12,9 +12,10 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import IO, Any
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from drake_snake.controller import STATUS_INDEX
 from drake_snake.scene import clearances_from_query
@@ -31,6 +32,7 @@ from drake_snake.visualization import (
 __all__ = [
     "CLEARANCE_PROBE",
     "DEFAULT_HTML",
+    "DEFAULT_OUT",
     "DEFAULT_PNG",
     "format_summary",
     "main_demo",
@@ -39,21 +41,30 @@ __all__ = [
 ]
 
 DEFAULT_SCENARIO = "curved_pipe"
-DEFAULT_HTML = Path("out") / "demo.html"
-DEFAULT_PNG = Path("out") / "joint_angles.png"
+#: Where the CLI writes when given no ``--out``.
+DEFAULT_OUT = Path("out")
+DEFAULT_HTML = DEFAULT_OUT / "demo.html"
+DEFAULT_PNG = DEFAULT_OUT / "joint_angles.png"
 #: SceneGraph max_distance (m) of the clearance measurement; farther is reported as
 #: "> CLEARANCE_PROBE" (a finite bound keeps the broadphase cheap).
 CLEARANCE_PROBE = 0.1
 
 
 class _Progress:
-    """A one-line percentage on stderr, redrawn at most every few percent."""
+    """A one-line percentage on stderr, redrawn at most every few percent; silent when
+    disabled or when the stream is not a terminal (a pipe, a log file, a notebook)."""
 
-    def __init__(self, total, enabled, label):
+    def __init__(self, total: float, enabled: bool, label: str, stream: IO[str] | None = None):
+        self._stream = sys.stderr if stream is None else stream
         self._total = total
-        self._enabled = enabled
+        isatty = getattr(self._stream, "isatty", None)
+        self._enabled = bool(enabled) and callable(isatty) and bool(isatty())
         self._label = label
         self._last = -1
+
+    @property
+    def enabled(self) -> bool:
+        return self._enabled
 
     def update(self, t, wall):
         if not self._enabled:
@@ -62,13 +73,13 @@ class _Progress:
         if pct >= self._last + 5 or pct == 100:
             self._last = pct
             rtf = t / wall if wall > 0 else float("inf")
-            sys.stderr.write(f"\r{self._label}: {pct:3d}%  t = {t:6.2f} s  real-time x{rtf:4.1f}")
-            sys.stderr.flush()
+            self._stream.write(f"\r{self._label}: {pct:3d}%  t = {t:6.2f} s  real-time x{rtf:4.1f}")
+            self._stream.flush()
 
     def close(self):
         if self._enabled:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+            self._stream.write("\n")
+            self._stream.flush()
 
 
 def _sample_times(duration, period, extra):
@@ -78,19 +89,22 @@ def _sample_times(duration, period, extra):
 
 
 def run_scenario(
-    scenario,
-    duration=None,
-    html_path=None,
-    png_path=None,
-    meshcat=True,
-    progress=True,
-    station_options=None,
-):
+    scenario: Any,
+    duration: float | None = None,
+    html_path: str | Path | None = None,
+    png_path: str | Path | None = None,
+    meshcat: Any = True,
+    progress: bool = True,
+    station_options: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     """Simulate ``scenario`` in closed loop and return a summary dict (see :func:`format_summary`).
 
     ``meshcat``: True makes a localhost Meshcat, a Meshcat instance is used as is,
     False/None runs without visualization (no HTML then). ``html_path`` writes the
-    recorded replay, ``png_path`` the plant's joint angles over time.
+    recorded replay, ``png_path`` the plant's joint angles over time. ``progress``
+    draws a percentage on stderr when it is a terminal. The simulator follows
+    ``scenario.simulator_config`` (e.g. ``target_realtime_rate`` 1.0 paces the run
+    at wall-clock speed, to watch it live in Meshcat).
     ``station_options`` are passed on to :func:`MakeSnakeStation` (PD bandwidth...).
 
     Measurements, taken every controller period: the plant's q, SceneGraph's minimum
@@ -118,6 +132,7 @@ def run_scenario(
     source = station.target_source()
     arm = station.arm
     simulator = Simulator(station)
+    ApplySimulatorConfig(scenario.simulator_config, simulator)
     context = simulator.get_mutable_context()
     recording = html_path is not None
     if recording:
@@ -191,7 +206,7 @@ def run_scenario(
     bar.close()
 
     files = {}
-    if recording:
+    if html_path is not None:
         stop_recording(meshcat)
         files["html"] = str(write_html(meshcat, html_path))
     Q = np.array(log_q)
@@ -210,6 +225,8 @@ def run_scenario(
     obs_c = np.array(log_obs)
     summary = {
         "scenario": scenario.name,
+        "method": scenario.controller.method,
+        "target_realtime_rate": float(simulator.get_target_realtime_rate()),
         "duration_s": float(duration),
         "wall_time_s": wall,
         "real_time_factor": float(duration / wall) if wall > 0 else math.inf,
@@ -220,6 +237,7 @@ def run_scenario(
         "samples": len(log_t),
         "waypoints_measured": int(tr.shape[0]),
         "waypoints_total": n_wp,
+        "first_waypoint_time_s": float(source.waypoint_time(0)),
         "max_tool_position_error_m": float(tr[:, 1].max()) if tr.size else math.nan,
         "max_tool_orientation_error_rad": float(tr[:, 2].max()) if tr.size else math.nan,
         "max_solver_position_error_m": float(tr[:, 3].max()) if tr.size else math.nan,
@@ -255,13 +273,14 @@ def _clear(x, probe):
     return f"> {probe * 1e3:.0f} mm (none nearer)" if math.isinf(x) else f"{x * 1e3:.4g} mm"
 
 
-def format_summary(s):
-    """The summary as the few lines the CLI prints."""
-    probe = s["clearance_probe_m"]
-    lines = [
-        f"scenario {s['scenario']}: {s['duration_s']:.3g} s simulated in {s['wall_time_s']:.3g} s "
-        f"(real-time factor {s['real_time_factor']:.2f}; {s['cpu_time_s']:.3g} s of CPU, "
-        f"{s['real_time_factor_cpu']:.2f} x real time per CPU second)",
+def _tracking_lines(s):
+    if s["waypoints_measured"] == 0:
+        return [
+            f"tracking: no waypoint reached in {s['duration_s']:.3g} s (the first one is "
+            f"measured at t = {s['first_waypoint_time_s']:.3g} s, the end of its hold); "
+            "run longer (--duration) to measure the tracking"
+        ]
+    return [
         f"tracking at the end of each waypoint's hold ({s['waypoints_measured']} of "
         f"{s['waypoints_total']} waypoints), plant tool pose vs target: max position error "
         f"{_mm(s['max_tool_position_error_m'])}, max orientation error "
@@ -269,6 +288,18 @@ def format_summary(s):
         f"solver's own error at those instants: {_mm(s['max_solver_position_error_m'])}, "
         f"{math.degrees(s['max_solver_orientation_error_rad']):.3g} deg; converged in "
         f"{100 * s['converged_fraction']:.0f}% of the sampled updates",
+    ]
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """The summary as the few lines the CLI prints."""
+    probe = s["clearance_probe_m"]
+    lines = [
+        f"scenario {s['scenario']} (method {s['method']}): {s['duration_s']:.3g} s simulated in "
+        f"{s['wall_time_s']:.3g} s "
+        f"(real-time factor {s['real_time_factor']:.2f}; {s['cpu_time_s']:.3g} s of CPU, "
+        f"{s['real_time_factor_cpu']:.2f} x real time per CPU second)",
+        *_tracking_lines(s),
         f"SceneGraph min clearance: wall {_clear(s['min_wall_clearance_m'], probe)}"
         f"{' (PENETRATION)' if s['wall_penetration'] else ''}, obstacles "
         f"{_clear(s['min_obstacle_clearance_m'], probe)}"
@@ -282,37 +313,62 @@ def format_summary(s):
     return "\n".join(lines)
 
 
-def _run_cli(scenario, args, html_default, png_default):
+def _wait_for_ctrl_c(meshcat: Any, out: IO[str]) -> None:
+    """Keep the process (and so Meshcat) alive until Ctrl-C."""
+    print(f"Meshcat stays open at {meshcat.web_url()} (the replay is under Animations); "
+          "press Ctrl-C to quit", file=out, flush=True)  # fmt: skip
+    try:
+        while True:
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        print("closed", file=out, flush=True)
+
+
+def _run_cli(scenario: Any, args: Any, html_name: str, png_name: str) -> int:
     method = getattr(args, "method", None)
     if method is not None and method != scenario.controller.method:
         scenario.controller.method = method
-    html = None if args.no_meshcat else Path(args.html or html_default)
-    png = Path(args.png) if getattr(args, "png", None) else png_default
+        scenario.controller.validate()
+    realtime = getattr(args, "realtime", None)
+    if realtime is not None:
+        if not math.isfinite(realtime) or realtime < 0.0:
+            raise ValueError(f"--realtime must be a rate >= 0, got {realtime!r}")
+        scenario.simulator_config.target_realtime_rate = float(realtime)
+    keep_open = bool(getattr(args, "keep_open", False))
+    if keep_open and args.no_meshcat:
+        raise ValueError("--keep-open needs Meshcat (drop --no-meshcat)")
+    out = Path(getattr(args, "out", None) or DEFAULT_OUT)
+    html = None if args.no_meshcat else Path(args.html or out / html_name)
+    png = Path(args.png) if getattr(args, "png", None) else out / png_name
+    meshcat = None
+    if not args.no_meshcat:
+        meshcat = make_meshcat()
+        # before the run: open it to watch live (with --realtime 1)
+        print(f"Meshcat: {meshcat.web_url()}", flush=True)
     summary = run_scenario(
         scenario,
         duration=args.duration,
         html_path=html,
         png_path=png,
-        meshcat=not args.no_meshcat,
-        progress=True,
+        meshcat=meshcat if meshcat is not None else False,
+        progress=not getattr(args, "no_progress", False),
     )
-    print(format_summary(summary))
+    print(format_summary(summary), flush=True)
+    if keep_open:
+        _wait_for_ctrl_c(meshcat, sys.stdout)
     return 0
 
 
-def main_demo(args):
-    """``drake-snake demo``: the curved-pipe scenario, replay to out/demo.html, plot to PNG."""
+def main_demo(args: Any) -> int:
+    """``drake-snake demo``: the curved-pipe scenario, replay and plot under ``--out``."""
     from drake_snake.scenario import load_scenario
 
-    return _run_cli(load_scenario(DEFAULT_SCENARIO), args, DEFAULT_HTML, DEFAULT_PNG)
+    return _run_cli(load_scenario(DEFAULT_SCENARIO), args, DEFAULT_HTML.name, DEFAULT_PNG.name)
 
 
-def main_run(args):
+def main_run(args: Any) -> int:
     """``drake-snake run SCENARIO``: any scenario YAML (or built-in name)."""
     from drake_snake.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
-    out = Path("out")
-    return _run_cli(
-        scenario, args, out / f"{scenario.name}.html", out / f"{scenario.name}_joint_angles.png"
-    )
+    return _run_cli(scenario, args, f"{scenario.name}.html", f"{scenario.name}_joint_angles.png")

@@ -7,7 +7,9 @@ Meshcat, the demo calls the recording and plotting ones.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pydrake.geometry import Cylinder, Meshcat, MeshcatParams, Rgba
@@ -42,12 +44,19 @@ TARGET_PATH = "/drake_snake/target"
 RECORDING_FPS = 32.0
 
 
-def make_meshcat():
+def make_meshcat() -> Meshcat:
     """A Meshcat server bound to localhost on a free port."""
     return Meshcat(MeshcatParams(host="localhost", port=0))
 
 
-def draw_pipe(meshcat, pipe, X_WB=None, path=PIPE_PATH, rgba=None, sides=32):
+def draw_pipe(
+    meshcat: Meshcat,
+    pipe: Any,
+    X_WB: Any = None,
+    path: str = PIPE_PATH,
+    rgba: Rgba | None = None,
+    sides: int = 32,
+) -> None:
     """The pipe's bore as a semi-transparent, double-sided tube mesh (world frame)."""
     from drake_snake.scene import tube_mesh
 
@@ -60,7 +69,12 @@ def draw_pipe(meshcat, pipe, X_WB=None, path=PIPE_PATH, rgba=None, sides=32):
     )
 
 
-def set_camera(meshcat, points, direction=(-0.6, -1.0, 0.8), distance_scale=0.9):
+def set_camera(
+    meshcat: Meshcat,
+    points: Any,
+    direction: Sequence[float] = (-0.6, -1.0, 0.8),
+    distance_scale: float = 0.9,
+) -> None:
     """Aim Meshcat's camera at the middle of ``points`` (N, 3) from ``direction``, far
     enough back to see all of them."""
     P = check_finite_array("points", points, (None, 3))
@@ -72,7 +86,13 @@ def set_camera(meshcat, points, direction=(-0.6, -1.0, 0.8), distance_scale=0.9)
     meshcat.SetCameraPose(centre + distance_scale * reach * d, centre)
 
 
-def draw_path(meshcat, points, path=PATH_PATH, rgba=None, line_width=2.0):
+def draw_path(
+    meshcat: Meshcat,
+    points: Any,
+    path: str = PATH_PATH,
+    rgba: Rgba | None = None,
+    line_width: float = 2.0,
+) -> None:
     """A polyline through ``points`` (N, 3), e.g. the target positions."""
     P = check_finite_array("points", points, (None, 3))
     if P.shape[0] < 2:
@@ -81,7 +101,13 @@ def draw_path(meshcat, points, path=PATH_PATH, rgba=None, line_width=2.0):
     meshcat.SetLine(path, np.asfortranarray(P.T), line_width, rgba)
 
 
-def draw_triad(meshcat, path=TARGET_PATH, length=0.08, radius=0.004, opacity=1.0):
+def draw_triad(
+    meshcat: Meshcat,
+    path: str = TARGET_PATH,
+    length: float = 0.08,
+    radius: float = 0.004,
+    opacity: float = 1.0,
+) -> None:
     """A frame triad (x red, y green, z blue cylinders) at ``path``; move it with SetTransform."""
     h = 0.5 * length
     # a Cylinder's axis is its z: turn it onto x (about y) and onto y (about x)
@@ -102,7 +128,9 @@ class TargetTriadPublisher(LeafSystem):
     triad is part of a recording.
     """
 
-    def __init__(self, meshcat, path=TARGET_PATH, period=1.0 / RECORDING_FPS):
+    def __init__(
+        self, meshcat: Meshcat, path: str = TARGET_PATH, period: float = 1.0 / RECORDING_FPS
+    ):
         super().__init__()
         from pydrake.common.value import AbstractValue
 
@@ -119,18 +147,18 @@ class TargetTriadPublisher(LeafSystem):
             self._meshcat.SetTransform(self._path, X, context.get_time())
 
 
-def start_recording(meshcat, fps=RECORDING_FPS):
+def start_recording(meshcat: Meshcat, fps: float = RECORDING_FPS) -> None:
     """Record every later SetTransform/SetProperty that carries a time (MeshcatVisualizer's do)."""
     meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=True)
 
 
-def stop_recording(meshcat):
+def stop_recording(meshcat: Meshcat) -> None:
     """Stop recording and publish the animation to the Meshcat scene (play it back there)."""
     meshcat.StopRecording()
     meshcat.PublishRecording()
 
 
-def write_html(meshcat, path):
+def write_html(meshcat: Meshcat, path: str | Path) -> Path:
     """Write Meshcat's scene, with its published animation, as one standalone HTML file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -138,7 +166,9 @@ def write_html(meshcat, path):
     return path
 
 
-def write_diagram_graph(diagram, stem, formats=("svg", "png"), max_depth=1):
+def write_diagram_graph(
+    diagram: Any, stem: str | Path, formats: Sequence[str] = ("svg", "png"), max_depth: int = 1
+) -> list[Path]:
     """Render ``diagram``'s Graphviz graph to ``stem``.svg / .png with the ``dot`` program."""
     import shutil
     import subprocess
@@ -157,23 +187,26 @@ def write_diagram_graph(diagram, stem, formats=("svg", "png"), max_depth=1):
     return written
 
 
-def plot_joint_angles(times, q, path, limits=None, title="Joint angles"):
+def plot_joint_angles(
+    times: Any, q: Any, path: str | Path, limits: Any = None, title: str = "Joint angles"
+) -> Path:
     """Plot q(t) (yaw joints solid, pitch joints dashed) to a PNG; returns the path.
 
     ``times`` (N,), ``q`` (N, nq) in radians (plotted in degrees); ``limits`` an
     optional (lower, upper) pair of scalars or (nq,) arrays drawn as grey lines.
     """
+    # matplotlib's object API: a Figure of its own, no pyplot, no global backend switch
+    # (a notebook's inline backend stays as it is)
     import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     t = check_finite_array("times", times, (None,))
     Q = check_finite_array("q", q, (t.shape[0], None))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(figsize=(10, 5), dpi=100)
-    cmap = plt.get_cmap("viridis")
+    fig = Figure(figsize=(10, 5), dpi=100)
+    ax = fig.subplots()
+    cmap = matplotlib.colormaps["viridis"]
     n_modules = max(1, Q.shape[1] // 2)
     for j in range(Q.shape[1]):
         k = j // 2
@@ -196,5 +229,4 @@ def plot_joint_angles(times, q, path, limits=None, title="Joint angles"):
     ax.legend(ncol=4, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
     return path
