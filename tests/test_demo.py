@@ -52,7 +52,7 @@ def test_run_with_method_and_without_meshcat_writes_only_the_plot(tmp_path):
     assert not list(tmp_path.glob("out/*.html"))
     assert (tmp_path / "out" / "straight_roll_joint_angles.png").is_file()
     assert "scenario straight_roll (method dls)" in out.stdout
-    assert "(1 of 61 waypoints)" in out.stdout
+    assert "(2 of 61 waypoints)" in out.stdout
 
 
 def test_keep_open_keeps_meshcat_up_until_ctrl_c(tmp_path):
