@@ -1,4 +1,5 @@
-"""The built wheel carries the models, and package:// URLs resolve from it (issue 2, §3).
+"""The built wheel carries the models, and package:// URLs resolve from it; the sdist
+carries the test suite, which runs from it.
 
 Builds a wheel from a copy of the source tree (no network, no build isolation),
 checks its contents, then imports drake_snake from the unpacked wheel alone in a
@@ -14,6 +15,7 @@ import shutil
 import subprocess
 import sys
 import sysconfig
+import tarfile
 import textwrap
 import zipfile
 from pathlib import Path
@@ -121,3 +123,78 @@ def test_package_url_resolves_from_unpacked_wheel(wheel, tmp_path):
     assert Path(info["resolved"]).resolve() == site / "drake_snake" / "models" / "snake_arm.sdf"
     assert info["num_positions"] == 20 and info["num_actuators"] == 20
     assert info["model"] == "snake_arm"
+
+
+def test_wheel_is_typed_and_licensed(wheel):
+    with zipfile.ZipFile(wheel) as zf:
+        names = set(zf.namelist())
+        (metadata,) = [n for n in names if n.endswith(".dist-info/METADATA")]
+        text = zf.read(metadata).decode()
+    assert "drake_snake/py.typed" in names
+    assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
+    assert "License-Expression: BSD-3-Clause" in text
+    import drake_snake
+
+    assert f"Version: {drake_snake.__version__}" in text  # the one place it is written
+
+
+def _tracked_files():
+    """The repository's files as git sees them (None outside a git checkout)."""
+    proc = subprocess.run(
+        ["git", "ls-files"], cwd=REPO_ROOT, capture_output=True, text=True, check=False
+    )
+    return proc.stdout.split() if proc.returncode == 0 and proc.stdout else None
+
+
+@pytest.fixture(scope="module")
+def sdist(tmp_path_factory):
+    """The unpacked sdist built from a copy of the repository."""
+    tmp = tmp_path_factory.mktemp("sdist")
+    src = tmp / "src"
+    shutil.copytree(REPO_ROOT, src, ignore=_NOT_SOURCE)
+    code = "import sys; from setuptools import build_meta as b; print(b.build_sdist(sys.argv[1]))"
+    proc = subprocess.run(
+        [sys.executable, "-c", code, str(tmp / "dist")],
+        cwd=src,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    (archive,) = (tmp / "dist").glob("drake_snake-*.tar.gz")
+    with tarfile.open(archive) as tf:
+        tf.extractall(tmp / "unpacked", filter="data")
+    (root,) = (tmp / "unpacked").iterdir()
+    return root
+
+
+def test_sdist_carries_the_tests_and_what_they_read(sdist):
+    for rel in ("tests/conftest.py", "LICENSE", "CHANGELOG.md", "README.md",
+                "docs/images/demo.png", "models/package.xml", "drake_snake/py.typed"):  # fmt: skip
+        assert (sdist / rel).is_file(), rel
+    tracked = _tracked_files()
+    if tracked is not None:
+        for rel in tracked:
+            if rel.startswith(("tests/", "notebooks/", "diagrams/", "models/", "drake_snake/")):
+                assert (sdist / rel).is_file(), f"{rel} is not in the sdist"
+
+
+def test_sdist_test_suite_runs_from_the_sdist(sdist):
+    """pytest in the unpacked sdist, importing drake_snake from there (``python -S``: no
+    .pth hooks, so the editable install of the checkout cannot answer instead); the
+    tests picked use conftest.py's fixtures."""
+    deps = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(sdist), *sorted(deps)]))
+    where = subprocess.run(
+        [sys.executable, "-S", "-c", "import drake_snake; print(drake_snake.__file__)"],
+        cwd=sdist, env=env, capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert where.returncode == 0, where.stderr
+    assert Path(where.stdout.strip()).resolve().is_relative_to(sdist.resolve())
+    proc = subprocess.run(
+        [sys.executable, "-S", "-m", "pytest", "-q", "-p", "no:cacheprovider",
+         "tests/test_arm.py", "tests/test_scenario.py"],
+        cwd=sdist, env=env, capture_output=True, text=True, check=False, timeout=1200,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
+    assert " passed" in proc.stdout and "error" not in proc.stdout.lower()

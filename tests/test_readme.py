@@ -10,6 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -93,7 +94,9 @@ def test_local_links_and_anchors_resolve():
 
 def test_python_snippets_run(tmp_path):
     blocks = code_blocks(readme_text(), "python")
-    assert len(blocks) >= 3  # solve, track, the controller in a diagram
+    # solve, track, the controller in a diagram, the station, the unit test of the
+    # block, its closed loop, the HardwareStation
+    assert len(blocks) >= 7
     env = dict(os.environ, DRAKE_SNAKE_TEST="1", _DRAKE_DEPRECATION_IS_ERROR="1")
     env["MPLBACKEND"] = "Agg"
     proc = subprocess.run(
@@ -135,6 +138,46 @@ def test_yaml_snippet_is_a_scenario_that_runs(readme_scenarios):
         assert summary["max_tool_position_error_m"] < 1e-3
         assert not summary["wall_penetration"]
         assert not summary["obstacle_penetration"]
+
+
+def test_the_sections_users_look_for_are_there_with_code():
+    found = dict(sections(readme_text()))
+    for heading in ("Install", "Testing a diagram with the controller", "In a HardwareStation"):
+        assert heading in found, heading
+    install = code_blocks(found["Install"], "sh")
+    assert any("pip install ." in b for b in install)
+    assert any("pip install dist/drake_snake-" in b for b in install)
+    testing = "".join(code_blocks(found["Testing a diagram with the controller"], "python"))
+    assert "EvalUniquePeriodicDiscreteUpdate" in testing and "solve(" in testing
+    (station,) = code_blocks(found["In a HardwareStation"], "python")
+    assert "MakeHardwareStation" in station and "JointStiffnessDriver" in station
+    assert "add_weld" in station and "rotation: !Rpy" in station
+    # about 15 lines of recipe
+    assert len(station.strip().splitlines()) <= 40
+
+
+def test_yaml_snippet_uses_drakes_config_structs(readme_scenarios):
+    from drake_snake.station import MakeSnakeStation
+
+    (scenario,) = readme_scenarios
+    assert scenario.name == "my_curved_pipe"
+    assert [d.add_model.name for d in scenario.directives if d.add_model] == ["post"]
+    assert scenario.plant_config.time_step == 0.001
+    assert scenario.visualization.publish_proximity
+    # the post, added by directives, is in the plant, welded, and is an obstacle (its
+    # collision geometry with the sphere's) to the controller and the measurements
+    station = MakeSnakeStation(scenario)
+    plant = station.plant()
+    post = plant.GetModelInstanceByName("post")
+    X_WP = plant.GetFrameByName("base", post).CalcPoseInWorld(plant.CreateDefaultContext())
+    np.testing.assert_allclose(X_WP.translation(), [-0.5, 0.8, -0.6])
+    post_ids = {
+        gid
+        for b in plant.GetBodyIndices(post)
+        for gid in plant.GetCollisionGeometriesForBody(plant.get_body(b))
+    }
+    assert post_ids and post_ids <= set(station.scene.obstacle_geometry_ids)
+    assert len(station.scene.obstacle_geometry_ids) == len(post_ids) + 1  # + the sphere
 
 
 def test_yaml_snippet_names_every_top_level_field(readme_scenarios):
