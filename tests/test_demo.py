@@ -31,6 +31,12 @@ def test_demo_writes_where_it_is_told_and_says_when_no_waypoint_was_reached(tmp_
     assert out.returncode == 0, out.stderr
     html = tmp_path / "results" / "demo.html"
     assert html.is_file() and html.stat().st_size > 100_000
+    # ApplyVisualizationConfig: the illustration layer and the proximity layer (the
+    # capsules and wall boxes the clearances are measured on, hidden until toggled)
+    text = html.read_text(encoding="utf-8")
+    assert "/drake/illustration/snake_arm/link_0" in text
+    assert "/drake/proximity/snake_arm/link_0" in text
+    assert "/drake/proximity/pipe_wall_0" in text
     assert (tmp_path / "plots" / "q.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not (tmp_path / "out").exists()
     assert "Meshcat: http://localhost:" in out.stdout
