@@ -2,16 +2,26 @@
 
 import io
 import os
+import re
 import signal
 import subprocess
 import sys
 import time
+from base64 import b64decode
 from pathlib import Path
 
 import pytest
 
 from drake_snake.demo import _Progress, format_summary
 from drake_snake.scenario import load_scenario, scenario_dir
+
+
+def _meshcat_paths(html):
+    """The scene paths in a Meshcat HTML replay (its messages are base64 msgpack)."""
+    paths = set()
+    for blob in re.findall(r"base64,([A-Za-z0-9+/=]+)", html):
+        paths.update(m.decode() for m in re.findall(rb"/drake[A-Za-z0-9_/.\-]*", b64decode(blob)))
+    return paths
 
 
 def _cli(args, cwd):
@@ -33,10 +43,10 @@ def test_demo_writes_where_it_is_told_and_says_when_no_waypoint_was_reached(tmp_
     assert html.is_file() and html.stat().st_size > 100_000
     # ApplyVisualizationConfig: the illustration layer and the proximity layer (the
     # capsules and wall boxes the clearances are measured on, hidden until toggled)
-    text = html.read_text(encoding="utf-8")
-    assert "/drake/illustration/snake_arm/link_0" in text
-    assert "/drake/proximity/snake_arm/link_0" in text
-    assert "/drake/proximity/pipe_wall_0" in text
+    paths = _meshcat_paths(html.read_text(encoding="utf-8"))
+    assert "/drake/illustration/snake_arm/link_0" in paths
+    assert "/drake/proximity/snake_arm/link_0" in paths
+    assert "/drake/proximity/pipe_wall_0" in paths
     assert (tmp_path / "plots" / "q.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not (tmp_path / "out").exists()
     assert "Meshcat: http://localhost:" in out.stdout
