@@ -153,7 +153,8 @@ def run_scenario(
     probe = scenario.controller.influence_distance if measured_by_controller else CLEARANCE_PROBE
     log_t, log_q, log_qc, log_wall, log_obs, log_conv = [], [], [], [], [], []
     track = []
-    bar = _Progress(duration, progress, f"drake-snake {scenario.name}")
+    name = scenario.name or "scenario"  # a Scenario built in code may have none
+    bar = _Progress(duration, progress, f"drake-snake {name}")
     wall_start = time.perf_counter()
     cpu_start = time.process_time()
     for t in times:
@@ -217,14 +218,14 @@ def run_scenario(
                 Q,
                 png_path,
                 limits=(arm.q_lower, arm.q_upper),
-                title=f"{scenario.name}: plant joint angles",
+                title=f"{name}: plant joint angles",
             )
         )
     tr = np.array(track) if track else np.zeros((0, 5))
     wall_c = np.array(log_wall)
     obs_c = np.array(log_obs)
     summary = {
-        "scenario": scenario.name,
+        "scenario": name,
         "method": scenario.controller.method,
         "target_realtime_rate": float(simulator.get_target_realtime_rate()),
         "duration_s": float(duration),

@@ -434,3 +434,20 @@ def test_programmatic_scenario():
     assert Scenario().make_pipe() is None
     with pytest.raises(ValueError, match="needs a pipe"):
         Scenario().make_targets()
+
+
+def test_the_station_builds_its_plant_from_plant_config(tmp_path):
+    from pydrake.multibody.plant import DiscreteContactApproximation
+
+    from drake_snake.station import MakeSnakeStation
+
+    sc = load_scenario(
+        _write(
+            tmp_path,
+            "targets:\n  kind: poses\n  poses: [{translation: [1.8, 0.2, 0.1]}]\n"
+            "plant_config: {time_step: 0.002, discrete_contact_approximation: similar}\n",
+        )
+    )
+    plant = MakeSnakeStation(sc).plant()
+    assert plant.time_step() == 0.002
+    assert plant.get_discrete_contact_approximation() == DiscreteContactApproximation.kSimilar
