@@ -278,3 +278,14 @@ class SnakeArm:
             q[2 * k + 1] = pitch
             R = R @ _rot_z(yaw) @ _rot_y(pitch)
         return q
+
+    @classmethod
+    def from_plant(
+        cls, plant, model_instance, link_radius=None, scene_graph=None, tool_frame="tool"
+    ):
+        """The arm of ``model_instance`` in a finalized MultibodyPlant: base pose (the weld,
+        or the default context), link lengths, joint order and limits, checked against
+        the plant's kinematics (:func:`drake_snake.model.arm_from_plant`)."""
+        from drake_snake.model import arm_from_plant
+
+        return arm_from_plant(plant, model_instance, link_radius, scene_graph, tool_frame)

@@ -1,13 +1,15 @@
 """ScfabrikController: SCFABRIK (paper §3, Alg. 4) as a discrete-update Drake LeafSystem.
 
-Modelled on Drake's ``DifferentialInverseKinematicsIntegrator`` (DESIGN.md §3): q lives
+Modelled on Drake's ``DifferentialInverseKinematicsIntegrator``: the commanded q lives
 in discrete state, one periodic update at ``time_step`` solves the IK warm-started
-from that state, and the outputs are the state itself, so no input feeds an output
-directly and a loop through the plant and SceneGraph is no algebraic loop.
+from that state and moves the command towards the solution at a bounded joint
+speed, and the outputs are the state itself, so no input feeds an output directly
+and a loop through the plant and SceneGraph is no algebraic loop.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -18,22 +20,26 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_snake.arm import SnakeArm
 from drake_snake.scenario import ControllerParams
-from drake_snake.scene import arm_geometry_ids, arm_link_of_geometry, environment_pairs
-from drake_snake.solvers import METHODS, MODES, Obstacles, Status
-from drake_snake.tracking import tracking_step
+from drake_snake.scene import EnvironmentQuery, arm_geometry_ids, arm_link_of_geometry
+from drake_snake.solvers import METHODS, MODES, Obstacles, Status, orientation_error
+from drake_snake.tracking import interpolate_pose, tracking_step
 
 __all__ = [
+    "MOTION_CODES",
     "STATUS_FIELDS",
     "STATUS_SIZE",
     "ControllerParams",
     "ScfabrikController",
+    "configuration_clearance",
     "half_spaces",
+    "rate_limited_step",
     "status_as_dict",
 ]
 
 #: Layout of the ``status`` output (discrete state group 1), one entry per index:
 #:
-#: - ``converged``: 1 when the last solve met both tolerances (and the clearance), else 0
+#: - ``converged``: 1 when the commanded q is the last solution and that solution met
+#:   both tolerances and the clearance (the command is on target), else 0
 #: - ``iterations``: solver iterations of the last update
 #: - ``position_error``: m, measured by FK of the commanded q against the target
 #: - ``orientation_error``: rad, likewise (its meaning depends on the mode)
@@ -43,11 +49,19 @@ __all__ = [
 #: - ``min_wall_clearance``, ``min_obstacle_clearance``: the same minimum split between
 #:   the pipe wall pieces (``pipe_geometry_ids``) and every other geometry
 #: - ``solver_clearance``: m, the clearance the solver measured on its own model
-#:   (analytic pipe and the obstacle half-spaces); +inf when it had neither
+#:   (analytic pipe and the obstacle half-spaces) for its solution; +inf when it had
+#:   neither
 #: - ``target_valid``: 0 when the last target was not finite (q was held), else 1
 #: - ``status_code``: index of the solver's Status in :data:`STATUS_CODES` (-1 when
-#:   the target was rejected)
+#:   nothing was solved: no update yet, or the target was rejected)
 #: - ``num_obstacle_constraints``: half-spaces handed to the solver by the last update
+#: - ``motion``: :data:`MOTION_CODES` index: 0 on target (the command is the solution),
+#:   1 moving towards the solution at the joint speed limit, 2 held (no clear step
+#:   towards the solution, or the target was rejected)
+#: - ``max_joint_step``: rad, the largest joint change of the command in this update
+#: - ``solution_position_error``, ``solution_orientation_error``: the solver's
+#:   solution against the target (the command reaches them once on target)
+#: - ``state_valid``: 0 when the measured state was read but not finite (ignored), else 1
 STATUS_FIELDS = (
     "converged",
     "iterations",
@@ -60,11 +74,21 @@ STATUS_FIELDS = (
     "target_valid",
     "status_code",
     "num_obstacle_constraints",
+    "motion",
+    "max_joint_step",
+    "solution_position_error",
+    "solution_orientation_error",
+    "state_valid",
 )
 STATUS_SIZE = len(STATUS_FIELDS)
 STATUS_INDEX = {name: i for i, name in enumerate(STATUS_FIELDS)}
 #: ``status_code`` values, in order.
 STATUS_CODES = (Status.CONVERGED, Status.MAX_ITERATIONS, Status.UNREACHABLE, Status.OBSTRUCTED)
+#: ``motion`` values, in order.
+MOTION_CODES = ("on_target", "moving", "held")
+ON_TARGET, MOVING, HELD = range(3)
+#: How often a blocked straight step is retried towards a nearer intermediate target.
+PATH_BISECTIONS = 3
 
 
 def status_as_dict(status):
@@ -77,13 +101,20 @@ def status_as_dict(status):
 
 def _initial_status():
     s = np.zeros(STATUS_SIZE)
-    s[STATUS_INDEX["position_error"]] = math.inf
-    s[STATUS_INDEX["orientation_error"]] = math.inf
-    s[STATUS_INDEX["min_clearance"]] = math.inf
-    s[STATUS_INDEX["min_wall_clearance"]] = math.inf
-    s[STATUS_INDEX["min_obstacle_clearance"]] = math.inf
-    s[STATUS_INDEX["solver_clearance"]] = math.inf
+    for name in (
+        "position_error",
+        "orientation_error",
+        "min_clearance",
+        "min_wall_clearance",
+        "min_obstacle_clearance",
+        "solver_clearance",
+        "solution_position_error",
+        "solution_orientation_error",
+    ):
+        s[STATUS_INDEX[name]] = math.inf
     s[STATUS_INDEX["status_code"]] = -1.0
+    s[STATUS_INDEX["motion"]] = HELD
+    s[STATUS_INDEX["state_valid"]] = 1.0
     return s
 
 
@@ -101,27 +132,80 @@ def half_spaces(pairs, X_BW, link_of, skip=frozenset()):
     return Obstacles(points, normals, links)
 
 
-def _check_params(params, arm):
+def configuration_clearance(arm, q, pipe=None, obstacles=None):
+    """Minimum clearance (m) of configuration q to the analytic ``pipe`` and the
+    ``obstacles`` half-spaces (both in the base frame); +inf with neither."""
+    if pipe is None and (obstacles is None or not len(obstacles)):
+        return math.inf
+    P = arm.joint_points(q)
+    c = math.inf
+    if pipe is not None:
+        c = float(pipe.clearance_of_points(P, arm.link_radii)[1])
+    if obstacles is not None and len(obstacles):
+        c = min(c, float(np.min(obstacles.signed_distances(P, arm.link_radii))))
+    return c
+
+
+def _step_towards(q_from, q_to, max_step):
+    d = q_to - q_from
+    m = float(np.max(np.abs(d))) if d.size else 0.0
+    if m <= max_step:
+        return q_to.copy(), True
+    return q_from + d * (max_step / m), False
+
+
+def rate_limited_step(arm, q_from, q_to, max_step, pipe=None, obstacles=None, margin=0.0):
+    """One rate-limited move of the command from ``q_from`` towards ``q_to``.
+
+    Returns (q, motion): ``q_to`` itself with motion ON_TARGET (0) when every joint is
+    within ``max_step`` of it; otherwise the straight joint-space step of length
+    ``max_step`` in the largest joint (MOVING, 1), provided that configuration keeps
+    the clearance to ``pipe`` / ``obstacles`` at least ``min(margin, clearance of
+    q_from)``; else ``q_from`` unchanged (HELD, 2). The caller retries towards nearer
+    solutions (see :class:`ScfabrikController`).
+    """
+    q, reached = _step_towards(q_from, q_to, max_step)
+    if reached:
+        return q, ON_TARGET
+    q = arm.clip(q)
+    if pipe is None and (obstacles is None or not len(obstacles)):
+        return q, MOVING
+    need = min(margin, configuration_clearance(arm, q_from, pipe, obstacles))
+    if configuration_clearance(arm, q, pipe, obstacles) >= need - 1e-12:
+        return q, MOVING
+    return q_from.copy(), HELD
+
+
+def _check_params(params):
     if not isinstance(params, ControllerParams):
         raise ValueError(f"params must be a ControllerParams, got {type(params).__name__}")
     if params.method not in METHODS:
         raise ValueError(f"params.method must be one of {sorted(METHODS)}, got {params.method!r}")
     if params.mode not in MODES:
         raise ValueError(f"params.mode must be one of {MODES}, got {params.mode!r}")
-    for name in ("tol_position", "tol_orientation", "influence_distance"):
+    for name in ("tol_position", "tol_orientation", "influence_distance", "max_joint_speed"):
         value = getattr(params, name)
-        if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0.0:
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+            or value <= 0.0
+        ):
             raise ValueError(f"params.{name} must be a positive finite number, got {value!r}")
     m = params.clearance_margin
-    if not isinstance(m, (int, float)) or not math.isfinite(m) or m < 0.0:
+    if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m < 0.0:
         raise ValueError(f"params.clearance_margin must be finite and >= 0, got {m!r}")
     it = params.max_iterations
     if isinstance(it, bool) or not isinstance(it, int) or it < 1:
         raise ValueError(f"params.max_iterations must be a positive integer, got {it!r}")
+    for name in ("use_q_measured", "use_pipe"):
+        if not isinstance(getattr(params, name), bool):
+            raise ValueError(f"params.{name} must be a bool, got {getattr(params, name)!r}")
 
 
 class ScfabrikController(LeafSystem):
-    """Solves the arm's IK for a tool target every ``time_step`` seconds (paper Alg. 4).
+    """Solves the arm's IK for a tool target every ``time_step`` seconds (paper Alg. 4)
+    and moves the commanded q towards the solution at a bounded joint speed.
 
     .. pydrake_system::
 
@@ -129,6 +213,7 @@ class ScfabrikController(LeafSystem):
         input_ports:
         - X_WT_desired
         - q_measured (optional)
+        - state (optional)
         - geometry_query (optional)
         output_ports:
         - q_commanded
@@ -136,11 +221,14 @@ class ScfabrikController(LeafSystem):
         - status
 
     ``X_WT_desired`` is an abstract RigidTransform, the tool target in world; it is
-    expressed in the arm's base frame with ``arm.X_WB`` before solving. ``q_measured``
-    (nq) seeds q at initialization when connected, and warm-starts every solve when
+    expressed in the arm's base frame with ``arm.X_WB`` before solving. The measured
+    configuration comes either as ``q_measured`` (nq) or as the plant's ``state``
+    [q; v] (2 nq, e.g. ``plant.get_state_output_port(model_instance)``); connect at
+    most one. It seeds q at initialization, and warm-starts every solve when
     ``params.use_q_measured`` (off by default: measured-q feedback on a redundant arm
-    can oscillate, drake#9773). ``geometry_query`` (a QueryObject from SceneGraph)
-    needs ``plant`` and ``model_instance`` to tell the arm's geometries from the rest;
+    can oscillate, drake#9773); a non-finite measurement is ignored and reported
+    (``state_valid``). ``geometry_query`` (a QueryObject from SceneGraph) needs
+    ``plant`` and ``model_instance`` to tell the arm's geometries from the rest;
     each update turns the pairs within ``params.influence_distance`` into half-space
     constraints (:class:`drake_snake.Obstacles`) and reports the minimum signed
     distance in ``status``. Pairs with ``pipe_geometry_ids`` (the pipe wall pieces of
@@ -148,15 +236,37 @@ class ScfabrikController(LeafSystem):
     ``pipe`` is handed to the solver, which models the bore exactly; they still count
     for the measured clearance.
 
-    Discrete state: q (group 0), the status (group 1) and the base-frame target of
-    the last update (group 2), all written by the one periodic update. The first
-    update, and the first after a rejected target, solves freely from q; every later
-    one is a tracking step from the last target (Alg. 4, see :meth:`_solve`).
+    The arm and the plant: given ``plant`` and ``model_instance``, the arm is checked
+    against the arm read from the plant (:meth:`drake_snake.SnakeArm.from_plant`: base
+    pose, link lengths, joint order; the arm's joint limits must lie within the
+    plant's) and any difference is a ValueError naming it; with ``arm=None`` the arm
+    is the plant's (link radii from ``scene_graph``'s collision shapes). So the status
+    speaks of the plant's own tool.
 
-    Outputs (all from state, no direct feedthrough): ``q_commanded`` (nq),
-    ``desired_state`` = [q; 0] (2 nq, for a plant's PD desired-state port) and
-    ``status`` (see :data:`STATUS_FIELDS`). A non-finite target keeps the last q and
-    sets ``target_valid`` to 0.
+    Each update: the IK is solved from the commanded q (a tracking step of Alg. 4 from
+    the pose that q reaches, see :func:`drake_snake.tracking.tracking_step`); then
+    the command moves towards the solution by at most ``params.max_joint_speed *
+    time_step`` in every joint (:func:`rate_limited_step`). When that straight step
+    would bring the arm nearer the pipe or the obstacles than allowed, the move is
+    retried towards intermediate targets between the commanded tool pose and the
+    target (up to :data:`PATH_BISECTIONS` halvings); when no clear step is found the
+    command is held. A target equal to the last one that the command already meets is
+    not solved again while no obstacle constrains the arm.
+
+    Discrete state: q (group 0), the status (group 1), the base-frame target of the
+    last update (group 2) and the commanded joint velocity (group 3), all written by
+    the one periodic update.
+
+    Outputs (from state and time, no direct feedthrough): ``q_commanded`` (nq, the
+    command of the last update), ``desired_state`` = [q(t); v] (2 nq, for a plant's PD
+    desired-state port: v is the command's velocity over the last update, and q(t)
+    runs at that velocity from the command before it to the last one, which it
+    reaches when the next update comes, see :meth:`desired_positions`) and
+    ``status`` (see :data:`STATUS_FIELDS`). A non-finite target holds the last q with v = 0 and sets
+    ``target_valid`` to 0.
+
+    The parameters are validated and copied at construction (:attr:`params` returns a
+    copy); to change them, build a new controller.
     """
 
     def __init__(
@@ -169,36 +279,41 @@ class ScfabrikController(LeafSystem):
         pipe=None,
         pipe_geometry_ids=(),
         q_initial=None,
+        scene_graph=None,
     ):
         super().__init__()
+        if (plant is None) != (model_instance is None):
+            raise ValueError("plant and model_instance must be given together")
+        if arm is None:
+            if plant is None:
+                raise ValueError("arm must be a SnakeArm (or None together with plant)")
+            arm = SnakeArm.from_plant(plant, model_instance, scene_graph=scene_graph)
         if not isinstance(arm, SnakeArm):
             raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
         if params is None:
             params = ControllerParams()
-        _check_params(params, arm)
+        _check_params(params)
+        params = copy.deepcopy(params)
         if isinstance(time_step, bool) or not isinstance(time_step, (int, float, np.floating)):
             raise ValueError(f"time_step must be a number, got {time_step!r}")
         if not math.isfinite(time_step) or time_step <= 0.0:
             raise ValueError(f"time_step must be positive and finite, got {time_step!r}")
-        if (plant is None) != (model_instance is None):
-            raise ValueError("plant and model_instance must be given together")
         self._arm = arm
         self._time_step = float(time_step)
         self._params = params
+        self._max_step = params.max_joint_speed * self._time_step
         self._pipe = pipe
         nq = arm.nq
         self._arm_ids = frozenset()
         self._link_of = {}
         if plant is not None:
-            n_plant = plant.num_positions(model_instance)
-            if n_plant != nq:
-                raise ValueError(
-                    f"the plant's model instance has {n_plant} positions, the arm has nq = {nq}"
-                )
+            self._check_against_plant(arm, plant, model_instance)
             self._arm_ids = frozenset(arm_geometry_ids(plant, model_instance))
             # a witness pair binds the link it was measured for (Obstacles.links)
             self._link_of = arm_link_of_geometry(plant, model_instance, arm)
         self._pipe_ids = frozenset(pipe_geometry_ids)
+        # the wall pieces are measured even where their contact with the arm is filtered
+        self._query = EnvironmentQuery(self._arm_ids, query_only=self._pipe_ids)
         if q_initial is None:
             q_initial = np.zeros(nq)
         q_initial = self._checked_q("q_initial", q_initial)
@@ -209,25 +324,48 @@ class ScfabrikController(LeafSystem):
             "X_WT_desired", AbstractValue.Make(RigidTransform())
         )
         self._q_measured_port = self.DeclareVectorInputPort("q_measured", nq)
+        self._state_port = self.DeclareVectorInputPort("state", 2 * nq)
         self._query_port = self.DeclareAbstractInputPort(
             "geometry_query", AbstractValue.Make(QueryObject())
         )
         self._q_index = self.DeclareDiscreteState(BasicVector(q_initial))
         self._status_index = self.DeclareDiscreteState(BasicVector(_initial_status()))
-        # the base-frame target of the last solved update: where a tracking step starts
+        # the base-frame target of the last solved update
         self._target_index = self.DeclareDiscreteState(BasicVector(np.eye(4)[:3].reshape(-1)))
+        self._v_index = self.DeclareDiscreteState(BasicVector(np.zeros(nq)))
         self._q_out = self.DeclareStateOutputPort("q_commanded", self._q_index)
-        # [q; 0]: the plant's PD holds q with zero desired velocity; the output depends on
-        # the discrete state only, declared through its ticket so it is no feedthrough
+        # [q; v] depends on the discrete state only, declared through its tickets so it
+        # is no feedthrough
         self._x_out = self.DeclareVectorOutputPort(
             "desired_state",
             2 * nq,
             self._calc_desired_state,
-            prerequisites_of_calc={self.discrete_state_ticket(self._q_index)},
+            prerequisites_of_calc={
+                self.time_ticket(),
+                self.discrete_state_ticket(self._q_index),
+                self.discrete_state_ticket(self._v_index),
+            },
         )
         self._status_out = self.DeclareStateOutputPort("status", self._status_index)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
+
+    @staticmethod
+    def _check_against_plant(arm, plant, model_instance):
+        from drake_snake.model import arm_differences
+
+        n_plant = plant.num_positions(model_instance)
+        if n_plant != arm.nq:
+            raise ValueError(
+                f"the plant's model instance has {n_plant} positions, the arm has nq = {arm.nq}"
+            )
+        try:
+            plant_arm = SnakeArm.from_plant(plant, model_instance, link_radius=arm.link_radii)
+        except ValueError as exc:
+            raise ValueError(f"arm: cannot read the arm from the plant: {exc}") from None
+        diffs = arm_differences(arm, plant_arm)
+        if diffs:
+            raise ValueError("arm differs from the plant's: " + "; ".join(diffs))
 
     # ------------------------------------------------------------------ accessors
     @property
@@ -236,11 +374,17 @@ class ScfabrikController(LeafSystem):
 
     @property
     def params(self):
-        return self._params
+        """A copy of the parameters (changing it changes nothing: build a new controller)."""
+        return copy.deepcopy(self._params)
 
     @property
     def time_step(self):
         return self._time_step
+
+    @property
+    def max_joint_step(self):
+        """The largest joint change of the command per update: max_joint_speed * time_step (rad)."""
+        return self._max_step
 
     @property
     def pipe(self):
@@ -251,6 +395,9 @@ class ScfabrikController(LeafSystem):
 
     def get_q_measured_input_port(self):
         return self._q_measured_port
+
+    def get_state_input_port(self):
+        return self._state_port
 
     def get_geometry_query_input_port(self):
         return self._query_port
@@ -273,6 +420,10 @@ class ScfabrikController(LeafSystem):
         """The commanded q held in ``context``."""
         return context.get_discrete_state(self._q_index).get_value().copy()
 
+    def GetVelocities(self, context):
+        """The commanded joint velocity held in ``context``."""
+        return context.get_discrete_state(self._v_index).get_value().copy()
+
     def GetStatus(self, context):
         """The status held in ``context`` as a dict (see :data:`STATUS_FIELDS`)."""
         return status_as_dict(context.get_discrete_state(self._status_index).get_value())
@@ -284,20 +435,40 @@ class ScfabrikController(LeafSystem):
             raise ValueError(f"{name} is outside the arm's joint limits")
         return self._arm.clip(q)
 
-    def _calc_desired_state(self, context, output):
+    def desired_positions(self, context):
+        """The ramp that ``desired_state`` follows: the last update's command at the
+        next update, reached at the commanded velocity from the one before."""
         q = context.get_discrete_state(self._q_index).get_value()
-        output.SetFromVector(np.concatenate([q, np.zeros_like(q)]))
+        v = context.get_discrete_state(self._v_index).get_value()
+        dt = self._time_step
+        t = context.get_time()
+        since = t - math.floor(t / dt + 1e-9) * dt  # time since the last update
+        return q - v * (dt - min(max(since, 0.0), dt))
+
+    def _calc_desired_state(self, context, output):
+        v = context.get_discrete_state(self._v_index).get_value()
+        output.SetFromVector(np.concatenate([self.desired_positions(context), v]))
 
     def _measured_q(self, context):
-        if not self._q_measured_port.HasValue(context):
-            return None
-        q = np.asarray(self._q_measured_port.Eval(context), dtype=float)
+        """(q or None, valid): the measured q from ``q_measured`` or ``state``."""
+        has_q = self._q_measured_port.HasValue(context)
+        has_x = self._state_port.HasValue(context)
+        if has_q and has_x:
+            raise RuntimeError(
+                "ScfabrikController: connect either 'q_measured' or 'state', not both"
+            )
+        if not (has_q or has_x):
+            return None, True
+        if has_q:
+            q = np.asarray(self._q_measured_port.Eval(context), dtype=float)
+        else:
+            q = np.asarray(self._state_port.Eval(context), dtype=float)[: self._arm.nq]
         if not np.all(np.isfinite(q)):
-            return None
-        return self._arm.clip(q)
+            return None, False
+        return self._arm.clip(q), True
 
     def _initialize(self, context, discrete_state):
-        q = self._measured_q(context)
+        q, _ = self._measured_q(context)
         if q is not None:
             discrete_state.get_mutable_vector(self._q_index).SetFromVector(q)
         return EventStatus.Succeeded()
@@ -315,17 +486,15 @@ class ScfabrikController(LeafSystem):
         query_object = self._query_port.Eval(context)
         # with the analytic pipe in the solver the wall pieces only count for clearance
         skip = self._pipe_ids if self._solver_pipe is not None else frozenset()
-        pairs = environment_pairs(
-            query_object, self._arm_ids, self._params.influence_distance, distance_only=skip
-        )
+        pairs = self._query.pairs(query_object, self._params.influence_distance, distance_only=skip)
         ids = self._pipe_ids
         wall = min((e.distance for e in pairs if e.other_id in ids), default=math.inf)
         other = min((e.distance for e in pairs if e.other_id not in ids), default=math.inf)
         clearances = (wall, other)
         return half_spaces(pairs, self._X_BW, self._link_of, skip), clearances
 
-    def _solve(self, X_BT, q0, obstacles, X_prev):
-        """One step of Alg. 4, exactly as :func:`drake_snake.tracking.track` takes it
+    def _solve(self, X_BT, q0, obstacles):
+        """One step of Alg. 4 from q0, from the pose q0 reaches
         (:func:`drake_snake.tracking.tracking_step`)."""
         p = self._params
         kwargs = dict(
@@ -338,10 +507,51 @@ class ScfabrikController(LeafSystem):
             clearance_margin=p.clearance_margin,
             obstacles=obstacles,
         )
-        return tracking_step(self._arm, X_BT, q0, X_prev, **kwargs)[0]
+        return tracking_step(self._arm, X_BT, q0, self._arm.fk(q0), **kwargs)[0]
+
+    def _errors(self, q, X_BT):
+        X = self._arm.fk(q)
+        mode = self._params.mode
+        pos = float(np.linalg.norm(X[:3, 3] - X_BT[:3, 3]))
+        return pos, orientation_error(mode, X[:3, :3], X_BT[:3, :3])
+
+    def _move(self, q_cmd, q_sol, X_BT, obstacles):
+        """The rate-limited command towards q_sol; when the straight step is not clear,
+        towards the solutions for targets nearer the commanded tool pose."""
+        p = self._params
+        q, motion = rate_limited_step(
+            self._arm,
+            q_cmd,
+            q_sol,
+            self._max_step,
+            self._solver_pipe,
+            obstacles,
+            p.clearance_margin,
+        )
+        if motion != HELD:
+            return q, motion
+        X_cmd = self._arm.fk(q_cmd)
+        s = 1.0
+        for _ in range(PATH_BISECTIONS):
+            s *= 0.5
+            res = self._solve(interpolate_pose(X_cmd, X_BT, s), q_cmd, obstacles)
+            q, m = rate_limited_step(
+                self._arm,
+                q_cmd,
+                res.q,
+                self._max_step,
+                self._solver_pipe,
+                obstacles,
+                p.clearance_margin,
+            )
+            if m != HELD:
+                return q, MOVING
+        return q_cmd.copy(), HELD
 
     def _update(self, context, discrete_state):
-        q_prev = context.get_discrete_state(self._q_index).get_value().copy()
+        state = context.get_discrete_state
+        q_cmd = state(self._q_index).get_value().copy()
+        last = state(self._status_index).get_value()
         if not self._X_port.HasValue(context):
             raise RuntimeError(
                 "ScfabrikController: the required input port 'X_WT_desired' is not connected"
@@ -355,33 +565,67 @@ class ScfabrikController(LeafSystem):
         status[STATUS_INDEX["num_obstacle_constraints"]] = (
             0 if obstacles is None else len(obstacles)
         )
-        q0 = q_prev
-        if self._params.use_q_measured:
-            q_measured = self._measured_q(context)
-            if q_measured is not None:
-                q0 = q_measured
+        q_measured, valid = self._measured_q(context)
+        status[STATUS_INDEX["state_valid"]] = 1.0 if valid else 0.0
+        q0 = q_cmd
+        if self._params.use_q_measured and q_measured is not None:
+            q0 = q_measured
+        out_q = discrete_state.get_mutable_vector(self._q_index)
+        out_v = discrete_state.get_mutable_vector(self._v_index)
+        out_status = discrete_state.get_mutable_vector(self._status_index)
         if not np.all(np.isfinite(X_WT)):
             # hold the last good q; status says why nothing moved
-            discrete_state.get_mutable_vector(self._q_index).SetFromVector(q_prev)
-            discrete_state.get_mutable_vector(self._status_index).SetFromVector(status)
+            out_q.SetFromVector(q_cmd)
+            out_v.SetFromVector(np.zeros_like(q_cmd))
+            out_status.SetFromVector(status)
             return EventStatus.Succeeded()
-        # the first update (nothing solved yet) may reshape the arm freely; later ones
-        # are tracking steps from the last target
         X_BT = self._X_BW @ X_WT
-        last = context.get_discrete_state(self._status_index).get_value()
-        X_prev = None
-        if last[STATUS_INDEX["status_code"]] >= 0.0:
-            X_prev = np.eye(4)
-            X_prev[:3] = context.get_discrete_state(self._target_index).get_value().reshape(3, 4)
-        res = self._solve(X_BT, q0, obstacles, X_prev)
+        X_last = state(self._target_index).get_value()
+        unchanged = (
+            obstacles is None
+            and q0 is q_cmd
+            and last[STATUS_INDEX["converged"]] == 1.0
+            and last[STATUS_INDEX["num_obstacle_constraints"]] == 0.0
+            and np.array_equal(X_last, X_BT[:3].reshape(-1))
+        )
+        if unchanged:
+            # the command already meets this very target: nothing to solve or move
+            status[list(range(4))] = last[list(range(4))]
+            for name in (
+                "solver_clearance",
+                "target_valid",
+                "status_code",
+                "motion",
+                "solution_position_error",
+                "solution_orientation_error",
+            ):
+                status[STATUS_INDEX[name]] = last[STATUS_INDEX[name]]
+            status[STATUS_INDEX["iterations"]] = 0.0
+            status[STATUS_INDEX["max_joint_step"]] = 0.0
+            out_q.SetFromVector(q_cmd)
+            out_v.SetFromVector(np.zeros_like(q_cmd))
+            out_status.SetFromVector(status)
+            return EventStatus.Succeeded()
+        res = self._solve(X_BT, q0, obstacles)
+        q_next, motion = self._move(q_cmd, res.q, X_BT, obstacles)
         discrete_state.get_mutable_vector(self._target_index).SetFromVector(X_BT[:3].reshape(-1))
-        status[STATUS_INDEX["converged"]] = 1.0 if res.success else 0.0
+        on_target = motion == ON_TARGET
+        if on_target:
+            pos, ori = res.position_error, res.orientation_error
+        else:
+            pos, ori = self._errors(q_next, X_BT)
+        status[STATUS_INDEX["converged"]] = 1.0 if (on_target and res.success) else 0.0
         status[STATUS_INDEX["iterations"]] = res.iterations
-        status[STATUS_INDEX["position_error"]] = res.position_error
-        status[STATUS_INDEX["orientation_error"]] = res.orientation_error
+        status[STATUS_INDEX["position_error"]] = pos
+        status[STATUS_INDEX["orientation_error"]] = ori
         status[STATUS_INDEX["solver_clearance"]] = res.clearance
         status[STATUS_INDEX["target_valid"]] = 1.0
         status[STATUS_INDEX["status_code"]] = STATUS_CODES.index(res.status)
-        discrete_state.get_mutable_vector(self._q_index).SetFromVector(res.q)
-        discrete_state.get_mutable_vector(self._status_index).SetFromVector(status)
+        status[STATUS_INDEX["motion"]] = motion
+        status[STATUS_INDEX["max_joint_step"]] = float(np.max(np.abs(q_next - q_cmd)))
+        status[STATUS_INDEX["solution_position_error"]] = res.position_error
+        status[STATUS_INDEX["solution_orientation_error"]] = res.orientation_error
+        out_q.SetFromVector(q_next)
+        out_v.SetFromVector((q_next - q_cmd) / self._time_step)
+        out_status.SetFromVector(status)
         return EventStatus.Succeeded()

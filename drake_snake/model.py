@@ -1,4 +1,4 @@
-"""The arm as a Drake model: SDFormat generated from a SnakeArm (paper §2.1, DESIGN.md §3).
+"""The arm as a Drake model: SDFormat from a SnakeArm, and a SnakeArm from a plant (paper §2.1).
 
 Module k is two revolute joints in series, ``yaw_k`` about z then ``pitch_k`` about
 the new y, joined by a small ``cross_k`` body (the Hooke joint's cross), followed by
@@ -25,6 +25,8 @@ __all__ = [
     "PAPER_SDF_FILENAME",
     "PAPER_SDF_URL",
     "add_arm",
+    "arm_differences",
+    "arm_from_plant",
     "arm_sdf",
     "joint_names",
     "link_names",
@@ -232,3 +234,171 @@ def add_arm(plant, arm=None, model_name=PAPER_MODEL_NAME, weld=True):
             RigidTransform(np.asarray(arm.X_WB)),
         )
     return instance
+
+
+#: Tolerance (m, rad) of the check that a plant's arm follows SnakeArm's kinematics.
+FROM_PLANT_TOL = 1e-9
+
+
+def _link_radius_from_geometry(plant, body, scene_graph):
+    from pydrake.geometry import Capsule, Cylinder, Sphere
+
+    inspector = scene_graph.model_inspector()
+    radii = []
+    for gid in plant.GetCollisionGeometriesForBody(body):
+        shape = inspector.GetShape(gid)
+        if isinstance(shape, (Capsule, Cylinder, Sphere)):
+            radii.append(shape.radius())
+    if not radii:
+        raise ValueError(
+            f"body {body.name()!r} has no capsule, cylinder or sphere collision geometry to "
+            "read its radius from; pass link_radius"
+        )
+    return max(radii)
+
+
+def arm_from_plant(plant, model_instance, link_radius=None, scene_graph=None, tool_frame="tool"):
+    """The :class:`SnakeArm` of ``model_instance`` in a finalized MultibodyPlant.
+
+    Reads the joints in the plant's position order (revolute joints, two per module,
+    a serial chain), the joint points and axes at q = 0 with the base where the weld
+    puts it (or, for a floating base, where the default context has it), the tool
+    frame ``tool_frame`` for the last link's length, and the joints' position limits.
+    The link radii are ``link_radius`` (scalar or per link), or read from the link
+    bodies' capsule/cylinder collision geometry through ``scene_graph``.
+
+    The result is checked against the plant: its forward kinematics must reproduce the
+    plant's tool pose at q = 0 and at two other configurations within
+    :data:`FROM_PLANT_TOL`. Anything that does not follow SnakeArm's kinematics (yaw
+    about z, then pitch about the new y, links along x) is a ValueError saying what.
+    """
+    from pydrake.multibody.tree import RevoluteJoint
+
+    if not plant.is_finalized():
+        raise ValueError("plant must be finalized")
+    if not plant.HasModelInstanceNamed(plant.GetModelInstanceName(model_instance)):
+        raise ValueError(f"model_instance {model_instance} is not in the plant")
+    joints = []
+    for j in plant.GetJointIndices(model_instance):
+        joint = plant.get_joint(j)
+        if joint.num_positions() == 0:
+            continue
+        if joint.parent_body().index() == plant.world_body().index() and joint.num_positions() > 1:
+            continue  # a floating base: its pose comes from the default context
+        if not isinstance(joint, RevoluteJoint):
+            raise ValueError(
+                f"joint {joint.name()!r} is a {joint.type_name()} joint; a snake arm has "
+                "revolute joints only"
+            )
+        joints.append(joint)
+    joints.sort(key=lambda jt: jt.position_start())
+    nq = len(joints)
+    if nq == 0 or nq % 2:
+        raise ValueError(
+            f"the model instance has {nq} revolute joints; a snake arm has 2 per module"
+        )
+    for prev, nxt in zip(joints[:-1], joints[1:], strict=True):
+        if nxt.parent_body().index() != prev.child_body().index():
+            raise ValueError(
+                f"joint {nxt.name()!r} does not follow {prev.name()!r} in a serial chain"
+            )
+    if not plant.HasFrameNamed(tool_frame, model_instance):
+        raise ValueError(f"the model instance has no frame {tool_frame!r} (the tool)")
+    tool = plant.GetFrameByName(tool_frame, model_instance)
+    if tool.body().index() != joints[-1].child_body().index():
+        raise ValueError(f"frame {tool_frame!r} is not on the last joint's child body")
+
+    ctx = plant.CreateDefaultContext()
+    for joint in joints:
+        joint.set_angle(ctx, 0.0)
+    world = plant.world_frame()
+
+    def pose(frame):
+        return plant.CalcRelativeTransform(ctx, world, frame).GetAsMatrix4()
+
+    points, axes = [], []
+    for joint in joints:
+        X_WF = pose(joint.frame_on_parent())
+        points.append(X_WF[:3, 3])
+        axes.append(X_WF[:3, :3] @ np.asarray(joint.revolute_axis()))
+    n = nq // 2
+    p_tool = pose(tool)[:3, 3]
+    P = [points[2 * k] for k in range(n)] + [p_tool]
+    for k in range(n):
+        gap = float(np.linalg.norm(points[2 * k + 1] - points[2 * k]))
+        if gap > FROM_PLANT_TOL:
+            raise ValueError(
+                f"joints {joints[2 * k].name()!r} and {joints[2 * k + 1].name()!r} are "
+                f"{gap:.3g} m apart; a module's two joints share one point"
+            )
+    lengths = np.array([np.linalg.norm(P[k + 1] - P[k]) for k in range(n)])
+    z = axes[0] / np.linalg.norm(axes[0])
+    x = (P[1] - P[0]) / lengths[0]
+    X_WB = np.eye(4)
+    X_WB[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    X_WB[:3, 3] = P[0]
+    lower = np.array([joint.position_lower_limits()[0] for joint in joints])
+    upper = np.array([joint.position_upper_limits()[0] for joint in joints])
+    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
+        bad = joints[int(np.argmin(np.isfinite(lower) & np.isfinite(upper)))].name()
+        raise ValueError(f"joint {bad!r} has no finite position limits")
+    if link_radius is None:
+        if scene_graph is None:
+            raise ValueError("link_radius is needed (or scene_graph, to read it from the links)")
+        link_radius = [
+            _link_radius_from_geometry(plant, j.child_body(), scene_graph) for j in joints[1::2]
+        ]
+    try:
+        arm = SnakeArm(n, lengths, link_radius, lower, upper, X_WB=X_WB)
+    except ValueError as exc:
+        raise ValueError(f"the plant's arm does not make a SnakeArm: {exc}") from None
+    # the plant's tool against the arm's forward kinematics
+    rng = np.random.default_rng(0)
+    for trial in range(3):
+        q = np.zeros(nq) if trial == 0 else rng.uniform(arm.q_lower, arm.q_upper)
+        for joint, qi in zip(joints, q, strict=True):
+            joint.set_angle(ctx, qi)
+        X_plant = pose(tool)
+        X_arm = arm.X_WB @ arm.fk(q)
+        dp = float(np.linalg.norm(X_plant[:3, 3] - X_arm[:3, 3]))
+        dR = float(np.max(np.abs(X_plant[:3, :3] - X_arm[:3, :3])))
+        if dp > FROM_PLANT_TOL * max(1.0, arm.length) or dR > FROM_PLANT_TOL * 10:
+            raise ValueError(
+                "the plant's kinematics do not follow SnakeArm's (yaw about z, then pitch "
+                f"about the new y, links along x): at q = {np.round(q, 4).tolist()} the "
+                f"plant's tool is {dp:.3g} m / {dR:.3g} (rotation entries) from the arm's"
+            )
+    return arm
+
+
+def arm_differences(arm, plant_arm, tol=FROM_PLANT_TOL):
+    """What differs between ``arm`` and the arm read from a plant (:func:`arm_from_plant`):
+    a list of sentences, empty when the arm's kinematics are the plant's and its joint
+    limits lie within the plant's."""
+    out = []
+    if arm.nq != plant_arm.nq:
+        return [f"nq: the arm has {arm.nq} joints, the plant {plant_arm.nq}"]
+    dp = float(np.linalg.norm(arm.X_WB[:3, 3] - plant_arm.X_WB[:3, 3]))
+    R = arm.X_WB[:3, :3].T @ plant_arm.X_WB[:3, :3]
+    angle = math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(R) - 1.0))))
+    if dp > tol or angle > tol:
+        out.append(
+            f"X_WB: the arm's base is {dp * 1e3:.4g} mm and {math.degrees(angle):.4g} deg "
+            "from the plant's"
+        )
+    da = np.abs(arm.link_lengths - plant_arm.link_lengths)
+    if np.any(da > tol):
+        k = int(np.argmax(da))
+        out.append(
+            f"link_lengths[{k}]: the arm's is {arm.link_lengths[k]:.6g} m, the plant's "
+            f"{plant_arm.link_lengths[k]:.6g} m"
+        )
+    below = plant_arm.q_lower - arm.q_lower
+    above = arm.q_upper - plant_arm.q_upper
+    if np.any(below > tol) or np.any(above > tol):
+        i = int(np.argmax(np.maximum(below, above)))
+        out.append(
+            f"joint limits of q[{i}]: the arm allows [{arm.q_lower[i]:.6g}, {arm.q_upper[i]:.6g}] "
+            f"rad, the plant [{plant_arm.q_lower[i]:.6g}, {plant_arm.q_upper[i]:.6g}] rad"
+        )
+    return out

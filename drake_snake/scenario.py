@@ -151,8 +151,13 @@ class TargetsConfig:
 @dataclass
 class ControllerParams:
     """Parameters of ScfabrikController: the solve() arguments it uses, the SceneGraph
-    obstacle query distance, and whether it warm-starts from measured q (drake#9773:
-    by default it warm-starts from its own state) and uses the analytic pipe."""
+    obstacle query distance, whether it warm-starts from measured q (drake#9773:
+    by default it warm-starts from its own state) and uses the analytic pipe, and the
+    joint speed limit of its commands (rad/s: each update moves every commanded joint
+    by at most ``max_joint_speed * time_step``).
+
+    The controller validates and copies them when it is built; to change them, build a
+    new controller."""
 
     method: str = "scfabrik"
     mode: str = "pose"
@@ -163,6 +168,7 @@ class ControllerParams:
     influence_distance: float = 0.05
     use_q_measured: bool = False
     use_pipe: bool = True
+    max_joint_speed: float = 1.0
 
     def validate(self):
         """ValueError naming the first bad parameter."""
@@ -172,13 +178,16 @@ class ControllerParams:
             raise ValueError(f"controller.method must be one of {sorted(METHODS)}")
         if self.mode not in MODES:
             raise ValueError(f"controller.mode must be one of {MODES}, got {self.mode!r}")
-        for name in ("tol_position", "tol_orientation", "influence_distance"):
+        for name in ("tol_position", "tol_orientation", "influence_distance", "max_joint_speed"):
             if not _number(f"controller.{name}", getattr(self, name)) > 0.0:
                 raise ValueError(f"controller.{name} must be positive")
         if not _number("controller.clearance_margin", self.clearance_margin) >= 0.0:
             raise ValueError("controller.clearance_margin must be >= 0")
         if isinstance(self.max_iterations, bool) or int(self.max_iterations) < 1:
             raise ValueError("controller.max_iterations must be a positive integer")
+        for name in ("use_q_measured", "use_pipe"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"controller.{name} must be a bool, got {getattr(self, name)!r}")
 
 
 @dataclass

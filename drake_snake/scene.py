@@ -1,4 +1,4 @@
-"""The arm, a pipe and obstacles in a MultibodyPlant/SceneGraph (DESIGN.md §1, §3).
+"""The arm, a pipe and obstacles in a MultibodyPlant/SceneGraph (paper §5.3-5.4 scenes).
 
 SceneGraph's signed distance treats a mesh as its convex hull, so a pipe given as
 one tube mesh would look solid. The wall is therefore a ring of thin boxes around
@@ -20,6 +20,18 @@ A blended pipe's analytic polyline samples its arcs very finely (10 um chords); 
 wall follows a coarser sampling of the same arcs (``WALL_CHORD`` chords) with its
 radius raised by the two chord errors, which keeps the true bore inside the wall at
 the cost of a few more millimetres of optimism on the outside of a bend.
+
+Contact and queries: the fine pieces are what SceneGraph's clearance is measured
+against. A plant that only needs the wall for contact can take a coarse ring instead
+(``add_scene(..., pipe_wall="contact")``: ``CONTACT_PIECES`` boxes around segments of
+``CONTACT_CHORD`` chords, the radius raised by that chord, only the pieces within
+the arm's reach), which also lies outside the bore: the physics keeps the arm out of
+the wall at the cost of up to ``wall_excess(radius, CONTACT_PIECES)`` plus the chord
+of slack, at a fraction of the contact cost. The queries here
+(:class:`EnvironmentQuery`) ask SceneGraph for the signed distance of each arm
+geometry to the environment geometries that can come within the query distance,
+pair by pair (the pairwise query does not apply collision filters; pairs that
+SceneGraph filters are skipped unless named query-only).
 """
 
 from __future__ import annotations
@@ -28,9 +40,19 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from pydrake.common import MemoryFile
-from pydrake.geometry import Box, Cylinder, InMemoryMesh, Mesh, Sphere
+from pydrake.geometry import (
+    Box,
+    Capsule,
+    Cylinder,
+    Ellipsoid,
+    InMemoryMesh,
+    Mesh,
+    Role,
+    Sphere,
+)
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import CoulombFriction
 
@@ -40,6 +62,7 @@ from drake_snake.model import add_arm
 __all__ = [
     "OBSTACLE_SHAPES",
     "EnvironmentPair",
+    "EnvironmentQuery",
     "SceneRecord",
     "add_obstacle",
     "add_pipe",
@@ -60,6 +83,11 @@ WALL_PIECES = 16
 WALL_THICKNESS = 0.01
 #: Chord error (m) of the coarser arc sampling that the wall of a blended pipe follows.
 WALL_CHORD = 1e-3
+#: Ring size and chord error (m) of the coarse contact wall (see the module docstring).
+CONTACT_PIECES = 6
+CONTACT_CHORD = 0.01
+#: Slack (m) of the pre-test that picks the pairs SceneGraph is asked about.
+CANDIDATE_SLACK = 1e-4
 #: Pieces shorter than this after the miter cut are dropped (m).
 MIN_PIECE_LENGTH = 1e-4
 OBSTACLE_SHAPES = ("box", "sphere", "cylinder")
@@ -77,6 +105,9 @@ class SceneRecord:
     pipe_geometry_ids: tuple
     obstacle_geometry_ids: tuple
     obstacle_names: tuple
+    #: the coarse contact ring's ids (then also in pipe_geometry_ids, instead of the
+    #: fine pieces); empty with the fine wall
+    pipe_contact_geometry_ids: tuple = ()
 
     @property
     def environment_geometry_ids(self):
@@ -228,7 +259,7 @@ def _to_world(V_B, X_WB):
     return np.asarray(V_B, dtype=float) @ X_WB[:3, :3].T + X_WB[:3, 3]
 
 
-def wall_polyline(pipe):
+def wall_polyline(pipe, chord=WALL_CHORD):
     """(vertices (m, 3) in the pipe's frame, radius) that the wall's pieces follow.
 
     A sharp pipe's own polyline and radius; for a blended pipe a sampling of its arcs
@@ -237,8 +268,8 @@ def wall_polyline(pipe):
     """
     if pipe.blend_radius <= 0.0:
         return np.asarray(pipe.vertices, dtype=float), float(pipe.radius)
-    coarse = type(pipe)(pipe.centerline, pipe.radius, pipe.blend_radius, chord_tolerance=WALL_CHORD)
-    return np.asarray(coarse.vertices), float(pipe.radius + WALL_CHORD + pipe.chord_tolerance)
+    coarse = type(pipe)(pipe.centerline, pipe.radius, pipe.blend_radius, chord_tolerance=chord)
+    return np.asarray(coarse.vertices), float(pipe.radius + chord + pipe.chord_tolerance)
 
 
 def add_pipe(plant, pipe, X_WB=None, pieces=WALL_PIECES, thickness=WALL_THICKNESS, name="pipe"):
@@ -258,10 +289,43 @@ def add_pipe(plant, pipe, X_WB=None, pieces=WALL_PIECES, thickness=WALL_THICKNES
                 world, RigidTransform(X), Box(*size), f"{name}_wall_{j}", _FRICTION
             )
         )
+    add_pipe_illustration(plant, pipe, X_WB, name)
+    return tuple(ids)
+
+
+def add_pipe_illustration(plant, pipe, X_WB=None, name="pipe"):
+    """Register the semi-transparent tube mesh of ``pipe`` (base frame) as visual geometry."""
+    X_WB = np.eye(4) if X_WB is None else np.asarray(X_WB, dtype=float)
+    V = _to_world(wall_polyline(pipe)[0], X_WB)
     points, faces = tube_mesh(V, float(pipe.radius))
     obj = MemoryFile(_obj_text(points, faces), ".obj", f"{name}.obj")
     mesh = Mesh(InMemoryMesh(mesh_file=obj))
-    plant.RegisterVisualGeometry(world, RigidTransform(), mesh, f"{name}_illustration", PIPE_RGBA)
+    plant.RegisterVisualGeometry(
+        plant.world_body(), RigidTransform(), mesh, f"{name}_illustration", PIPE_RGBA
+    )
+
+
+def add_pipe_contact_ring(
+    plant, pipe, X_WB=None, reach=math.inf, pieces=CONTACT_PIECES, chord=CONTACT_CHORD, name="pipe"
+):
+    """Register the coarse contact ring of ``pipe`` (base frame) on the world body: the
+    boxes of :func:`pipe_wall_boxes` around a ``chord`` sampling of the centerline,
+    leaving out every box farther than ``reach`` from the base origin. Returns their
+    GeometryIds."""
+    X_WB = np.eye(4) if X_WB is None else np.asarray(X_WB, dtype=float)
+    V_B, radius = wall_polyline(pipe, chord)
+    V = _to_world(V_B, X_WB)
+    p_WB = X_WB[:3, 3]
+    world = plant.world_body()
+    ids = []
+    for j, (X, size) in enumerate(pipe_wall_boxes(V, radius, pieces, WALL_THICKNESS)):
+        if np.linalg.norm(X[:3, 3] - p_WB) - 0.5 * np.linalg.norm(size) > reach:
+            continue
+        ids.append(
+            plant.RegisterCollisionGeometry(
+                world, RigidTransform(X), Box(*size), f"{name}_contact_{j}", _FRICTION
+            )
+        )
     return tuple(ids)
 
 
@@ -325,10 +389,14 @@ def add_scene(
     model_name="snake_arm",
     pieces=WALL_PIECES,
     thickness=WALL_THICKNESS,
+    pipe_wall="fine",
 ):
     """Add the arm (welded at ``arm.X_WB``), the pipe wall and the obstacles to ``plant``.
 
-    ``plant`` must be registered with a SceneGraph and not yet finalized. Returns a
+    ``plant`` must be registered with a SceneGraph and not yet finalized.
+    ``pipe_wall``: "fine" registers the wall's fine pieces (what clearance is measured
+    against), "contact" the coarse contact ring within the arm's reach instead (see
+    the module docstring); the tube mesh is the illustration either way. Returns a
     :class:`SceneRecord`.
     """
     if not isinstance(arm, SnakeArm):
@@ -336,7 +404,15 @@ def add_scene(
     if not plant.geometry_source_is_registered():
         raise ValueError("plant must be registered with a SceneGraph (AddMultibodyPlant)")
     instance = add_arm(plant, arm, model_name=model_name, weld=True)
-    pipe_ids = () if pipe is None else add_pipe(plant, pipe, arm.X_WB, pieces, thickness)
+    if pipe_wall not in ("fine", "contact"):
+        raise ValueError(f"pipe_wall must be 'fine' or 'contact', got {pipe_wall!r}")
+    pipe_ids = contact_ids = ()
+    if pipe is not None and pipe_wall == "fine":
+        pipe_ids = add_pipe(plant, pipe, arm.X_WB, pieces, thickness)
+    elif pipe is not None:
+        reach = arm.length + float(np.max(arm.link_radii))
+        contact_ids = add_pipe_contact_ring(plant, pipe, arm.X_WB, reach)
+        add_pipe_illustration(plant, pipe, arm.X_WB)
     names = tuple(o.name for o in obstacles)
     if len(set(names)) != len(names):
         raise ValueError(f"obstacle names must be unique, got {list(names)}")
@@ -344,19 +420,11 @@ def add_scene(
     return SceneRecord(
         arm_instance=instance,
         arm_geometry_ids=arm_geometry_ids(plant, instance),
-        pipe_geometry_ids=pipe_ids,
+        pipe_geometry_ids=pipe_ids + contact_ids,
         obstacle_geometry_ids=obstacle_ids,
         obstacle_names=names,
+        pipe_contact_geometry_ids=contact_ids,
     )
-
-
-def _arm_pairs(query_object, arm_ids, max_distance):
-    """(pair, arm_is_A) for SceneGraph's pairs with exactly one arm geometry."""
-    arm_ids = arm_ids if isinstance(arm_ids, (set, frozenset)) else frozenset(arm_ids)
-    for pair in query_object.ComputeSignedDistancePairwiseClosestPoints(max_distance=max_distance):
-        a_is_arm = pair.id_A in arm_ids
-        if a_is_arm != (pair.id_B in arm_ids):
-            yield pair, a_is_arm
 
 
 class EnvironmentPair(NamedTuple):
@@ -369,58 +437,263 @@ class EnvironmentPair(NamedTuple):
     arm_id: object  # GeometryId of the arm's geometry
 
 
-def environment_pairs(query_object, arm_ids, max_distance, distance_only=frozenset()):
+def _segment_bound(shape):
+    """(half length of a core segment along the frame's z, radius) of a capsule that
+    contains ``shape``; None for shapes without a bound here (always queried)."""
+    if isinstance(shape, (Capsule, Cylinder)):
+        return 0.5 * shape.length(), shape.radius()
+    if isinstance(shape, Sphere):
+        return 0.0, shape.radius()
+    h = _box_bound(shape)
+    return None if h is None else (0.0, float(np.linalg.norm(h)))
+
+
+def _box_bound(shape):
+    """Half sizes (3,) of a box about the frame's origin, aligned with its axes, that
+    contains ``shape``; None for shapes without a bound here."""
+    if isinstance(shape, Box):
+        return 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
+    if isinstance(shape, Sphere):
+        return np.full(3, shape.radius())
+    if isinstance(shape, (Capsule, Cylinder)):
+        r = shape.radius()
+        extra = r if isinstance(shape, Capsule) else 0.0
+        return np.array([r, r, 0.5 * shape.length() + extra])
+    if isinstance(shape, Ellipsoid):
+        return np.array([shape.a(), shape.b(), shape.c()])
+    return None
+
+
+@numba.njit(cache=True)
+def _point_box_distance(x, y, z, hx, hy, hz):
+    dx = max(abs(x) - hx, 0.0)
+    dy = max(abs(y) - hy, 0.0)
+    dz = max(abs(z) - hz, 0.0)
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@numba.njit(cache=True)
+def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, out):
+    """out[i, j] = True when segment i (A[i], B[i], radius r_arm[i]) may come within
+    max_distance of box j (pose R[j], p[j], half sizes h[j]): its distance (a convex
+    function along the segment, minimised by golden section) is at most that plus
+    CANDIDATE_SLACK; unbounded shapes (inf sizes) always qualify."""
+    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    for i in range(A.shape[0]):
+        for j in range(p.shape[0]):
+            out[i, j] = False
+            if not allowed[i, j]:
+                continue
+            hx, hy, hz = h[j, 0], h[j, 1], h[j, 2]
+            if not (math.isfinite(hx + hy + hz) and math.isfinite(r_arm[i])):
+                out[i, j] = True
+                continue
+            # the end points in the box's frame
+            ax = ay = az = bx = by = bz = 0.0
+            for k in range(3):
+                da = A[i, k] - p[j, k]
+                db = B[i, k] - p[j, k]
+                ax += R[j, k, 0] * da
+                ay += R[j, k, 1] * da
+                az += R[j, k, 2] * da
+                bx += R[j, k, 0] * db
+                by += R[j, k, 1] * db
+                bz += R[j, k, 2] * db
+            reach = max_distance + r_arm[i] + CANDIDATE_SLACK
+            # separation along the box's axes: a lower bound of the distance
+            if min(ax, bx) - hx > reach or -hx - max(ax, bx) > reach:
+                continue
+            if min(ay, by) - hy > reach or -hy - max(ay, by) > reach:
+                continue
+            if min(az, bz) - hz > reach or -hz - max(az, bz) > reach:
+                continue
+            lo, hi = 0.0, 1.0
+            for _ in range(40):
+                t1 = hi - g * (hi - lo)
+                t2 = lo + g * (hi - lo)
+                f1 = _point_box_distance(
+                    ax + t1 * (bx - ax), ay + t1 * (by - ay), az + t1 * (bz - az), hx, hy, hz
+                )
+                f2 = _point_box_distance(
+                    ax + t2 * (bx - ax), ay + t2 * (by - ay), az + t2 * (bz - az), hx, hy, hz
+                )
+                if f1 <= f2:
+                    hi = t2
+                else:
+                    lo = t1
+            t = 0.5 * (lo + hi)
+            d = _point_box_distance(
+                ax + t * (bx - ax), ay + t * (by - ay), az + t * (bz - az), hx, hy, hz
+            )
+            out[i, j] = d <= reach
+
+
+class EnvironmentQuery:
+    """SceneGraph's signed-distance pairs between the arm and every other proximity
+    geometry, within a distance, asked pair by pair for the pairs that can be that
+    close: a capsule about each arm geometry against a box about each other geometry,
+    whose separation along any of the box's axes bounds their distance from below.
+
+    The result is SceneGraph's ``ComputeSignedDistancePairwiseClosestPoints`` on those
+    pairs, except that pairs SceneGraph filters are skipped only when the other
+    geometry is not in ``query_only`` (the query-only wall pieces, whose contact with
+    the arm is filtered). The geometry index (shapes, anchored poses, filters) is
+    rebuilt whenever SceneGraph's proximity geometry changes.
+    """
+
+    def __init__(self, arm_ids, query_only=()):
+        self._arm_ids = frozenset(arm_ids)
+        self._query_only = frozenset(query_only)
+        self._version = None
+        self._count = -1
+
+    def _index(self, query_object):
+        inspector = query_object.inspector()
+        version = inspector.geometry_version()
+        count = inspector.num_geometries()
+        if (
+            self._version is not None
+            and count == self._count
+            and self._version.IsSameAs(version, Role.kProximity)
+        ):
+            return
+        # in id order, so that the pairs (and the solver's rows) come in a fixed order
+        ids = sorted(inspector.GetAllGeometryIds(Role.kProximity), key=lambda g: g.get_value())
+        arm = [g for g in ids if g in self._arm_ids]
+        env = [g for g in ids if g not in self._arm_ids]
+        self._arm = arm
+        self._env = env
+        self._arm_half = np.zeros(len(arm))
+        self._arm_r = np.full(len(arm), np.inf)
+        for i, g in enumerate(arm):
+            b = _segment_bound(inspector.GetShape(g))
+            if b is not None:
+                self._arm_half[i], self._arm_r[i] = b
+        world = inspector.world_frame_id()
+        self._env_h = np.full((len(env), 3), np.inf)
+        self._env_R = np.tile(np.eye(3), (len(env), 1, 1))
+        self._env_p = np.zeros((len(env), 3))
+        self._env_dynamic = []
+        for j, g in enumerate(env):
+            h = _box_bound(inspector.GetShape(g))
+            if h is not None:
+                self._env_h[j] = h
+            if inspector.GetFrameId(g) == world:
+                X = query_object.GetPoseInWorld(g)
+                self._env_R[j] = X.rotation().matrix()
+                self._env_p[j] = X.translation()
+            else:
+                self._env_dynamic.append(j)
+        allowed = np.ones((len(arm), len(env)), dtype=bool)
+        for i, a in enumerate(arm):
+            for j, g in enumerate(env):
+                if g not in self._query_only and inspector.CollisionFiltered(a, g):
+                    allowed[i, j] = False
+        self._allowed = allowed
+        self._near = np.zeros_like(allowed)
+        self._version = version
+        self._count = count
+
+    def candidates(self, query_object, max_distance):
+        """(arm_id, other_id) pairs that may lie within ``max_distance``."""
+        self._index(query_object)
+        if not self._arm or not self._env:
+            return []
+        for j in self._env_dynamic:
+            X = query_object.GetPoseInWorld(self._env[j])
+            self._env_R[j] = X.rotation().matrix()
+            self._env_p[j] = X.translation()
+        A = np.empty((len(self._arm), 3))
+        B = np.empty((len(self._arm), 3))
+        for i, g in enumerate(self._arm):
+            X = query_object.GetPoseInWorld(g)
+            p, z = X.translation(), X.rotation().matrix()[:, 2]
+            A[i] = p - self._arm_half[i] * z
+            B[i] = p + self._arm_half[i] * z
+        near = self._near
+        _near_pairs(
+            A,
+            B,
+            self._arm_r,
+            self._env_R,
+            self._env_p,
+            self._env_h,
+            self._allowed,
+            float(max_distance),
+            near,
+        )
+        return [(self._arm[i], self._env[j]) for i, j in zip(*np.nonzero(near), strict=True)]
+
+    def pairs(self, query_object, max_distance, distance_only=frozenset()):
+        """:class:`EnvironmentPair` list as :func:`environment_pairs` returns it."""
+        if not math.isfinite(max_distance) or max_distance < 0.0:
+            raise ValueError(f"max_distance must be finite and >= 0, got {max_distance!r}")
+        out = []
+        for arm, other in self.candidates(query_object, max_distance):
+            pair = query_object.ComputeSignedDistancePairClosestPoints(arm, other)
+            distance = float(pair.distance)
+            if distance > max_distance:
+                continue
+            if other in distance_only:
+                out.append(EnvironmentPair(other, distance, None, None, arm))
+                continue
+            if pair.id_A == arm:
+                p_OC, nhat_W = pair.p_BCb, np.asarray(pair.nhat_BA_W)
+            else:
+                p_OC, nhat_W = pair.p_ACa, -np.asarray(pair.nhat_BA_W)
+            p_WC = query_object.GetPoseInWorld(other) @ np.asarray(p_OC)
+            out.append(EnvironmentPair(other, distance, p_WC, nhat_W, arm))
+        return out
+
+
+def environment_pairs(
+    query_object, arm_ids, max_distance, distance_only=frozenset(), query_only=()
+):
     """SceneGraph's signed-distance pairs between the arm and everything else.
 
     Returns a list of :class:`EnvironmentPair`: the witness point on the non-arm
     geometry in world and the unit normal pointing from it toward the arm
     (SceneGraph's ``nhat_BA_W`` points from B toward A: kept when the arm is A,
-    negated when the arm is B). Pairs within the arm are skipped (the model filters
-    them anyway). For geometries in ``distance_only`` the witness point and normal are
-    None (they cost a pose look-up each).
+    negated when the arm is B). Pairs within the arm are skipped, and so are pairs
+    SceneGraph filters unless the other geometry is in ``query_only``. For geometries
+    in ``distance_only`` the witness point and normal are None (they cost a pose
+    look-up each). See :class:`EnvironmentQuery` (which keeps its geometry index
+    between calls).
     """
-    out = []
-    for pair, a_is_arm in _arm_pairs(query_object, arm_ids, max_distance):
-        other, arm = (pair.id_B, pair.id_A) if a_is_arm else (pair.id_A, pair.id_B)
-        if other in distance_only:
-            out.append(EnvironmentPair(other, float(pair.distance), None, None, arm))
-            continue
-        if a_is_arm:
-            p_OC, nhat_W = pair.p_BCb, np.asarray(pair.nhat_BA_W)
-        else:
-            p_OC, nhat_W = pair.p_ACa, -np.asarray(pair.nhat_BA_W)
-        p_WC = query_object.GetPoseInWorld(other) @ np.asarray(p_OC)
-        out.append(EnvironmentPair(other, float(pair.distance), p_WC, nhat_W, arm))
-    return out
+    return EnvironmentQuery(arm_ids, query_only).pairs(query_object, max_distance, distance_only)
 
 
 def clearances_from_query(query_object, arm_ids, groups, max_distance=1.0):
     """{name: minimum signed distance (m) between the arm and the geometry ids of that
     group}, from one SceneGraph query; +inf for a group with nothing within
-    ``max_distance``."""
+    ``max_distance``. The groups' geometries are measured whatever SceneGraph's
+    collision filters say."""
     if not math.isfinite(max_distance) or max_distance < 0.0:
         raise ValueError(f"max_distance must be finite and >= 0, got {max_distance!r}")
     sets = {name: frozenset(ids) for name, ids in groups.items()}
     out = dict.fromkeys(sets, math.inf)
     if not any(sets.values()):
         return out
-    for pair, a_is_arm in _arm_pairs(query_object, arm_ids, max_distance):
-        other = pair.id_B if a_is_arm else pair.id_A
+    every = frozenset().union(*sets.values())
+    for e in EnvironmentQuery(arm_ids, every).pairs(query_object, max_distance, every):
         for name, ids in sets.items():
-            if other in ids and pair.distance < out[name]:
-                out[name] = float(pair.distance)
+            if e.other_id in ids and e.distance < out[name]:
+                out[name] = e.distance
     return out
 
 
 def clearance_from_query(query_object, arm_ids, among=None, max_distance=1.0):
     """Minimum signed distance (m) between the arm and the geometries ``among`` (all
-    non-arm geometries when None); +inf when none is within ``max_distance``."""
+    non-arm geometries SceneGraph does not filter, when None); +inf when none is
+    within ``max_distance``. The geometries ``among`` are measured whatever
+    SceneGraph's collision filters say."""
     if not math.isfinite(max_distance) or max_distance < 0.0:
         raise ValueError(f"max_distance must be finite and >= 0, got {max_distance!r}")
     among = None if among is None else frozenset(among)
+    query = EnvironmentQuery(arm_ids, () if among is None else among)
+    every = frozenset() if among is None else among
     best = math.inf
-    for pair, a_is_arm in _arm_pairs(query_object, arm_ids, max_distance):
-        other = pair.id_B if a_is_arm else pair.id_A
-        if (among is None or other in among) and pair.distance < best:
-            best = float(pair.distance)
+    for e in query.pairs(query_object, max_distance, distance_only=every):
+        if (among is None or e.other_id in among) and e.distance < best:
+            best = e.distance
     return best

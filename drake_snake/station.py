@@ -1,8 +1,14 @@
-"""MakeSnakeStation: the one place that wires the Drake systems together (DESIGN.md §1).
+"""MakeSnakeStation: the one place that wires the Drake systems together.
 
 Target source -> ScfabrikController -> the plant's built-in joint PD (desired state
-[q; 0]) -> MultibodyPlant/SceneGraph -> (geometry_query) back to the controller, and
-MeshcatVisualizer when a Meshcat is passed.
+[q; v], rate-limited) -> MultibodyPlant/SceneGraph -> (geometry_query) back to the
+controller, and MeshcatVisualizer when a Meshcat is passed.
+
+Two SceneGraphs: the plant's own carries the arm, the obstacles and the pipe wall as
+a coarse contact ring (the physics); a second one, posed from the plant's state by
+``MultibodyPositionToGeometryPose``, carries the arm, the obstacles and the fine wall
+pieces that the controller and the measurements query (:mod:`drake_snake.scene`), so
+the plant's contact step never sees the hundreds of fine pieces.
 
 Gravity is switched off. The station is a kinematic-tracking testbed for the IK (the
 paper's arm is a kinematic model and gives no masses); without gravity the PD holds
@@ -16,11 +22,12 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
+from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.trajectories import PiecewisePose
 
 from drake_snake.controller import ScfabrikController, half_spaces
@@ -149,7 +156,8 @@ class SnakeStation(Diagram):
     with ``target_source=False``, which exports the input ``X_WT_desired`` instead),
     ``q_commanded`` (nq), ``desired_state`` (2 nq), ``controller_status`` (see
     :data:`drake_snake.controller.STATUS_FIELDS`), ``arm_state`` (the plant's [q; v],
-    2 nq) and ``query_object`` (SceneGraph's QueryObject).
+    2 nq) and ``query_object`` (the QueryObject of the queried SceneGraph: arm,
+    obstacles and the fine wall pieces, posed from the plant's state).
     """
 
     def __init__(self):
@@ -169,8 +177,23 @@ class SnakeStation(Diagram):
 
     @property
     def scene(self):
-        """The :class:`drake_snake.scene.SceneRecord` (arm instance, geometry ids)."""
+        """The :class:`drake_snake.scene.SceneRecord` of the queried scene (arm instance,
+        geometry ids in ``query_object``'s SceneGraph: the fine wall pieces)."""
         return self._scene
+
+    @property
+    def contact_scene(self):
+        """The :class:`drake_snake.scene.SceneRecord` of the plant's own scene (the
+        coarse contact ring in ``pipe_geometry_ids``)."""
+        return self._contact_scene
+
+    def query_scene_graph(self):
+        """The SceneGraph that the controller and the measurements query."""
+        return self._query_graph
+
+    def query_plant(self):
+        """The kinematic copy of the arm that poses ``query_scene_graph`` (never stepped)."""
+        return self._query_plant
 
     @property
     def arm(self):
@@ -309,12 +332,28 @@ def MakeSnakeStation(
     plant.set_name("plant")
     scene_graph.set_name("scene_graph")
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
-    scene = add_scene(plant, arm, pipe, scenario.obstacles)
-    _widen_joint_stops(plant, scene.arm_instance)
+    # the plant's contact with the wall: the coarse ring (drake_snake.scene)
+    contact_scene = add_scene(plant, arm, pipe, scenario.obstacles, pipe_wall="contact")
+    _widen_joint_stops(plant, contact_scene.arm_instance)
     plant.Finalize()
+    # what the controller and the measurements query: the fine wall, posed from the
+    # plant's state (the arm is the plant's only moving model)
+    query_graph = builder.AddNamedSystem("query_scene_graph", SceneGraph())
+    query_plant = MultibodyPlant(0.0)
+    query_plant.set_name("query_plant")
+    query_plant.RegisterAsSourceForSceneGraph(query_graph)
+    scene = add_scene(query_plant, arm, pipe, scenario.obstacles, pipe_wall="fine")
+    query_plant.Finalize()
+    to_pose = builder.AddNamedSystem(
+        "query_poses", MultibodyPositionToGeometryPose(query_plant, input_multibody_state=True)
+    )
+    builder.Connect(plant.get_state_output_port(), to_pose.get_input_port())
+    builder.Connect(
+        to_pose.get_output_port(), query_graph.get_source_pose_port(query_plant.get_source_id())
+    )
 
     q_initial = _initial_q(scenario, arm, pipe, params, targets[0], connect_geometry_query)
-    instance = scene.arm_instance
+    instance = contact_scene.arm_instance
     plant.SetDefaultPositions(instance, q_initial)
     gain_context = plant.CreateDefaultContext()
     kp, kd = pd_gains(plant, gain_context, instance, pd_bandwidth, pd_damping)
@@ -327,8 +366,8 @@ def MakeSnakeStation(
             arm,
             scenario.controller_period,
             params,
-            plant=plant,
-            model_instance=instance,
+            plant=query_plant,
+            model_instance=scene.arm_instance,
             pipe=pipe,
             pipe_geometry_ids=scene.pipe_geometry_ids,
             q_initial=q_initial,
@@ -336,7 +375,7 @@ def MakeSnakeStation(
     )
     if connect_geometry_query:
         builder.Connect(
-            scene_graph.get_query_output_port(), controller.get_geometry_query_input_port()
+            query_graph.get_query_output_port(), controller.get_geometry_query_input_port()
         )
     builder.Connect(
         controller.get_desired_state_output_port(), plant.get_desired_state_input_port(instance)
@@ -376,7 +415,7 @@ def MakeSnakeStation(
     builder.ExportOutput(controller.get_desired_state_output_port(), "desired_state")
     builder.ExportOutput(controller.get_status_output_port(), "controller_status")
     builder.ExportOutput(plant.get_state_output_port(instance), "arm_state")
-    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
+    builder.ExportOutput(query_graph.get_query_output_port(), "query_object")
 
     station = SnakeStation()
     builder.BuildInto(station)
@@ -386,6 +425,9 @@ def MakeSnakeStation(
     station._controller = controller
     station._target_source = source
     station._scene = scene
+    station._contact_scene = contact_scene
+    station._query_plant = query_plant
+    station._query_graph = query_graph
     station._arm = arm
     station._pipe = pipe
     station._scenario = scenario

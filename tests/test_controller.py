@@ -1,4 +1,5 @@
-"""ScfabrikController, tested the way Drake tests its systems (DESIGN.md §3)."""
+"""ScfabrikController, tested the way Drake tests its systems: ports, periods, feedthrough,
+and each update against the function API it is made of."""
 
 import math
 
@@ -12,18 +13,23 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_snake import Obstacles, SnakeArm, solve
 from drake_snake.controller import (
+    MOTION_CODES,
     STATUS_FIELDS,
     STATUS_INDEX,
     STATUS_SIZE,
     ControllerParams,
     ScfabrikController,
+    rate_limited_step,
     status_as_dict,
 )
 from drake_snake.pipe import Pipe
 from drake_snake.scene import add_scene, environment_pairs
+from drake_snake.tracking import tracking_step
 
 TIME_STEP = 0.01
 X_WB = RigidTransform(RollPitchYaw(0.1, -0.2, 0.3), [0.2, -0.1, 0.5]).GetAsMatrix4()
+#: a joint speed limit no test motion reaches: the update is then the plain solve
+UNLIMITED = ControllerParams(max_joint_speed=1e6)
 
 
 @pytest.fixture(scope="module")
@@ -34,12 +40,28 @@ def arm():
 
 @pytest.fixture(scope="module")
 def controller(arm):
-    # built once: a Python system is never freed in drake 1.51 (DESIGN.md §3)
+    # built once: a Python system is never freed in drake 1.51
     return ScfabrikController(arm, TIME_STEP)
+
+
+@pytest.fixture(scope="module")
+def unlimited(arm):
+    return ScfabrikController(arm, TIME_STEP, UNLIMITED)
 
 
 def _q_reachable(arm):
     return np.radians(np.tile([6.0, -4.0], arm.n_modules)) * np.linspace(1.0, -1.0, arm.nq)
+
+
+def _solve_kwargs(p):
+    return dict(
+        mode=p.mode,
+        method=p.method,
+        tol_position=p.tol_position,
+        tol_orientation=p.tol_orientation,
+        max_iterations=p.max_iterations,
+        clearance_margin=p.clearance_margin,
+    )
 
 
 def test_ports_names_sizes_and_accessors(controller, arm):
@@ -47,6 +69,7 @@ def test_ports_names_sizes_and_accessors(controller, arm):
     assert [c.get_input_port(i).get_name() for i in range(c.num_input_ports())] == [
         "X_WT_desired",
         "q_measured",
+        "state",
         "geometry_query",
     ]
     assert [c.get_output_port(i).get_name() for i in range(c.num_output_ports())] == [
@@ -56,11 +79,13 @@ def test_ports_names_sizes_and_accessors(controller, arm):
     ]
     assert c.get_X_WT_desired_input_port().get_index() == 0
     assert c.get_q_measured_input_port().size() == arm.nq
+    assert c.get_state_input_port().size() == 2 * arm.nq
     assert c.get_geometry_query_input_port().get_name() == "geometry_query"
     assert c.get_q_commanded_output_port().size() == arm.nq
     assert c.get_desired_state_output_port().size() == 2 * arm.nq
     assert c.get_status_output_port().size() == STATUS_SIZE == len(STATUS_FIELDS)
-    assert c.num_discrete_state_groups() == 3  # q, status, last target
+    assert c.num_discrete_state_groups() == 4  # q, status, last target, velocity
+    assert c.max_joint_step == pytest.approx(ControllerParams().max_joint_speed * TIME_STEP)
 
 
 def test_no_direct_feedthrough(controller):
@@ -75,29 +100,50 @@ def test_one_periodic_update_at_time_step(controller):
     assert attr.offset_sec() == 0.0
 
 
-def test_update_equals_a_direct_solve_call(controller, arm):
+def test_update_equals_the_function_api(controller, arm):
+    # one update = tracking_step from the commanded q, then rate_limited_step
     ctx = controller.CreateDefaultContext()
     X_WT = arm.X_WB @ arm.fk(_q_reachable(arm))
     controller.get_X_WT_desired_input_port().FixValue(ctx, RigidTransform(X_WT))
     q_warm = np.radians(np.tile([3.0, 2.0], arm.n_modules))
     controller.SetPositions(ctx, q_warm)
     values = controller.EvalUniquePeriodicDiscreteUpdate(ctx)
-    p = controller.params
-    res = solve(
-        arm,
-        np.linalg.inv(arm.X_WB) @ X_WT,
-        mode=p.mode,
-        q0=q_warm,
-        method=p.method,
-        tol_position=p.tol_position,
-        tol_orientation=p.tol_orientation,
-        max_iterations=p.max_iterations,
-        clearance_margin=p.clearance_margin,
+    X_BT = np.linalg.inv(arm.X_WB) @ X_WT
+    res = tracking_step(arm, X_BT, q_warm, arm.fk(q_warm), **_solve_kwargs(controller.params))[0]
+    q_next, motion = rate_limited_step(arm, q_warm, res.q, controller.max_joint_step)
+    assert motion == MOTION_CODES.index("moving")
+    q = values.get_vector(0).get_value()
+    np.testing.assert_allclose(q, q_next, rtol=0, atol=1e-12)
+    # every joint moved by at most the limit, the largest by exactly it
+    assert np.max(np.abs(q - q_warm)) == pytest.approx(controller.max_joint_step, rel=1e-12)
+    np.testing.assert_allclose(
+        values.get_vector(3).get_value(), (q - q_warm) / TIME_STEP, rtol=0, atol=1e-9
     )
+    status = status_as_dict(values.get_vector(1).get_value())
+    assert res.success
+    assert status["converged"] == 0.0  # the command is not on the solution yet
+    assert status["motion"] == MOTION_CODES.index("moving")
+    assert status["max_joint_step"] == pytest.approx(controller.max_joint_step, rel=1e-12)
+    X = arm.fk(q)
+    assert status["position_error"] == pytest.approx(np.linalg.norm(X[:3, 3] - X_BT[:3, 3]))
+    assert status["solution_position_error"] == pytest.approx(res.position_error, abs=1e-15)
+    assert status["position_error"] > 100 * res.position_error
+
+
+def test_unlimited_update_equals_a_direct_solve_call(unlimited, arm):
+    ctx = unlimited.CreateDefaultContext()
+    X_WT = arm.X_WB @ arm.fk(_q_reachable(arm))
+    unlimited.get_X_WT_desired_input_port().FixValue(ctx, RigidTransform(X_WT))
+    q_warm = np.radians(np.tile([3.0, 2.0], arm.n_modules))
+    unlimited.SetPositions(ctx, q_warm)
+    values = unlimited.EvalUniquePeriodicDiscreteUpdate(ctx)
+    X_BT = np.linalg.inv(arm.X_WB) @ X_WT
+    res = tracking_step(arm, X_BT, q_warm, arm.fk(q_warm), **_solve_kwargs(unlimited.params))[0]
     np.testing.assert_allclose(values.get_vector(0).get_value(), res.q, rtol=0, atol=1e-12)
     status = status_as_dict(values.get_vector(1).get_value())
     assert res.success
     assert status["converged"] == 1.0
+    assert status["motion"] == MOTION_CODES.index("on_target")
     assert status["target_valid"] == 1.0
     assert status["iterations"] == res.iterations
     assert status["position_error"] == pytest.approx(res.position_error, abs=1e-15)
@@ -105,9 +151,10 @@ def test_update_equals_a_direct_solve_call(controller, arm):
     assert math.isinf(status["min_clearance"])  # geometry_query not connected
 
 
-def test_later_updates_are_local_tracking_steps(controller, arm):
-    # after a first update, the next one starts from the state's q and target and
-    # takes SCFABRIK's local step (Alg. 4), equal to the direct local_only call
+def test_later_updates_are_local_tracking_steps(unlimited, arm):
+    # after a first update, the next one starts from the state's q and takes SCFABRIK's
+    # local step (Alg. 4), equal to the direct local_only call
+    controller = unlimited
     ctx = controller.CreateDefaultContext()
     q1 = _q_reachable(arm)
     X1 = arm.X_WB @ arm.fk(q1)
@@ -125,21 +172,33 @@ def test_later_updates_are_local_tracking_steps(controller, arm):
     X2 = arm.X_WB @ arm.fk(q2)
     port.FixValue(ctx, RigidTransform(X2))
     values = controller.EvalUniquePeriodicDiscreteUpdate(ctx)
-    p = controller.params
     res = solve(
         arm,
         np.linalg.inv(arm.X_WB) @ X2,
-        mode=p.mode,
         q0=q_state,
-        method=p.method,
-        tol_position=p.tol_position,
-        tol_orientation=p.tol_orientation,
-        max_iterations=p.max_iterations,
-        clearance_margin=p.clearance_margin,
         local_only=True,
+        **_solve_kwargs(controller.params),
     )
     assert res.success
     np.testing.assert_allclose(values.get_vector(0).get_value(), res.q, rtol=0, atol=1e-12)
+
+
+def test_an_unchanged_target_already_met_is_not_solved_again(unlimited, arm):
+    ctx = unlimited.CreateDefaultContext()
+    q1 = _q_reachable(arm)
+    unlimited.get_X_WT_desired_input_port().FixValue(
+        ctx, RigidTransform(arm.X_WB @ arm.fk(q1 + 0.01))
+    )
+    unlimited.SetPositions(ctx, q1)
+    ctx.SetDiscreteState(unlimited.EvalUniquePeriodicDiscreteUpdate(ctx))
+    first = unlimited.GetStatus(ctx)
+    assert first["converged"] == 1.0 and first["iterations"] >= 0
+    values = unlimited.EvalUniquePeriodicDiscreteUpdate(ctx)
+    np.testing.assert_array_equal(values.get_vector(0).get_value(), unlimited.GetPositions(ctx))
+    np.testing.assert_array_equal(values.get_vector(3).get_value(), np.zeros(arm.nq))
+    again = status_as_dict(values.get_vector(1).get_value())
+    assert again["iterations"] == 0.0 and again["converged"] == 1.0
+    assert again["position_error"] == first["position_error"]
 
 
 def test_outputs_come_from_state(controller, arm):
@@ -151,6 +210,18 @@ def test_outputs_come_from_state(controller, arm):
     np.testing.assert_array_equal(x, np.concatenate([q, np.zeros(arm.nq)]))
     status = controller.get_status_output_port().Eval(ctx)
     assert status[STATUS_INDEX["status_code"]] == -1.0  # nothing solved yet
+    # with a velocity in state, desired_state ramps from the previous command to q
+    v = np.full(arm.nq, 0.5)
+    ctx.SetDiscreteState(3, v)
+    for t, lag in (
+        (0.0, TIME_STEP),
+        (0.25 * TIME_STEP, 0.75 * TIME_STEP),
+        (3.5 * TIME_STEP, 0.5 * TIME_STEP),
+    ):
+        ctx.SetTime(t)
+        x = controller.get_desired_state_output_port().Eval(ctx)
+        np.testing.assert_allclose(x[: arm.nq], q - v * lag, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(x[arm.nq :], v)
 
 
 def test_unconnected_target_port_is_a_clear_error(controller):
@@ -267,7 +338,9 @@ def obstacle_rig():
     record = add_scene(plant, arm, obstacles=[ball])
     plant.Finalize()
     c = builder.AddSystem(
-        ScfabrikController(arm, TIME_STEP, plant=plant, model_instance=record.arm_instance)
+        ScfabrikController(
+            arm, TIME_STEP, UNLIMITED, plant=plant, model_instance=record.arm_instance
+        )
     )
     builder.Connect(scene_graph.get_query_output_port(), c.get_geometry_query_input_port())
     builder.ExportInput(c.get_X_WT_desired_input_port(), "X_WT_desired")
@@ -310,19 +383,7 @@ def test_scenegraph_pairs_become_solver_half_spaces(obstacle_rig):
         np.array([e.nhat_W for e in pairs]),
         np.array([link_of[e.arm_id] for e in pairs]),
     )
-    p = c.params
-    res = solve(
-        arm,
-        X_WT,
-        mode=p.mode,
-        q0=q,
-        method=p.method,
-        tol_position=p.tol_position,
-        tol_orientation=p.tol_orientation,
-        max_iterations=p.max_iterations,
-        clearance_margin=p.clearance_margin,
-        obstacles=obstacles,
-    )
+    res = tracking_step(arm, X_WT, q, arm.fk(q), obstacles=obstacles, **_solve_kwargs(c.params))[0]
     np.testing.assert_allclose(values.get_vector(0).get_value(), res.q, rtol=0, atol=1e-12)
     assert status["solver_clearance"] == pytest.approx(res.clearance)
 

@@ -170,7 +170,8 @@ def test_with_scenegraph_distances_the_obstacle_stays_clear(obstacle_runs):
     margin = scenario.controller.clearance_margin
     assert runs[True]["min_obstacle_clearance_m"] >= margin - 1e-4
     assert not runs[True]["obstacle_penetration"]
-    assert runs[True]["max_tool_position_error_m"] < 1e-4
+    # the plant follows the command's ramp (desired_state) one controller period behind
+    assert runs[True]["max_tool_position_error_m"] < 2e-4
 
 
 def _meshcat_paths(html):
