@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -22,6 +23,7 @@ from drake_snake.controller import (
     rate_limited_step,
     status_as_dict,
 )
+from drake_snake.model import add_arm, arm_sdf
 from drake_snake.pipe import Pipe
 from drake_snake.scene import add_scene, environment_pairs
 from drake_snake.tracking import tracking_step
@@ -257,6 +259,11 @@ def test_nan_target_holds_the_last_q_and_says_so(controller, arm):
         ({"params": ControllerParams(tol_position=0.0)}, "tol_position"),
         ({"params": ControllerParams(influence_distance=-1.0)}, "influence_distance"),
         ({"params": ControllerParams(clearance_margin=-1e-3)}, "clearance_margin"),
+        ({"params": ControllerParams(max_joint_speed=0.0)}, "max_joint_speed"),
+        ({"params": ControllerParams(max_joint_speed=float("inf"))}, "max_joint_speed"),
+        ({"params": ControllerParams(use_pipe="yes")}, "use_pipe"),
+        ({"params": ControllerParams(use_q_measured=1)}, "use_q_measured"),
+        ({"params": {"mode": "pose"}}, "params"),
         ({"q_initial": np.zeros(3)}, "q_initial"),
         ({"q_initial": np.full(20, 2.0)}, "q_initial"),
     ],
@@ -279,6 +286,167 @@ def test_wrong_nq_against_the_plant_is_a_value_error(arm):
         ScfabrikController(arm, TIME_STEP, plant=plant, model_instance=record.arm_instance)
     with pytest.raises(ValueError, match="together"):
         ScfabrikController(arm, TIME_STEP, plant=plant)
+
+
+# ---------------------------------------------------------------- the arm and the plant
+def _plant_with(arm, floating=False):
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    if floating:
+        instance = add_arm(plant, arm, weld=False)
+        plant.Finalize()
+        plant.SetDefaultFloatingBaseBodyPose(
+            plant.GetBodyByName("base", instance), RigidTransform(arm.X_WB)
+        )
+    else:
+        instance = add_scene(plant, arm).arm_instance
+        plant.Finalize()
+    return plant, scene_graph, instance
+
+
+@pytest.fixture(scope="module")
+def station_like():
+    """The paper arm welded at x = 0.5 m with a 0.3 rad yaw, as a user's station has it."""
+    X = RigidTransform(RollPitchYaw(0.0, 0.0, 0.3), [0.5, 0.0, 0.0]).GetAsMatrix4()
+    arm = SnakeArm.paper(X_WB=X)
+    return arm, _plant_with(arm)
+
+
+def test_from_plant_reads_base_lengths_order_and_limits(station_like):
+    arm, (plant, scene_graph, instance) = station_like
+    got = SnakeArm.from_plant(plant, instance, scene_graph=scene_graph)
+    np.testing.assert_allclose(got.X_WB, arm.X_WB, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got.link_lengths, arm.link_lengths, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got.link_radii, arm.link_radii, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(got.q_lower, arm.q_lower)
+    np.testing.assert_array_equal(got.q_upper, arm.q_upper)
+    # the plant's tool by its own kinematics against the arm's FK (an independent oracle)
+    ctx = plant.CreateDefaultContext()
+    q = np.random.default_rng(3).uniform(arm.q_lower, arm.q_upper)
+    plant.SetPositions(ctx, instance, q)
+    X = plant.CalcRelativeTransform(
+        ctx, plant.world_frame(), plant.GetFrameByName("tool", instance)
+    ).GetAsMatrix4()
+    np.testing.assert_allclose(got.X_WB @ got.fk(q), X, rtol=0, atol=1e-12)
+
+
+def test_from_plant_of_a_floating_base_uses_the_default_pose():
+    X = RigidTransform(RollPitchYaw(0.2, 0.1, -0.4), [0.1, 0.3, 0.2]).GetAsMatrix4()
+    arm = SnakeArm(4, [0.1, 0.2, 0.15, 0.1], 0.02, -0.5, 0.6, X_WB=X)
+    plant, _, instance = _plant_with(arm, floating=True)
+    got = SnakeArm.from_plant(plant, instance, link_radius=0.02)
+    np.testing.assert_allclose(got.X_WB, X, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got.link_lengths, arm.link_lengths, rtol=0, atol=1e-12)
+
+
+def test_from_plant_rejects_what_is_not_a_snake_arm(station_like):
+    arm, (plant, scene_graph, instance) = station_like
+    with pytest.raises(ValueError, match="link_radius"):
+        SnakeArm.from_plant(plant, instance)
+    with pytest.raises(ValueError, match="no frame 'gripper'"):
+        SnakeArm.from_plant(plant, instance, link_radius=0.02, tool_frame="gripper")
+    # a prismatic joint
+    builder = DiagramBuilder()
+    other, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    sdf = arm_sdf(SnakeArm(1, 0.2, 0.02, -0.5, 0.5), "odd").replace(
+        '<joint name="pitch_0" type="revolute">', '<joint name="pitch_0" type="prismatic">'
+    )
+    (odd,) = Parser(other).AddModelsFromString(sdf, "sdf")
+    other.WeldFrames(other.world_frame(), other.GetFrameByName("base", odd))
+    other.Finalize()
+    with pytest.raises(ValueError, match="prismatic"):
+        SnakeArm.from_plant(other, odd, link_radius=0.02)
+    # pitch about x instead of y: FK differs from SnakeArm's
+    builder = DiagramBuilder()
+    other, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    sdf = arm_sdf(SnakeArm(2, 0.2, 0.02, -0.5, 0.5), "odd")
+    sdf = sdf.replace("<xyz>0 1 0</xyz>", "<xyz>1 0 0</xyz>", 1)
+    (odd,) = Parser(other).AddModelsFromString(sdf, "sdf")
+    other.WeldFrames(other.world_frame(), other.GetFrameByName("base", odd))
+    other.Finalize()
+    with pytest.raises(ValueError, match="kinematics"):
+        SnakeArm.from_plant(other, odd, link_radius=0.02)
+
+
+def test_an_arm_that_is_not_the_plants_is_a_value_error(station_like):
+    arm, (plant, _, instance) = station_like
+    with pytest.raises(ValueError, match="X_WB.*500 mm"):
+        ScfabrikController(SnakeArm.paper(), TIME_STEP, plant=plant, model_instance=instance)
+    longer = SnakeArm(10, [0.2] * 9 + [0.25], 0.0275, -np.pi / 4, np.pi / 4, X_WB=arm.X_WB)
+    with pytest.raises(ValueError, match=r"link_lengths\[9\]"):
+        ScfabrikController(longer, TIME_STEP, plant=plant, model_instance=instance)
+    wider = SnakeArm(10, 0.2, 0.0275, -1.0, 1.0, X_WB=arm.X_WB)
+    with pytest.raises(ValueError, match="joint limits"):
+        ScfabrikController(wider, TIME_STEP, plant=plant, model_instance=instance)
+    # narrower limits than the plant's are fine (the plant's stops lie outside)
+    narrower = SnakeArm(10, 0.2, 0.0275, -0.5, 0.5, X_WB=arm.X_WB)
+    ScfabrikController(narrower, TIME_STEP, plant=plant, model_instance=instance)
+
+
+def test_without_an_arm_the_controller_takes_the_plants(station_like):
+    arm, (plant, scene_graph, instance) = station_like
+    c = ScfabrikController(
+        None, TIME_STEP, plant=plant, model_instance=instance, scene_graph=scene_graph
+    )
+    np.testing.assert_allclose(c.arm.X_WB, arm.X_WB, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(c.arm.link_radii, arm.link_radii)
+    with pytest.raises(ValueError, match="arm"):
+        ScfabrikController(None, TIME_STEP)
+
+
+def test_params_are_copied_and_frozen(arm):
+    p = ControllerParams(max_joint_speed=0.5)
+    c = ScfabrikController(arm, TIME_STEP, p)
+    p.mode = "bogus"
+    p.max_joint_speed = 100.0
+    assert c.params.mode == "pose" and c.params.max_joint_speed == 0.5
+    got = c.params
+    got.use_pipe = False
+    assert c.params.use_pipe is True
+    assert c.max_joint_step == pytest.approx(0.5 * TIME_STEP)
+
+
+def test_the_state_port_takes_the_plants_q_v(arm):
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    instance = add_scene(plant, arm).arm_instance
+    plant.Finalize()
+    q_m = _q_reachable(arm)
+    plant.SetDefaultPositions(instance, q_m)
+    c = builder.AddSystem(ScfabrikController(arm, TIME_STEP, plant=plant, model_instance=instance))
+    builder.Connect(plant.get_state_output_port(instance), c.get_state_input_port())
+    builder.Connect(c.get_desired_state_output_port(), plant.get_desired_state_input_port(instance))
+    builder.ExportInput(c.get_X_WT_desired_input_port(), "X_WT_desired")
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    diagram.get_input_port(0).FixValue(ctx, RigidTransform(arm.X_WB @ arm.fk(q_m)))
+    sim.Initialize()
+    np.testing.assert_array_equal(c.GetPositions(c.GetMyContextFromRoot(ctx)), q_m)
+    sim.AdvanceTo(0.05)
+    assert c.GetStatus(c.GetMyContextFromRoot(ctx))["converged"] == 1.0
+
+
+def test_q_measured_and_state_together_is_misuse(arm):
+    builder = DiagramBuilder()
+    c = builder.AddSystem(ScfabrikController(arm, TIME_STEP))
+    q_m = _q_reachable(arm)
+    builder.Connect(
+        builder.AddSystem(ConstantVectorSource(q_m)).get_output_port(),
+        c.get_q_measured_input_port(),
+    )
+    builder.Connect(
+        builder.AddSystem(ConstantVectorSource(np.concatenate([q_m, 0 * q_m]))).get_output_port(),
+        c.get_state_input_port(),
+    )
+    builder.ExportInput(c.get_X_WT_desired_input_port(), "X_WT_desired")
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    diagram.get_input_port(0).FixValue(
+        sim.get_mutable_context(), RigidTransform(arm.X_WB @ arm.fk(q_m))
+    )
+    with pytest.raises(RuntimeError, match="'q_measured' or 'state'"):
+        sim.Initialize()
 
 
 def test_set_positions_validates(controller):
