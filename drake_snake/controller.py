@@ -610,10 +610,10 @@ class ScfabrikController(LeafSystem):
         q_next, motion = self._move(q_cmd, res.q, X_BT, obstacles)
         discrete_state.get_mutable_vector(self._target_index).SetFromVector(X_BT[:3].reshape(-1))
         on_target = motion == ON_TARGET
-        if on_target:
-            pos, ori = res.position_error, res.orientation_error
-        else:
-            pos, ori = self._errors(q_next, X_BT)
+        # both measured against this target by FK (a tracking step's fallback may
+        # return its best sub-step, whose own errors are against an intermediate pose)
+        pos, ori = self._errors(q_next, X_BT)
+        sol_pos, sol_ori = (pos, ori) if on_target else self._errors(res.q, X_BT)
         status[STATUS_INDEX["converged"]] = 1.0 if (on_target and res.success) else 0.0
         status[STATUS_INDEX["iterations"]] = res.iterations
         status[STATUS_INDEX["position_error"]] = pos
@@ -623,8 +623,8 @@ class ScfabrikController(LeafSystem):
         status[STATUS_INDEX["status_code"]] = STATUS_CODES.index(res.status)
         status[STATUS_INDEX["motion"]] = motion
         status[STATUS_INDEX["max_joint_step"]] = float(np.max(np.abs(q_next - q_cmd)))
-        status[STATUS_INDEX["solution_position_error"]] = res.position_error
-        status[STATUS_INDEX["solution_orientation_error"]] = res.orientation_error
+        status[STATUS_INDEX["solution_position_error"]] = sol_pos
+        status[STATUS_INDEX["solution_orientation_error"]] = sol_ori
         out_q.SetFromVector(q_next)
         out_v.SetFromVector((q_next - q_cmd) / self._time_step)
         out_status.SetFromVector(status)
