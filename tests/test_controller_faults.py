@@ -448,17 +448,18 @@ def fault_table(runs, bare=None):
     rows = []
     items = list(runs.items()) + ([("all_optional_ports_disconnected", bare)] if bare else [])
     for name, run in items:
-        status = run["status"]
-        q = run["q"]
         motion = _col(run, "motion")
+        nan = "yes" if np.any(np.isnan(run["status"])) else "no"
+        step = math.degrees(np.max(np.abs(np.diff(run["q"], axis=0))))
+        counts = "/".join(str(int((motion == m).sum())) for m in (ON_TARGET, MOVING, HELD))
+        bad_target = int((_col(run, "target_valid") == 0).sum())
+        bad_state = int((_col(run, "state_valid") == 0).sum())
+        clear = np.min(_col(run, "min_obstacle_clearance")) * 1e3
         rows.append(
-            f"{name:32s} exc none  NaN {'yes' if np.any(np.isnan(status)) else 'no ':3s} "
-            f"max step {math.degrees(np.max(np.abs(np.diff(q, axis=0)))):.3f} deg "
-            f"(limit {math.degrees(MAX_STEP):.3f})  on/moving/held "
-            f"{int((motion == ON_TARGET).sum())}/{int((motion == MOVING).sum())}/"
-            f"{int((motion == HELD).sum())}  target_valid=0 {int((_col(run, 'target_valid') == 0).sum())}"
-            f"  state_valid=0 {int((_col(run, 'state_valid') == 0).sum())}"
-            f"  min obstacle clearance {np.min(_col(run, 'min_obstacle_clearance')) * 1e3:.3g} mm"
-            f"  final converged {int(_col(run, 'converged')[-1])}"
+            f"{name:32s} NaN {nan:3s} max step {step:.3f} deg (limit "
+            f"{math.degrees(MAX_STEP):.3f})  on/moving/held {counts}  "
+            f"target_valid=0 {bad_target}  state_valid=0 {bad_state}  "
+            f"min obstacle clearance {clear:.3g} mm  "
+            f"final converged {int(_col(run, 'converged')[-1])}"
         )
     return "\n".join(rows)
