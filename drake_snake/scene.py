@@ -403,9 +403,9 @@ def add_scene(
         raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
     if not plant.geometry_source_is_registered():
         raise ValueError("plant must be registered with a SceneGraph (AddMultibodyPlant)")
-    instance = add_arm(plant, arm, model_name=model_name, weld=True)
     if pipe_wall not in ("fine", "contact"):
         raise ValueError(f"pipe_wall must be 'fine' or 'contact', got {pipe_wall!r}")
+    instance = add_arm(plant, arm, model_name=model_name, weld=True)
     pipe_ids = contact_ids = ()
     if pipe is not None and pipe_wall == "fine":
         pipe_ids = add_pipe(plant, pipe, arm.X_WB, pieces, thickness)

@@ -1,4 +1,5 @@
-"""The scene: pipe wall pieces outside the bore, obstacles, SceneGraph clearance."""
+"""The scene: pipe wall pieces outside the bore, the contact ring, obstacles, and
+SceneGraph clearance (the pair-by-pair query against SceneGraph's all-pairs one)."""
 
 import itertools
 import math
@@ -6,13 +7,17 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_snake import SnakeArm
 from drake_snake.pipe import Pipe
 from drake_snake.scene import (
+    CONTACT_CHORD,
+    CONTACT_PIECES,
     WALL_PIECES,
+    EnvironmentQuery,
     add_scene,
     clearance_from_query,
     environment_pairs,
@@ -182,3 +187,88 @@ def test_duplicate_obstacle_names():
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
     with pytest.raises(ValueError, match="unique"):
         add_scene(plant, SnakeArm.paper(), obstacles=[_obstacle(), _obstacle()])
+
+
+def _query_at(scene, q):
+    arm, pipe, record, diagram, plant, scene_graph = scene
+    ctx = diagram.CreateDefaultContext()
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(ctx), q)
+    return scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(ctx))
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("max_distance", [0.0, 0.02, 0.3])
+def test_environment_query_equals_scenegraphs_full_query(scene, seed, max_distance):
+    # the pair-by-pair query with its pre-test against SceneGraph's own all-pairs query
+    arm, _, record, *_ = scene
+    q = np.random.default_rng(seed).uniform(-0.08, 0.08, arm.nq)
+    query = _query_at(scene, q)
+    arm_ids = frozenset(record.arm_geometry_ids)
+    want = {}
+    for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=max_distance):
+        if (pair.id_A in arm_ids) != (pair.id_B in arm_ids):
+            a, o = (pair.id_A, pair.id_B) if pair.id_A in arm_ids else (pair.id_B, pair.id_A)
+            want[(a, o)] = pair.distance
+    query_object = EnvironmentQuery(arm_ids)
+    got = {(e.arm_id, e.other_id): e for e in query_object.pairs(query, max_distance)}
+    assert set(got) == set(want)
+    for key, d in want.items():
+        assert got[key].distance == pytest.approx(d, abs=1e-12)
+        assert np.isclose(np.linalg.norm(got[key].nhat_W), 1.0)
+    # a second call reuses the geometry index and answers the same
+    again = {(e.arm_id, e.other_id) for e in query_object.pairs(query, max_distance)}
+    assert again == set(want)
+
+
+def test_environment_query_skips_filtered_pairs_unless_query_only():
+    arm = SnakeArm.paper()
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    ball = _obstacle(name="ball", shape="sphere", size=[0.05], xyz=[1.0, 0.0, 0.1])
+    record = add_scene(plant, arm, obstacles=[ball])
+    plant.Finalize()
+    scene_graph.collision_filter_manager().Apply(
+        CollisionFilterDeclaration().ExcludeBetween(
+            GeometrySet(list(record.arm_geometry_ids)),
+            GeometrySet(list(record.obstacle_geometry_ids)),
+        )
+    )
+    diagram = builder.Build()
+    ctx = diagram.CreateDefaultContext()
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(ctx))
+    assert not query.ComputeSignedDistancePairwiseClosestPoints(max_distance=0.2)
+    assert not environment_pairs(query, record.arm_geometry_ids, 0.2)
+    pairs = environment_pairs(
+        query, record.arm_geometry_ids, 0.2, query_only=record.obstacle_geometry_ids
+    )
+    assert pairs and min(e.distance for e in pairs) == pytest.approx(0.1 - 0.05 - 0.0275)
+
+
+def test_contact_ring_lies_outside_the_bore_within_the_arms_reach():
+    arm = SnakeArm.paper()
+    # a pipe running on well past the arm's reach (2 m + link radius)
+    pipe = Pipe([[0.3, 0.0, 0.0], [1.5, 0.0, 0.0], [1.5, 3.0, 0.0]], 0.14, 0.6)
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    record = add_scene(plant, arm, pipe, pipe_wall="contact")
+    plant.Finalize()
+    assert record.pipe_contact_geometry_ids == record.pipe_geometry_ids
+    reach = arm.length + arm.link_radii.max()
+    inspector = scene_graph.model_inspector()
+    kept = 0
+    for gid in record.pipe_geometry_ids:
+        X = inspector.GetPoseInFrame(gid).GetAsMatrix4()
+        shape = inspector.GetShape(gid)
+        size = np.array([shape.width(), shape.depth(), shape.height()])
+        P = _box_points(X, size)
+        # the nearest corner sample within reach, every point outside the bore
+        assert np.min(np.linalg.norm(P, axis=1)) <= reach + 1e-9
+        P = P[pipe.entry_distance(P) >= 0.0]
+        if P.size:
+            assert pipe.distance(P).min() >= pipe.radius - 1e-9
+        kept += 1
+    V, r = wall_polyline(pipe, CONTACT_CHORD)
+    every = pipe_wall_boxes(V, r, CONTACT_PIECES)
+    assert 0 < kept < len(every)
+    with pytest.raises(ValueError, match="pipe_wall"):
+        add_scene(plant, arm, pipe, pipe_wall="thin")

@@ -6,6 +6,7 @@ import re
 
 import numpy as np
 import pytest
+from pydrake.geometry import Role
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
@@ -206,3 +207,37 @@ def test_meshcat_recording_to_html(tmp_path):
     assert any(
         b"animation" in base64.b64decode(b) for b in re.findall(r"base64,([A-Za-z0-9+/=]+)", html)
     )
+
+
+def test_contact_ring_in_the_plant_fine_wall_in_the_queried_scene(curved):
+    scenario, station = curved
+    ring = station.contact_scene.pipe_contact_geometry_ids
+    fine = station.scene.pipe_geometry_ids
+    assert ring and ring == station.contact_scene.pipe_geometry_ids
+    assert station.scene.pipe_contact_geometry_ids == ()
+    assert len(fine) > 3 * len(ring)
+    contact_ids = set(station.scene_graph().model_inspector().GetAllGeometryIds(Role.kProximity))
+    query_ids = set(
+        station.query_scene_graph().model_inspector().GetAllGeometryIds(Role.kProximity)
+    )
+    assert set(ring) <= contact_ids and not set(fine) & contact_ids
+    assert set(fine) <= query_ids and not set(ring) & query_ids
+
+
+def test_the_queried_scene_follows_the_plant(curved):
+    scenario, station = curved
+    plant = station.plant()
+    ctx = station.CreateDefaultContext()
+    q = station.q_initial + 0.05
+    plant.SetPositions(
+        plant.GetMyMutableContextFromRoot(ctx), station.contact_scene.arm_instance, q
+    )
+    query = station.GetOutputPort("query_object").Eval(ctx)
+    pctx = plant.GetMyContextFromRoot(ctx)
+    for k, gid in enumerate(station.scene.arm_geometry_ids):
+        body = plant.GetBodyByName(f"link_{k}", station.contact_scene.arm_instance)
+        X_WL = plant.EvalBodyPoseInWorld(pctx, body).GetAsMatrix4()
+        X_WG = query.GetPoseInWorld(gid).GetAsMatrix4()
+        # the capsule's centre sits half a link along the link frame's x
+        p = X_WL[:3, 3] + 0.5 * station.arm.link_lengths[k] * X_WL[:3, 0]
+        np.testing.assert_allclose(X_WG[:3, 3], p, rtol=0, atol=1e-12)
