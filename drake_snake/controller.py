@@ -333,6 +333,7 @@ class ScfabrikController(LeafSystem):
         # the base-frame target of the last solved update
         self._target_index = self.DeclareDiscreteState(BasicVector(np.eye(4)[:3].reshape(-1)))
         self._v_index = self.DeclareDiscreteState(BasicVector(np.zeros(nq)))
+        self._x_buffer = np.zeros(2 * nq)
         self._q_out = self.DeclareStateOutputPort("q_commanded", self._q_index)
         # [q; v] depends on the discrete state only, declared through its tickets so it
         # is no feedthrough
@@ -446,8 +447,18 @@ class ScfabrikController(LeafSystem):
         return q - v * (dt - min(max(since, 0.0), dt))
 
     def _calc_desired_state(self, context, output):
+        # evaluated at every plant step: desired_positions() inlined
+        q = context.get_discrete_state(self._q_index).get_value()
         v = context.get_discrete_state(self._v_index).get_value()
-        output.SetFromVector(np.concatenate([self.desired_positions(context), v]))
+        dt = self._time_step
+        t = context.get_time()
+        since = min(max(t - math.floor(t / dt + 1e-9) * dt, 0.0), dt)
+        x = self._x_buffer
+        n = q.shape[0]
+        np.multiply(v, since - dt, out=x[:n])
+        x[:n] += q
+        x[n:] = v
+        output.SetFromVector(x)
 
     def _measured_q(self, context):
         """(q or None, valid): the measured q from ``q_measured`` or ``state``."""
@@ -486,7 +497,10 @@ class ScfabrikController(LeafSystem):
         query_object = self._query_port.Eval(context)
         # with the analytic pipe in the solver the wall pieces only count for clearance
         skip = self._pipe_ids if self._solver_pipe is not None else frozenset()
-        pairs = self._query.pairs(query_object, self._params.influence_distance, distance_only=skip)
+        # of the pieces that only count for the clearance, only the nearest are asked about
+        pairs = self._query.pairs(
+            query_object, self._params.influence_distance, distance_only=skip, nearest_only=True
+        )
         ids = self._pipe_ids
         wall = min((e.distance for e in pairs if e.other_id in ids), default=math.inf)
         other = min((e.distance for e in pairs if e.other_id not in ids), default=math.inf)

@@ -474,19 +474,21 @@ def _point_box_distance(x, y, z, hx, hy, hz):
 
 @numba.njit(cache=True)
 def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, out):
-    """out[i, j] = True when segment i (A[i], B[i], radius r_arm[i]) may come within
-    max_distance of box j (pose R[j], p[j], half sizes h[j]): its distance (a convex
-    function along the segment, minimised by golden section) is at most that plus
-    CANDIDATE_SLACK; unbounded shapes (inf sizes) always qualify."""
+    """out[i, j]: a lower bound of the distance between capsule i (segment A[i] B[i],
+    radius r_arm[i]) and the shape inside box j (pose R[j], p[j], half sizes h[j])
+    when it is within max_distance + CANDIDATE_SLACK, else +inf: the segment's
+    distance to the box (a convex function along the segment, minimised by golden
+    section) less the radius, less CANDIDATE_SLACK. Unbounded shapes (inf sizes) get
+    -inf (always asked)."""
     g = 0.5 * (math.sqrt(5.0) - 1.0)
     for i in range(A.shape[0]):
         for j in range(p.shape[0]):
-            out[i, j] = False
+            out[i, j] = math.inf
             if not allowed[i, j]:
                 continue
             hx, hy, hz = h[j, 0], h[j, 1], h[j, 2]
             if not (math.isfinite(hx + hy + hz) and math.isfinite(r_arm[i])):
-                out[i, j] = True
+                out[i, j] = -math.inf
                 continue
             # the end points in the box's frame
             ax = ay = az = bx = by = bz = 0.0
@@ -525,7 +527,8 @@ def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, out):
             d = _point_box_distance(
                 ax + t * (bx - ax), ay + t * (by - ay), az + t * (bz - az), hx, hy, hz
             )
-            out[i, j] = d <= reach
+            if d <= reach:
+                out[i, j] = d - r_arm[i] - CANDIDATE_SLACK
 
 
 class EnvironmentQuery:
@@ -590,12 +593,13 @@ class EnvironmentQuery:
                 if g not in self._query_only and inspector.CollisionFiltered(a, g):
                     allowed[i, j] = False
         self._allowed = allowed
-        self._near = np.zeros_like(allowed)
+        self._near = np.full(allowed.shape, np.inf)
         self._version = version
         self._count = count
 
     def candidates(self, query_object, max_distance):
-        """(arm_id, other_id) pairs that may lie within ``max_distance``."""
+        """(arm_id, other_id, lower bound of their distance) for the pairs that may lie
+        within ``max_distance``."""
         self._index(query_object)
         if not self._arm or not self._env:
             return []
@@ -622,28 +626,53 @@ class EnvironmentQuery:
             float(max_distance),
             near,
         )
-        return [(self._arm[i], self._env[j]) for i, j in zip(*np.nonzero(near), strict=True)]
+        rows, cols = np.nonzero(near < np.inf)
+        return [
+            (self._arm[i], self._env[j], float(near[i, j])) for i, j in zip(rows, cols, strict=True)
+        ]
 
-    def pairs(self, query_object, max_distance, distance_only=frozenset()):
-        """:class:`EnvironmentPair` list as :func:`environment_pairs` returns it."""
+    def pairs(self, query_object, max_distance, distance_only=frozenset(), nearest_only=False):
+        """:class:`EnvironmentPair` list as :func:`environment_pairs` returns it.
+
+        With ``nearest_only``, of the pairs with a geometry in ``distance_only`` only
+        those that can be the nearest are asked about: in the order of their lower
+        bounds, until the next bound exceeds the smallest distance SceneGraph has
+        reported (so the minimum over them is still SceneGraph's, exactly)."""
         if not math.isfinite(max_distance) or max_distance < 0.0:
             raise ValueError(f"max_distance must be finite and >= 0, got {max_distance!r}")
         out = []
-        for arm, other in self.candidates(query_object, max_distance):
-            pair = query_object.ComputeSignedDistancePairClosestPoints(arm, other)
-            distance = float(pair.distance)
-            if distance > max_distance:
+        later = []
+        for arm, other, bound in self.candidates(query_object, max_distance):
+            if nearest_only and other in distance_only:
+                later.append((bound, arm, other))
                 continue
-            if other in distance_only:
-                out.append(EnvironmentPair(other, distance, None, None, arm))
-                continue
+            self._ask(query_object, arm, other, max_distance, distance_only, out)
+        best = math.inf
+        for bound, arm, other in sorted(later, key=lambda e: e[0]):
+            if bound > best:
+                break
+            e = self._ask(query_object, arm, other, max_distance, distance_only, out)
+            if e is not None:
+                best = min(best, e.distance)
+        return out
+
+    @staticmethod
+    def _ask(query_object, arm, other, max_distance, distance_only, out):
+        pair = query_object.ComputeSignedDistancePairClosestPoints(arm, other)
+        distance = float(pair.distance)
+        if distance > max_distance:
+            return None
+        if other in distance_only:
+            e = EnvironmentPair(other, distance, None, None, arm)
+        else:
             if pair.id_A == arm:
                 p_OC, nhat_W = pair.p_BCb, np.asarray(pair.nhat_BA_W)
             else:
                 p_OC, nhat_W = pair.p_ACa, -np.asarray(pair.nhat_BA_W)
             p_WC = query_object.GetPoseInWorld(other) @ np.asarray(p_OC)
-            out.append(EnvironmentPair(other, distance, p_WC, nhat_W, arm))
-        return out
+            e = EnvironmentPair(other, distance, p_WC, nhat_W, arm)
+        out.append(e)
+        return e
 
 
 def environment_pairs(

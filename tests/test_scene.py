@@ -218,6 +218,16 @@ def test_environment_query_equals_scenegraphs_full_query(scene, seed, max_distan
     # a second call reuses the geometry index and answers the same
     again = {(e.arm_id, e.other_id) for e in query_object.pairs(query, max_distance)}
     assert again == set(want)
+    # asking only for the nearest wall pieces: the same minimum, every other pair
+    wall = frozenset(record.pipe_geometry_ids)
+    near = query_object.pairs(query, max_distance, distance_only=wall, nearest_only=True)
+    want_wall = [d for (a, o), d in want.items() if o in wall]
+    got_wall = [e.distance for e in near if e.other_id in wall]
+    assert min(got_wall, default=math.inf) == pytest.approx(min(want_wall, default=math.inf))
+    assert len(got_wall) <= len(want_wall)
+    assert {(e.arm_id, e.other_id) for e in near if e.other_id not in wall} == {
+        k for k in want if k[1] not in wall
+    }
 
 
 def test_environment_query_skips_filtered_pairs_unless_query_only():
