@@ -148,7 +148,7 @@ def test_the_sections_users_look_for_are_there_with_code():
     assert any("pip install ." in b for b in install)
     assert any("pip install dist/drake_snake-" in b for b in install)
     testing = "".join(code_blocks(found["Testing a diagram with the controller"], "python"))
-    assert "EvalUniquePeriodicDiscreteUpdate" in testing and "solve(" in testing
+    assert "EvalUniquePeriodicDiscreteUpdate" in testing and "tracking_step(" in testing
     (station,) = code_blocks(found["In a HardwareStation"], "python")
     assert "MakeHardwareStation" in station and "JointStiffnessDriver" in station
     assert "add_weld" in station and "rotation: !Rpy" in station
