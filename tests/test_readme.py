@@ -165,12 +165,13 @@ def test_yaml_snippet_uses_drakes_config_structs(readme_scenarios):
     assert scenario.plant_config.time_step == 0.001
     assert scenario.visualization.publish_proximity
     # the post, added by directives, is in the plant, welded, and is an obstacle (its
-    # collision geometry with the sphere's) to the controller and the measurements
+    # collision geometry with the sphere's) to the controller and the measurements,
+    # which query the station's query plant (the same models, the fine wall)
     station = MakeSnakeStation(scenario)
-    plant = station.plant()
-    post = plant.GetModelInstanceByName("post")
-    X_WP = plant.GetFrameByName("base", post).CalcPoseInWorld(plant.CreateDefaultContext())
-    np.testing.assert_allclose(X_WP.translation(), [-0.5, 0.8, -0.6])
+    for plant in (station.plant(), station.query_plant()):
+        post = plant.GetModelInstanceByName("post")
+        X_WP = plant.GetFrameByName("base", post).CalcPoseInWorld(plant.CreateDefaultContext())
+        np.testing.assert_allclose(X_WP.translation(), [-0.5, 0.8, -0.6])
     post_ids = {
         gid
         for b in plant.GetBodyIndices(post)
