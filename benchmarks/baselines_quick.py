@@ -1,4 +1,4 @@
-"""Quick look at the DLS and Drake-IK baselines on random reachable targets (issue 6).
+"""Quick look at the DLS and Drake-IK baselines on random reachable targets.
 
     python benchmarks/baselines_quick.py                 # 200 pose targets, default options
     python benchmarks/baselines_quick.py --formulations  # Drake IK formulations side by side
@@ -6,7 +6,8 @@
 Targets are FK of joint vectors uniform within the paper arm's +-45 deg limits (fixed
 seed), solved cold from the straight arm; success is ``IkResult.success`` at the
 default tolerances (0.01 mm, 0.01 deg). Prints success rate and the median / p95 wall
-time per solve. Not a test: the numbers depend on the machine.
+time per solve. Not a test: the numbers depend on the machine. Standalone (public API
+only); ``drake-snake bench`` compares every method on its own sets.
 """
 
 from __future__ import annotations
@@ -19,7 +20,12 @@ import time
 import numpy as np
 
 from drake_snake import SnakeArm, solve
-from drake_snake.bench import random_set
+
+
+def random_set(arm, count, seed):
+    """Tool poses of joint vectors uniform within the arm's limits (reachable)."""
+    rng = np.random.default_rng(seed)
+    return [arm.fk(q) for q in rng.uniform(arm.q_lower, arm.q_upper, size=(count, arm.nq))]
 
 
 def measure(arm, targets, mode, method, **options):

@@ -1,4 +1,4 @@
-"""Issue 4 figures: the built-in pipe scenarios tracked with Alg. 4, the roll range in the
+"""The built-in pipe scenarios tracked with Alg. 4, the roll range in the
 straight pipe, and a Table IV-like single pipe target.
 
     .venv/bin/python benchmarks/pipe_tracking.py [--roll-step 1.0]

@@ -142,7 +142,9 @@ def build_parser():
     p.set_defaults(handler=cmd_run)
 
     # everything after `bench` goes to drake_snake.bench.main (see main())
-    p = sub.add_parser("bench", help="run the benchmarks (tables like the paper's III/IV)")
+    p = sub.add_parser(
+        "bench", help="run the benchmarks (tables like the paper's III/IV)", add_help=False
+    )
     p.set_defaults(handler=cmd_bench)
     return parser
 

@@ -9,7 +9,6 @@ distances between the arm's capsules and the wall pieces / obstacles.
 from __future__ import annotations
 
 import math
-import sys
 import time
 from pathlib import Path
 
@@ -17,6 +16,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from drake_snake.controller import STATUS_INDEX
+from drake_snake.progress import Progress
 from drake_snake.scene import clearances_from_query
 from drake_snake.solvers import orientation_error
 from drake_snake.station import MakeSnakeStation
@@ -44,31 +44,6 @@ DEFAULT_PNG = Path("out") / "joint_angles.png"
 #: SceneGraph max_distance (m) of the clearance measurement; farther is reported as
 #: "> CLEARANCE_PROBE" (a finite bound keeps the broadphase cheap).
 CLEARANCE_PROBE = 0.1
-
-
-class _Progress:
-    """A one-line percentage on stderr, redrawn at most every few percent."""
-
-    def __init__(self, total, enabled, label):
-        self._total = total
-        self._enabled = enabled
-        self._label = label
-        self._last = -1
-
-    def update(self, t, wall):
-        if not self._enabled:
-            return
-        pct = int(100.0 * t / self._total) if self._total > 0 else 100
-        if pct >= self._last + 5 or pct == 100:
-            self._last = pct
-            rtf = t / wall if wall > 0 else float("inf")
-            sys.stderr.write(f"\r{self._label}: {pct:3d}%  t = {t:6.2f} s  real-time x{rtf:4.1f}")
-            sys.stderr.flush()
-
-    def close(self):
-        if self._enabled:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
 
 
 def _sample_times(duration, period, extra):
@@ -138,7 +113,8 @@ def run_scenario(
     probe = scenario.controller.influence_distance if measured_by_controller else CLEARANCE_PROBE
     log_t, log_q, log_qc, log_wall, log_obs, log_conv = [], [], [], [], [], []
     track = []
-    bar = _Progress(duration, progress, f"drake-snake {scenario.name}")
+    bar = Progress("drake-snake", enabled=progress)
+    bar.start(scenario.name, duration, percent=True)
     wall_start = time.perf_counter()
     cpu_start = time.process_time()
     for t in times:
@@ -185,10 +161,11 @@ def run_scenario(
                     float(status[STATUS_INDEX["orientation_error"]]),
                 )
             )
-        bar.update(float(t), time.perf_counter() - wall_start)
+        rtf = t / max(time.perf_counter() - wall_start, 1e-9)
+        bar.update(float(t), f"t = {t:6.2f} s  real-time x{rtf:4.1f}")
     wall = time.perf_counter() - wall_start
     cpu = time.process_time() - cpu_start
-    bar.close()
+    bar.finish()
 
     files = {}
     if recording:

@@ -1,120 +1,391 @@
-"""`drake-snake bench` (issue 6): the quick run end to end, and the row arithmetic."""
+"""`drake-snake bench`: the summary arithmetic on hand-computed data, the progress line,
+the plots' object API, and one quick run end to end with its figures recomputed."""
 
 import csv
+import io
 import json
+import math
 import subprocess
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
 
 from drake_snake import SnakeArm, solve
-from drake_snake.bench import (
-    ALL_METHODS,
+from drake_snake.bench import build_parser
+from drake_snake.bench.paper_sections import roll_about_x
+from drake_snake.bench.report import goal_met, headline, markdown_table
+from drake_snake.bench.runner import ALL_METHODS, Bench
+from drake_snake.bench.sets import QUICK
+from drake_snake.bench.stats import (
     eq6_variance,
-    main,
+    fraction,
     max_joint_step_deg,
-    random_set,
+    mean,
+    median,
+    p95,
+    ratio,
     signed_max_angle,
     summarize,
 )
+from drake_snake.progress import Progress
+
+MODES = ("position", "pointing", "pose")
 
 
+# ---------------------------------------------------------------------- statistics
+#: uneven data: mean 22, median 3, p95 (linear between order statistics) 80.8
+UNEVEN = [4.0, 1.0, 100.0, 3.0, 2.0]
+
+
+def test_statistics_on_uneven_data_match_hand_computed_values():
+    assert median(UNEVEN) == pytest.approx(3.0)
+    assert mean(UNEVEN) == pytest.approx(22.0)
+    # rank 0.95 * (5 - 1) = 3.8 in the sorted 1, 2, 3, 4, 100: 4 + 0.8 * 96
+    assert p95(UNEVEN) == pytest.approx(80.8)
+    assert median([4.0, 1.0, 3.0, 2.0]) == pytest.approx(2.5)
+    assert fraction([True, False, False, True, True]) == pytest.approx(0.6)
+    assert ratio(6.0, 4.0) == pytest.approx(1.5)
+    for empty in (median, mean, p95, fraction):
+        assert empty([]) is None
+    assert ratio(1.0, 0.0) is None and ratio(None, 2.0) is None and ratio(2.0, None) is None
+
+
+@dataclass
+class FakeResult:
+    """What summarize reads of an IkResult."""
+
+    q: np.ndarray
+    success: bool
+    position_error: float
+    orientation_error: float
+    iterations: int
+
+
+def test_summarize_matches_hand_computed_row():
+    qs = [np.radians(v) for v in ([10, -20, 30], [0, 0, 60], [5, 5, 5], [-90, 0, 0], [1, 2, 3])]
+    ok = [True, True, False, True, False]
+    results = [
+        FakeResult(q, s, pe, oe, it)
+        for q, s, pe, oe, it in zip(
+            qs,
+            ok,
+            [1e-6, 2e-6, 5e-3, 3e-6, 4e-6],
+            np.radians([0.001, 0.002, 1.0, 0.003, 0.004]),
+            [10, 20, 400, 30, 40],
+            strict=True,
+        )
+    ]
+    times_s = [1e-3 * t for t in UNEVEN]
+    row = summarize(results, times_s, method="m", mode="pose")
+    assert row["method"] == "m" and row["mode"] == "pose" and row["targets"] == 5
+    assert row["success"] == pytest.approx(0.6)
+    assert row["time_median_ms"] == pytest.approx(3.0)
+    assert row["time_mean_ms"] == pytest.approx(22.0)
+    assert row["time_p95_ms"] == pytest.approx(80.8)
+    assert row["pos_err_median_mm"] == pytest.approx(3e-3)
+    assert row["pos_err_max_mm"] == pytest.approx(5.0)
+    assert row["ori_err_median_deg"] == pytest.approx(0.003)
+    assert row["ori_err_max_deg"] == pytest.approx(1.0)
+    assert row["iterations_median"] == pytest.approx(30.0)
+    # shape over the successful three only: |q| max 30, 60, 90 deg
+    assert row["max_abs_q_median_deg"] == pytest.approx(60.0)
+    assert row["max_abs_q_worst_deg"] == pytest.approx(90.0)
+    # Eq. 6 variances (population, deg^2): 1400/3 * ..., computed by hand
+    v1 = ((10 - 20 / 3) ** 2 + (-20 - 20 / 3) ** 2 + (30 - 20 / 3) ** 2) / 3
+    v2 = (2 * 20**2 + 40**2) / 3
+    v4 = ((-90 + 30) ** 2 + 2 * 30**2) / 3
+    assert row["variance_median_deg2"] == pytest.approx(sorted([v1, v2, v4])[1])
+    with pytest.raises(ValueError, match="length"):
+        summarize(results, times_s[:4])
+
+
+def test_eq6_variance_and_signed_max_angle():
+    q = np.radians([10.0, -20.0, 30.0, 0.0])
+    assert eq6_variance(q) == pytest.approx((5**2 + 25**2 + 25**2 + 5**2) / 4)
+    assert signed_max_angle(q) == pytest.approx(30.0)
+    assert signed_max_angle(np.radians([5.0, -40.0, 30.0])) == pytest.approx(-40.0)
+
+
+def test_max_joint_step_is_the_largest_change_between_consecutive_results():
+    seq = [FakeResult(np.radians(q), True, 0, 0, 1) for q in ([0, 0], [3, -1], [2, 6], [2, 5])]
+    # steps: (3, 1), (1, 7), (0, 1) deg
+    assert max_joint_step_deg(seq) == pytest.approx(7.0)
+    assert max_joint_step_deg(seq[:1]) == 0.0
+    assert max_joint_step_deg(seq[:1], q_start=np.radians([0, 9])) == pytest.approx(9.0)
+
+
+def test_headline_ratios_and_goals_from_rows():
+    bench = Bench(sizes=QUICK, methods=("scfabrik",), progress=Progress("t", enabled=False))
+    for mode, ours, theirs in (
+        ("pose", 0.05, 1.2),
+        ("pointing", 0.04, 0.9),
+        ("position", 0.02, 0.5),
+    ):
+        for m, t in (("scfabrik", ours), ("drake_ik", theirs)):
+            bench.add(
+                "cold",
+                {"method": m, "mode": mode, "time_median_ms": t, "time_p95_ms": 3 * t,
+                 "success": 0.995, "max_abs_q_median_deg": 20.0, "targets": 7},
+            )  # fmt: skip
+    bench.rows["cold"][0]["variance_ratio_median"] = 0.97  # scfabrik, pose
+    bench.add("path", {"method": "scfabrik", "warm_step_median_ms": 0.018, "success": 1.0,
+                       "max_joint_step_deg": 1.5})  # fmt: skip
+    bench.add("scaling", {"method": "scfabrik", "modules": 10, "time_median_ms": 0.1})
+    bench.add("scaling", {"method": "scfabrik", "modules": 100, "time_median_ms": 0.3})
+    h = headline(bench)
+    assert h["pose_speed_ratio"] == pytest.approx(24.0)
+    assert h["pointing_speed_ratio"] == pytest.approx(22.5)
+    assert h["pose_median_us"] == pytest.approx(50.0) and h["pose_p95_us"] == pytest.approx(150)
+    assert h["pose_drake_ik_median_us"] == pytest.approx(1200.0)
+    assert h["scaling_ratio"] == pytest.approx(3.0)
+    assert h["path_step_median_us"] == pytest.approx(18.0)
+    assert h["variance_ratio"] == pytest.approx(0.97)
+    assert goal_met("pose_speed_ratio", 24.0) and not goal_met("pose_speed_ratio", 9.9)
+    assert goal_met("scaling_ratio", 3.0) is False and goal_met("pose_median_us", 50.0)
+    assert not goal_met("position_success", 0.995) and goal_met("pose_success", 0.995)
+    assert goal_met("no such figure", 1.0) is None and goal_met("pose_median_us", None) is None
+
+
+def test_markdown_table_escapes_bars_and_shows_missing_values():
+    text = markdown_table([{"a": "x|y", "b": None}], [("A", "a", "s"), ("B", "b", ".2f")])
+    assert text.splitlines() == ["| A | B |", "|---|---|", "| x\\|y | - |"]
+
+
+def test_roll_about_x_recovers_a_known_roll():
+    for angle in (0.3, -2.0, 3.0):
+        c, s = math.cos(angle), math.sin(angle)
+        R_x = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+        R0 = SnakeArm.paper().fk(np.full(20, 0.2))[:3, :3]
+        assert roll_about_x(R0, R0 @ R_x) == pytest.approx(angle)
+
+
+# ---------------------------------------------------------------------- progress
+class FakeTerminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_is_silent_unless_enabled_on_a_terminal():
+    for stream, enabled in ((io.StringIO(), True), (FakeTerminal(), False)):
+        p = Progress("bench", stream=stream, enabled=enabled)
+        p.start("task", 10)
+        for _ in range(10):
+            p.step()
+        p.finish("done")
+        assert stream.getvalue() == ""
+    tty = FakeTerminal()
+    p = Progress("bench", stream=tty)
+    p.start("task", 4)
+    p.step(2)
+    assert p.fraction() == pytest.approx(0.5)
+    p.finish("done")
+    out = tty.getvalue()
+    assert out.startswith("\r") and out.endswith("  done\n") and "task: 2/4" in out
+    assert "task: 4/4" in out and out.count("\n") == 1
+    tty = FakeTerminal()
+    p = Progress("run", stream=tty)
+    p.start("scene", 2.0, percent=True)
+    p.update(0.5, "t = 0.5 s")
+    assert "scene:  25%" in tty.getvalue() and "t = 0.5 s" in tty.getvalue()
+
+
+# ---------------------------------------------------------------------- command line
+def test_bench_help_lists_every_option_with_its_help():
+    proc = subprocess.run(
+        [sys.executable, "-m", "drake_snake.cli", "bench", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    text = " ".join(proc.stdout.split())
+    options = [a for a in build_parser()._actions if a.option_strings]
+    assert {o for a in options for o in a.option_strings} >= {
+        "--quick", "--out", "--methods", "--no-plots", "--no-progress",
+    }  # fmt: skip
+    for action in options:
+        assert action.help, action.option_strings
+        for opt in action.option_strings:
+            assert opt in text, opt
+        assert " ".join(action.help.split()[:3]) in text, action.help
+
+
+def test_unknown_method_is_a_value_error(tmp_path):
+    from drake_snake.bench import main
+
+    with pytest.raises(ValueError, match="--methods"):
+        main(["--quick", "--out", str(tmp_path), "--methods", "scfabrik,nope"])
+
+
+def test_plots_use_no_pyplot_and_no_backend_switch(tmp_path):
+    code = (
+        "import sys, matplotlib\n"
+        "from drake_snake.bench.plots import new_figure\n"
+        "fig, ax = new_figure()\n"
+        "ax.plot([0, 1], [1, 0])\n"
+        f"fig.savefig({str(tmp_path / 'x.png')!r})\n"
+        "assert 'matplotlib.pyplot' not in sys.modules\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "x.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# ---------------------------------------------------------------------- the quick run
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
-    """`drake-snake bench --quick --out DIR` through the console entry point, once."""
+    """`drake-snake bench --quick --out DIR` through the console entry point, once
+    (stderr is a pipe here, not a terminal)."""
     out = tmp_path_factory.mktemp("bench")
     proc = subprocess.run(
         [sys.executable, "-m", "drake_snake.cli", "bench", "--quick", "--out", str(out)],
         capture_output=True,
         text=True,
-        timeout=600,
+        timeout=900,
     )
-    return proc, out
-
-
-def test_quick_run_writes_every_method(quick_run):
-    proc, out = quick_run
     assert proc.returncode == 0, proc.stderr[-3000:]
     doc = json.loads((out / "bench.json").read_text())
-    assert doc["quick"] is True
+    return proc, out, doc
+
+
+def _rows(doc, section, **match):
+    return [r for r in doc["sections"][section] if all(r.get(k) == v for k, v in match.items())]
+
+
+def _one(doc, section, **match):
+    rows = _rows(doc, section, **match)
+    assert len(rows) == 1, (section, match, rows)
+    return rows[0]
+
+
+def test_quick_run_has_every_section_and_method(quick_run):
+    proc, out, doc = quick_run
+    assert doc["quick"] is True and doc["errors"] == []
+    # every kernel was compiled by the warm-up, none inside a timed loop
+    assert doc["compiled_while_timing"] == []
     assert doc["methods"] == list(ALL_METHODS)
-    assert doc["errors"] == []
-    for section in ("random", "path"):
-        rows = doc["sections"][section]
-        assert [r["method"] for r in rows] == list(ALL_METHODS), section
-        for r in rows:
-            assert r["targets"] >= 1
-            assert 0.0 <= r["success"] <= 1.0
-            assert r["time_median_ms"] > 0.0
+    assert set(doc["sections"]) == {
+        "cold", "path", "random", "pipe", "table_iii", "table_iv", "roll_shapes", "scaling",
+    }  # fmt: skip
+    assert {(r["method"], r["mode"]) for r in doc["sections"]["cold"]} == {
+        (m, mode) for m in ("scfabrik", "drake_ik") for mode in MODES
+    }
+    for section in ("random", "table_iv"):
+        assert [r["method"] for r in doc["sections"][section]] == list(ALL_METHODS), section
+    assert [r["method"] for r in doc["sections"]["path"]] == list(ALL_METHODS)
+    names = {r["set"] for r in doc["sections"]["pipe"]}
+    assert names >= {"curved_pipe", "straight_roll", "s_bend"}
+    for name in names:
+        assert [r["method"] for r in _rows(doc, "pipe", set=name)] == list(ALL_METHODS), name
     assert {r["method"] for r in doc["sections"]["scaling"]} == {"scfabrik", "fabrik", "dls"}
     assert {r["modules"] for r in doc["sections"]["scaling"]} == {5, 10, 20, 50, 100}
     t3 = {(r["method"], r["mode"], r["arm"]) for r in doc["sections"]["table_iii"]}
     assert ("fabrik", "pointing", "free") in t3 and ("two_layer", "pose", "+-45 deg") in t3
-    # the pipe sections run when the built-in scenarios exist, with every method
-    if "pipe" in doc["sections"]:
-        names = {r["set"] for r in doc["sections"]["pipe"]}
-        for name in names:
-            ms = [r["method"] for r in doc["sections"]["pipe"] if r["set"] == name]
-            assert ms == list(ALL_METHODS), name
-        assert [r["method"] for r in doc["sections"]["table_iv"]] == list(ALL_METHODS)
-    machine = doc["machine"]
+    assert {r["method"] for r in doc["sections"]["roll_shapes"]} == {"two_layer", "scfabrik", "dls"}
     for key in ("cpu", "cores", "python", "drake", "numpy", "numba"):
-        assert machine[key], key
+        assert doc["machine"][key], key
     assert doc["paper"]["table_iv"]["SCFABRIK"]["variance_deg2"] == 13.9553
 
 
+def test_quick_run_figures_are_sane(quick_run):
+    proc, out, doc = quick_run
+    h = doc["headline"]
+    for mode in MODES:
+        ours = _one(doc, "cold", method="scfabrik", mode=mode)
+        peer = _one(doc, "cold", method="drake_ik", mode=mode)
+        assert ours["targets"] == peer["targets"] == doc["sizes"]["cold"]
+        assert ours["success"] >= 0.95, mode
+        # faster than Drake IK + SNOPT on the same targets, and the ratio is theirs / ours
+        assert ours["time_median_ms"] < peer["time_median_ms"], mode
+        assert h[f"{mode}_speed_ratio"] == pytest.approx(
+            peer["time_median_ms"] / ours["time_median_ms"]
+        )
+        assert h[f"{mode}_median_us"] == pytest.approx(1e3 * ours["time_median_ms"])
+        assert h[f"{mode}_success"] == ours["success"]
+        assert ours["time_p95_ms"] >= ours["time_median_ms"] > 0.0
+    assert _one(doc, "cold", method="scfabrik", mode="position")["success"] == 1.0
+    path = _one(doc, "path", method="scfabrik")
+    assert path["success"] >= 0.95 and 0.0 < path["max_joint_step_deg"] < 90.0
+    assert h["path_max_step_deg"] == path["max_joint_step_deg"]
+    big = _one(doc, "scaling", method="scfabrik", modules=100)
+    small = _one(doc, "scaling", method="scfabrik", modules=10)
+    assert h["scaling_ratio"] == pytest.approx(big["time_median_ms"] / small["time_median_ms"])
+    assert big["success"] >= 0.75 and small["success"] >= 0.75
+    for name in ("curved_pipe", "straight_roll", "s_bend"):
+        r = _one(doc, "pipe", set=name, method="scfabrik")
+        assert r["success"] == 1.0, name
+        assert r["min_clearance_mm"] >= r["clearance_margin_mm"] - 1e-6, name
+    # the progress line goes to a terminal only: none in a pipe; the tables to stdout
+    assert "[bench" not in proc.stderr and "[bench" not in proc.stdout
+    assert "Headline" in proc.stdout and "Table III-like" in proc.stdout
+
+
+def _fk_random(arm, count, seed):
+    """The cold set, written again here: q uniform within the limits, tool pose by FK."""
+    rng = np.random.default_rng(seed)
+    return [arm.fk(q) for q in rng.uniform(arm.q_lower, arm.q_upper, size=(count, arm.nq))]
+
+
+def test_quick_run_pose_figures_recomputed_independently(quick_run):
+    proc, out, doc = quick_run
+    arm = SnakeArm.paper()
+    k = MODES.index("pose")
+    targets = _fk_random(arm, doc["sizes"]["cold"], doc["seeds"]["cold"] + k)
+    ours = [solve(arm, X, mode="pose") for X in targets]
+    peer = [solve(arm, X, mode="pose", method="drake_ik") for X in targets]
+
+    def var(q):
+        d = np.degrees(q)
+        return float(np.mean((d - d.mean()) ** 2))
+
+    row = _one(doc, "cold", method="scfabrik", mode="pose")
+    ok = [r for r in ours if r.success]
+    assert row["success"] == pytest.approx(len(ok) / len(ours))
+    assert row["variance_median_deg2"] == pytest.approx(np.median([var(r.q) for r in ok]))
+    assert row["max_abs_q_median_deg"] == pytest.approx(
+        np.median([np.degrees(np.max(np.abs(r.q))) for r in ok])
+    )
+    assert row["pos_err_max_mm"] == pytest.approx(1e3 * max(r.position_error for r in ours))
+    both = [var(a.q) / var(b.q) for a, b in zip(ours, peer, strict=True) if a.success and b.success]
+    assert row["variance_ratio_targets"] == len(both)
+    assert doc["headline"]["variance_ratio"] == pytest.approx(np.median(both), rel=1e-6)
+
+
+def test_quick_run_path_step_recomputed_independently(quick_run):
+    proc, out, doc = quick_run
+    arm = SnakeArm.paper()
+    # the smooth path, written again: a slow joint-space sinusoid within 60 % of the limits
+    rng = np.random.default_rng(doc["seeds"]["path"])
+    phase, freq = rng.uniform(0, 2 * np.pi, arm.nq), rng.uniform(0.5, 1.5, arm.nq)
+    t = np.linspace(0.0, 2 * np.pi, 200)[: doc["sizes"]["path_steps"]]
+    mid, amp = 0.5 * (arm.q_upper + arm.q_lower), 0.3 * (arm.q_upper - arm.q_lower)
+    q, Q, ok = None, [], []
+    for ti in t:
+        r = solve(arm, arm.fk(mid + amp * np.sin(freq * ti + phase)), mode="pose", q0=q)
+        q = r.q
+        Q.append(q)
+        ok.append(r.success)
+    step = np.degrees(np.max(np.abs(np.diff(np.array(Q), axis=0))))
+    row = _one(doc, "path", method="scfabrik")
+    assert row["max_joint_step_deg"] == pytest.approx(step)
+    assert row["success"] == pytest.approx(np.mean(ok))
+
+
 def test_quick_run_writes_csv_tables_and_plots(quick_run):
-    proc, out = quick_run
-    assert proc.returncode == 0, proc.stderr[-3000:]
+    proc, out, doc = quick_run
     with open(out / "bench.csv") as f:
         rows = list(csv.DictReader(f))
-    doc = json.loads((out / "bench.json").read_text())
     assert len(rows) == sum(len(v) for v in doc["sections"].values())
     tables = (out / "tables.md").read_text()
-    assert "Table III-like" in tables and "-170.35" in tables
-    assert "Table III-like" in proc.stdout
-    for name in ("fig11_joint_angles.png", "fig13_joint_limits.png", "scaling.png"):
+    assert "Headline" in tables and "Table III-like" in tables and "-170.35" in tables
+    for name in (
+        "fig11_joint_angles.png",
+        "fig13_joint_limits.png",
+        "fig16_18_roll_in_pipe.png",
+        "table_iv_pipe_target.png",
+        "scaling.png",
+    ):
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name
-    # the progress display goes to stderr, the tables to stdout
-    assert "[bench" in proc.stderr and "[bench" not in proc.stdout
-
-
-def test_eq6_variance_is_the_population_variance_in_degrees():
-    q = np.radians([10.0, -20.0, 30.0, 0.0])
-    mean = np.mean([10.0, -20.0, 30.0, 0.0])
-    expected = sum((x - mean) ** 2 for x in [10.0, -20.0, 30.0, 0.0]) / 4
-    assert eq6_variance(q) == pytest.approx(expected)
-    assert signed_max_angle(q) == pytest.approx(30.0)
-    assert signed_max_angle(np.radians([5.0, -40.0, 30.0])) == pytest.approx(-40.0)
-
-
-def test_summarize_counts_successes_and_shapes_over_successes_only():
-    arm = SnakeArm.paper()
-    targets = random_set(arm, 3, seed=4)
-    results = [solve(arm, X, method="scfabrik") for X in targets]
-    bad = solve(arm, targets[0], method="fabrik")  # no roll: not a success
-    assert not bad.success and all(r.success for r in results)
-    row = summarize(results + [bad], [1e-3, 2e-3, 3e-3, 4e-3], method="x")
-    assert row["method"] == "x" and row["targets"] == 4
-    assert row["success"] == pytest.approx(0.75)
-    assert row["time_median_ms"] == pytest.approx(2.5)
-    assert row["variance_median_deg2"] == pytest.approx(
-        np.median([eq6_variance(r.q) for r in results])
-    )
-    steps = max_joint_step_deg(results)
-    Q = np.degrees([r.q for r in results])
-    assert steps == pytest.approx(np.max(np.abs(np.diff(Q, axis=0))))
-
-
-def test_random_set_is_reproducible_and_within_limits():
-    arm = SnakeArm.paper()
-    a, b = random_set(arm, 5, seed=9), random_set(arm, 5, seed=9)
-    np.testing.assert_array_equal(np.array(a), np.array(b))
-    assert not np.array_equal(np.array(a), np.array(random_set(arm, 5, seed=10)))
-
-
-def test_unknown_method_is_a_value_error(tmp_path):
-    with pytest.raises(ValueError, match="--methods"):
-        main(["--quick", "--out", str(tmp_path), "--methods", "scfabrik,nope"])
