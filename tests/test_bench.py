@@ -389,3 +389,19 @@ def test_quick_run_writes_csv_tables_and_plots(quick_run):
     ):
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name
+
+
+def test_compiled_kernels_sees_a_first_call():
+    """The warm-up check is not vacuous: a fresh process's first solve shows up."""
+    code = (
+        "import drake_snake\n"
+        "from drake_snake.bench.runner import compiled_kernels\n"
+        "arm = drake_snake.SnakeArm.paper()\n"
+        "before = compiled_kernels()\n"
+        "drake_snake.solve(arm, arm.fk([0.1] * arm.nq))\n"
+        "after = compiled_kernels()\n"
+        "print(sum(after[k] > before.get(k, 0) for k in after))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert int(proc.stdout.split()[-1]) >= 1

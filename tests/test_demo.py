@@ -28,7 +28,7 @@ def test_demo_end_to_end_writes_its_files(tmp_path):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "real-time factor" in out.stdout
     assert "SceneGraph min clearance" in out.stdout
-    assert "%" in out.stderr  # the progress display
+    assert "%" not in out.stderr  # no progress line: stderr is a pipe, not a terminal
 
 
 def test_run_without_meshcat_writes_only_the_plot(tmp_path):
