@@ -16,7 +16,7 @@ from drake_snake import SnakeArm, solve
 from drake_snake.bench import build_parser
 from drake_snake.bench.paper_sections import roll_about_x
 from drake_snake.bench.report import goal_met, headline, markdown_table
-from drake_snake.bench.runner import ALL_METHODS, Bench
+from drake_snake.bench.runner import ALL_METHODS, DRAKE_IK, Bench
 from drake_snake.bench.sets import QUICK
 from drake_snake.bench.stats import (
     eq6_variance,
@@ -123,7 +123,7 @@ def test_headline_ratios_and_goals_from_rows():
         ("pointing", 0.04, 0.9),
         ("position", 0.02, 0.5),
     ):
-        for m, t in (("scfabrik", ours), ("drake_ik", theirs)):
+        for m, t in (("scfabrik", ours), (DRAKE_IK, theirs)):
             bench.add(
                 "cold",
                 {"method": m, "mode": mode, "time_median_ms": t, "time_p95_ms": 3 * t,
@@ -270,7 +270,7 @@ def test_quick_run_has_every_section_and_method(quick_run):
         "cold", "path", "random", "pipe", "table_iii", "table_iv", "roll_shapes", "scaling",
     }  # fmt: skip
     assert {(r["method"], r["mode"]) for r in doc["sections"]["cold"]} == {
-        (m, mode) for m in ("scfabrik", "drake_ik") for mode in MODES
+        (m, mode) for m in ("scfabrik", DRAKE_IK) for mode in MODES
     }
     for section in ("random", "table_iv"):
         assert [r["method"] for r in doc["sections"][section]] == list(ALL_METHODS), section
@@ -294,7 +294,7 @@ def test_quick_run_figures_are_sane(quick_run):
     h = doc["headline"]
     for mode in MODES:
         ours = _one(doc, "cold", method="scfabrik", mode=mode)
-        peer = _one(doc, "cold", method="drake_ik", mode=mode)
+        peer = _one(doc, "cold", method=DRAKE_IK, mode=mode)
         assert ours["targets"] == peer["targets"] == doc["sizes"]["cold"]
         assert ours["success"] >= 0.95, mode
         # faster than Drake IK + SNOPT on the same targets, and the ratio is theirs / ours
@@ -334,7 +334,7 @@ def test_quick_run_pose_figures_recomputed_independently(quick_run):
     k = MODES.index("pose")
     targets = _fk_random(arm, doc["sizes"]["cold"], doc["seeds"]["cold"] + k)
     ours = [solve(arm, X, mode="pose") for X in targets]
-    peer = [solve(arm, X, mode="pose", method="drake_ik") for X in targets]
+    peer = [solve(arm, X, mode="pose", method=DRAKE_IK) for X in targets]
 
     def var(q):
         d = np.degrees(q)
@@ -405,3 +405,29 @@ def test_compiled_kernels_sees_a_first_call():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     assert int(proc.stdout.split()[-1]) >= 1
+
+
+def test_hot_loop_uses_a_solver_object_when_the_package_has_one(monkeypatch):
+    import drake_snake
+    from drake_snake.bench.runner import run_set, solver_for
+
+    calls = []
+
+    class FakeSolver:
+        def __init__(self, arm, mode):
+            calls.append(("build", mode))
+            self.arm, self.mode = arm, mode
+
+        def solve(self, X_BT, q0=None):
+            calls.append(("solve", q0 is None))
+            return solve(self.arm, X_BT, mode=self.mode, q0=q0)
+
+    arm = SnakeArm.paper()
+    targets = [arm.fk(np.full(arm.nq, 0.1)), arm.fk(np.full(arm.nq, 0.12))]
+    assert solver_for(arm, "pose", "scfabrik")[1] == "drake_snake.solve"
+    monkeypatch.setattr(drake_snake, "Solver", FakeSolver, raising=False)
+    assert solver_for(arm, "pose", "dls")[1] == "drake_snake.solve"
+    assert calls == []
+    results, times = run_set(arm, targets, "pose", "scfabrik", warm=True)
+    assert calls == [("build", "pose"), ("solve", True), ("solve", False)]
+    assert len(times) == 2 and all(r.success for r in results)

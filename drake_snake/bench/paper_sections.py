@@ -12,7 +12,7 @@ import numpy as np
 
 from drake_snake.arm import SnakeArm
 from drake_snake.bench import sets
-from drake_snake.bench.runner import run_set
+from drake_snake.bench.runner import DRAKE_IK, run_set
 from drake_snake.bench.stats import eq6_variance, max_joint_step_deg, signed_max_angle, summarize
 from drake_snake.solvers import Status, solve
 from drake_snake.tracking import track
@@ -31,7 +31,7 @@ __all__ = [
 ]
 
 #: methods whose solver has no pipe/obstacle model (they are reported as measured)
-PIPE_BLIND = ("dls", "drake_ik", "drake_ik_snopt", "drake_ik_ipopt")
+PIPE_BLIND = ("dls", DRAKE_IK, "drake_ik_snopt", "drake_ik_ipopt")
 #: the paper's own figures (MATLAB), Tables III and IV
 PAPER = {
     "table_iii": {

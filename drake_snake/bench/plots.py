@@ -9,7 +9,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter, ScalarFormatter
 
-from drake_snake.bench.runner import SCALING_METHODS
+from drake_snake.bench.runner import DRAKE_IK, SCALING_METHODS
 from drake_snake.bench.stats import eq6_variance, signed_max_angle
 
 __all__ = ["COLORS", "draw_plots", "new_figure"]
@@ -20,7 +20,7 @@ COLORS = {
     "fabrik": "tab:blue",
     "two_layer": "tab:cyan",
     "dls": "tab:green",
-    "drake_ik": "tab:purple",
+    DRAKE_IK: "tab:purple",
     "drake_ik_snopt": "tab:purple",
     "drake_ik_ipopt": "tab:brown",
 }

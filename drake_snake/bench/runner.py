@@ -42,7 +42,6 @@ __all__ = [
 
 #: every method of the all-methods tables, in table order
 ALL_METHODS = ("scfabrik", "fabrik", "two_layer", "dls", "drake_ik_snopt", "drake_ik_ipopt")
-DRAKE_METHODS = ("drake_ik", "drake_ik_snopt", "drake_ik_ipopt")
 #: the peer of the headline figures: Drake's InverseKinematics solved by SNOPT
 DRAKE_IK = "drake_ik"
 #: the methods of the module-count sweep
