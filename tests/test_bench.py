@@ -99,6 +99,13 @@ def test_summarize_matches_hand_computed_row():
     assert row["variance_median_deg2"] == pytest.approx(sorted([v1, v2, v4])[1])
     with pytest.raises(ValueError, match="length"):
         summarize(results, times_s[:4])
+    # process CPU times: sorted 0.5, 0.5, 0.5, 0.5, 9 ms; p95 at rank 3.8: 0.5 + 0.8 * 8.5
+    cpu = summarize(results, times_s, cpu_times=[5e-4, 5e-4, 5e-4, 9e-3, 5e-4])
+    assert cpu["cpu_median_ms"] == pytest.approx(0.5)
+    assert cpu["cpu_p95_ms"] == pytest.approx(7.3)
+    assert "cpu_median_ms" not in row
+    with pytest.raises(ValueError, match="cpu_times"):
+        summarize(results, times_s, cpu_times=[1e-3])
 
 
 def test_eq6_variance_and_signed_max_angle():
@@ -127,6 +134,7 @@ def test_headline_ratios_and_goals_from_rows():
             bench.add(
                 "cold",
                 {"method": m, "mode": mode, "time_median_ms": t, "time_p95_ms": 3 * t,
+                 "cpu_median_ms": 0.5 * t, "cpu_p95_ms": t,
                  "success": 0.995, "max_abs_q_median_deg": 20.0, "targets": 7},
             )  # fmt: skip
     bench.rows["cold"][0]["variance_ratio_median"] = 0.97  # scfabrik, pose
@@ -139,6 +147,9 @@ def test_headline_ratios_and_goals_from_rows():
     assert h["pointing_speed_ratio"] == pytest.approx(22.5)
     assert h["pose_median_us"] == pytest.approx(50.0) and h["pose_p95_us"] == pytest.approx(150)
     assert h["pose_drake_ik_median_us"] == pytest.approx(1200.0)
+    assert h["pose_cpu_median_us"] == pytest.approx(25.0)
+    assert h["pose_cpu_median_ratio"] == pytest.approx(24.0)
+    assert h["position_drake_ik_cpu_p95_us"] == pytest.approx(500.0)
     assert h["scaling_ratio"] == pytest.approx(3.0)
     assert h["path_step_median_us"] == pytest.approx(18.0)
     assert h["variance_ratio"] == pytest.approx(0.97)
@@ -305,6 +316,7 @@ def test_quick_run_figures_are_sane(quick_run):
         assert h[f"{mode}_median_us"] == pytest.approx(1e3 * ours["time_median_ms"])
         assert h[f"{mode}_success"] == ours["success"]
         assert ours["time_p95_ms"] >= ours["time_median_ms"] > 0.0
+        assert ours["cpu_p95_ms"] >= ours["cpu_median_ms"] > 0.0
     assert _one(doc, "cold", method="scfabrik", mode="position")["success"] == 1.0
     path = _one(doc, "path", method="scfabrik")
     assert path["success"] >= 0.95 and 0.0 < path["max_joint_step_deg"] < 90.0
@@ -428,6 +440,6 @@ def test_hot_loop_uses_a_solver_object_when_the_package_has_one(monkeypatch):
     monkeypatch.setattr(drake_snake, "Solver", FakeSolver, raising=False)
     assert solver_for(arm, "pose", "dls")[1] == "drake_snake.solve"
     assert calls == []
-    results, times = run_set(arm, targets, "pose", "scfabrik", warm=True)
+    results, times, cpu = run_set(arm, targets, "pose", "scfabrik", warm=True)
     assert calls == [("build", "pose"), ("solve", True), ("solve", False)]
-    assert len(times) == 2 and all(r.success for r in results)
+    assert len(times) == len(cpu) == 2 and all(r.success for r in results)

@@ -80,7 +80,13 @@ def tables_text(bench):
     R = bench.rows
     out = [headline_text(bench)] if R.get("cold") else []
     if R.get("cold"):
-        cols = [("mode", "mode", "s"), *MAIN_COLUMNS]
+        cols = [
+            ("mode", "mode", "s"),
+            *MAIN_COLUMNS[:7],
+            ("cpu med ms", "cpu_median_ms", ".3g"),
+            ("cpu p95 ms", "cpu_p95_ms", ".3g"),
+            *MAIN_COLUMNS[7:],
+        ]
         out += [
             "### Cold FK-random targets per mode (paper arm, q uniform in +-45 deg)",
             "",
@@ -374,6 +380,12 @@ HEADLINE_ROWS = [
         for stat in ("median", "p95")
     ],
     *[
+        (f"{mode}, cold: process CPU {stat}", f"{mode}_cpu_{stat}_us",
+         f"{mode}_drake_ik_cpu_{stat}_us", f"{mode}_cpu_{stat}_ratio", ".3g")
+        for mode in ("pose", "pointing", "position")
+        for stat in ("median", "p95")
+    ],
+    *[
         (f"{mode}, cold: success", f"{mode}_success", f"{mode}_drake_ik_success", None, "pct")
         for mode in ("pose", "pointing", "position")
     ],
@@ -382,6 +394,7 @@ HEADLINE_ROWS = [
     ("pose, cold: median over targets of Eq. 6 variance, ours / Drake IK's", "variance_ratio",
      None, None, ".3f"),
     ("warm path: step median us", "path_step_median_us", None, None, ".3g"),
+    ("warm path: step process CPU median us", "path_step_cpu_median_us", None, None, ".3g"),
     ("warm path: max joint step deg", "path_max_step_deg", None, None, ".2f"),
     ("warm path: success", "path_success", None, None, "pct"),
     ("100-module / 10-module pose median", "scaling_ratio", None, None, ".2f"),
@@ -405,16 +418,23 @@ def headline(bench):
         for name, row in (("", ours), ("drake_ik_", peer)):
             h[f"{mode}_{name}median_us"] = _us(row, "time_median_ms")
             h[f"{mode}_{name}p95_us"] = _us(row, "time_p95_ms")
+            h[f"{mode}_{name}cpu_median_us"] = _us(row, "cpu_median_ms")
+            h[f"{mode}_{name}cpu_p95_us"] = _us(row, "cpu_p95_ms")
             h[f"{mode}_{name}success"] = None if row is None else row["success"]
             h[f"{mode}_{name}max_abs_q_deg"] = None if row is None else row["max_abs_q_median_deg"]
             h[f"{mode}_{name}targets"] = None if row is None else row["targets"]
         h[f"{mode}_speed_ratio"] = ratio(h[f"{mode}_drake_ik_median_us"], h[f"{mode}_median_us"])
         h[f"{mode}_p95_ratio"] = ratio(h[f"{mode}_drake_ik_p95_us"], h[f"{mode}_p95_us"])
+        for stat in ("median", "p95"):
+            h[f"{mode}_cpu_{stat}_ratio"] = ratio(
+                h[f"{mode}_drake_ik_cpu_{stat}_us"], h[f"{mode}_cpu_{stat}_us"]
+            )
     pose = cold.get(("scfabrik", "pose")) or {}
     h["variance_ratio"] = pose.get("variance_ratio_median")
     h["variance_ratio_targets"] = pose.get("variance_ratio_targets")
     path = _find(R.get("path", []), method="scfabrik")
     h["path_step_median_us"] = _us(path, "warm_step_median_ms")
+    h["path_step_cpu_median_us"] = _us(path, "warm_step_cpu_median_ms")
     h["path_max_step_deg"] = None if path is None else path["max_joint_step_deg"]
     h["path_success"] = None if path is None else path["success"]
     scaling = R.get("scaling", [])
@@ -484,6 +504,9 @@ def headline_text(bench):
         [
             f"### Headline: SCFABRIK against Drake IK + SNOPT, the same {n} cold FK-random "
             "targets per mode (paper arm), measured in this run",
+            "",
+            "Times in us per solve: wall clock, and the process CPU time (which a loaded "
+            "machine's preemption does not inflate). The goals apply to the wall clock.",
             "",
             markdown_table(headline_rows(h), HEADLINE_COLUMNS),
             "",

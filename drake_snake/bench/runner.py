@@ -124,20 +124,23 @@ def solver_for(arm, mode, method):
 
 
 def run_set(arm, targets, mode, method, warm=False, progress=None):
-    """Solve each target (warm: from the previous solution); (results, seconds per solve)."""
+    """Solve each target (warm: from the previous solution); (results, wall seconds per
+    solve, process CPU seconds per solve)."""
     fn, _ = solver_for(arm, mode, method)
-    results, times = [], []
+    results, times, cpu = [], [], []
     q_prev = None
     for X in targets:
+        c0 = time.process_time()
         t0 = time.perf_counter()
         res = fn(X, q0=q_prev if warm else None)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         results.append(res)
         if warm:
             q_prev = res.q
         if progress is not None:
             progress.step()
-    return results, times
+    return results, times, cpu
 
 
 def timed_methods(bench):
@@ -255,8 +258,8 @@ def section_path(bench):
             continue
         row = summarize(*out, section="path", set="path", method=m, mode="pose", warm=True)
         # the first step is cold (from the straight arm); the warm figures exclude it
-        warm_times = [1e3 * t for t in out[1][1:]]
-        row["warm_step_median_ms"] = median(warm_times)
+        row["warm_step_median_ms"] = median(1e3 * t for t in out[1][1:])
+        row["warm_step_cpu_median_ms"] = median(1e3 * t for t in out[2][1:])
         row["max_joint_step_deg"] = max_joint_step_deg(out[0])
         bench.add("path", row)
         bench.progress.finish(f"success {100 * row['success']:.1f}%")

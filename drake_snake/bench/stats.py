@@ -87,14 +87,17 @@ def max_joint_step_deg(results, q_start=None):
     return float(np.degrees(np.max(np.abs(np.diff(np.array(Q), axis=0)))))
 
 
-def summarize(results, times, **labels):
-    """One table row from a set's IkResults and per-solve times (s).
+def summarize(results, times, cpu_times=None, **labels):
+    """One table row from a set's IkResults and per-solve wall times (s), and optionally
+    per-solve process CPU times (s: what a loaded machine's preemption does not inflate).
 
     Success and errors are over every result, times over every solve; the shape
     figures (largest |q|, Eq. 6 variance) over the successful results only.
     """
     if len(results) != len(times):
         raise ValueError(f"results and times differ in length ({len(results)}, {len(times)})")
+    if cpu_times is not None and len(cpu_times) != len(times):
+        raise ValueError(f"cpu_times and times differ in length ({len(cpu_times)}, {len(times)})")
     ok = [r for r in results if r.success]
     pe = [1e3 * r.position_error for r in results]
     oe = [math.degrees(r.orientation_error) for r in results]
@@ -115,4 +118,7 @@ def summarize(results, times, **labels):
         max_abs_q_worst_deg=max((max_abs_q_deg(r.q) for r in ok), default=None),
         variance_median_deg2=median(eq6_variance(r.q) for r in ok),
     )
+    if cpu_times is not None:
+        cpu = [1e3 * x for x in cpu_times]
+        row.update(cpu_median_ms=median(cpu), cpu_p95_ms=p95(cpu))
     return row
