@@ -18,6 +18,7 @@ import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from drake_snake.controller import STATUS_INDEX
+from drake_snake.progress import Progress
 from drake_snake.scene import clearances_from_query
 from drake_snake.solvers import orientation_error
 from drake_snake.station import MakeSnakeStation
@@ -48,38 +49,6 @@ DEFAULT_PNG = DEFAULT_OUT / "joint_angles.png"
 #: SceneGraph max_distance (m) of the clearance measurement; farther is reported as
 #: "> CLEARANCE_PROBE" (a finite bound keeps the broadphase cheap).
 CLEARANCE_PROBE = 0.1
-
-
-class _Progress:
-    """A one-line percentage on stderr, redrawn at most every few percent; silent when
-    disabled or when the stream is not a terminal (a pipe, a log file, a notebook)."""
-
-    def __init__(self, total: float, enabled: bool, label: str, stream: IO[str] | None = None):
-        self._stream = sys.stderr if stream is None else stream
-        self._total = total
-        isatty = getattr(self._stream, "isatty", None)
-        self._enabled = bool(enabled) and callable(isatty) and bool(isatty())
-        self._label = label
-        self._last = -1
-
-    @property
-    def enabled(self) -> bool:
-        return self._enabled
-
-    def update(self, t, wall):
-        if not self._enabled:
-            return
-        pct = int(100.0 * t / self._total) if self._total > 0 else 100
-        if pct >= self._last + 5 or pct == 100:
-            self._last = pct
-            rtf = t / wall if wall > 0 else float("inf")
-            self._stream.write(f"\r{self._label}: {pct:3d}%  t = {t:6.2f} s  real-time x{rtf:4.1f}")
-            self._stream.flush()
-
-    def close(self):
-        if self._enabled:
-            self._stream.write("\n")
-            self._stream.flush()
 
 
 def _sample_times(duration, period, extra):
@@ -154,7 +123,8 @@ def run_scenario(
     log_t, log_q, log_qc, log_wall, log_obs, log_conv = [], [], [], [], [], []
     track = []
     name = scenario.name or "scenario"  # a Scenario built in code may have none
-    bar = _Progress(duration, progress, f"drake-snake {name}")
+    bar = Progress("drake-snake", enabled=progress)
+    bar.start(name, duration, percent=True)
     wall_start = time.perf_counter()
     cpu_start = time.process_time()
     for t in times:
@@ -201,10 +171,11 @@ def run_scenario(
                     float(status[STATUS_INDEX["orientation_error"]]),
                 )
             )
-        bar.update(float(t), time.perf_counter() - wall_start)
+        rtf = t / max(time.perf_counter() - wall_start, 1e-9)
+        bar.update(float(t), f"t = {t:6.2f} s  real-time x{rtf:4.1f}")
     wall = time.perf_counter() - wall_start
     cpu = time.process_time() - cpu_start
-    bar.close()
+    bar.finish()
 
     files = {}
     if html_path is not None:

@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from drake_snake.demo import _Progress, format_summary
+from drake_snake.demo import format_summary
+from drake_snake.progress import Progress
 from drake_snake.scenario import load_scenario, scenario_dir
 
 
@@ -125,16 +126,16 @@ class _Tty(io.StringIO):
 def test_progress_is_drawn_on_a_terminal_only():
     tty, pipe = _Tty(), io.StringIO()
     for stream in (tty, pipe):
-        bar = _Progress(1.0, True, "x", stream=stream)
-        bar.update(0.5, 0.1)
-        bar.update(1.0, 0.2)
-        bar.close()
-    assert "50%" in tty.getvalue() and "100%" in tty.getvalue()
+        bar = Progress("x", stream=stream)
+        bar.start("run", 1.0, percent=True)
+        bar.update(0.5)
+        bar.finish()
+    assert " 50%" in tty.getvalue() and "100%" in tty.getvalue()
     assert pipe.getvalue() == ""
     off = _Tty()
-    bar = _Progress(1.0, False, "x", stream=off)  # --no-progress
-    bar.update(1.0, 0.2)
-    bar.close()
+    bar = Progress("x", stream=off, enabled=False)  # --no-progress
+    bar.start("run", 1.0, percent=True)
+    bar.finish()
     assert off.getvalue() == ""
 
 
