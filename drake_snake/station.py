@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import MeshcatVisualizer, SceneGraph
+from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role, SceneGraph
 from pydrake.lcm import DrakeLcm
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
@@ -429,7 +429,24 @@ def MakeSnakeStation(
     if meshcat is not None:
         # Meshcat only: the LCM visualizers publish to a null bus
         lcm = DrakeLcm("memq://null")
-        ApplyVisualizationConfig(scenario.visualization, builder, meshcat=meshcat, lcm=lcm)
+        ApplyVisualizationConfig(
+            scenario.visualization, builder, plant=plant, scene_graph=scene_graph,
+            meshcat=meshcat, lcm=lcm,
+        )  # fmt: skip
+        if scenario.visualization.publish_proximity:
+            # the geometry the clearances are measured on (the query graph's fine wall
+            # and the arm's capsules), hidden until toggled, under /drake/clearance
+            MeshcatVisualizer.AddToBuilder(
+                builder,
+                query_graph,
+                meshcat,
+                MeshcatVisualizerParams(
+                    role=Role.kProximity,
+                    prefix="clearance",
+                    visible_by_default=False,
+                    publish_period=scenario.visualization.publish_period,
+                ),
+            )
         visualizer = next(
             (
                 system

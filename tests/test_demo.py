@@ -47,7 +47,9 @@ def test_demo_writes_where_it_is_told_and_says_when_no_waypoint_was_reached(tmp_
     paths = _meshcat_paths(html.read_text(encoding="utf-8"))
     assert "/drake/illustration/snake_arm/link_0" in paths
     assert "/drake/proximity/snake_arm/link_0" in paths
-    assert "/drake/proximity/pipe_wall_0" in paths
+    assert "/drake/proximity/pipe_contact_0" in paths  # what the plant's contact steps on
+    assert "/drake/clearance/pipe_wall_0" in paths  # the wall the clearances are measured on
+    assert "/drake/clearance/snake_arm/link_0" in paths
     assert (tmp_path / "plots" / "q.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not (tmp_path / "out").exists()
     assert "Meshcat: http://localhost:" in out.stdout
