@@ -66,7 +66,7 @@ def main(argv=None):
     # the first Drake solve builds and caches the plant; keep that out of the timings
     solve(arm, targets[0], mode=args.mode, method="drake_ik_snopt")
     if args.formulations:
-        from drake_snake.solvers.drake_ik import FORMULATIONS
+        from drake_snake.solvers.baselines.drake_ik import FORMULATIONS
 
         for method in (args.methods or "drake_ik_snopt,drake_ik_ipopt").split(","):
             for formulation in FORMULATIONS:

@@ -1,6 +1,6 @@
 """drake_snake: SCFABRIK inverse kinematics for hyper-redundant arms, as a Drake block.
 
-The solver core (``SnakeArm``, ``solve``, ``track``, ``Pipe``) imports no Drake; the
+The solver core (``SnakeArm``, ``Solver``, ``solve``, ``track``, ``Pipe``) imports no Drake; the
 Drake block (``ScfabrikController``, ``MakeSnakeStation``, ``Scenario``,
 ``load_scenario``) is imported on first use.
 """
@@ -9,7 +9,19 @@ import importlib
 
 from drake_snake.arm import SnakeArm
 from drake_snake.pipe import Pipe
-from drake_snake.solvers import IkResult, Obstacles, Status, solve
+from drake_snake.solvers import (
+    DlsOptions,
+    DrakeIkOptions,
+    FabrikOptions,
+    IkResult,
+    ImprovedOptions,
+    Obstacles,
+    ScfabrikOptions,
+    Solver,
+    Status,
+    TwoLayerOptions,
+    solve,
+)
 from drake_snake.tracking import TrackResult, track
 
 #: names served lazily, so that ``import drake_snake`` does not load pydrake
@@ -24,15 +36,22 @@ _LAZY = {
 
 __all__ = [
     "ControllerParams",
+    "DlsOptions",
+    "DrakeIkOptions",
+    "FabrikOptions",
     "IkResult",
+    "ImprovedOptions",
     "MakeSnakeStation",
     "Obstacles",
     "Pipe",
     "Scenario",
     "ScfabrikController",
+    "ScfabrikOptions",
     "SnakeArm",
+    "Solver",
     "Status",
     "TrackResult",
+    "TwoLayerOptions",
     "add_arm",
     "load_scenario",
     "solve",

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from drake_snake._jit import jit
+from drake_snake.rotation import rot_y, rot_z
 
 __all__ = ["SnakeArm", "as_pose_matrix", "check_finite_array", "finite_scalar"]
 
@@ -71,19 +73,9 @@ def as_pose_matrix(name, X, tol=1e-6):
     return X.copy()
 
 
-def _rot_z(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _rot_y(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-@numba.njit(cache=True)
-def _link_frames_kernel(q, a, out):
-    """out[k] = X_BL_k (4x4) for every link, by the contract of DESIGN.md §3."""
+@jit
+def link_frames_into(q, a, out):
+    """out[k] = X_BL_k (4x4) for every link, by the kinematics of :class:`SnakeArm`."""
     r00, r01, r02 = 1.0, 0.0, 0.0
     r10, r11, r12 = 0.0, 1.0, 0.0
     r20, r21, r22 = 0.0, 0.0, 1.0
@@ -128,7 +120,7 @@ def _broadcast(name, value, n, positive=False):
 class SnakeArm:
     """A chain of ``n_modules`` Hooke-joint modules (paper §2.1, Table II).
 
-    Kinematics contract (DESIGN.md §3): module k rotates by ``q[2k]`` about the
+    Kinematics: module k rotates by ``q[2k]`` about the
     current z axis (yaw), then by ``q[2k+1]`` about the new y axis (pitch), then
     translates ``link_length[k]`` along the new x axis. The tool frame T is at the
     tip with the last module's axes; its x axis is the pointing direction and the
@@ -221,7 +213,7 @@ class SnakeArm:
         """Poses X_BL_k of every link frame (at the link's tip), shape (n_modules, 4, 4)."""
         q = self.check_q(q)
         out = np.empty((self._n, 4, 4))
-        _link_frames_kernel(q, self._a, out)
+        link_frames_into(q, self._a, out)
         return out
 
     def fk(self, q):
@@ -276,5 +268,5 @@ class SnakeArm:
             yaw = np.arctan2(v[1], v[0]) if horiz > 1e-15 else 0.0
             q[2 * k] = yaw
             q[2 * k + 1] = pitch
-            R = R @ _rot_z(yaw) @ _rot_y(pitch)
+            R = R @ rot_z(yaw) @ rot_y(pitch)
         return q

@@ -616,8 +616,7 @@ def section_roll_shapes(bench, scenario):
     shape; T1 is each method's 6-DOF solution (with the roll) of the waypoint whose
     roll differs most from T0's, warm-started from T0.
     """
-    from drake_snake.solvers._jit import as_c
-    from drake_snake.solvers.winding import signed_roll
+    from drake_snake.solvers.kinematics import as_c, signed_roll
 
     arm, pipe, margin, targets = scenario.arm, scenario.pipe, scenario.margin, scenario.targets
     kw = dict(pipe=pipe, clearance_margin=margin)

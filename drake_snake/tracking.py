@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from drake_snake.arm import SnakeArm, as_pose_matrix, check_finite_array
-from drake_snake.solvers import IkResult, Status, solve
+from drake_snake.pipe import Pipe
+from drake_snake.rotation import axis_angle_matrix
+from drake_snake.solvers import METHODS, IkResult, Obstacles, Solver, Status
+from drake_snake.solvers.options import options_for
+from drake_snake.solvers.types import DEFAULT_TOL_ORIENTATION, DEFAULT_TOL_POSITION
 
-__all__ = ["TrackResult", "interpolate_pose", "track", "tracking_step"]
+__all__ = ["TrackResult", "interpolate_pose", "solver_step", "track", "tracking_step"]
 
 #: how often a failed step may be split into shorter sub-steps (2, 4, 8 ... pieces)
 MAX_SUBDIVISIONS = 3
@@ -25,25 +30,25 @@ class TrackResult:
     ``substeps`` how many extra intermediate solves the Alg. 4 fallback needed.
     """
 
-    results: tuple
+    results: tuple[IkResult, ...]
     max_joint_step: float
     min_clearance: float
     substeps: int
 
     @property
-    def q(self):
+    def q(self) -> np.ndarray:
         return np.array([r.q for r in self.results])
 
     @property
-    def success(self):
+    def success(self) -> bool:
         return all(r.success for r in self.results)
 
     @property
-    def converged_fraction(self):
+    def converged_fraction(self) -> float:
         return float(np.mean([r.success for r in self.results])) if self.results else 1.0
 
 
-def interpolate_pose(X_a, X_b, s):
+def interpolate_pose(X_a: np.ndarray, X_b: np.ndarray, s: float) -> np.ndarray:
     """The pose a fraction s of the way from X_a to X_b (straight line, geodesic rotation)."""
     R_rel = X_a[:3, :3].T @ X_b[:3, :3]
     c = np.clip(0.5 * (np.trace(R_rel) - 1.0), -1.0, 1.0)
@@ -58,24 +63,43 @@ def interpolate_pose(X_a, X_b, s):
         # a half turn: axis from the symmetric part
         k = int(np.argmax(np.diag(R_rel)))
         w = R_rel[:, k] + np.eye(3)[k]
-    axis = w / np.linalg.norm(w)
-    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    t = s * angle
-    X[:3, :3] = X_a[:3, :3] @ (np.eye(3) + np.sin(t) * K + (1 - np.cos(t)) * K @ K)
+    X[:3, :3] = X_a[:3, :3] @ axis_angle_matrix(w, s * angle)
     return X
 
 
+#: the keyword arguments of track() / tracking_step() that are the Solver's, not options
+_SOLVER_KEYS = ("tol_position", "tol_orientation", "max_iterations")
+
+
+def _solver(arm, mode, pipe, method, clearance_margin, kwargs):
+    """One Solver for a whole run: the Solver's own keywords, the rest the method's options."""
+    opts = {k: v for k, v in kwargs.items() if k not in _SOLVER_KEYS}
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+    return Solver(
+        arm,
+        mode,
+        method,
+        pipe,
+        options_for(method, None, **opts),
+        tol_position=kwargs.get("tol_position", DEFAULT_TOL_POSITION),
+        tol_orientation=kwargs.get("tol_orientation", DEFAULT_TOL_ORIENTATION),
+        clearance_margin=clearance_margin,
+        max_iterations=kwargs.get("max_iterations"),
+    )
+
+
 def track(
-    arm,
-    X_BT_targets,
-    mode="pose",
-    pipe=None,
-    q0=None,
-    method="scfabrik",
-    clearance_margin=0.0,
-    obstacles=None,
-    **solve_options,
-):
+    arm: SnakeArm,
+    X_BT_targets: Any,
+    mode: str = "pose",
+    pipe: Pipe | None = None,
+    q0: np.ndarray | None = None,
+    method: str = "scfabrik",
+    clearance_margin: float = 0.0,
+    obstacles: Obstacles | None = None,
+    **solve_options: Any,
+) -> TrackResult:
     """Solve a sequence of targets (N, 4, 4) in order, each from the previous solution.
 
     Alg. 4 in this implementation: the solver's reaching passes already shape the
@@ -83,7 +107,9 @@ def track(
     shape); when a step still fails (not converged, or touching the wall), the
     motion from the previous target is split into shorter sub-steps whose
     solutions walk the earlier links over, up to MAX_SUBDIVISIONS halvings. The
-    returned result per target is the last sub-step's.
+    returned result per target is the last sub-step's. ``solve_options``: the
+    tolerances, ``max_iterations`` and the method's options, as for
+    :func:`drake_snake.solve`.
     """
     if not isinstance(arm, SnakeArm):
         raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
@@ -93,19 +119,12 @@ def track(
     if not targets:
         raise ValueError("X_BT_targets must hold at least one pose")
     q_prev = np.zeros(arm.nq) if q0 is None else arm.clip(arm.check_q(q0, "q0"))
-    kwargs = dict(
-        mode=mode,
-        pipe=pipe,
-        method=method,
-        clearance_margin=clearance_margin,
-        obstacles=obstacles,
-        **solve_options,
-    )
+    solver = _solver(arm, mode, pipe, method, clearance_margin, solve_options)
     results = []
     extra = 0
     X_prev = None
     for X in targets:
-        res, used = tracking_step(arm, X, q_prev, X_prev, **kwargs)
+        res, used = solver_step(solver, X, q_prev, X_prev, obstacles)
         extra += used
         results.append(res)
         # never warm-start from a configuration that cuts the wall
@@ -122,36 +141,61 @@ def track(
     )
 
 
-def tracking_step(arm, X_BT, q0, X_prev=None, **solve_kwargs):
-    """One step of Alg. 4 from the last solution q0 (reached for the last target X_prev).
+def tracking_step(
+    arm: SnakeArm, X_BT: Any, q0: np.ndarray, X_prev: np.ndarray | None = None, **solve_kwargs: Any
+) -> tuple[IkResult, int]:
+    """One step of Alg. 4 from the last solution q0 (reached for the last target X_prev),
+    with the keyword arguments of :func:`drake_snake.solve`: :func:`solver_step` with a
+    Solver built for this step. Returns (IkResult, number of extra solves)."""
+    kw = dict(solve_kwargs)
+    mode = kw.pop("mode", "pose")
+    method = kw.pop("method", "scfabrik")
+    pipe = kw.pop("pipe", None)
+    margin = kw.pop("clearance_margin", 0.0)
+    obstacles = kw.pop("obstacles", None)
+    solver = _solver(arm, mode, pipe, method, margin, kw)
+    return solver_step(solver, X_BT, q0, X_prev, obstacles)
 
-    With scfabrik: the local step from the last shape first (continuity), then the
-    move from X_prev split into 2, 4, 8 local sub-steps, and only then the solver's
-    global attempts, keeping among their converged answers the one nearest q0. The
-    first step of a run (X_prev None), and other methods, are a plain solve.
+
+def solver_step(
+    solver: Solver,
+    X_BT: Any,
+    q0: np.ndarray,
+    X_prev: np.ndarray | None = None,
+    obstacles: Obstacles | None = None,
+) -> tuple[IkResult, int]:
+    """One step of Alg. 4 with a Solver, from the last solution q0 (reached for X_prev).
+
+    When the method has a local step (its options say so): that step from the last
+    shape first (continuity), then the move from X_prev split into 2, 4, 8 local
+    sub-steps, and only then the solver's global attempts, keeping among their
+    converged answers the one nearest q0. The first step of a run (X_prev None), and
+    methods without a local step, are a plain solve.
     Returns (IkResult, number of extra solves)."""
-    if X_prev is None or solve_kwargs.get("method", "scfabrik") != "scfabrik":
-        return solve(arm, X_BT, q0=q0, **solve_kwargs), 0
-    local = dict(solve_kwargs, local_only=True)
-    res = solve(arm, X_BT, q0=q0, **local)
+    opts = solver.options
+    if X_prev is None or not opts.has_local_step:
+        return solver.solve(X_BT, q0=q0, obstacles=obstacles), 0
+    local = solver.with_options(opts.local_step())
+    res = local.solve(X_BT, q0=q0, obstacles=obstacles)
     if res.success:
         return res, 0
-    res, used = _subdivided(arm, X_prev, X_BT, q0, res, local)
+    res, used = _subdivided(local, X_prev, X_BT, q0, res, obstacles)
     if res.success:
         return res, used
-    retry = solve(arm, X_BT, q0=q0, prefer_continuity=True, **solve_kwargs)
+    retry = solver.with_options(opts.continuity_step()).solve(X_BT, q0=q0, obstacles=obstacles)
     return (retry if _score(retry) < _score(res) else res), used + 1
 
 
-def _subdivided(arm, X_a, X_b, q_a, first: IkResult, kwargs):
+def _subdivided(solver, X_a, X_b, q_a, first: IkResult, obstacles):
     """Re-solve the move X_a -> X_b in 2, 4, 8 ... sub-steps; the best final result."""
     best, used = first, 0
+    X_b = _matrix(X_b)
     for level in range(1, MAX_SUBDIVISIONS + 1):
         pieces = 2**level
         q = q_a
         res = None
         for i in range(1, pieces + 1):
-            res = solve(arm, interpolate_pose(X_a, X_b, i / pieces), q0=q, **kwargs)
+            res = solver.solve(interpolate_pose(X_a, X_b, i / pieces), q0=q, obstacles=obstacles)
             used += 1
             if not res.success:
                 break
@@ -161,6 +205,11 @@ def _subdivided(arm, X_a, X_b, q_a, first: IkResult, kwargs):
         if res is not None and _score(res) < _score(best):
             best = res
     return best, used
+
+
+def _matrix(X):
+    """A target as a 4x4 array (a RigidTransform's matrix)."""
+    return X.GetAsMatrix4() if hasattr(X, "GetAsMatrix4") else np.asarray(X, dtype=float)
 
 
 def _score(res):

@@ -1,4 +1,4 @@
-"""SnakeArm against its Drake model and its own contract (paper §2.1, DESIGN.md §3)."""
+"""SnakeArm against its Drake model and its own kinematics (paper §2.1)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The DLS and Drake-IK baselines of issue 6 through the common ``solve`` API."""
+"""The DLS and Drake-IK baselines (§1, Table I) through the common ``solve`` API."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from drake_snake import Obstacles, SnakeArm, Status, solve
-from drake_snake.solvers.jacobian import geometric_jacobian
+from drake_snake.solvers.baselines.dls import geometric_jacobian
 
 DRAKE_METHODS = ("drake_ik_snopt", "drake_ik_ipopt")
 N_EASY = 12
@@ -156,7 +156,7 @@ def test_unreachable_target(arm, method, mode):
 
 
 def test_drake_plant_kinematics_equal_snake_arm_fk(arm):
-    from drake_snake.solvers.drake_ik import arm_plant
+    from drake_snake.solvers.baselines.drake_ik import arm_plant
 
     other = SnakeArm(
         7,
@@ -181,7 +181,7 @@ def test_drake_plant_kinematics_equal_snake_arm_fk(arm):
 
 
 def test_drake_plant_is_cached_by_parameters():
-    from drake_snake.solvers.drake_ik import arm_plant
+    from drake_snake.solvers.baselines.drake_ik import arm_plant
 
     assert arm_plant(SnakeArm.paper()) is arm_plant(SnakeArm.paper())
     longer = SnakeArm(10, 0.25, 0.0275, -np.radians(45), np.radians(45))

@@ -1,4 +1,4 @@
-"""SCFABRIK solver core (issue 3): modes, limits, statuses, error measurement, bad input."""
+"""SCFABRIK solver core: modes, limits, statuses, error measurement, bad input."""
 
 import numpy as np
 import pytest
@@ -6,8 +6,10 @@ import pytest
 from drake_snake import IkResult, SnakeArm, Status, solve
 from drake_snake.solvers import orientation_error
 from drake_snake.solvers.constraints import pack_constraints
-from drake_snake.solvers.fabrik import POINT_FRAME, backward_reach, chain_from_q, forward_reach
-from drake_snake.solvers.winding import wind, winding_profile
+from drake_snake.solvers.kinematics import chain_from_q
+from drake_snake.solvers.pointing import POINT_FRAME
+from drake_snake.solvers.reaching import backward_reach, forward_reach
+from drake_snake.solvers.virtual_arm import wind, winding_profile
 
 TOL_P = 1e-5
 TOL_O = np.radians(0.01)

@@ -1,4 +1,4 @@
-"""Pipe-aware solving and trajectory tracking (issue 4, Alg. 4)."""
+"""Pipe-aware solving and trajectory tracking (§4.2, Alg. 4)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Two-layer FABRIK baseline (§2.3, issue 6): easy pose targets, result fields, limits, budget."""
+"""Two-layer FABRIK baseline (§2.3): easy pose targets, result fields, limits, budget."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,8 @@
-"""Environment projection step of the reaching passes (§4.2): pipe bore and obstacle half-spaces.
+"""§4.2: the environment (pipe bore, obstacle half-spaces): one free-space predicate.
+
+The predicate (:func:`constraint_depth`) serves the projection of the reaching passes,
+the refinement's rows and the violation measure; :func:`exact_clearance` measures a
+configuration exactly.
 
 The constraints reach the compiled kernels as a tuple of plain arrays (see
 :func:`pack_constraints`), so that one kernel serves free space, a pipe and
@@ -11,41 +15,25 @@ import math
 
 import numpy as np
 
-from drake_snake.solvers._jit import as_c, jit
+from drake_snake._jit import jit
+from drake_snake.pipe_clearance import closest_on_polyline, segment_max_distances
+from drake_snake.solvers.kinematics import as_c, chain_from_q
 
-__all__ = ["pack_constraints", "project_joint_point"]
-
-
-_PACKED = {}
-_PACKED_MAX = 16
+__all__ = ["constraint_depth", "exact_clearance", "pack_constraints", "project_joint_point"]
 
 
 def pack_constraints(arm, pipe=None, obstacles=None, margin=0.0):
-    """The constraint arrays for the kernels (cached: a controller re-solves with the
-    same arm, pipe and margin at every step).
+    """The constraint arrays for the kernels, a tuple
 
-    See :func:`_pack` for the layout.
-    """
-    key = (id(arm), id(pipe), id(obstacles), float(margin))
-    hit = _PACKED.get(key)
-    if hit is not None and hit[0] is arm and hit[1] is pipe and hit[2] is obstacles:
-        return hit[3]
-    packed = _pack(arm, pipe, obstacles, margin)
-    if len(_PACKED) >= _PACKED_MAX:
-        _PACKED.pop(next(iter(_PACKED)))
-    # the objects are kept with the entry, so their ids cannot be reused meanwhile
-    _PACKED[key] = (arm, pipe, obstacles, packed)
-    return packed
+    (verts (m,3), dirs (m-1,3), lens (m-1,), entry (3,), normal (3,), free_r (n+1,),
+    bore (n,), hs_points (h,3), hs_normals (h,3), hs_offset (n+1,), hs_link (h,),
+    link_r (n,)).
 
-
-def _pack(arm, pipe, obstacles, margin):
-    """The constraint arrays for the kernels.
-
-    Returns (pipe_verts (m,3), piece_lengths (m-1,), pipe_entry (3,), pipe_normal (3,),
-    free_r (n+1,),
-    hs_points (h,3), hs_normals (h,3), hs_offset (n+1,), hs_link (h,)). Joint point k
-    is shared by links k-1 and k, so it gets the larger of their radii; a half-space
-    row binds the link hs_link[j] (both its end points), or every link when -1.
+    ``free_r[k]`` is the free bore radius of joint point k (pipe radius - the larger
+    radius of links k-1 and k - margin), ``bore[k]`` the pipe radius - link k's radius
+    (for the exact clearance); ``hs_offset[k]`` the distance joint point k keeps from
+    an obstacle plane; a half-space row binds the link hs_link[j] (both its end
+    points), or every link when -1. Without a pipe, verts is empty and the radii inf.
     """
     r = arm.link_radii
     r_pt = np.empty(arm.n_modules + 1)
@@ -54,26 +42,30 @@ def _pack(arm, pipe, obstacles, margin):
     r_pt[1:-1] = np.maximum(r[:-1], r[1:])
     if pipe is not None:
         verts = as_c(pipe.vertices)
-        seg_len = as_c(np.linalg.norm(np.diff(verts, axis=0), axis=1))
+        dirs = as_c(pipe.directions)
+        lens = as_c(pipe.piece_lengths)
         entry = as_c(pipe.entry_point)
         normal = as_c(pipe.entry_normal)
         free_r = as_c(pipe.radius - r_pt - margin)
+        bore = as_c(pipe.radius - r)
     else:
         verts = np.zeros((0, 3))
-        seg_len = np.zeros(0)
+        dirs = np.zeros((0, 3))
+        lens = np.zeros(0)
         entry = np.zeros(3)
         normal = np.array([1.0, 0.0, 0.0])
         free_r = np.full(arm.n_modules + 1, np.inf)
+        bore = np.full(arm.n_modules, np.inf)
     if obstacles is not None and len(obstacles):
         hs_p = as_c(obstacles.points)
         hs_n = as_c(obstacles.normals)
-        hs_link = np.ascontiguousarray(obstacles.links, dtype=np.int64)
+        hs_link = np.array(obstacles.links, dtype=np.int64)
     else:
         hs_p = np.zeros((0, 3))
         hs_n = np.zeros((0, 3))
         hs_link = np.zeros(0, dtype=np.int64)
     hs_off = as_c(r_pt + margin)
-    return verts, seg_len, entry, normal, free_r, hs_p, hs_n, hs_off, hs_link
+    return verts, dirs, lens, entry, normal, free_r, bore, hs_p, hs_n, hs_off, hs_link, as_c(r)
 
 
 @jit
@@ -84,55 +76,134 @@ def row_binds_point(link, k):
 
 
 @jit
-def _closest_on_polyline(verts, seg_len, p, out):
-    """Closest point of the polyline to p (written to out); returns the distance.
-    A piece farther than best + its length from its first vertex cannot be closer."""
-    best = np.inf
-    for j in range(verts.shape[0] - 1):
-        ax, ay, az = verts[j, 0], verts[j, 1], verts[j, 2]
-        e2 = (p[0] - ax) ** 2 + (p[1] - ay) ** 2 + (p[2] - az) ** 2
-        if best < np.inf and e2 >= (best + seg_len[j]) ** 2:
-            continue
-        dx, dy, dz = verts[j + 1, 0] - ax, verts[j + 1, 1] - ay, verts[j + 1, 2] - az
-        dd = dx * dx + dy * dy + dz * dz
-        t = ((p[0] - ax) * dx + (p[1] - ay) * dy + (p[2] - az) * dz) / dd
-        t = min(1.0, max(0.0, t))
-        cx, cy, cz = ax + t * dx, ay + t * dy, az + t * dz
-        e = math.sqrt((p[0] - cx) ** 2 + (p[1] - cy) ** 2 + (p[2] - cz) ** 2)
-        if e < best:
-            best = e
-            out[0], out[1], out[2] = cx, cy, cz
-    return best
+def constraint_depth(p, which, lim, off, cons, push):
+    """The free-space predicate: how deep point p violates constraint ``which`` (0: the
+    pipe bore, free radius ``lim``; 1 + j: obstacle half-space j, kept ``off`` away).
+
+    Returns the depth (m, > 0 when violated, else 0) and writes into push the unit
+    direction that takes p back (towards the centerline, or along the plane normal).
+    A point before the pipe's entry plane is outside the pipe (free).
+    """
+    verts, dirs, lens, entry, normal, free_r, bore, hs_p, hs_n, hs_off, hs_link, link_r = cons
+    if which == 0:
+        if verts.shape[0] < 2:
+            return 0.0
+        h = (p[0] - entry[0]) * normal[0] + (p[1] - entry[1]) * normal[1]
+        h += (p[2] - entry[2]) * normal[2]
+        if h <= 0.0:
+            return 0.0
+        d = closest_on_polyline(verts, dirs, lens, p, push)
+        if d <= lim or d < 1e-12:
+            return 0.0
+        for i in range(3):
+            push[i] = (push[i] - p[i]) / d
+        return d - lim
+    j = which - 1
+    g = (p[0] - hs_p[j, 0]) * hs_n[j, 0] + (p[1] - hs_p[j, 1]) * hs_n[j, 1]
+    g += (p[2] - hs_p[j, 2]) * hs_n[j, 2]
+    if g >= off:
+        return 0.0
+    for i in range(3):
+        push[i] = hs_n[j, i]
+    return off - g
 
 
 @jit
-def project_joint_point(p, k, cons, c):
+def project_joint_point(p, k, cons, push):
     """Move joint point p (index k) into the free space, in place; True if it moved.
 
-    Pipe: a point past the entry plane farther than free_r[k] from the centerline
-    goes radially back to the free bore. Half-spaces: a point closer than
-    hs_off[k] to an obstacle plane is pushed out along its normal. c (3,) is scratch.
+    Pipe: radially back to the free bore; half-spaces: out along the normal, in turn.
+    push (3,) is scratch.
     """
-    verts, seg_len, entry, normal, free_r, hs_p, hs_n, hs_off, hs_link = cons
+    free_r, hs_off, hs_link = cons[5], cons[9], cons[10]
     moved = False
-    if verts.shape[0] >= 2:
-        h = (p[0] - entry[0]) * normal[0] + (p[1] - entry[1]) * normal[1]
-        h += (p[2] - entry[2]) * normal[2]
-        if h > 0.0:
-            d = _closest_on_polyline(verts, seg_len, p, c)
-            lim = free_r[k]
-            if d > lim:
-                s = lim / d if lim > 0.0 else 0.0
-                for i in range(3):
-                    p[i] = c[i] + s * (p[i] - c[i])
-                moved = True
-    for j in range(hs_p.shape[0]):
-        if not row_binds_point(hs_link[j], k):
+    for which in range(1 + hs_link.shape[0]):
+        if which > 0 and not row_binds_point(hs_link[which - 1], k):
             continue
-        g = (p[0] - hs_p[j, 0]) * hs_n[j, 0] + (p[1] - hs_p[j, 1]) * hs_n[j, 1]
-        g += (p[2] - hs_p[j, 2]) * hs_n[j, 2]
-        if g < hs_off[k]:
+        depth = constraint_depth(p, which, free_r[k], hs_off[k], cons, push)
+        if depth > 0.0:
             for i in range(3):
-                p[i] += (hs_off[k] - g) * hs_n[j, i]
+                p[i] += depth * push[i]
             moved = True
     return moved
+
+
+@jit
+def check_point(P, k, free_r, hs_off, m):
+    """Check point k into m (odd k: the midpoint of link k // 2; even k: joint point
+    k // 2), with its free bore radius, its obstacle offset, and how many modules move
+    it. Returns (free radius, offset, moving modules)."""
+    i = k // 2
+    if k % 2 == 1:
+        for j in range(3):
+            m[j] = 0.5 * (P[i, j] + P[i + 1, j])
+        return min(free_r[i], free_r[i + 1]), max(hs_off[i], hs_off[i + 1]), i + 1
+    for j in range(3):
+        m[j] = P[i, j]
+    return free_r[i], hs_off[i], i
+
+
+@jit
+def check_point_binds(link, k):
+    """A half-space row of ``link`` (-1: every link) binds check point k (odd: the
+    midpoint of link k // 2; even: joint point k // 2)."""
+    i = k // 2
+    if k % 2 == 1:
+        return link < 0 or link == i
+    return row_binds_point(link, i)
+
+
+#: check-point penetration (m) that counts as clear of the wall and obstacles
+VIOLATION_TOL = 1e-9
+
+
+@jit
+def violation(P, cons):
+    """Total depth (m) by which the joint points and link midpoints leave the free space;
+    0 when all are clear."""
+    free_r, hs_off, hs_link = cons[5], cons[9], cons[10]
+    n = P.shape[0] - 1
+    total = 0.0
+    push = np.empty(3)
+    m = np.empty(3)
+    for k in range(1, 2 * n + 1):
+        lim, off, _ = check_point(P, k, free_r, hs_off, m)
+        for which in range(1 + hs_link.shape[0]):
+            if which > 0 and not check_point_binds(hs_link[which - 1], k):
+                continue
+            total += constraint_depth(m, which, lim, off, cons, push)
+    return total
+
+
+@jit
+def config_violation(q, a, cons):
+    """:func:`violation` of the configuration q."""
+    P = np.empty((a.shape[0] + 1, 3))
+    R = np.empty((3, 3))
+    chain_from_q(q, a, P, R)
+    return violation(P, cons)
+
+
+@jit
+def exact_clearance(P, cons):
+    """The exact minimum clearance (m) of the links (segments P[k] P[k+1]) to the pipe
+    wall and the obstacle planes; +inf without either, negative where a link cuts in."""
+    verts, dirs, lens, entry, normal, free_r, bore, hs_p, hs_n, hs_off, hs_link, link_r = cons
+    n = P.shape[0] - 1
+    c = math.inf
+    if verts.shape[0] >= 2:
+        dist = segment_max_distances(P[:-1], P[1:], entry, normal, verts, dirs, lens)
+        for k in range(n):
+            c = min(c, bore[k] - dist[k])
+    for j in range(hs_p.shape[0]):
+        for k in range(n):
+            if hs_link[j] >= 0 and hs_link[j] != k:
+                continue
+            h0 = 0.0
+            h1 = 0.0
+            for i in range(3):
+                h0 += (P[k, i] - hs_p[j, i]) * hs_n[j, i]
+                h1 += (P[k + 1, i] - hs_p[j, i]) * hs_n[j, i]
+            # a segment's lowest point over a plane is an end point
+            c = min(c, min(h0, h1) - link_r[k])
+    return c

@@ -4,39 +4,8 @@ from __future__ import annotations
 
 import math
 
-from drake_snake.solvers._jit import jit, rotate_points_about, rotation_between
-
-
-@jit
-def hooke_angles(R, d):
-    """Yaw and pitch of the Hooke joint that turns frame R's x axis into unit d (DESIGN §3)."""
-    v0 = R[0, 0] * d[0] + R[1, 0] * d[1] + R[2, 0] * d[2]
-    v1 = R[0, 1] * d[0] + R[1, 1] * d[1] + R[2, 1] * d[2]
-    v2 = R[0, 2] * d[0] + R[1, 2] * d[1] + R[2, 2] * d[2]
-    horiz = math.sqrt(v0 * v0 + v1 * v1)
-    pitch = math.atan2(-v2, horiz)
-    yaw = math.atan2(v1, v0) if horiz > 1e-15 else 0.0
-    return yaw, pitch
-
-
-@jit
-def advance_frame(R, yaw, pitch):
-    """R <- R Rz(yaw) Ry(pitch), in place."""
-    advance_frame_cs(R, math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch))
-
-
-@jit
-def advance_frame_cs(R, cy, sy, cp, sp):
-    """:func:`advance_frame` from the cosines and sines of yaw and pitch."""
-    for i in range(3):
-        r0, r1, r2 = R[i, 0], R[i, 1], R[i, 2]
-        # Rz(yaw): columns (c, s, 0), (-s, c, 0), (0, 0, 1)
-        a0 = cy * r0 + sy * r1
-        a1 = -sy * r0 + cy * r1
-        # Ry(pitch): columns (c, 0, -s), (0, 1, 0), (s, 0, c)
-        R[i, 0] = cp * a0 - sp * r2
-        R[i, 1] = a1
-        R[i, 2] = sp * a0 + cp * r2
+from drake_snake._jit import jit
+from drake_snake.solvers.kinematics import rotate_points_about, rotation_between
 
 
 @jit
@@ -69,26 +38,6 @@ def clamp_joint_and_rotate_rest(P, k, R, d, lo_y, hi_y, lo_p, hi_p, dn, Rot):
     for i in range(3):
         d[i] = dn[i]
     return y, p, cy, sy, cp, sp
-
-
-@jit
-def retreat_frame(F, yaw, pitch):
-    """F <- F Ry(-pitch) Rz(-yaw), in place: the parent frame of a Hooke joint from its child."""
-    retreat_frame_cs(F, math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch))
-
-
-@jit
-def retreat_frame_cs(F, cy, sy, cp, sp):
-    """:func:`retreat_frame` from the cosines and sines of yaw and pitch."""
-    for i in range(3):
-        r0, r1, r2 = F[i, 0], F[i, 1], F[i, 2]
-        # Ry(-pitch): columns (c, 0, s), (0, 1, 0), (-s, 0, c)
-        b0 = cp * r0 + sp * r2
-        b2 = -sp * r0 + cp * r2
-        # Rz(-yaw): rows (c, s, 0), (-s, c, 0), (0, 0, 1)
-        F[i, 0] = cy * b0 - sy * r1
-        F[i, 1] = sy * b0 + cy * r1
-        F[i, 2] = b2
 
 
 @jit

@@ -1,4 +1,4 @@
-"""Local refinement of a FABRIK shape: minimum-norm damped Gauss-Newton steps (our addition).
+"""Our addition to §3: damped Gauss-Newton refinement and null-space straightening.
 
 The paper's geometric passes converge linearly and can stall on joint limits;
 once they have set the arm's shape, a few minimum-norm steps
@@ -13,10 +13,15 @@ import math
 
 import numpy as np
 
-from drake_snake.solvers._jit import jit
-from drake_snake.solvers.constraints import _closest_on_polyline, row_binds_point
-from drake_snake.solvers.fabrik import chain_from_q, task_errors
-from drake_snake.solvers.limits import advance_frame
+from drake_snake._jit import jit
+from drake_snake.solvers.constraints import (
+    VIOLATION_TOL,
+    check_point,
+    check_point_binds,
+    constraint_depth,
+    violation,
+)
+from drake_snake.solvers.kinematics import advance_frame, chain_from_q, task_errors
 
 #: metres per radian when orientation and position errors share one step
 ORIENTATION_LENGTH = 0.2
@@ -47,31 +52,6 @@ def _jacobian(q, a, P, R, J, W):
 
 
 @jit
-def _check_point(P, k, free_r, hs_off, m):
-    """Check point k into m (odd k: the midpoint of link k // 2; even k: joint point
-    k // 2), with its free bore radius, its obstacle offset, and how many modules move
-    it. Returns (free radius, offset, moving modules)."""
-    i = k // 2
-    if k % 2 == 1:
-        for j in range(3):
-            m[j] = 0.5 * (P[i, j] + P[i + 1, j])
-        return min(free_r[i], free_r[i + 1]), max(hs_off[i], hs_off[i + 1]), i + 1
-    for j in range(3):
-        m[j] = P[i, j]
-    return free_r[i], hs_off[i], i
-
-
-@jit
-def _row_binds(link, k):
-    """Check point k (odd: midpoint of link k // 2; even: joint point k // 2) is bound
-    by a half-space row of ``link`` (-1: every link)."""
-    i = k // 2
-    if k % 2 == 1:
-        return link < 0 or link == i
-    return row_binds_point(link, i)
-
-
-@jit
 def _task_jacobian(q, a, P, R, J, W, orient):
     """The Jacobian of the task error rows: the tool's, with the roll about the tool
     axis removed in pointing mode (it is free there) and the angular rows scaled by
@@ -95,39 +75,20 @@ def _env_rows(P, W, cons, Jx, ex, max_rows):
     """Rows asking violated check points back into the free space: for each joint point
     and link midpoint that is too deep in the wall or an obstacle by depth d along the
     inward unit n, the row n . dp/dq with target d. Returns the number of rows."""
-    verts, seg_len, entry, normal, free_r, hs_p, hs_n, hs_off, hs_link = cons
+    free_r, hs_off, hs_link = cons[5], cons[9], cons[10]
     n = P.shape[0] - 1
     nq = 2 * n
     rows = 0
-    c = np.empty(3)
+    push = np.empty(3)
     m = np.empty(3)
     for k in range(1, 2 * n + 1):
-        lim, off, moving = _check_point(P, k, free_r, hs_off, m)
-        for which in range(1 + hs_p.shape[0]):
-            depth = 0.0
-            n0 = n1 = n2 = 0.0
-            if which == 0:
-                if verts.shape[0] < 2:
-                    continue
-                h = (m[0] - entry[0]) * normal[0] + (m[1] - entry[1]) * normal[1]
-                h += (m[2] - entry[2]) * normal[2]
-                if h <= 0.0:
-                    continue
-                d = _closest_on_polyline(verts, seg_len, m, c)
-                if d <= lim or d < 1e-12:
-                    continue
-                depth = d - lim
-                n0, n1, n2 = (c[0] - m[0]) / d, (c[1] - m[1]) / d, (c[2] - m[2]) / d
-            else:
-                jh = which - 1
-                if not _row_binds(hs_link[jh], k):
-                    continue
-                g = (m[0] - hs_p[jh, 0]) * hs_n[jh, 0] + (m[1] - hs_p[jh, 1]) * hs_n[jh, 1]
-                g += (m[2] - hs_p[jh, 2]) * hs_n[jh, 2]
-                if g >= off:
-                    continue
-                depth = off - g
-                n0, n1, n2 = hs_n[jh, 0], hs_n[jh, 1], hs_n[jh, 2]
+        lim, off, moving = check_point(P, k, free_r, hs_off, m)
+        for which in range(1 + hs_link.shape[0]):
+            if which > 0 and not check_point_binds(hs_link[which - 1], k):
+                continue
+            depth = constraint_depth(m, which, lim, off, cons, push)
+            if depth <= 0.0:
+                continue
             if rows >= max_rows:
                 return rows
             for j in range(nq):
@@ -137,7 +98,7 @@ def _env_rows(P, W, cons, Jx, ex, max_rows):
                     v0 = W[j, 1] * r2 - W[j, 2] * r1
                     v1 = W[j, 2] * r0 - W[j, 0] * r2
                     v2 = W[j, 0] * r1 - W[j, 1] * r0
-                    Jx[rows, j] = n0 * v0 + n1 * v1 + n2 * v2
+                    Jx[rows, j] = push[0] * v0 + push[1] * v1 + push[2] * v2
                 else:
                     Jx[rows, j] = 0.0
             ex[rows] = depth
@@ -194,43 +155,6 @@ def _error(P, R, target, R_t, orient, e):
 
 
 @jit
-def violation(P, cons):
-    """Total depth (m) by which the joint points and link midpoints leave the free space
-    (pipe bore past the entry plane, obstacle half-spaces); 0 when all are clear."""
-    verts, seg_len, entry, normal, free_r, hs_p, hs_n, hs_off, hs_link = cons
-    n = P.shape[0] - 1
-    total = 0.0
-    c = np.empty(3)
-    m = np.empty(3)
-    for k in range(1, 2 * n + 1):
-        lim, off, _ = _check_point(P, k, free_r, hs_off, m)
-        if verts.shape[0] >= 2:
-            h = (m[0] - entry[0]) * normal[0] + (m[1] - entry[1]) * normal[1]
-            h += (m[2] - entry[2]) * normal[2]
-            if h > 0.0:
-                d = _closest_on_polyline(verts, seg_len, m, c)
-                if d > lim:
-                    total += d - lim
-        for j in range(hs_p.shape[0]):
-            if not _row_binds(hs_link[j], k):
-                continue
-            g = (m[0] - hs_p[j, 0]) * hs_n[j, 0] + (m[1] - hs_p[j, 1]) * hs_n[j, 1]
-            g += (m[2] - hs_p[j, 2]) * hs_n[j, 2]
-            if g < off:
-                total += off - g
-    return total
-
-
-@jit
-def config_violation(q, a, cons):
-    """:func:`violation` of the configuration q."""
-    P = np.empty((a.shape[0] + 1, 3))
-    R = np.empty((3, 3))
-    chain_from_q(q, a, P, R)
-    return violation(P, cons)
-
-
-@jit
 def _solve_spd(A, b):
     """Solve A y = b for a small symmetric positive definite A (Cholesky, in place)."""
     m = A.shape[0]
@@ -258,17 +182,15 @@ def _solve_spd(A, b):
     return b
 
 
-#: check-point penetration (m) that counts as clear of the wall and obstacles
-VIOLATION_TOL = 1e-9
 #: at most this many environment rows join the task rows of one step
 MAX_ENV_ROWS = 24
 
 
 @jit
-def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain, cons):
+def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
     """Damped minimum-norm Gauss-Newton on q (in place) within the joint limits; points
     that leave the free space add rows that push them back (the merit counts their
-    depth), and the null-space term ``-shape_gain * q`` straightens the arm.
+    depth).
     Returns (iterations, position error, orientation error) of the final q."""
     n = a.shape[0]
     nq = 2 * n
@@ -318,21 +240,14 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, shape_gain
                         A[r, c] = s
                         A[c, r] = s
                     A[r, r] += lam2
-                rhs = ea.copy()
-                for r in range(m):
-                    s = 0.0
-                    for j in range(nq):
-                        if free[j]:
-                            s += Ja[r, j] * q[j]
-                    rhs[r] += shape_gain * s
-                y = _solve_spd(A, rhs)
+                y = _solve_spd(A, ea.copy())
                 hit = False
                 for j in range(nq):
                     if free[j]:
                         s = 0.0
                         for r in range(m):
                             s += Ja[r, j] * y[r]
-                        qn[j] = q[j] + s - shape_gain * q[j]
+                        qn[j] = q[j] + s
                         if qn[j] < lo[j] or qn[j] > hi[j]:
                             free[j] = False
                             hit = True
@@ -409,7 +324,7 @@ def straighten(q, qref, a, lo, hi, target, R_t, orient, steps, gain, tol_p, tol_
         norm0 += (q[j] - qref[j]) ** 2
     for _ in range(steps):
         _nullspace_step(q, qref, a, lo, hi, R_t, orient, gain, qn)
-        it, e_p, e_o = refine(qn, a, lo, hi, target, R_t, orient, 4, tol_p, tol_o, 0.0, cons)
+        it, e_p, e_o = refine(qn, a, lo, hi, target, R_t, orient, 4, tol_p, tol_o, cons)
         used += it + 1
         norm1 = 0.0
         for j in range(q.shape[0]):

@@ -1,195 +1,178 @@
-"""SCFABRIK (§3, Alg. 3): the full solver, position, pointing and pose with end roll."""
+"""§3.2, Eq. 2-5, Figs. 5-7: the virtual arm and the winding that turns the end roll.
+
+The real arm is wound around a prism about the virtual arm; with the pipe as the
+prism, the same winding gives the centerline start.
+"""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from drake_snake.solvers import MethodOutput, Status, measured_clearance
-from drake_snake.solvers._jit import jit
-from drake_snake.solvers.fabrik import (
-    ORIENT,
-    POINT_FRAME,
-    POINT_NONE,
-    POINT_ROTATE,
-    backward_reach,
-    kernel_args,
-    reach_loop,
-    reach_status,
-)
-from drake_snake.solvers.refine import VIOLATION_TOL, config_violation, refine, straighten
-from drake_snake.solvers.winding import winding_search
+from drake_snake._jit import jit
+from drake_snake.solvers.kinematics import chain_frames, signed_roll
+from drake_snake.solvers.pointing import POINT_NONE
+from drake_snake.solvers.reaching import backward_reach, reach_loop
+from drake_snake.solvers.refine import refine
 
-#: geometric sweeps per attempt before the local refinement takes over
-GEOMETRIC_ITERATIONS = 6
-#: refinement steps per attempt
-REFINE_ITERATIONS = 40
-#: null-space pull towards the straight arm during refinement (shape control)
-SHAPE_GAIN = 0.8
-#: at most this many null-space straightening steps after convergence
-SHAPE_STEPS = 6
-#: an attempt that starts from the arm wound around its virtual arm (Alg. 3)
-WINDING = -1
-#: warm starts first try the local refinement alone: the smallest change of shape
-LOCAL = -2
-#: in a pipe, a cold start first winds the arm around the centerline behind the tip
-FOLLOW = -3
-FOLLOW_OTHER_WAY = -4
-#: last resorts: restarts from fixed, spread-out shapes (deterministic, no RNG state)
-RESTART_1 = -5
-RESTART_2 = -6
-#: the shaping steps tried in turn (each attempt ends in refinement): for pose the
-#: whole-frame rotation first (it converges most often alone), then the smooth
-#: position-only shape, the Alg. 2 pointing rotation, and the virtual-arm winding
-ATTEMPTS = {
-    "position": (POINT_NONE,),
-    "pointing": (POINT_NONE, POINT_ROTATE, POINT_FRAME),
-    "pose": (POINT_FRAME, POINT_NONE, POINT_ROTATE, WINDING, RESTART_1, RESTART_2),
-}
-#: the winding search of §3.2: theta step and range (rad), prism radius (m)
-WINDING_STEP = np.radians(90.0)
-WINDING_MAX = np.radians(720.0)
+#: the winding search: theta step and range (rad), prism radius in free space (m)
+WINDING_STEP = math.radians(90.0)
+WINDING_MAX = math.radians(720.0)
 WINDING_RADIUS = 0.07
+#: refinement steps of the virtual arm per winding evaluation
+VIRTUAL_ITERATIONS = 20
+#: regula falsi steps once the roll error is bracketed
+SECANT_STEPS = 4
 
 
 @jit
-def shape_and_refine(
-    q, qref, a, lo, hi, target, R_t, pointing, orient, cons, geo, budget,
-    tol_p, tol_o, shape_steps, shape_gain, constrained,
-):  # fmt: skip
-    """One attempt in one compiled call: the geometric shaping sweeps, the local
-    refinement when the task (or, in an environment, the free space) is not met yet,
-    and the null-space straightening once converged. q is updated in place.
-    Returns (iterations, position error, orientation error)."""
-    used, e_p, e_o = reach_loop(
-        q, a, lo, hi, target, R_t, pointing, orient, cons, geo, tol_p, tol_o
-    )
-    viol = config_violation(q, a, cons) if constrained else 0.0
-    if (e_p > tol_p or e_o > tol_o or viol > VIOLATION_TOL) and used < budget:
-        n_ref = min(budget - used, REFINE_ITERATIONS)
-        it, e_p, e_o = refine(q, a, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, 0.0, cons)
-        used += it
-    if e_p <= tol_p and e_o <= tol_o and shape_steps > 0:
-        used += straighten(
-            q, qref, a, lo, hi, target, R_t, orient, shape_steps, shape_gain, tol_p, tol_o, cons
-        )
-    return used, e_p, e_o
+def winding_profile(a, radius, theta, rho, phi, a_virtual):
+    """Eq. 4-5 with tapered ends. Joint i sits at radius rho[i] from the prism axis at
+    angle phi[i] = i * alpha, alpha = theta / n (Eq. 5). The base joint and the last
+    link lie on the axis (rho = 0), so the real arm starts at the base and its last
+    link is the virtual arm's last link (same tip and pointing). Each virtual link
+    is the real link shortened by its chord in the cross-section (Eq. 4:
+    a' = sqrt(a^2 - c^2), c = 2 R sin(alpha / 2) where both ends are on the prism)."""
+    n = a.shape[0]
+    alpha = theta / n
+    for i in range(n + 1):
+        rho[i] = radius if 0 < i < n - 1 else 0.0
+        phi[i] = i * alpha
+    for k in range(n):
+        c2 = rho[k] ** 2 + rho[k + 1] ** 2 - 2.0 * rho[k] * rho[k + 1] * math.cos(alpha)
+        a_virtual[k] = math.sqrt(max(a[k] * a[k] - c2, 1e-6 * a[k] * a[k]))
 
 
-def solve_scfabrik(problem):
-    """Position, pointing or pose: geometric shaping passes, then local refinement.
+@jit
+def wound_points(V, Fv, rho, phi, N):
+    """Figs. 5-6: real joint i = virtual joint i + rho_i (cos phi_i y_i + sin phi_i z_i),
+    with (y_i, z_i) the cross-section axes of the virtual link leaving joint i."""
+    n = V.shape[0] - 1
+    for i in range(n + 1):
+        k = min(i, n - 1)
+        c, s = math.cos(phi[i]), math.sin(phi[i])
+        for j in range(3):
+            N[i, j] = V[i, j] + rho[i] * (c * Fv[k, j, 1] + s * Fv[k, j, 2])
 
-    Each attempt shapes the arm with the reaching passes (a pointing step of
-    ATTEMPTS, the virtual-arm winding, in a pipe the arm wound around the centerline),
-    refines locally, and straightens the converged shape in the null space; the
-    attempts run in turn until one converges (and, with an environment, is clear) or
-    the iteration budget is spent, and the best is returned.
 
-    Options (keyword arguments of :func:`drake_snake.solve`): ``local_only`` (only the
-    local refinement from q0: the tracking step), ``prefer_continuity`` (try every
-    attempt, keep the converged answer nearest q0), ``best_shape`` (cold starts: try
-    every attempt, keep the straightest; default on in a pipe), ``attempts`` (override
-    the list), ``shape_steps`` / ``shape_gain`` (null-space straightening),
-    ``geometric_iterations``, ``winding_radius`` (prism radius, m), ``pipe_attempts``.
-    """
-    q0, a, lo, hi, target, R_t, cons = kernel_args(problem)
-    # shape control pulls towards the straight arm, or, when warm-started, towards the
-    # start (continuity along a path)
-    warm = bool(np.any(problem.q0 != 0.0))
-    straighten_warm = problem.options.get("straighten_warm", 0.0)
-    if warm:
-        # a little of the straight arm mixed into the previous shape: continuity first,
-        # but a wound or bent arm relaxes over a path instead of staying wound
-        qref = np.ascontiguousarray((1.0 - straighten_warm) * problem.q0)
-    else:
-        qref = np.zeros_like(q0)
-    mode = problem.mode
-    orient = ORIENT[mode]
-    tol_p, tol_o = problem.tol_position, problem.tol_orientation
-    budget = problem.max_iterations
-    shape_steps = problem.options.get("shape_steps", SHAPE_STEPS)
-    shape_gain = problem.options.get("shape_gain", SHAPE_GAIN)
-    # tracking's last resort: try every attempt, keep the converged one nearest q0
-    continuity = bool(problem.options.get("prefer_continuity", False)) and warm
-    # a cold start in a pipe tries every attempt and keeps the straightest converged
-    # shape (the slack can be taken up by winding or by bending; the solver cannot tell
-    # in advance which is gentler)
-    best_shape = not warm and problem.options.get("best_shape", problem.pipe is not None)
-    radius = problem.options.get("winding_radius", winding_radius(problem))
-    used = 0
-    # with an environment, the best configuration that stays clear wins over any
-    # that does not (a clear start counts): an obstructed target still gets a clear q
-    constrained = problem.pipe is not None or problem.obstacles is not None
-    best = {True: (None, np.inf), False: (None, np.inf)}
-    clearances = {}
-    if problem.options.get("local_only", False):
-        attempts = (LOCAL,)
-    else:
-        pipe_first = problem.options.get("pipe_attempts", (FOLLOW, FOLLOW_OTHER_WAY))
-        in_pipe = tuple(pipe_first) if problem.pipe is not None else ()
-        first = ((LOCAL,) if warm else ()) + in_pipe
-        attempts = problem.options.get("attempts", first + ATTEMPTS[mode])
-    if reach_status(problem) is Status.UNREACHABLE:
-        attempts = attempts[:1]  # beyond reach: the first attempt's stretch is the best effort
-    for attempt in attempts:
-        if used >= budget:
-            break
-        q = q0.copy()
-        pointing = attempt
-        geo = min(budget - used, problem.options.get("geometric_iterations", GEOMETRIC_ITERATIONS))
-        if attempt == LOCAL:
-            pointing, geo = POINT_NONE, 0
-        elif attempt in (FOLLOW, FOLLOW_OTHER_WAY):
-            q = centerline_start(problem, a, lo, hi, cons, 1.0 if attempt == FOLLOW else -1.0)
-            pointing = POINT_NONE
-        elif attempt in (RESTART_1, RESTART_2):
-            k = np.arange(q0.size)
-            phase = 1.3 if attempt == RESTART_1 else 2.9
-            q = np.ascontiguousarray(np.clip(0.5 * hi * np.sin(phase * (k + 1)), lo, hi))
-            pointing = POINT_FRAME
-        elif attempt == WINDING:
-            qw, _, _, evals = winding_search(
-                WINDING_STEP, WINDING_MAX, radius, q0, a, lo, hi, target, R_t, cons
-            )
-            q = qw if qw is not None else q
-            used += evals
-            pointing = POINT_NONE
-        it, e_p, e_o = shape_and_refine(
-            q, qref, a, lo, hi, target, R_t, pointing, orient, cons, geo, budget - used,
-            tol_p, tol_o, shape_steps, shape_gain, constrained,
-        )  # fmt: skip
-        used += it
-        # the task error decides convergence; the exact clearance below decides "clear"
-        score = max(e_p / tol_p, e_o / tol_o)
-        clear = True
-        if constrained:
-            c = clearances[id(q)] = measured_clearance(problem, q)
-            clear = c >= problem.clearance_margin - 1e-9
-        if continuity and score <= 1.0:
-            # among converged answers, the one that moves the joints least wins
-            score = 1e-3 * (1.0 + float(np.max(np.abs(q - problem.q0))))
-        elif best_shape and score <= 1.0:
-            score = 1e-3 * (1.0 + float(np.dot(q, q)))
-        if score < best[clear][1]:
-            best[clear] = (q, score)
-        if score <= 1.0 and clear and not (continuity or best_shape):
-            break
-    if best[True][0] is None and best[True][1] == np.inf and constrained:
-        # no attempt stayed clear: fall back on the start if it is clear
-        c = measured_clearance(problem, problem.q0)
-        if c >= problem.clearance_margin - 1e-9:
-            best[True] = (problem.q0.copy(), np.inf)
-            clearances[id(best[True][0])] = c
-    if best[True][0] is not None:
-        best_q = best[True][0]
-        status = reach_status(problem)
-        if constrained and best[True][1] > 1.0 and best[False][1] <= 1.0:
-            status = Status.OBSTRUCTED  # met only by configurations that cut the wall
-    else:
-        best_q = best[False][0] if best[False][0] is not None else q0
-        status = reach_status(problem)
-    return MethodOutput(
-        q=best_q, iterations=max(used, 1), status=status, clearance=clearances.get(id(best_q))
-    )
+@jit
+def merge_joints(N, a):
+    """Fig. 7: a joint whose two links no longer meet at their lengths is moved, in the
+    plane of its neighbours, onto the perpendicular bisector of N[i-1] N[i+1] at link
+    length from N[i-1], on the side where the wound point was."""
+    n = N.shape[0] - 1
+    for i in range(1, n):
+        L = 0.5 * (a[i - 1] + a[i])
+        mx = 0.5 * (N[i - 1, 0] + N[i + 1, 0])
+        my = 0.5 * (N[i - 1, 1] + N[i + 1, 1])
+        mz = 0.5 * (N[i - 1, 2] + N[i + 1, 2])
+        bx, by, bz = N[i + 1, 0] - N[i - 1, 0], N[i + 1, 1] - N[i - 1, 1], N[i + 1, 2] - N[i - 1, 2]
+        half = 0.5 * math.sqrt(bx * bx + by * by + bz * bz)
+        if half >= L or half < 1e-12:
+            continue
+        # the direction from the midpoint O2 towards the wound point, normal to the base
+        ox, oy, oz = N[i, 0] - mx, N[i, 1] - my, N[i, 2] - mz
+        t = (ox * bx + oy * by + oz * bz) / (4.0 * half * half)
+        ox, oy, oz = ox - t * bx, oy - t * by, oz - t * bz
+        no = math.sqrt(ox * ox + oy * oy + oz * oz)
+        if no < 1e-12:
+            continue
+        h = math.sqrt(L * L - half * half)
+        N[i, 0] = mx + h * ox / no
+        N[i, 1] = my + h * oy / no
+        N[i, 2] = mz + h * oz / no
+
+
+@jit
+def wind(theta, radius, qv, a, lo, hi, target, R_t, cons, q_out, virtual_iterations):
+    """One evaluation of Alg. 3 for a winding angle theta: solve the virtual arm for
+    the tip position and pointing (warm from qv, updated in place), wind the real arm
+    around it, merge the joints, and make it an exact, limited configuration q_out
+    with one backward pass. Returns the roll still missing (rad)."""
+    n = a.shape[0]
+    rho = np.empty(n + 1)
+    phi = np.empty(n + 1)
+    av = np.empty(n)
+    winding_profile(a, radius, theta, rho, phi, av)
+    # the virtual arm is not limited by the real arm's joints
+    wide_lo = np.full(2 * n, -0.5 * math.pi)
+    wide_hi = np.full(2 * n, 0.5 * math.pi)
+    reach_loop(qv, av, wide_lo, wide_hi, target, R_t, POINT_NONE, 1, cons, 6, 1e-6, 1e-5)
+    refine(qv, av, wide_lo, wide_hi, target, R_t, 1, virtual_iterations, 1e-7, 1e-6, cons)
+    V = np.empty((n + 1, 3))
+    Fv = np.empty((n, 3, 3))
+    chain_frames(qv, av, V, Fv)
+    N = np.empty((n + 1, 3))
+    wound_points(V, Fv, rho, phi, N)
+    merge_joints(N, a)
+    R = np.empty((3, 3))
+    backward_reach(N, a, lo, hi, q_out, R, cons, np.empty((6, 3)), np.empty((3, 3, 3)))
+    return signed_roll(R, R_t)
+
+
+@jit
+def winding_search(theta_step, theta_max, radius, q_start, a, lo, hi, target, R_t, cons, q_best):
+    """Drive the winding angle by the measured roll error (Eq. 2-3): walk theta out from
+    0 in both directions, warm-starting the virtual arm, until the roll error changes
+    sign; then close the bracket with regula falsi (Illinois). The best wound
+    configuration goes into q_best. Returns (found, theta, |roll error|, evaluations)."""
+    n = a.shape[0]
+    found = False
+    best_theta = 0.0
+    best_err = np.inf
+    evals = 0
+    q_out = np.empty(2 * n)
+    for sign in (1.0, -1.0):
+        qv = q_start.copy()
+        have_prev = False
+        prev_theta = 0.0
+        prev_err = 0.0
+        theta = 0.0
+        while abs(theta) <= theta_max + 1e-12:
+            err = wind(theta, radius, qv, a, lo, hi, target, R_t, cons, q_out, VIRTUAL_ITERATIONS)
+            evals += 1
+            if abs(err) < best_err:
+                found, best_theta, best_err = True, theta, abs(err)
+                q_best[:] = q_out
+            if have_prev and np.sign(err) != np.sign(prev_err) and abs(err - prev_err) < np.pi:
+                # bracketed: Illinois regula falsi on [prev_theta, theta]
+                lo_t, lo_e, hi_t, hi_e = prev_theta, prev_err, theta, err
+                qv_b = qv.copy()
+                side = 0
+                for _ in range(SECANT_STEPS):
+                    mid = hi_t - hi_e * (hi_t - lo_t) / (hi_e - lo_e)
+                    e_mid = wind(
+                        mid, radius, qv_b, a, lo, hi, target, R_t, cons, q_out, VIRTUAL_ITERATIONS
+                    )
+                    evals += 1
+                    if abs(e_mid) < best_err:
+                        found, best_theta, best_err = True, mid, abs(e_mid)
+                        q_best[:] = q_out
+                    if np.sign(e_mid) == np.sign(hi_e):
+                        hi_t, hi_e = mid, e_mid
+                        if side == 1:
+                            lo_e *= 0.5
+                        side = 1
+                    else:
+                        lo_t, lo_e = mid, e_mid
+                        if side == -1:
+                            hi_e *= 0.5
+                        side = -1
+                break
+            have_prev = True
+            prev_theta, prev_err = theta, err
+            theta += sign * theta_step
+    return found, best_theta, best_err, evals
+
+
+def winding_radius(arm, pipe, margin):
+    """§3.2: the prism is chosen clear of the environment, so in a pipe its radius is
+    at most half the free bore; in free space WINDING_RADIUS."""
+    if pipe is None:
+        return WINDING_RADIUS
+    free = pipe.radius - float(np.max(arm.link_radii)) - margin
+    return float(min(WINDING_RADIUS, 0.5 * max(free, 0.0)))
 
 
 def _path_point(pipe, s):
@@ -199,7 +182,7 @@ def _path_point(pipe, s):
     return pipe.entry_point + s * pipe.entry_normal, pipe.entry_normal.copy()
 
 
-def centerline_start(problem, a, lo, hi, cons, sign=1.0):
+def centerline_start(arm, pipe, margin, p_target, a, lo, hi, cons, sign=1.0):
     """§3.2 with the pipe as the prism: the arm wound around the centerline behind the tip.
 
     The base's distance along the path to the tool is shorter than the arm; the
@@ -209,9 +192,8 @@ def centerline_start(problem, a, lo, hi, cons, sign=1.0):
     tapering onto the axis. With no slack this is follow-the-leader. One backward pass
     from the base makes it an exact configuration within the limits.
     """
-    pipe = problem.pipe
-    n = problem.arm.n_modules
-    c_tip, s_tip, _ = pipe.closest_point(problem.p_target)
+    n = arm.n_modules
+    _, s_tip, _ = pipe.closest_point(p_target)
     # the base's place along the path: its distance before the mouth along the axis
     s_base = float(np.dot(-pipe.entry_point, pipe.entry_normal))
     s_base = min(0.0, s_base) if s_base > -1e9 else 0.0
@@ -219,7 +201,7 @@ def centerline_start(problem, a, lo, hi, cons, sign=1.0):
     scale = min(1.0, path / float(np.sum(a)))
     advance = a * scale
     chord = np.sqrt(np.maximum(a**2 - advance**2, 0.0))
-    free = pipe.radius - float(np.max(problem.arm.link_radii)) - problem.clearance_margin
+    free = pipe.radius - float(np.max(arm.link_radii)) - margin
     # the thinnest prism that takes up the slack at a quarter turn per link, so the arm
     # keeps room to move inside the bore; at most most of the free bore
     inner = chord[1:-2]
@@ -245,19 +227,8 @@ def centerline_start(problem, a, lo, hi, cons, sign=1.0):
         y_hint = e1  # carried along the path: no twist from one joint to the next
         e2 = np.cross(t, e1)
         P[i] = c + rho[i] * (np.cos(i * alpha) * e1 + np.sin(i * alpha) * e2)
-    P[n] = problem.p_target
+    P[n] = p_target
     q = np.empty(2 * n)
     R = np.empty((3, 3))
-    backward_reach(
-        np.ascontiguousarray(P), a, lo, hi, q, R, cons, np.empty((6, 3)), np.empty((3, 3, 3))
-    )
+    backward_reach(P, a, lo, hi, q, R, cons, np.empty((6, 3)), np.empty((3, 3, 3)))
     return q
-
-
-def winding_radius(problem):
-    """§3.2: the prism is chosen clear of the environment, so in a pipe its radius is
-    at most half the free bore; in free space WINDING_RADIUS."""
-    if problem.pipe is None:
-        return WINDING_RADIUS
-    free = problem.pipe.radius - float(np.max(problem.arm.link_radii)) - problem.clearance_margin
-    return float(min(WINDING_RADIUS, 0.5 * max(free, 0.0)))

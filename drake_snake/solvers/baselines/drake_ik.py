@@ -1,4 +1,4 @@
-"""Baseline: Drake's nonlinear-programming IK (``InverseKinematics``) with SNOPT or IPOPT.
+"""§1, Table I: the nonlinear-programming baseline, Drake InverseKinematics + SNOPT/IPOPT.
 
 The one solver module that imports Drake. The arm's MultibodyPlant comes from the
 project's SDF generator (:func:`drake_snake.model.add_arm`) with its base welded at
@@ -16,7 +16,9 @@ from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 
 from drake_snake.arm import SnakeArm
 from drake_snake.model import add_arm, joint_names
-from drake_snake.solvers import MethodOutput, orientation_error
+from drake_snake.solvers.kinematics import as_c, bend_straight, orientation_error
+from drake_snake.solvers.options import DRAKE_IK_FORMULATIONS as FORMULATIONS
+from drake_snake.solvers.types import MethodOutput, Problem
 
 __all__ = [
     "FORMULATIONS",
@@ -26,24 +28,21 @@ __all__ = [
     "solve_drake_ik_snopt",
 ]
 
-#: "constraint": the target as constraints (position equality, orientation or
-#: pointing angle within a fraction of the tolerance); "cost": the target as costs
-#: (position cost + orientation / angle-between-vectors cost); "points": position
-#: equality plus the orientation as position constraints on points fixed in the tool
-#: frame, expressed in the target frame (well conditioned, unlike a trace bound).
-#: "a+b" solves a, then b warm-started from a's result. The default succeeded most
-#: on random reachable targets (benchmarks/baselines_quick.py --formulations).
-FORMULATIONS = ("constraint", "cost", "points", "cost+points", "cost+constraint")
-DEFAULT_FORMULATION = "cost+points"
-
-#: weight (1/rad^2) of the quadratic cost pulling q toward the start, which resolves
-#: the redundancy; small against the target costs so that it cannot hold the tip off
-REGULARIZATION = 1e-3
-#: the same weight in the first phase of a two-phase formulation ("cost+points"):
-#: strong, so the cost phase is well conditioned and lands near q0, away from the
-#: limits; the constraint phase then removes its bias (measured on random pose
-#: targets: IPOPT's median solve drops from ~1.4 s to ~85 ms, SNOPT's halves)
-PRESOLVE_REGULARIZATION = 1e2
+#: FORMULATIONS (options.py): "constraint": the target as constraints (position
+#: equality, orientation or pointing angle within a fraction of the tolerance); "cost":
+#: the target as costs (position cost + orientation / angle-between-vectors cost);
+#: "points": position equality plus the orientation as position constraints on points
+#: fixed in the tool frame, expressed in the target frame (well conditioned, unlike a
+#: trace bound). "a+b" solves a, then b warm-started from a's result. The default
+#: ("cost+points", DrakeIkOptions) succeeded most on random reachable targets
+#: (benchmarks/baselines_quick.py --formulations).
+# DrakeIkOptions.regularization (1/rad^2) weighs the quadratic cost pulling q toward
+# the start, which resolves the redundancy; small against the target costs so that it
+# cannot hold the tip off. presolve_regularization is the same weight in the first
+# phase of a two-phase formulation ("cost+points"): strong, so the cost phase is well
+# conditioned and lands near q0, away from the limits; the constraint phase then
+# removes its bias (measured on random pose targets: IPOPT's median solve drops from
+# ~1.4 s to ~85 ms, SNOPT's halves).
 #: weights of the target costs in the "cost" formulation (1/m^2 and dimensionless)
 POSITION_COST = 1e4
 ORIENTATION_COST = 1e2
@@ -54,8 +53,6 @@ TOLERANCE_FRACTION = 0.5
 #: jump ~2 rad into a corner of the joint box, where it stalls with the tip far off;
 #: a 0.2 step limit lifts pose success on random targets from ~94% to ~99.5%
 SNOPT_OPTIONS = {"Major step limit": 0.2}
-#: amplitude (rad) of the bend given to an exactly straight start (singular for roll)
-STRAIGHT_PERTURBATION = 1e-2
 
 
 class ArmPlant:
@@ -120,13 +117,8 @@ def arm_plant(arm):
 
 
 def _start(problem):
-    q = problem.q0.copy()
-    if not np.any(q):
-        # the straight arm is a singular point of the orientation constraints
-        k = np.arange(problem.arm.nq)
-        q = STRAIGHT_PERTURBATION * np.where(k % 2 == 0, 1.0, 0.5)
-        q = np.clip(q, problem.arm.q_lower, problem.arm.q_upper)
-    return q
+    # the straight arm is a singular point of the orientation constraints
+    return bend_straight(as_c(problem.q0), as_c(problem.arm.q_lower), as_c(problem.arm.q_upper))
 
 
 def _add_target(ik, ap, problem, formulation):
@@ -195,22 +187,13 @@ def _solve_once(problem, solver, ap, formulation, q_guess, weight, options):
 
 
 def _solve(problem, solver):
-    formulation = problem.options.get("formulation", DEFAULT_FORMULATION)
-    if formulation not in FORMULATIONS:
-        raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
-    weight = float(problem.options.get("regularization", REGULARIZATION))
-    if not np.isfinite(weight) or weight < 0.0:
-        raise ValueError(f"regularization must be a finite number >= 0, got {weight!r}")
-    presolve_weight = float(problem.options.get("presolve_regularization", PRESOLVE_REGULARIZATION))
-    if not np.isfinite(presolve_weight) or presolve_weight < 0.0:
-        raise ValueError(
-            f"presolve_regularization must be a finite number >= 0, got {presolve_weight!r}"
-        )
+    opts = problem.options
+    formulation = opts.formulation
+    weight = float(opts.regularization)
+    presolve_weight = float(opts.presolve_regularization)
     if not solver.available():
         raise RuntimeError(f"{solver.solver_id().name()} is not available in this pydrake build")
-    solver_options = problem.options.get("solver_options", {})
-    if not isinstance(solver_options, dict):
-        raise ValueError(f"solver_options must be a dict, got {type(solver_options).__name__}")
+    solver_options = dict(opts.solver_options)
     defaults = SNOPT_OPTIONS if solver.solver_id() == SnoptSolver.id() else {}
     options = SolverOptions()
     for name, value in {**defaults, **solver_options}.items():
@@ -233,12 +216,11 @@ def _solve(problem, solver):
     return MethodOutput(q=best_q, iterations=solves)
 
 
-def solve_drake_ik_snopt(problem):
+def solve_drake_ik_snopt(problem: Problem) -> MethodOutput:
     """Drake ``InverseKinematics`` solved by SNOPT.
 
-    Options: ``formulation`` (one of :data:`FORMULATIONS`, default "cost+points"),
-    ``regularization`` and ``presolve_regularization`` (weights of the pull toward
-    q0), ``solver_options`` (a dict of solver options, over :data:`SNOPT_OPTIONS`).
+    Options: :class:`drake_snake.solvers.DrakeIkOptions` (solver_options over
+    :data:`SNOPT_OPTIONS`).
     ``iterations`` counts the nonlinear programs solved (the solvers' details expose
     no iteration count); 0 when the start already meets the tolerances. The Problem's
     pipe and obstacles are ignored; ``finish`` reports OBSTRUCTED when the result
@@ -247,6 +229,6 @@ def solve_drake_ik_snopt(problem):
     return _solve(problem, SnoptSolver())
 
 
-def solve_drake_ik_ipopt(problem):
+def solve_drake_ik_ipopt(problem: Problem) -> MethodOutput:
     """Drake ``InverseKinematics`` solved by IPOPT; as :func:`solve_drake_ik_snopt`."""
     return _solve(problem, IpoptSolver())

@@ -12,20 +12,17 @@ import math
 
 import numpy as np
 
-from drake_snake.solvers import MethodOutput
-from drake_snake.solvers._jit import rotate_points_about
-from drake_snake.solvers.fabrik import (
+from drake_snake.rotation import axis_angle_matrix
+from drake_snake.solvers.kinematics import (
     ORIENT,
-    POINT_ALIGN,
-    POINT_NONE,
-    backward_reach,
     chain_from_q,
-    kernel_args,
-    reach_loop,
-    reach_status,
+    rotate_points_about,
     rotation_angle,
+    signed_roll,
 )
-from drake_snake.solvers.winding import signed_roll
+from drake_snake.solvers.pointing import POINT_ALIGN, POINT_NONE
+from drake_snake.solvers.reaching import backward_reach, reach_loop
+from drake_snake.solvers.types import MethodOutput, Problem
 
 __all__ = ["solve_two_layer"]
 
@@ -39,7 +36,7 @@ MAX_ROLL_STEP = math.radians(90.0)
 MIN_ROLL_GAIN = 0.05
 
 
-def solve_two_layer(problem):
+def solve_two_layer(problem: Problem) -> MethodOutput:
     """Two nested layers (§2.3): segmented FABRIK inside, the roll outside.
 
     Our reading of §2.3 (the paper gives no algorithm listing for ref. [25]):
@@ -65,7 +62,7 @@ def solve_two_layer(problem):
 
     In position and pointing mode there is no roll, and the method is its inner layer.
     """
-    q, a, lo, hi, target, R_t, cons = kernel_args(problem)
+    q, a, lo, hi, target, R_t, cons = problem.kernel_args()
     mode = problem.mode
     tol_p, tol_o = problem.tol_position, problem.tol_orientation
     budget = problem.max_iterations
@@ -74,7 +71,7 @@ def solve_two_layer(problem):
         it, _, _ = reach_loop(
             q, a, lo, hi, target, R_t, pointing, ORIENT[mode], cons, budget, tol_p, tol_o
         )
-        return MethodOutput(q=q, iterations=max(it, 1), status=reach_status(problem))
+        return MethodOutput(q=q, iterations=max(it, 1), status=problem.reach_status())
 
     n = a.shape[0]
     P = np.empty((n + 1, 3))
@@ -99,7 +96,7 @@ def solve_two_layer(problem):
     while best_score > 1.0 and used < budget and n > 2:
         phi = float(np.clip(roll / gain, -MAX_ROLL_STEP, MAX_ROLL_STEP))
         chain_from_q(q, a, P, R)
-        turn = _axis_angle(P[n - 1] - P[0], phi)
+        turn = axis_angle_matrix(P[n - 1] - P[0], phi)
         rotate_points_about(P, 1, n - 1, P[0].copy(), turn)
         backward_reach(P, a, lo, hi, q, R, cons, v3, m33)
         used += 1
@@ -115,14 +112,4 @@ def solve_two_layer(problem):
         roll = new_roll
         if score < best_score:
             best_q, best_score = q.copy(), score
-    return MethodOutput(q=best_q, iterations=max(used, 1), status=reach_status(problem))
-
-
-def _axis_angle(axis, angle):
-    """Rotation matrix of ``angle`` about ``axis`` (Rodrigues); identity for a zero axis."""
-    L = float(np.linalg.norm(axis))
-    if L < 1e-12:
-        return np.eye(3)
-    k = axis / L
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
+    return MethodOutput(q=best_q, iterations=max(used, 1), status=problem.reach_status())

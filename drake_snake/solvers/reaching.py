@@ -1,10 +1,10 @@
-"""Alg. 1 (§2.2): forward and backward reaching, shared by every FABRIK-family solver.
+"""Alg. 1 (§2.2): the forward and backward reaching passes, shared by every FABRIK-family solver.
 
-One forward and one backward routine serve all solvers; the extra steps
-(pointing rotation of Alg. 2, the limit avoidance of §4.1, the environment
-projection of §4.2) are composed into them. The backward pass runs from the
-base with the joint frames, so its output is always an exact forward
-kinematics of joint angles within the limits.
+One forward and one backward routine serve all solvers; the extra steps (the
+pointing step of Alg. 2, the limit avoidance of §4.1, the environment projection of
+§4.2) are composed into them. The backward pass runs from the base with the joint
+frames, so its output is always an exact forward kinematics of joint angles within
+the limits (the paper's Shape2angle).
 """
 
 from __future__ import annotations
@@ -13,22 +13,17 @@ import math
 
 import numpy as np
 
-from drake_snake.solvers import MethodOutput, Status
-from drake_snake.solvers._jit import as_c, jit, rotate_points_about, rotation_between
-from drake_snake.solvers.constraints import pack_constraints, project_joint_point
-from drake_snake.solvers.limits import (
-    advance_frame,
+from drake_snake._jit import jit
+from drake_snake.solvers.constraints import project_joint_point
+from drake_snake.solvers.kinematics import (
     advance_frame_cs,
-    clamp_joint_and_rotate_rest,
-    clamp_joint_reverse,
+    chain_from_q,
     retreat_frame_cs,
+    rotation_between,
+    task_errors,
 )
-
-#: pointing step of the forward pass
-POINT_NONE = 0  # position only (Alg. 1)
-POINT_ROTATE = 1  # Alg. 2: rotate the whole forward-reached arm about the tip
-POINT_ALIGN = 2  # traditional/segmented: place the last link along the pointing directly
-POINT_FRAME = 3  # rotate the whole forward-reached arm so its tool frame is the target's
+from drake_snake.solvers.limits import clamp_joint_and_rotate_rest, clamp_joint_reverse
+from drake_snake.solvers.pointing import POINT_ALIGN, pointing_step
 
 #: stop when the best error has not improved by this factor over STALL_WINDOW iterations
 STALL_WINDOW = 25
@@ -90,20 +85,7 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons, v3, m33):
         retreat_frame_cs(F, cy, sy, cp, sp)
         for i in range(3):
             P[k, i] = P[k + 1, i] - a[k] * F[i, 0]
-    if pointing == POINT_ROTATE:
-        for i in range(3):
-            u[i] = P[n, i] - P[n - 1, i]
-        _normalize_or(u, F_tip[:, 0])
-        rotation_between(u, R_t[:, 0], Rot)
-        rotate_points_about(P, 0, n, P[n], Rot)
-    elif pointing == POINT_FRAME:
-        for i in range(3):
-            for j in range(3):
-                Rot[i, j] = (
-                    R_t[i, 0] * F_tip[j, 0] + R_t[i, 1] * F_tip[j, 1] + R_t[i, 2] * F_tip[j, 2]
-                )
-        pivot = P[n].copy()
-        rotate_points_about(P, 0, n, pivot, Rot)
+    pointing_step(P, R_t, pointing, F_tip, u, Rot)
 
 
 @jit
@@ -168,77 +150,6 @@ def backward_reach(P, a, lo, hi, q, R, cons, v3, m33):
 
 
 @jit
-def chain_from_q(q, a, P, R):
-    """Forward kinematics into preallocated arrays: joint points P and tool rotation R."""
-    n = a.shape[0]
-    for i in range(3):
-        for j in range(3):
-            R[i, j] = 1.0 if i == j else 0.0
-        P[0, i] = 0.0
-    for k in range(n):
-        advance_frame(R, q[2 * k], q[2 * k + 1])
-        for i in range(3):
-            P[k + 1, i] = P[k, i] + a[k] * R[i, 0]
-
-
-@jit
-def chain_frames(q, a, P, Fr):
-    """Forward kinematics with every link frame: P (n+1, 3), Fr (n, 3, 3)."""
-    n = a.shape[0]
-    R = np.eye(3)
-    for i in range(3):
-        P[0, i] = 0.0
-    for k in range(n):
-        advance_frame(R, q[2 * k], q[2 * k + 1])
-        Fr[k, :, :] = R
-        for i in range(3):
-            P[k + 1, i] = P[k, i] + a[k] * R[i, 0]
-
-
-@jit
-def pointing_angle(R, x_t):
-    c = R[0, 0] * x_t[0] + R[1, 0] * x_t[1] + R[2, 0] * x_t[2]
-    w0 = R[1, 0] * x_t[2] - R[2, 0] * x_t[1]
-    w1 = R[2, 0] * x_t[0] - R[0, 0] * x_t[2]
-    w2 = R[0, 0] * x_t[1] - R[1, 0] * x_t[0]
-    return math.atan2(math.sqrt(w0 * w0 + w1 * w1 + w2 * w2), c)
-
-
-@jit
-def rotation_angle(R, R_t):
-    """Angle of the rotation R^T R_t."""
-    tr = 0.0
-    for i in range(3):
-        for j in range(3):
-            tr += R[i, j] * R_t[i, j]
-    # |axis * sin| from the skew part of R^T R_t
-    w0 = 0.0
-    w1 = 0.0
-    w2 = 0.0
-    for i in range(3):
-        w0 += R[i, 1] * R_t[i, 2] - R[i, 2] * R_t[i, 1]
-        w1 += R[i, 2] * R_t[i, 0] - R[i, 0] * R_t[i, 2]
-        w2 += R[i, 0] * R_t[i, 1] - R[i, 1] * R_t[i, 0]
-    return math.atan2(0.5 * math.sqrt(w0 * w0 + w1 * w1 + w2 * w2), 0.5 * (tr - 1.0))
-
-
-@jit
-def task_errors(P, R, target, R_t, orient):
-    """Position error and orientation error (0: none, 1: pointing, 2: full rotation)."""
-    n = P.shape[0] - 1
-    e_p = math.sqrt(
-        (P[n, 0] - target[0]) ** 2 + (P[n, 1] - target[1]) ** 2 + (P[n, 2] - target[2]) ** 2
-    )
-    if orient == 0:
-        e_o = 0.0
-    elif orient == 1:
-        e_o = pointing_angle(R, R_t[:, 0])
-    else:
-        e_o = rotation_angle(R, R_t)
-    return e_p, e_o
-
-
-@jit
 def reach_loop(q, a, lo, hi, target, R_t, pointing, orient, cons, max_iter, tol_p, tol_o):
     """Iterate forward + backward passes from q until the tip position and the
     orientation measure ``orient`` are within tolerance, the error stalls, or max_iter
@@ -271,53 +182,3 @@ def reach_loop(q, a, lo, hi, target, R_t, pointing, orient, cons, max_iter, tol_
                 break
             mark = best
     return it, best_p, best_o
-
-
-#: orientation measure per mode for reach_loop
-ORIENT = {"position": 0, "pointing": 1, "pose": 2}
-
-
-def unbend_straight(q0):
-    """A straight (or nearly straight) start cannot bend under FABRIK, whose passes keep
-    collinear points collinear: add a small deterministic bend."""
-    q = np.array(q0, dtype=float)
-    if np.max(np.abs(q)) < 1e-6:
-        k = np.arange(q.size // 2)
-        q[0::2] += 0.02 * np.sin(1.0 + 1.7 * k)
-        q[1::2] += 0.02 * np.cos(0.5 + 2.3 * k)
-    return q
-
-
-def kernel_args(problem):
-    """The plain arrays the kernels take, from a Problem."""
-    arm = problem.arm
-    cons = pack_constraints(arm, problem.pipe, problem.obstacles, problem.clearance_margin)
-    q = np.clip(unbend_straight(problem.q0), arm.q_lower, arm.q_upper)
-    return (
-        as_c(q),
-        as_c(arm.link_lengths),
-        as_c(arm.q_lower),
-        as_c(arm.q_upper),
-        as_c(problem.p_target),
-        as_c(problem.X_BT[:3, :3]),
-        cons,
-    )
-
-
-def reach_status(problem):
-    """UNREACHABLE when the target lies beyond the stretched arm."""
-    if np.linalg.norm(problem.p_target) > problem.arm.length:
-        return Status.UNREACHABLE
-    return None
-
-
-def solve_fabrik(problem):
-    """The traditional FABRIK baseline (§2.2; in pointing/pose mode the last link is put
-    along the desired direction directly, as §5.1 describes the traditional method)."""
-    q, a, lo, hi, target, R_t, cons = kernel_args(problem)
-    pointing = POINT_NONE if problem.mode == "position" else POINT_ALIGN
-    it, _, _ = reach_loop(
-        q, a, lo, hi, target, R_t, pointing, ORIENT[problem.mode], cons,
-        problem.max_iterations, problem.tol_position, problem.tol_orientation,
-    )  # fmt: skip
-    return MethodOutput(q=q, iterations=it, status=reach_status(problem))

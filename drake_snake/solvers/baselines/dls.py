@@ -1,4 +1,4 @@
-"""Baseline: damped-least-squares Jacobian IK with joint clamping (paper §1, Table I, ref. [13]).
+"""§1, Table I, ref. [13]: the damped-least-squares Jacobian IK baseline, with joint clamping.
 
 Pure numpy. The geometric Jacobian is analytic: joint ``2k`` (yaw) turns about the z
 axis of the frame before module k, joint ``2k+1`` (pitch) about the y axis after that
@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_snake.solvers import MethodOutput, orientation_error
+from drake_snake.solvers.kinematics import as_c, bend_straight, orientation_error
+from drake_snake.solvers.types import MethodOutput, Problem
 
 __all__ = ["geometric_jacobian", "solve_dls"]
 
@@ -24,9 +25,6 @@ LAMBDA_DOWN = 0.3
 LAMBDA_UP = 10.0
 #: largest change of any joint in one step (rad): keeps the linearisation honest
 MAX_STEP = 0.5
-#: amplitude (rad) of the bend given to an exactly straight start, which is
-#: singular for roll (pose mode) and poorly conditioned for pointing
-STRAIGHT_PERTURBATION = 1e-2
 #: a restart is due when the accepted cost has not fallen below STALL_RATIO times
 #: its value STALL_WINDOW accepted steps ago; a restart draws q uniformly from the
 #: middle RESTART_SPREAD fraction of each joint's range
@@ -122,11 +120,9 @@ def _errors(problem, X_BT):
 
 def _start(problem):
     q = problem.q0.copy()
-    if problem.mode != "position" and not np.any(q):
-        # a deterministic gentle helix; clipped in case the limits are very tight
-        k = np.arange(problem.arm.nq)
-        q = STRAIGHT_PERTURBATION * np.where(k % 2 == 0, 1.0, 0.5)
-        q = np.clip(q, problem.arm.q_lower, problem.arm.q_upper)
+    if problem.mode != "position":
+        # the straight arm is singular for the roll and poorly conditioned for pointing
+        q = bend_straight(as_c(q), as_c(problem.arm.q_lower), as_c(problem.arm.q_upper))
     return q
 
 
@@ -154,7 +150,7 @@ def _damped_step(A, e, lam, q, lo, hi):
     return dq
 
 
-def solve_dls(problem):
+def solve_dls(problem: Problem) -> MethodOutput:
     """Adaptive damped least squares (Levenberg-Marquardt) with joint clamping and restarts.
 
     The orientation rows are scaled by a length (option ``length_scale``, default the
@@ -162,20 +158,16 @@ def solve_dls(problem):
     saturates or the error stops shrinking (a local minimum, typically with joints
     pinned at their limits), the iteration restarts from a seeded random q in the
     middle of the joint ranges (option ``seed``, default 0: results are deterministic).
-    Stops when the Problem's tolerances are met as :func:`drake_snake.solvers.finish`
+    Stops when the Problem's tolerances are met as :func:`drake_snake.solvers.solver.finish`
     measures them or after ``problem.max_iterations`` trial steps in all; returns the
     best q seen. This baseline ignores ``problem.pipe`` and ``problem.obstacles``:
     ``finish`` reports OBSTRUCTED when the result violates them.
     """
     arm = problem.arm
     lo, hi = arm.q_lower, arm.q_upper
-    length_scale = float(problem.options.get("length_scale", arm.length / arm.n_modules))
-    if not np.isfinite(length_scale) or length_scale <= 0.0:
-        raise ValueError(f"length_scale must be a positive finite number, got {length_scale!r}")
-    seed = problem.options.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    rng = np.random.default_rng(seed)
+    opts = problem.options
+    length_scale = arm.length / arm.n_modules if opts.length_scale is None else opts.length_scale
+    rng = np.random.default_rng(int(opts.seed))
 
     def evaluate(q):
         X_BT, axes, points = _kinematics(arm, q)

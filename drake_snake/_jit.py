@@ -1,0 +1,144 @@
+"""The compile settings and on-disk cache of every numba kernel of the package.
+
+Kernels are compiled on first use and cached on disk. The cache lives in the
+package's ``__pycache__/kernels-<hash>`` when that is writable, else under
+``$NUMBA_CACHE_DIR`` or the user's cache directory (a read-only install still
+caches). ``<hash>`` digests the source of every kernel module and the numba
+version, and it is also each cache index's source stamp: any change to any kernel
+source recompiles everything (numba alone would only notice a change to the file of
+the function itself, keeping callers that inlined an edited callee stale).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import sys
+from pathlib import Path
+
+import numba
+from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
+from numba.misc.appdirs import AppDirs
+
+__all__ = ["CACHE_DIR", "KERNEL_HASH", "announce_compile", "jit"]
+
+_PACKAGE = Path(__file__).resolve().parent
+#: the marker of a module whose functions are kernels (this file's own import)
+_MARKER = "from drake_snake._jit import"
+
+
+def _kernel_sources():
+    files = [p for p in sorted(_PACKAGE.rglob("*.py")) if "__pycache__" not in p.parts]
+    return [p for p in files if p.name == "_jit.py" or _MARKER in p.read_text("utf-8")]
+
+
+def _kernel_hash():
+    h = hashlib.sha256(numba.__version__.encode())
+    for p in _kernel_sources():
+        h.update(p.relative_to(_PACKAGE).as_posix().encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+#: digest of every kernel source (and the numba version)
+KERNEL_HASH = _kernel_hash()
+
+
+def _writable_dir(path):
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".probe-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+        return True
+    except OSError:
+        return False
+
+
+def _cache_dir():
+    name = f"kernels-{KERNEL_HASH}"
+    in_tree = _PACKAGE / "__pycache__"
+    if _writable_dir(in_tree / name):
+        # drop the kernels of earlier sources (best effort)
+        for old in in_tree.glob("kernels-*"):
+            if old.name != name:
+                shutil.rmtree(old, ignore_errors=True)
+        return in_tree / name
+    user = (
+        os.environ.get("NUMBA_CACHE_DIR")
+        or AppDirs(appname="numba", appauthor=False).user_cache_dir
+    )
+    path = Path(user) / f"drake_snake-{name}"
+    return path if _writable_dir(path) else None
+
+
+#: where the compiled kernels are kept (None: nowhere writable, compile every run)
+CACHE_DIR = _cache_dir()
+
+
+class _KernelLocator(_CacheLocator):
+    """Every kernel of the package in CACHE_DIR, stamped with KERNEL_HASH."""
+
+    def __init__(self, py_func, py_file):
+        rel = Path(py_file).resolve().relative_to(_PACKAGE).with_suffix("")
+        self._prefix = rel.as_posix().replace("/", ".")
+        self._lineno = py_func.__code__.co_firstlineno
+
+    def get_cache_path(self):
+        return str(CACHE_DIR)
+
+    def get_source_stamp(self):
+        return KERNEL_HASH
+
+    def get_disambiguator(self):
+        # the module path keeps same-named kernels of different modules apart
+        return f"{self._prefix}.{self._lineno}"
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        return cls(py_func, py_file)
+
+
+class _KernelCacheImpl(CompileResultCacheImpl):
+    _locator_classes = [_KernelLocator]
+
+
+class _KernelCache(FunctionCache):
+    _impl_class = _KernelCacheImpl
+
+
+# error_model="numpy": a degenerate division yields inf/nan (never kept as the best q)
+# instead of raising from inside a kernel
+_njit = numba.njit(cache=False, fastmath=False, nogil=True, error_model="numpy")
+
+
+def jit(fn):
+    """numba.njit with the package's settings and its hashed on-disk cache."""
+    disp = _njit(fn)
+    if CACHE_DIR is not None:
+        disp._cache = _KernelCache(disp.py_func)
+    return disp
+
+
+_announced = set()
+
+
+def announce_compile(kernel, what):
+    """Before the first call of an entry kernel in a process: one line on stderr when
+    it is not in the on-disk cache yet (it is about to be compiled)."""
+    if kernel in _announced:
+        return
+    _announced.add(kernel)
+    if kernel.signatures:
+        return
+    cache = getattr(kernel, "_cache", None)
+    index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+    if index is not None and os.path.exists(index):
+        return
+    where = f"cached in {CACHE_DIR}" if CACHE_DIR is not None else "no writable cache"
+    print(
+        f"drake_snake: compiling the {what} kernels once (about 20-60 s; {where})",
+        file=sys.stderr,
+        flush=True,
+    )

@@ -1,0 +1,254 @@
+"""Alg. 3 (§3): SCFABRIK's attempts, refinement, straightening and status, in one call.
+
+Each attempt shapes the arm (Alg. 1/2 passes, the §3.2 winding, the centerline start),
+refines it and straightens it; the kernel also measures the result by forward
+kinematics and decides its status, so one solve is one compiled call.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drake_snake._jit import jit
+from drake_snake.arm import link_frames_into
+from drake_snake.solvers.constraints import VIOLATION_TOL, config_violation, exact_clearance
+from drake_snake.solvers.kinematics import bend_straight, task_errors
+from drake_snake.solvers.pointing import POINT_FRAME, POINT_NONE, POINT_ROTATE
+from drake_snake.solvers.reaching import reach_loop
+from drake_snake.solvers.refine import refine, straighten
+from drake_snake.solvers.virtual_arm import WINDING_MAX, WINDING_STEP, winding_search
+
+#: geometric sweeps per attempt before the local refinement takes over
+GEOMETRIC_ITERATIONS = 6
+#: refinement steps per attempt
+REFINE_ITERATIONS = 40
+#: null-space straightening after convergence: gain and at most this many steps
+SHAPE_GAIN = 0.8
+SHAPE_STEPS = 6
+
+# Attempts. A non-negative code is a pointing step of the forward pass (pointing.py);
+# the negative codes start from another shape.
+#: the arm wound around its virtual arm (§3.2, Alg. 3)
+WINDING = -1
+#: warm starts first try the local refinement alone: the smallest change of shape
+LOCAL = -2
+#: in a pipe, a cold start first winds the arm around the centerline behind the tip
+FOLLOW = -3
+FOLLOW_OTHER_WAY = -4
+#: last resorts: restarts from fixed, spread-out shapes (deterministic, no RNG state)
+RESTART_1 = -5
+RESTART_2 = -6
+#: the shaping steps tried in turn (each attempt ends in refinement): for pose the
+#: whole-frame rotation first (it converges most often alone), then the smooth
+#: position-only shape, the Alg. 2 pointing rotation, and the virtual-arm winding
+ATTEMPTS = {
+    "position": (POINT_NONE,),
+    "pointing": (POINT_NONE, POINT_ROTATE, POINT_FRAME),
+    "pose": (POINT_FRAME, POINT_NONE, POINT_ROTATE, WINDING, RESTART_1, RESTART_2),
+}
+
+#: the statuses as the kernels return them (Status in types.py)
+CONVERGED, MAX_ITERATIONS, UNREACHABLE, OBSTRUCTED, NO_STATUS = 0, 1, 2, 3, -1
+#: a clearance this far below the margin still counts as clear (round-off)
+CLEARANCE_SLACK = 1e-9
+
+#: the per-call scalars of :func:`scfabrik`, by index into its float vector
+F_TOL_P, F_TOL_O, F_MARGIN, F_RADIUS = 0, 1, 2, 3
+#: ... and into its integer vector
+I_BUDGET, I_ORIENT, I_CONSTRAINED, I_CONTINUITY, I_BEST_SHAPE = 0, 1, 2, 3, 4
+
+
+def attempt_list(mode, warm, in_pipe, local_only):
+    """The attempts of one solve, in order (an int64 array for the kernel)."""
+    if local_only:
+        return np.array([LOCAL], dtype=np.int64)
+    first = ((LOCAL,) if warm else ()) + ((FOLLOW, FOLLOW_OTHER_WAY) if in_pipe else ())
+    return np.array(first + ATTEMPTS[mode], dtype=np.int64)
+
+
+@jit
+def shape_and_refine(
+    q, qref, a, lo, hi, target, R_t, pointing, orient, cons, geo, budget, tol_p, tol_o,
+    constrained,
+):  # fmt: skip
+    """One attempt: the geometric shaping sweeps, the local refinement when the task
+    (or, in an environment, the free space) is not met yet, and the null-space
+    straightening once converged. q is updated in place.
+    Returns (iterations, position error, orientation error)."""
+    used, e_p, e_o = reach_loop(
+        q, a, lo, hi, target, R_t, pointing, orient, cons, geo, tol_p, tol_o
+    )
+    viol = config_violation(q, a, cons) if constrained else 0.0
+    if (e_p > tol_p or e_o > tol_o or viol > VIOLATION_TOL) and used < budget:
+        n_ref = min(budget - used, REFINE_ITERATIONS)
+        it, e_p, e_o = refine(q, a, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, cons)
+        used += it
+    if e_p <= tol_p and e_o <= tol_o:
+        used += straighten(
+            q, qref, a, lo, hi, target, R_t, orient, SHAPE_STEPS, SHAPE_GAIN, tol_p, tol_o, cons
+        )
+    return used, e_p, e_o
+
+
+@jit
+def clearance_of(q, a, cons):
+    """The exact clearance (m) of configuration q (joint points by the arm's FK)."""
+    n = a.shape[0]
+    X = np.empty((n, 4, 4))
+    link_frames_into(q, a, X)
+    P = np.zeros((n + 1, 3))
+    for k in range(n):
+        for i in range(3):
+            P[k + 1, i] = X[k, i, 3]
+    return exact_clearance(P, cons)
+
+
+@jit
+def decide_status(e_p, e_o, clearance, tol_p, tol_o, margin, method_status, unreachable):
+    """The status of a result from its FK-measured errors and exact clearance: converged
+    when within tolerance and clear; else the method's UNREACHABLE / OBSTRUCTED; else
+    OBSTRUCTED when only the clearance fails, UNREACHABLE beyond the stretched arm,
+    MAX_ITERATIONS otherwise."""
+    met = e_p <= tol_p and e_o <= tol_o
+    clear = clearance >= margin - CLEARANCE_SLACK
+    if met and clear:
+        return CONVERGED
+    if method_status == UNREACHABLE or method_status == OBSTRUCTED:
+        return method_status
+    if met:
+        return OBSTRUCTED
+    if unreachable:
+        return UNREACHABLE
+    return MAX_ITERATIONS
+
+
+@jit
+def measure(q, a, target, R_t, orient):
+    """Position and orientation errors of q by the arm's forward kinematics."""
+    n = a.shape[0]
+    X = np.empty((n, 4, 4))
+    link_frames_into(q, a, X)
+    P = np.empty((1, 3))
+    R = np.empty((3, 3))
+    for i in range(3):
+        P[0, i] = X[n - 1, i, 3]
+        for j in range(3):
+            R[i, j] = X[n - 1, i, j]
+    return task_errors(P, R, target, R_t, orient)
+
+
+@jit
+def scfabrik(q0, a, lo, hi, target, R_t, cons, attempts, seeds, fp, ip, q_out):
+    """Alg. 3 in one call: the attempts in turn until one converges (and, with an
+    environment, is clear) or the iteration budget is spent; then the best
+    configuration is measured by forward kinematics and given its status.
+
+    q0: the start (within limits); seeds: the centerline starts (FOLLOW,
+    FOLLOW_OTHER_WAY); fp, ip: the scalars (F_* and I_* indices). q_out receives the
+    result. Returns (iterations, position error, orientation error, clearance, status).
+    """
+    tol_p, tol_o, margin, radius = fp[F_TOL_P], fp[F_TOL_O], fp[F_MARGIN], fp[F_RADIUS]
+    budget, orient, constrained = ip[I_BUDGET], ip[I_ORIENT], ip[I_CONSTRAINED] != 0
+    nq = q0.shape[0]
+    warm = False
+    for j in range(nq):
+        if q0[j] != 0.0:
+            warm = True
+    # shape control pulls towards the straight arm, or, when warm-started, towards the
+    # start (continuity along a path); tracking's last resort keeps the converged answer
+    # nearest q0, and a cold start in a pipe the straightest (the slack can be taken up
+    # by winding or by bending; which is gentler cannot be told in advance)
+    continuity = ip[I_CONTINUITY] != 0 and warm
+    best_shape = ip[I_BEST_SHAPE] != 0 and not warm
+    qref = q0.copy() if warm else np.zeros(nq)
+    start = bend_straight(q0, lo, hi)
+    reach = math.sqrt(target[0] ** 2 + target[1] ** 2 + target[2] ** 2)
+    unreachable = reach > np.sum(a)
+    n_att = attempts.shape[0]
+    if unreachable:
+        n_att = min(n_att, 1)  # beyond reach: the first attempt's stretch is the best effort
+    # with an environment, the best configuration that stays clear wins over any that
+    # does not (a clear start counts): an obstructed target still gets a clear q
+    q_clear = np.empty(nq)
+    q_any = start.copy()
+    s_clear = np.inf
+    s_any = np.inf
+    have_clear = False
+    q = np.empty(nq)
+    used = 0
+    for t in range(n_att):
+        if used >= budget:
+            break
+        attempt = attempts[t]
+        q[:] = start
+        pointing = attempt
+        geo = min(budget - used, GEOMETRIC_ITERATIONS)
+        if attempt == LOCAL:
+            pointing, geo = POINT_NONE, 0
+        elif attempt == FOLLOW or attempt == FOLLOW_OTHER_WAY:
+            q[:] = seeds[0 if attempt == FOLLOW else 1]
+            pointing = POINT_NONE
+        elif attempt == RESTART_1 or attempt == RESTART_2:
+            phase = 1.3 if attempt == RESTART_1 else 2.9
+            for k in range(nq):
+                q[k] = min(hi[k], max(lo[k], 0.5 * hi[k] * math.sin(phase * (k + 1))))
+            pointing = POINT_FRAME
+        elif attempt == WINDING:
+            qw = np.empty(nq)
+            found, _, _, evals = winding_search(
+                WINDING_STEP, WINDING_MAX, radius, start, a, lo, hi, target, R_t, cons, qw
+            )
+            if found:
+                q[:] = qw
+            used += evals
+            pointing = POINT_NONE
+        it, e_p, e_o = shape_and_refine(
+            q, qref, a, lo, hi, target, R_t, pointing, orient, cons, geo, budget - used,
+            tol_p, tol_o, constrained,
+        )  # fmt: skip
+        used += it
+        # the task error decides convergence; the exact clearance decides "clear"
+        score = max(e_p / tol_p, e_o / tol_o)
+        clear = True
+        if constrained:
+            clear = clearance_of(q, a, cons) >= margin - CLEARANCE_SLACK
+        if continuity and score <= 1.0:
+            # among converged answers, the one that moves the joints least wins
+            dev = 0.0
+            for k in range(nq):
+                dev = max(dev, abs(q[k] - q0[k]))
+            score = 1e-3 * (1.0 + dev)
+        elif best_shape and score <= 1.0:
+            qq = 0.0
+            for k in range(nq):
+                qq += q[k] * q[k]
+            score = 1e-3 * (1.0 + qq)
+        if clear and score < s_clear:
+            q_clear[:] = q
+            s_clear = score
+            have_clear = True
+        elif not clear and score < s_any:
+            q_any[:] = q
+            s_any = score
+        if score <= 1.0 and clear and not (continuity or best_shape):
+            break
+    method_status = UNREACHABLE if unreachable else NO_STATUS
+    if not have_clear and constrained:
+        # no attempt stayed clear: fall back on the start if it is clear
+        if clearance_of(q0, a, cons) >= margin - CLEARANCE_SLACK:
+            q_clear[:] = q0
+            have_clear = True
+    if have_clear:
+        q_out[:] = q_clear
+        if constrained and s_clear > 1.0 and s_any <= 1.0:
+            method_status = OBSTRUCTED  # met only by configurations that cut the wall
+    else:
+        q_out[:] = q_any
+    for k in range(nq):
+        q_out[k] = min(hi[k], max(lo[k], q_out[k]))
+    e_p, e_o = measure(q_out, a, target, R_t, orient)
+    clearance = clearance_of(q_out, a, cons) if constrained else np.inf
+    status = decide_status(e_p, e_o, clearance, tol_p, tol_o, margin, method_status, unreachable)
+    return max(used, 1), e_p, e_o, clearance, status

@@ -1,0 +1,485 @@
+"""The Solver object: validated once; each solve checks only the target and q0.
+
+See docs/ARCHITECTURE.md ("One solve") for the data flow.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from typing import Any
+
+import numpy as np
+
+from drake_snake._jit import announce_compile, jit
+from drake_snake.arm import SnakeArm, check_finite_array
+from drake_snake.pipe import Pipe
+from drake_snake.solvers import scfabrik as _sc
+from drake_snake.solvers.constraints import pack_constraints
+from drake_snake.solvers.kinematics import ORIENT, as_c
+from drake_snake.solvers.options import options_for
+from drake_snake.solvers.types import (
+    DEFAULT_MAX_ITERATIONS,
+    DEFAULT_TOL_ORIENTATION,
+    DEFAULT_TOL_POSITION,
+    MODES,
+    IkResult,
+    MethodOutput,
+    Obstacles,
+    Problem,
+    Status,
+)
+from drake_snake.solvers.virtual_arm import centerline_start, winding_radius
+
+__all__ = ["METHODS", "Solver", "finish", "solve"]
+
+#: method name -> "module:function"; the baselines are imported on first use, so that
+#: only the Drake IK ones pull in Drake
+METHODS = {
+    "scfabrik": "drake_snake.solvers.scfabrik:scfabrik",
+    "fabrik": "drake_snake.solvers.baselines.fabrik:solve_fabrik",
+    "improved": "drake_snake.solvers.baselines.improved:solve_improved",
+    "two_layer": "drake_snake.solvers.baselines.two_layer:solve_two_layer",
+    "dls": "drake_snake.solvers.baselines.dls:solve_dls",
+    "drake_ik_snopt": "drake_snake.solvers.baselines.drake_ik:solve_drake_ik_snopt",
+    "drake_ik_ipopt": "drake_snake.solvers.baselines.drake_ik:solve_drake_ik_ipopt",
+}
+
+#: Status by the kernels' status code
+_STATUS = (Status.CONVERGED, Status.MAX_ITERATIONS, Status.UNREACHABLE, Status.OBSTRUCTED)
+_LAST_ROW = (0.0, 0.0, 0.0, 1.0)
+#: tolerance of the target's orthonormality and last row
+POSE_TOL = 1e-6
+#: target check codes of :func:`check_target`
+_TARGET_ERRORS = {
+    1: "{} contains NaN or inf",
+    2: "{} last row must be [0, 0, 0, 1]",
+    3: "{} rotation is not orthonormal (tolerance 1e-06)",
+    4: "{} pointing axis (rotation column 0) is zero",
+}
+
+
+@jit
+def check_target(X, orient, out):
+    """Validate a 4x4 target for the orientation measure ``orient`` into out: 0 when
+    valid, else the code of _TARGET_ERRORS. Position (0): finite, only the translation
+    kept. Pointing (1): a non-zero x axis, the frame re-orthonormalised about it (the
+    roll is free). Pose (2): last row [0, 0, 0, 1], rotation orthonormal, det > 0."""
+    for i in range(4):
+        for j in range(4):
+            if not math.isfinite(X[i, j]):
+                return 1
+            out[i, j] = X[i, j]
+    if orient == 0:
+        for i in range(3):
+            for j in range(3):
+                out[i, j] = 1.0 if i == j else 0.0
+        for j in range(3):
+            out[3, j] = 0.0
+        out[3, 3] = 1.0
+        return 0
+    if orient == 1:
+        x0, x1, x2 = X[0, 0], X[1, 0], X[2, 0]
+        nx = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+        if nx < 1e-9:
+            return 4
+        x0, x1, x2 = x0 / nx, x1 / nx, x2 / nx
+        y0, y1, y2 = X[0, 1], X[1, 1], X[2, 1]
+        d = y0 * x0 + y1 * x1 + y2 * x2
+        y0, y1, y2 = y0 - d * x0, y1 - d * x1, y2 - d * x2
+        ny = math.sqrt(y0 * y0 + y1 * y1 + y2 * y2)
+        if ny < 1e-9:
+            # any y normal to x
+            if abs(x2) < 0.9:
+                y0, y1, y2 = -x2 * x0, -x2 * x1, 1.0 - x2 * x2
+            else:
+                y0, y1, y2 = -x1 * x0, 1.0 - x1 * x1, -x1 * x2
+            ny = math.sqrt(y0 * y0 + y1 * y1 + y2 * y2)
+        y0, y1, y2 = y0 / ny, y1 / ny, y2 / ny
+        out[0, 0], out[1, 0], out[2, 0] = x0, x1, x2
+        out[0, 1], out[1, 1], out[2, 1] = y0, y1, y2
+        out[0, 2], out[1, 2], out[2, 2] = x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0
+    for j in range(4):
+        if abs(out[3, j] - (1.0 if j == 3 else 0.0)) > POSE_TOL:
+            return 2
+    for i in range(3):
+        for j in range(3):
+            s = out[0, i] * out[0, j] + out[1, i] * out[1, j] + out[2, i] * out[2, j]
+            if abs(s - (1.0 if i == j else 0.0)) > POSE_TOL:
+                return 3
+    det = (
+        out[0, 0] * (out[1, 1] * out[2, 2] - out[1, 2] * out[2, 1])
+        - out[0, 1] * (out[1, 0] * out[2, 2] - out[1, 2] * out[2, 0])
+        + out[0, 2] * (out[1, 0] * out[2, 1] - out[1, 1] * out[2, 0])
+    )
+    if det < 0.0:
+        return 3
+    return 0
+
+
+def _positive(name, value):
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}") from None
+    if not math.isfinite(v) or v <= 0.0:
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    return v
+
+
+def _obstacles(arm, obstacles):
+    if obstacles is None or isinstance(obstacles, Obstacles):
+        obs = obstacles
+    else:
+        try:
+            points, normals = obstacles
+        except (TypeError, ValueError):
+            raise ValueError("obstacles must be an Obstacles or a (points, normals) pair") from None
+        obs = Obstacles(points, normals)
+    if obs is not None and len(obs) and np.max(obs.links) >= arm.n_modules:
+        raise ValueError(f"obstacles.links must name links 0..{arm.n_modules - 1} (or -1)")
+    return obs
+
+
+_LOADED: dict[str, Any] = {}
+
+
+def _load_method(method):
+    fn = _LOADED.get(method)
+    if fn is None:
+        module_name, fn_name = METHODS[method].split(":")
+        fn = _LOADED[method] = getattr(importlib.import_module(module_name), fn_name)
+    return fn
+
+
+class Solver:
+    """Inverse kinematics of one arm for one mode and method, validated once.
+
+    ``mode``: "position" (tip point), "pointing" (+ tool x axis) or "pose" (+ roll).
+    ``method``: one of :data:`METHODS`; ``options``: that method's options dataclass
+    (ScfabrikOptions for SCFABRIK), None for its defaults. ``pipe`` (a
+    :class:`drake_snake.Pipe` in the base frame B) constrains the links, with
+    ``clearance_margin`` metres to spare. Bad arguments are a ValueError naming them.
+    :meth:`solve` then checks only the target and q0.
+    """
+
+    def __init__(
+        self,
+        arm: SnakeArm,
+        mode: str = "pose",
+        method: str = "scfabrik",
+        pipe: Pipe | None = None,
+        options: object = None,
+        *,
+        tol_position: float = DEFAULT_TOL_POSITION,
+        tol_orientation: float = DEFAULT_TOL_ORIENTATION,
+        clearance_margin: float = 0.0,
+        max_iterations: int | None = None,
+    ) -> None:
+        if not isinstance(arm, SnakeArm):
+            raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+        if mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+        self._options = options_for(method, options)
+        tol_p = _positive("tol_position", tol_position)
+        tol_o = _positive("tol_orientation", tol_orientation)
+        if max_iterations is None:
+            max_iterations = DEFAULT_MAX_ITERATIONS[mode]
+        if (
+            isinstance(max_iterations, bool)
+            or not isinstance(max_iterations, (int, float, np.integer, np.floating))
+            or not math.isfinite(max_iterations)
+            or int(max_iterations) != max_iterations
+            or max_iterations < 1
+        ):
+            raise ValueError(f"max_iterations must be a positive integer, got {max_iterations!r}")
+        if (
+            isinstance(clearance_margin, bool)
+            or not isinstance(clearance_margin, (int, float, np.integer, np.floating))
+            or not math.isfinite(clearance_margin)
+            or clearance_margin < 0.0
+        ):
+            raise ValueError(f"clearance_margin must be finite and >= 0, got {clearance_margin!r}")
+        if pipe is not None:
+            if not isinstance(pipe, Pipe):
+                raise ValueError(f"pipe must be a Pipe, got {type(pipe).__name__}")
+            pipe.check_arm(arm, clearance_margin)
+        self._arm = arm
+        self._mode = mode
+        self._method = method
+        self._pipe = pipe
+        self._tol_p = tol_p
+        self._tol_o = tol_o
+        self._margin = float(clearance_margin)
+        self._max_iterations = int(max_iterations)
+        self._orient = ORIENT[mode]
+        self._a = as_c(arm.link_lengths)
+        self._lo = as_c(arm.q_lower)
+        self._hi = as_c(arm.q_upper)
+        self._cons = pack_constraints(arm, pipe, None, self._margin)
+        self._variants: dict[object, Solver] = {}
+        if method == "scfabrik":
+            opts = self._options
+            self._attempts = {
+                warm: _sc.attempt_list(mode, warm, pipe is not None, opts.local_only)
+                for warm in (False, True)
+            }
+            self._fp = np.array(
+                [tol_p, tol_o, self._margin, winding_radius(arm, pipe, self._margin)]
+            )
+            ip = np.zeros(5, dtype=np.int64)
+            ip[_sc.I_BUDGET] = self._max_iterations
+            ip[_sc.I_ORIENT] = self._orient
+            ip[_sc.I_CONTINUITY] = int(opts.prefer_continuity)
+            ip[_sc.I_BEST_SHAPE] = int(pipe is not None)
+            self._ip_free = ip.copy()
+            ip[_sc.I_CONSTRAINED] = 1
+            self._ip_env = ip
+            self._no_seeds = np.zeros((0, arm.nq))
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def arm(self) -> SnakeArm:
+        return self._arm
+
+    @property
+    def mode(self) -> str:
+        return self._mode
+
+    @property
+    def method(self) -> str:
+        return self._method
+
+    @property
+    def options(self) -> object:
+        """The method's options dataclass."""
+        return self._options
+
+    @property
+    def pipe(self) -> Pipe | None:
+        return self._pipe
+
+    @property
+    def clearance_margin(self) -> float:
+        return self._margin
+
+    @property
+    def tol_position(self) -> float:
+        return self._tol_p
+
+    @property
+    def tol_orientation(self) -> float:
+        return self._tol_o
+
+    @property
+    def max_iterations(self) -> int:
+        return self._max_iterations
+
+    def with_options(self, options: object) -> Solver:
+        """The same solver with other options of its method (kept, so that tracking
+        asks for its local and last-resort variants once)."""
+        if options == self._options:
+            return self
+        hit = self._variants.get(options)
+        if hit is None:
+            hit = self._variants[options] = Solver(
+                self._arm,
+                self._mode,
+                self._method,
+                self._pipe,
+                options,
+                tol_position=self._tol_p,
+                tol_orientation=self._tol_o,
+                clearance_margin=self._margin,
+                max_iterations=self._max_iterations,
+            )
+        return hit
+
+    # ------------------------------------------------------------------ the hot path
+    def solve(
+        self, X_BT: Any, q0: np.ndarray | None = None, obstacles: Obstacles | None = None
+    ) -> IkResult:
+        """Solve for the tool target X_BT (4x4 or RigidTransform; a 3-vector in position
+        mode) in the base frame B, from q0 (None: the straight arm), with the
+        half-space ``obstacles`` of this moment (an Obstacles or a (points, normals)
+        pair). Returns an :class:`IkResult`; a bad target or q0 is a ValueError."""
+        return self._solve(X_BT, q0, obstacles, "X_BT")
+
+    def _solve(self, X_BT, q0, obstacles, name):
+        X = self._target(X_BT, name)
+        nq = self._arm.nq
+        if q0 is None:
+            q = np.zeros(nq)
+        else:
+            q = q0
+            if type(q) is not np.ndarray or q.dtype != np.float64:
+                q = check_finite_array("q0", q)
+            if q.shape != (nq,):
+                raise ValueError(f"q0 must have shape ({nq},), got {q.shape}")
+            if not math.isfinite(float(q.sum())) and not np.all(np.isfinite(q)):
+                raise ValueError("q0 contains NaN or inf")
+            q = np.clip(q, self._lo, self._hi)
+        obs = _obstacles(self._arm, obstacles) if obstacles is not None else None
+        if self._method != "scfabrik":
+            return self._solve_baseline(X, q, obs)
+        cons = self._cons
+        ip = self._ip_free
+        if obs is not None:
+            cons = pack_constraints(self._arm, self._pipe, obs, self._margin)
+            ip = self._ip_env
+        elif self._pipe is not None:
+            ip = self._ip_env
+        warm = bool(q.any())
+        attempts = self._attempts[warm]
+        seeds = self._no_seeds
+        if self._pipe is not None and not self._options.local_only:
+            p = X[:3, 3]
+            seeds = np.array(
+                [
+                    centerline_start(
+                        self._arm, self._pipe, self._margin, p, self._a, self._lo, self._hi, cons, s
+                    )
+                    for s in (1.0, -1.0)
+                ]
+            )
+        q_out = np.empty(nq)
+        announce_compile(_sc.scfabrik, "SCFABRIK solver")
+        used, e_p, e_o, clearance, status = _sc.scfabrik(
+            q, self._a, self._lo, self._hi, X[:3, 3].copy(), X[:3, :3].copy(), cons, attempts,
+            seeds, self._fp, ip, q_out,
+        )  # fmt: skip
+        return IkResult(
+            q=q_out,
+            status=_STATUS[status],
+            position_error=e_p,
+            orientation_error=e_o,
+            iterations=used,
+            mode=self._mode,
+            method="scfabrik",
+            clearance=clearance,
+        )
+
+    def _target(self, X_BT, name):
+        if hasattr(X_BT, "GetAsMatrix4"):
+            X_BT = X_BT.GetAsMatrix4()
+        if type(X_BT) is not np.ndarray or X_BT.dtype != np.float64:
+            if isinstance(X_BT, str):
+                raise ValueError(f"{name} must be a 4x4 matrix, got a string")
+            X_BT = check_finite_array(name, X_BT)
+        if X_BT.shape == (3,) and self._orient == 0:
+            if not np.all(np.isfinite(X_BT)):
+                raise ValueError(f"{name} contains NaN or inf")
+            X = np.eye(4)
+            X[:3, 3] = X_BT
+            return X
+        if X_BT.shape != (4, 4):
+            if self._orient == 0:
+                raise ValueError(
+                    f"{name} must be a 3-vector, a 4x4 matrix or a RigidTransform in position "
+                    f"mode, got shape {X_BT.shape}"
+                )
+            raise ValueError(f"{name} must have shape (4, 4), got {X_BT.shape}")
+        X = np.empty((4, 4))
+        code = check_target(X_BT, self._orient, X)
+        if code:
+            raise ValueError(_TARGET_ERRORS[code].format(name))
+        return X
+
+    def _solve_baseline(self, X, q0, obs):
+        cons = (
+            self._cons
+            if obs is None
+            else pack_constraints(self._arm, self._pipe, obs, self._margin)
+        )
+        problem = Problem(
+            arm=self._arm,
+            X_BT=X,
+            mode=self._mode,
+            q0=q0,
+            tol_position=self._tol_p,
+            tol_orientation=self._tol_o,
+            max_iterations=self._max_iterations,
+            pipe=self._pipe,
+            clearance_margin=self._margin,
+            obstacles=obs,
+            options=self._options,
+            cons=cons,
+        )
+        return finish(problem, _load_method(self._method)(problem), self._method)
+
+
+def finish(problem: Problem, out: MethodOutput, method: str) -> IkResult:
+    """Measure a baseline's output by FK and decide its status (as SCFABRIK's kernel
+    does for itself): the q returned is finite and clipped into the limits."""
+    arm = problem.arm
+    q = np.asarray(out.q, dtype=float).reshape(-1)
+    if q.shape != (arm.nq,) or not np.all(np.isfinite(q)):
+        # a method must never hand back NaN; fall back to the start rather than leak it
+        q = problem.q0.copy()
+    q = np.clip(q, arm.q_lower, arm.q_upper)
+    a = as_c(arm.link_lengths)
+    orient = ORIENT[problem.mode]
+    target, R_t = problem.X_BT[:3, 3].copy(), problem.X_BT[:3, :3].copy()
+    e_p, e_o = _sc.measure(q, a, target, R_t, orient)
+    constrained = problem.pipe is not None or problem.obstacles is not None
+    clearance = _sc.clearance_of(q, a, problem.cons) if constrained else math.inf
+    method_status = {Status.UNREACHABLE: _sc.UNREACHABLE, Status.OBSTRUCTED: _sc.OBSTRUCTED}.get(
+        out.status, _sc.NO_STATUS
+    )
+    unreachable = float(np.linalg.norm(target)) > arm.length
+    code = _sc.decide_status(
+        e_p, e_o, clearance, problem.tol_position, problem.tol_orientation,
+        problem.clearance_margin, method_status, unreachable,
+    )  # fmt: skip
+    return IkResult(
+        q=q,
+        status=_STATUS[code],
+        position_error=e_p,
+        orientation_error=e_o,
+        iterations=int(out.iterations),
+        mode=problem.mode,
+        method=method,
+        clearance=clearance,
+    )
+
+
+def solve(
+    arm: SnakeArm,
+    X_BT_target: Any,
+    mode: str = "pose",
+    q0: np.ndarray | None = None,
+    method: str = "scfabrik",
+    tol_position: float = DEFAULT_TOL_POSITION,
+    tol_orientation: float = DEFAULT_TOL_ORIENTATION,
+    max_iterations: int | None = None,
+    pipe: Pipe | None = None,
+    clearance_margin: float = 0.0,
+    obstacles: Obstacles | None = None,
+    **options: Any,
+) -> IkResult:
+    """Solve the inverse kinematics of ``arm`` for a tool target in the base frame, once.
+
+    A :class:`Solver` built for this call (build one and call its ``solve`` to solve
+    many targets). ``**options`` are the fields of the method's options dataclass
+    (e.g. ScfabrikOptions); an unknown one is a ValueError naming it.
+    """
+    if not isinstance(arm, SnakeArm):
+        raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+    solver = Solver(
+        arm,
+        mode,
+        method,
+        pipe,
+        options_for(method, None, **options),
+        tol_position=tol_position,
+        tol_orientation=tol_orientation,
+        clearance_margin=clearance_margin,
+        max_iterations=max_iterations,
+    )
+    return solver._solve(X_BT_target, q0, obstacles, "X_BT_target")

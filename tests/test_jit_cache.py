@@ -1,0 +1,103 @@
+"""The compiled kernels' on-disk cache: a read-only install caches in the user's cache
+directory, a second process does not recompile, any kernel source change recompiles,
+and the first compile says so on stderr."""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import drake_snake
+
+PACKAGE = Path(drake_snake.__file__).resolve().parent
+
+#: a small kernel module added to the copied package (compiles in about a second)
+PROBE = '''"""A probe kernel for the cache test."""
+
+from drake_snake._jit import announce_compile, jit
+
+
+@jit
+def twice(x):
+    return 2.0 * x
+
+
+def run():
+    announce_compile(twice, "probe")
+    return twice(2.0)
+'''
+
+SCRIPT = """
+import drake_snake, drake_snake._jit as j
+from drake_snake import _probe
+assert _probe.run() == 4.0
+print(drake_snake.__file__)
+print(j.CACHE_DIR)
+print(sum(_probe.twice.stats.cache_hits.values()))
+"""
+
+
+def _read_only_runner(site):
+    """A command prefix running a shell command with ``site`` read-only, or None."""
+    if os.geteuid() != 0:
+        return lambda cmd: [
+            "sh",
+            "-c",
+            f"chmod -R a-w {site} && {cmd}; s=$?; chmod -R u+w {site}; exit $s",
+        ]
+    if shutil.which("unshare") is None:
+        return None
+    probe = subprocess.run(
+        [
+            "unshare",
+            "-m",
+            "sh",
+            "-c",
+            f"mount --bind {site} {site} && mount -o remount,bind,ro {site} {site}",
+        ],
+        capture_output=True,
+    )
+    if probe.returncode != 0:
+        return None
+    return lambda cmd: [
+        "unshare", "-m", "sh", "-c",
+        f"mount --bind {site} {site} && mount -o remount,bind,ro {site} {site} && {cmd}",
+    ]  # fmt: skip
+
+
+def test_read_only_install_caches_in_the_user_dir_and_any_kernel_change_recompiles(tmp_path):
+    site = tmp_path / "site"
+    pkg = site / "drake_snake"
+    shutil.copytree(PACKAGE, pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    (pkg / "_probe.py").write_text(PROBE)
+    runner = _read_only_runner(site)
+    if runner is None:
+        pytest.skip("cannot make a directory read-only here (root without mount namespaces)")
+    cache = tmp_path / "cache"
+    env = dict(os.environ, PYTHONPATH=str(site), NUMBA_CACHE_DIR=str(cache))
+    script = tmp_path / "probe_run.py"
+    script.write_text(SCRIPT)
+
+    def run():
+        cmd = f"{sys.executable} {script}"
+        out = subprocess.run(runner(cmd), env=env, capture_output=True, text=True, cwd=tmp_path)
+        assert out.returncode == 0, out.stderr
+        return out.stdout.split("\n"), out.stderr
+
+    (file, cache_dir, hits, *_), err = run()
+    assert Path(file).resolve() == (pkg / "__init__.py").resolve()
+    assert Path(cache_dir).parent == cache  # the package dir is read-only: the user dir
+    assert int(hits) == 0
+    assert err.count("compiling the probe kernels") == 1, err
+    # a second process loads the kernel from the cache, silently
+    (_, cache_dir_2, hits, *_), err = run()
+    assert cache_dir_2 == cache_dir and int(hits) == 1 and "compiling" not in err, err
+    # a change in any kernel source (here not the probe's own file) recompiles
+    kin = pkg / "solvers" / "kinematics.py"
+    kin.write_text(kin.read_text() + "\n# changed\n")
+    (_, cache_dir_3, hits, *_), err = run()
+    assert cache_dir_3 != cache_dir and int(hits) == 0
+    assert err.count("compiling the probe kernels") == 1, err
