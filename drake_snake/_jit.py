@@ -138,7 +138,7 @@ def announce_compile(kernel, what):
         return
     where = f"cached in {CACHE_DIR}" if CACHE_DIR is not None else "no writable cache"
     print(
-        f"drake_snake: compiling the {what} kernels once (about 20-60 s; {where})",
+        f"drake_snake: compiling the {what} kernels once (about a minute; {where})",
         file=sys.stderr,
         flush=True,
     )

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from drake_snake._jit import jit
 from drake_snake.rotation import rot_y, rot_z
@@ -19,7 +21,7 @@ _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 _I3 = np.eye(3)
 
 
-def check_finite_array(name, value, shape=None):
+def check_finite_array(name: str, value: Any, shape: tuple | None = None) -> np.ndarray:
     """Return ``value`` as a float array, raising ValueError naming ``name`` on bad input."""
     if type(value) is np.ndarray and value.dtype == np.float64:
         arr = value
@@ -47,7 +49,7 @@ def _det3(R):
     return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
 
 
-def finite_scalar(name, value):
+def finite_scalar(name: str, value: Any) -> float:
     """``value`` as a finite float, raising ValueError naming ``name`` otherwise."""
     if isinstance(value, bool):
         raise ValueError(f"{name} must be a number, got {value!r}")
@@ -60,7 +62,7 @@ def finite_scalar(name, value):
     return v
 
 
-def as_pose_matrix(name, X, tol=1e-6):
+def as_pose_matrix(name: str, X: Any, tol: float = 1e-6) -> np.ndarray:
     """A 4x4 homogeneous matrix from a 4x4 array or a pydrake RigidTransform, validated."""
     if hasattr(X, "GetAsMatrix4"):
         X = X.GetAsMatrix4()
@@ -131,7 +133,15 @@ class SnakeArm:
     or per-joint arrays of shape (2 * n_modules,).
     """
 
-    def __init__(self, n_modules, link_length, link_radius, joint_lower, joint_upper, X_WB=None):
+    def __init__(
+        self,
+        n_modules: int,
+        link_length: ArrayLike,
+        link_radius: ArrayLike,
+        joint_lower: ArrayLike,
+        joint_upper: ArrayLike,
+        X_WB: Any = None,
+    ) -> None:
         if isinstance(n_modules, bool) or not isinstance(n_modules, (int, np.integer)):
             raise ValueError(f"n_modules must be an integer, got {n_modules!r}")
         if n_modules < 1:
@@ -160,81 +170,81 @@ class SnakeArm:
         raise ValueError(f"{name} must be a scalar, shape (2,) or ({nq},), got {arr.shape}")
 
     @classmethod
-    def paper(cls, X_WB=None):
+    def paper(cls, X_WB: Any = None) -> SnakeArm:
         """The paper's arm: 10 modules, 200 mm links, 55 mm diameter, +-45 deg joints."""
         lim = np.radians(45.0)
         return cls(10, 0.2, 0.0275, -lim, lim, X_WB=X_WB)
 
     # ------------------------------------------------------------------ properties
     @property
-    def n_modules(self):
+    def n_modules(self) -> int:
         return self._n
 
     @property
-    def nq(self):
+    def nq(self) -> int:
         return 2 * self._n
 
     @property
-    def link_lengths(self):
+    def link_lengths(self) -> np.ndarray:
         return self._a
 
     @property
-    def link_radii(self):
+    def link_radii(self) -> np.ndarray:
         return self._r
 
     @property
-    def q_lower(self):
+    def q_lower(self) -> np.ndarray:
         return self._lo
 
     @property
-    def q_upper(self):
+    def q_upper(self) -> np.ndarray:
         return self._hi
 
     @property
-    def length(self):
+    def length(self) -> float:
         return float(np.sum(self._a))
 
     @property
-    def X_WB(self):
+    def X_WB(self) -> np.ndarray:
         return self._X_WB
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return (
             f"SnakeArm(n_modules={self._n}, length={self.length:.4g} m, "
             f"q in [{np.degrees(self._lo.min()):.4g}, {np.degrees(self._hi.max()):.4g}] deg)"
         )
 
     # ------------------------------------------------------------------ kinematics
-    def check_q(self, q, name="q"):
+    def check_q(self, q: ArrayLike, name: str = "q") -> np.ndarray:
         """Return q as a float array of shape (nq,), raising ValueError otherwise."""
         return check_finite_array(name, q, (self.nq,))
 
-    def link_frames(self, q):
+    def link_frames(self, q: ArrayLike) -> np.ndarray:
         """Poses X_BL_k of every link frame (at the link's tip), shape (n_modules, 4, 4)."""
         q = self.check_q(q)
         out = np.empty((self._n, 4, 4))
         link_frames_into(q, self._a, out)
         return out
 
-    def fk(self, q):
+    def fk(self, q: ArrayLike) -> np.ndarray:
         """Tool pose X_BT (4x4) in the base frame."""
         return self.link_frames(q)[-1]
 
-    def joint_points(self, q):
+    def joint_points(self, q: ArrayLike) -> np.ndarray:
         """The Hooke-joint points and the tip in B, shape (n_modules + 1, 3); row 0 is the base."""
         frames = self.link_frames(q)
         return np.vstack([np.zeros(3), frames[:, :3, 3]])
 
-    def within_limits(self, q, tol=0.0):
+    def within_limits(self, q: ArrayLike, tol: float = 0.0) -> bool:
         """True when every joint is within [q_lower - tol, q_upper + tol]."""
         q = self.check_q(q)
         return bool(np.all(q >= self._lo - tol) and np.all(q <= self._hi + tol))
 
-    def clip(self, q):
+    def clip(self, q: ArrayLike) -> np.ndarray:
         """q clipped into the joint limits."""
         return np.clip(self.check_q(q), self._lo, self._hi)
 
-    def angles_from_points(self, P, tol=POINTS_LENGTH_TOL):
+    def angles_from_points(self, P: ArrayLike, tol: float = POINTS_LENGTH_TOL) -> np.ndarray:
         """The paper's Shape2angle: joint angles whose joint points are P (Alg. 1, line 7).
 
         P has shape (n_modules + 1, 3) in the base frame with P[0] at the origin.

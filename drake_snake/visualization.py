@@ -29,7 +29,6 @@ __all__ = [
     "set_camera",
     "start_recording",
     "stop_recording",
-    "write_diagram_graph",
     "write_html",
 ]
 
@@ -136,25 +135,6 @@ def write_html(meshcat, path):
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(meshcat.StaticHtml(), encoding="utf-8")
     return path
-
-
-def write_diagram_graph(diagram, stem, formats=("svg", "png"), max_depth=1):
-    """Render ``diagram``'s Graphviz graph to ``stem``.svg / .png with the ``dot`` program."""
-    import shutil
-    import subprocess
-
-    dot = shutil.which("dot")
-    if dot is None:
-        raise FileNotFoundError("the Graphviz 'dot' program is needed (apt-get install graphviz)")
-    stem = Path(stem)
-    stem.parent.mkdir(parents=True, exist_ok=True)
-    source = diagram.GetGraphvizString(max_depth=max_depth)
-    written = []
-    for fmt in formats:
-        path = stem.with_suffix(f".{fmt}")
-        subprocess.run([dot, f"-T{fmt}", "-o", str(path)], input=source, text=True, check=True)
-        written.append(path)
-    return written
 
 
 def plot_joint_angles(times, q, path, limits=None, title="Joint angles"):

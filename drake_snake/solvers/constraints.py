@@ -69,6 +69,12 @@ def pack_constraints(arm, pipe=None, obstacles=None, margin=0.0):
 
 
 @jit
+def has_environment(cons):
+    """A pipe or at least one obstacle half-space (else every point is free)."""
+    return cons[0].shape[0] >= 2 or cons[10].shape[0] > 0
+
+
+@jit
 def row_binds_point(link, k):
     """A half-space row for ``link`` (-1: all) binds joint point k, an end of links
     k-1 and k."""
@@ -161,6 +167,8 @@ VIOLATION_TOL = 1e-9
 def violation(P, cons):
     """Total depth (m) by which the joint points and link midpoints leave the free space;
     0 when all are clear."""
+    if not has_environment(cons):
+        return 0.0
     free_r, hs_off, hs_link = cons[5], cons[9], cons[10]
     n = P.shape[0] - 1
     total = 0.0

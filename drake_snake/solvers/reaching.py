@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from drake_snake._jit import jit
-from drake_snake.solvers.constraints import project_joint_point
+from drake_snake.solvers.constraints import has_environment, project_joint_point
 from drake_snake.solvers.kinematics import (
     advance_frame_cs,
     chain_from_q,
@@ -22,7 +22,13 @@ from drake_snake.solvers.kinematics import (
     rotation_between,
     task_errors,
 )
-from drake_snake.solvers.limits import clamp_joint_and_rotate_rest, clamp_joint_reverse
+from drake_snake.solvers.limits import (
+    apply_motion,
+    clamp_joint_and_rotate_rest,
+    clamp_joint_reverse,
+    compose_rotation_about,
+    reset_motion,
+)
 from drake_snake.solvers.pointing import POINT_ALIGN, pointing_step
 
 #: stop when the best error has not improved by this factor over STALL_WINDOW iterations
@@ -42,6 +48,7 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons, v3, m33):
     v3 (6, 3) and m33 (3, 3, 3) are scratch, so that the sweep allocates nothing.
     """
     n = a.shape[0]
+    env = has_environment(cons)
     for i in range(3):
         P[n, i] = target[i]
     u, c, sc = v3[0], v3[1], v3[2]
@@ -59,7 +66,7 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons, v3, m33):
     for i in range(3):
         P[n - 1, i] = P[n, i] - a[n - 1] * u[i]
     if pointing != POINT_ALIGN and n > 1:
-        if project_joint_point(P[n - 1], n - 1, cons, sc):
+        if env and project_joint_point(P[n - 1], n - 1, cons, sc):
             for i in range(3):
                 u[i] = P[n, i] - P[n - 1, i]
             _normalize_or(u, F[:, 0])
@@ -68,20 +75,29 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons, v3, m33):
             F_tip[:, :] = F
             for i in range(3):
                 P[n - 1, i] = P[n, i] - a[n - 1] * u[i]
+    # the §4.1 rotations of the proximal arm not yet applied to P[0:k+1]
+    M = np.empty((3, 4))
+    reset_motion(M)
+    moved = False
     for k in range(n - 2, -1, -1):
+        if moved:
+            apply_motion(M, P, k)
         for i in range(3):
             u[i] = P[k + 1, i] - P[k, i]
         _normalize_or(u, F[:, 0])
         if k > 0:
             for i in range(3):
                 c[i] = P[k + 1, i] - a[k] * u[i]
-            if project_joint_point(c, k, cons, sc):
+            if env and project_joint_point(c, k, cons, sc):
                 for i in range(3):
                     u[i] = P[k + 1, i] - c[i]
                 _normalize_or(u, F[:, 0])
-        _, _, cy, sy, cp, sp = clamp_joint_reverse(
-            P, k, F, u, lo[2 * k + 2], hi[2 * k + 2], lo[2 * k + 3], hi[2 * k + 3], sc, Rot
+        _, _, cy, sy, cp, sp, clamped = clamp_joint_reverse(
+            F, u, lo[2 * k + 2], hi[2 * k + 2], lo[2 * k + 3], hi[2 * k + 3], sc, Rot
         )
+        if clamped:
+            compose_rotation_about(M, Rot, P[k + 1])
+            moved = True
         retreat_frame_cs(F, cy, sy, cp, sp)
         for i in range(3):
             P[k, i] = P[k + 1, i] - a[k] * F[i, 0]
@@ -114,12 +130,19 @@ def backward_reach(P, a, lo, hi, q, R, cons, v3, m33):
     point, pushed into the free space, limited (§4.1), and its Hooke angles recorded.
     On return P is exactly the forward kinematics of q and R the tool rotation."""
     n = a.shape[0]
+    env = has_environment(cons)
     for i in range(3):
         for j in range(3):
             R[i, j] = 1.0 if i == j else 0.0
         P[0, i] = 0.0
     d, c, sc = v3[0], v3[1], v3[2]
+    # the §4.1 rotations of the distal arm not yet applied to P[k+1:]
+    M = np.empty((3, 4))
+    reset_motion(M)
+    moved = False
     for k in range(n):
+        if moved:
+            apply_motion(M, P, k + 1)
         for i in range(3):
             d[i] = P[k + 1, i] - P[k, i]
         L = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
@@ -132,16 +155,19 @@ def backward_reach(P, a, lo, hi, q, R, cons, v3, m33):
         if k + 1 < n:
             for i in range(3):
                 c[i] = P[k, i] + a[k] * d[i]
-            if project_joint_point(c, k + 1, cons, sc):
+            if env and project_joint_point(c, k + 1, cons, sc):
                 for i in range(3):
                     d[i] = c[i] - P[k, i]
                 L = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
                 if L > 1e-12:
                     for i in range(3):
                         d[i] /= L
-        yaw, pitch, cy, sy, cp, sp = clamp_joint_and_rotate_rest(
-            P, k, R, d, lo[2 * k], hi[2 * k], lo[2 * k + 1], hi[2 * k + 1], v3[3], m33[0]
+        yaw, pitch, cy, sy, cp, sp, clamped = clamp_joint_and_rotate_rest(
+            R, d, lo[2 * k], hi[2 * k], lo[2 * k + 1], hi[2 * k + 1], v3[3], m33[0]
         )
+        if clamped:
+            compose_rotation_about(M, m33[0], P[k])
+            moved = True
         advance_frame_cs(R, cy, sy, cp, sp)
         q[2 * k] = yaw
         q[2 * k + 1] = pitch

@@ -140,15 +140,21 @@ def measure(q, a, target, R_t, orient):
 
 
 @jit
-def scfabrik(q0, a, lo, hi, target, R_t, cons, attempts, seeds, fp, ip, q_out):
+def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
     """Alg. 3 in one call: the attempts in turn until one converges (and, with an
     environment, is clear) or the iteration budget is spent; then the best
     configuration is measured by forward kinematics and given its status.
 
-    q0: the start (within limits); seeds: the centerline starts (FOLLOW,
-    FOLLOW_OTHER_WAY); fp, ip: the scalars (F_* and I_* indices). q_out receives the
-    result. Returns (iterations, position error, orientation error, clearance, status).
+    q_start: the start (clipped into the limits here); X_BT: the validated 4x4 target;
+    seeds: the centerline starts (FOLLOW, FOLLOW_OTHER_WAY); fp, ip: the scalars (F_*
+    and I_* indices). q_out receives the result. Returns (iterations, position error,
+    orientation error, clearance, status).
     """
+    target = X_BT[:3, 3].copy()
+    R_t = X_BT[:3, :3].copy()
+    q0 = np.empty(q_start.shape[0])
+    for k in range(q0.shape[0]):
+        q0[k] = min(hi[k], max(lo[k], q_start[k]))
     tol_p, tol_o, margin, radius = fp[F_TOL_P], fp[F_TOL_O], fp[F_MARGIN], fp[F_RADIUS]
     budget, orient, constrained = ip[I_BUDGET], ip[I_ORIENT], ip[I_CONSTRAINED] != 0
     nq = q0.shape[0]
@@ -166,9 +172,11 @@ def scfabrik(q0, a, lo, hi, target, R_t, cons, attempts, seeds, fp, ip, q_out):
     start = bend_straight(q0, lo, hi)
     reach = math.sqrt(target[0] ** 2 + target[1] ** 2 + target[2] ** 2)
     unreachable = reach > np.sum(a)
+    # attempts is the warm list: a cold start skips its leading LOCAL
+    first = 1 if attempts.shape[0] > 1 and attempts[0] == LOCAL and not warm else 0
     n_att = attempts.shape[0]
     if unreachable:
-        n_att = min(n_att, 1)  # beyond reach: the first attempt's stretch is the best effort
+        n_att = min(n_att, first + 1)  # beyond reach: the first attempt's stretch is the best
     # with an environment, the best configuration that stays clear wins over any that
     # does not (a clear start counts): an obstructed target still gets a clear q
     q_clear = np.empty(nq)
@@ -178,7 +186,7 @@ def scfabrik(q0, a, lo, hi, target, R_t, cons, attempts, seeds, fp, ip, q_out):
     have_clear = False
     q = np.empty(nq)
     used = 0
-    for t in range(n_att):
+    for t in range(first, n_att):
         if used >= budget:
             break
         attempt = attempts[t]

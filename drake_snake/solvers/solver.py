@@ -224,10 +224,8 @@ class Solver:
         self._variants: dict[object, Solver] = {}
         if method == "scfabrik":
             opts = self._options
-            self._attempts = {
-                warm: _sc.attempt_list(mode, warm, pipe is not None, opts.local_only)
-                for warm in (False, True)
-            }
+            # the warm list; the kernel skips its leading LOCAL on a cold start
+            self._attempts = _sc.attempt_list(mode, True, pipe is not None, opts.local_only)
             self._fp = np.array(
                 [tol_p, tol_o, self._margin, winding_radius(arm, pipe, self._margin)]
             )
@@ -322,10 +320,9 @@ class Solver:
                 raise ValueError(f"q0 must have shape ({nq},), got {q.shape}")
             if not math.isfinite(float(q.sum())) and not np.all(np.isfinite(q)):
                 raise ValueError("q0 contains NaN or inf")
-            q = np.clip(q, self._lo, self._hi)
         obs = _obstacles(self._arm, obstacles) if obstacles is not None else None
         if self._method != "scfabrik":
-            return self._solve_baseline(X, q, obs)
+            return self._solve_baseline(X, np.clip(q, self._lo, self._hi), obs)
         cons = self._cons
         ip = self._ip_free
         if obs is not None:
@@ -333,8 +330,7 @@ class Solver:
             ip = self._ip_env
         elif self._pipe is not None:
             ip = self._ip_env
-        warm = bool(q.any())
-        attempts = self._attempts[warm]
+        attempts = self._attempts
         seeds = self._no_seeds
         if self._pipe is not None and not self._options.local_only:
             p = X[:3, 3]
@@ -349,8 +345,7 @@ class Solver:
         q_out = np.empty(nq)
         announce_compile(_sc.scfabrik, "SCFABRIK solver")
         used, e_p, e_o, clearance, status = _sc.scfabrik(
-            q, self._a, self._lo, self._hi, X[:3, 3].copy(), X[:3, :3].copy(), cons, attempts,
-            seeds, self._fp, ip, q_out,
+            q, self._a, self._lo, self._hi, X, cons, attempts, seeds, self._fp, ip, q_out,
         )  # fmt: skip
         return IkResult(
             q=q_out,
