@@ -20,8 +20,10 @@ from drake_snake.solvers.reaching import reach_loop
 from drake_snake.solvers.refine import refine, straighten
 from drake_snake.solvers.virtual_arm import WINDING_MAX, WINDING_STEP, winding_search
 
-#: geometric sweeps per attempt before the local refinement takes over
-GEOMETRIC_ITERATIONS = 6
+#: geometric sweeps per attempt before the local refinement takes over, by orientation
+#: measure (position, pointing, pose): on FK-random targets four suffice for position
+#: and pointing, the pose needs six to keep its success rate
+GEOMETRIC_ITERATIONS = (4, 4, 6)
 #: refinement steps per attempt
 REFINE_ITERATIONS = 40
 #: null-space straightening after convergence: gain and at most this many steps
@@ -192,7 +194,7 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
         attempt = attempts[t]
         q[:] = start
         pointing = attempt
-        geo = min(budget - used, GEOMETRIC_ITERATIONS)
+        geo = min(budget - used, GEOMETRIC_ITERATIONS[orient])
         if attempt == LOCAL:
             pointing, geo = POINT_NONE, 0
         elif attempt == FOLLOW or attempt == FOLLOW_OTHER_WAY:
