@@ -43,7 +43,7 @@ __all__ = [
 #: every method of the all-methods tables, in table order
 ALL_METHODS = ("scfabrik", "fabrik", "two_layer", "dls", "drake_ik_snopt", "drake_ik_ipopt")
 #: the peer of the headline figures: Drake's InverseKinematics solved by SNOPT
-DRAKE_IK = "drake_ik"
+DRAKE_IK = "drake_ik_snopt"
 #: the methods of the module-count sweep
 SCALING_METHODS = ("scfabrik", "fabrik", "dls")
 
