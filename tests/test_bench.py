@@ -419,27 +419,27 @@ def test_compiled_kernels_sees_a_first_call():
     assert int(proc.stdout.split()[-1]) >= 1
 
 
-def test_hot_loop_uses_a_solver_object_when_the_package_has_one(monkeypatch):
+def test_hot_loop_uses_a_solver_object_built_once(monkeypatch):
     import drake_snake
-    from drake_snake.bench.runner import run_set, solver_for
+    from drake_snake.bench.runner import run_set
 
     calls = []
+    real = drake_snake.Solver
 
-    class FakeSolver:
-        def __init__(self, arm, mode):
-            calls.append(("build", mode))
-            self.arm, self.mode = arm, mode
+    class CountingSolver(real):
+        def __init__(self, arm, mode, method):
+            calls.append(("build", mode, method))
+            super().__init__(arm, mode=mode, method=method)
 
-        def solve(self, X_BT, q0=None):
+        def solve(self, X_BT, q0=None, obstacles=None):
             calls.append(("solve", q0 is None))
-            return solve(self.arm, X_BT, mode=self.mode, q0=q0)
+            return super().solve(X_BT, q0=q0, obstacles=obstacles)
 
+    monkeypatch.setattr(drake_snake, "Solver", CountingSolver)
     arm = SnakeArm.paper()
     targets = [arm.fk(np.full(arm.nq, 0.1)), arm.fk(np.full(arm.nq, 0.12))]
-    assert solver_for(arm, "pose", "scfabrik")[1] == "drake_snake.solve"
-    monkeypatch.setattr(drake_snake, "Solver", FakeSolver, raising=False)
-    assert solver_for(arm, "pose", "dls")[1] == "drake_snake.solve"
-    assert calls == []
     results, times, cpu = run_set(arm, targets, "pose", "scfabrik", warm=True)
-    assert calls == [("build", "pose"), ("solve", True), ("solve", False)]
+    assert calls == [("build", "pose", "scfabrik"), ("solve", True), ("solve", False)]
     assert len(times) == len(cpu) == 2 and all(r.success for r in results)
+    ref = solve(arm, targets[0], mode="pose")
+    np.testing.assert_array_equal(results[0].q, ref.q)

@@ -79,7 +79,8 @@ class Bench:
     #: kernels compiled while a timed loop ran: [{"section": ..., "kernels": [...]}]
     compiled_while_timing: list = field(default_factory=list)
     #: how the SCFABRIK hot loop calls the solver ("drake_snake.Solver" or "drake_snake.solve")
-    hot_loop: str = ""
+    #: how the timed loops solve (reported with the figures)
+    hot_loop: str = "drake_snake.Solver, built once per arm, mode and method"
 
     def add(self, section, row):
         self.rows.setdefault(section, []).append(row)
@@ -107,26 +108,16 @@ class Bench:
 
 
 def solver_for(arm, mode, method):
-    """A callable ``(X_BT, q0) -> IkResult`` for timed loops, and how it solves.
-
-    SCFABRIK uses ``drake_snake.Solver`` (built once, validated once) when the package
-    provides it, else :func:`drake_snake.solve`; the other methods use ``solve``.
-    """
-    Solver = getattr(drake_snake, "Solver", None)
-    if method == "scfabrik" and Solver is not None:
-        solver = Solver(arm, mode=mode)
-        return (lambda X, q0=None: solver.solve(X, q0=q0)), "drake_snake.Solver"
-
-    def one_shot(X, q0=None):
-        return solve(arm, X, mode=mode, method=method, q0=q0)
-
-    return one_shot, "drake_snake.solve"
+    """A callable ``(X_BT, q0) -> IkResult`` for timed loops: a ``drake_snake.Solver``
+    built (and validated) once for the arm, mode and method, as a user's hot loop would."""
+    solver = drake_snake.Solver(arm, mode=mode, method=method)
+    return lambda X, q0=None: solver.solve(X, q0=q0)
 
 
 def run_set(arm, targets, mode, method, warm=False, progress=None):
     """Solve each target (warm: from the previous solution); (results, wall seconds per
     solve, process CPU seconds per solve)."""
-    fn, _ = solver_for(arm, mode, method)
+    fn = solver_for(arm, mode, method)
     results, times, cpu = [], [], []
     q_prev = None
     for X in targets:
@@ -164,7 +155,7 @@ def warm_up(bench, scenarios):
     for m in methods:
         t0 = time.perf_counter()
         for mode in MODES:
-            fn, bench.hot_loop = solver_for(arm, mode, m)
+            fn = solver_for(arm, mode, m)
             for X in easy + hard:
                 r = bench.guarded(f"warm-up {m} {mode}", fn, X)
                 if r is not None:
@@ -183,7 +174,6 @@ def warm_up(bench, scenarios):
         first[m] = time.perf_counter() - t0
         bench.progress.step()
     bench.progress.finish()
-    bench.hot_loop = solver_for(arm, "pose", "scfabrik")[1]
     bench.notes.append(
         "warm-up seconds per method (compile or cache load, every mode and pipe): "
         + ", ".join(f"{m} {t:.2f}" for m, t in first.items())
