@@ -137,9 +137,24 @@ class SnakeArm:
 
     ``joint_lower`` / ``joint_upper`` are a scalar, a (2,) [yaw, pitch] pair,
     or per-joint arrays of shape (2 * n_modules,).
+
+    ``feed_range=(lo, hi)`` (m) gives the arm a base feed: a prismatic joint that
+    slides the base along B's x axis, so that the base at feed f sits at
+    ``X_WB @ Translation([f, 0, 0])``; ``None`` (the default) is a fixed base. B is
+    the base frame at zero feed, and ``fk``, ``joint_points`` and ``link_frames``
+    express their results in it for the ``feed=`` they are given.
     """
 
-    def __init__(self, n_modules, link_length, link_radius, joint_lower, joint_upper, X_WB=None):
+    def __init__(
+        self,
+        n_modules,
+        link_length,
+        link_radius,
+        joint_lower,
+        joint_upper,
+        X_WB=None,
+        feed_range=None,
+    ):
         if isinstance(n_modules, bool) or not isinstance(n_modules, (int, np.integer)):
             raise ValueError(f"n_modules must be an integer, got {n_modules!r}")
         if n_modules < 1:
@@ -153,8 +168,18 @@ class SnakeArm:
         if np.any(self._lo > self._hi):
             raise ValueError("joint_lower must not exceed joint_upper")
         self._X_WB = np.eye(4) if X_WB is None else as_pose_matrix("X_WB", X_WB)
+        self._feed_range = None if feed_range is None else self._check_feed_range(feed_range)
         for arr in (self._a, self._r, self._lo, self._hi, self._X_WB):
             arr.setflags(write=False)
+
+    @staticmethod
+    def _check_feed_range(value):
+        arr = check_finite_array("feed_range", value)
+        if arr.shape != (2,):
+            raise ValueError(f"feed_range must be a (lo, hi) pair or None, got shape {arr.shape}")
+        if arr[0] > arr[1]:
+            raise ValueError(f"feed_range lo must not exceed hi, got {tuple(arr.tolist())}")
+        return (float(arr[0]), float(arr[1]))
 
     def _joint_array(self, name, value):
         arr = check_finite_array(name, value)
@@ -168,10 +193,10 @@ class SnakeArm:
         raise ValueError(f"{name} must be a scalar, shape (2,) or ({nq},), got {arr.shape}")
 
     @classmethod
-    def paper(cls, X_WB=None):
+    def paper(cls, X_WB=None, feed_range=None):
         """The paper's arm: 10 modules, 200 mm links, 55 mm diameter, +-45 deg joints."""
         lim = np.radians(45.0)
-        return cls(10, 0.2, 0.0275, -lim, lim, X_WB=X_WB)
+        return cls(10, 0.2, 0.0275, -lim, lim, X_WB=X_WB, feed_range=feed_range)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -206,32 +231,83 @@ class SnakeArm:
     def X_WB(self):
         return self._X_WB
 
+    @property
+    def feed_range(self):
+        """(lo, hi) of the base feed (m), or None for a fixed base."""
+        return self._feed_range
+
+    @property
+    def has_feed(self):
+        return self._feed_range is not None
+
     def __repr__(self):
+        feed = (
+            ""
+            if self._feed_range is None
+            else ", feed in [{:.4g}, {:.4g}] m".format(*self._feed_range)
+        )
         return (
             f"SnakeArm(n_modules={self._n}, length={self.length:.4g} m, "
-            f"q in [{np.degrees(self._lo.min()):.4g}, {np.degrees(self._hi.max()):.4g}] deg)"
+            f"q in [{np.degrees(self._lo.min()):.4g}, {np.degrees(self._hi.max()):.4g}] deg{feed})"
         )
+
+    def __eq__(self, other):
+        if not isinstance(other, SnakeArm):
+            return NotImplemented
+        return (
+            self._n == other._n
+            and self._feed_range == other._feed_range
+            and all(
+                np.array_equal(a, b)
+                for a, b in (
+                    (self._a, other._a),
+                    (self._r, other._r),
+                    (self._lo, other._lo),
+                    (self._hi, other._hi),
+                    (self._X_WB, other._X_WB),
+                )
+            )
+        )
+
+    def __hash__(self):
+        return hash((self._n, self._a.tobytes(), self._feed_range, self._X_WB.tobytes()))
 
     # ------------------------------------------------------------------ kinematics
     def check_q(self, q, name="q"):
         """Return q as a float array of shape (nq,), raising ValueError otherwise."""
         return check_finite_array(name, q, (self.nq,))
 
-    def link_frames(self, q):
+    def check_feed(self, feed, name="feed"):
+        """Return the feed as a float; ValueError unless finite (and 0 for a fixed base).
+
+        A feed outside ``feed_range`` is accepted, as q outside the limits is by ``fk``.
+        """
+        f = finite_scalar(name, feed)
+        if self._feed_range is None and f != 0.0:
+            raise ValueError(f"{name} must be 0 for an arm without a feed, got {feed!r}")
+        return f
+
+    def link_frames(self, q, feed=0.0):
         """Poses X_BL_k of every link frame (at the link's tip), shape (n_modules, 4, 4)."""
         q = self.check_q(q)
+        f = self.check_feed(feed)
         out = np.empty((self._n, 4, 4))
         _link_frames_kernel(q, self._a, out)
+        if f != 0.0:
+            out[:, 0, 3] += f
         return out
 
-    def fk(self, q):
-        """Tool pose X_BT (4x4) in the base frame."""
-        return self.link_frames(q)[-1]
+    def fk(self, q, feed=0.0):
+        """Tool pose X_BT (4x4) in the base frame (at zero feed)."""
+        return self.link_frames(q, feed)[-1]
 
-    def joint_points(self, q):
-        """The Hooke-joint points and the tip in B, shape (n_modules + 1, 3); row 0 is the base."""
-        frames = self.link_frames(q)
-        return np.vstack([np.zeros(3), frames[:, :3, 3]])
+    def joint_points(self, q, feed=0.0):
+        """The Hooke-joint points and the tip in B, shape (n_modules + 1, 3); row 0 is the
+        base (at ``[feed, 0, 0]``)."""
+        frames = self.link_frames(q, feed)
+        base = np.zeros(3)
+        base[0] = self.check_feed(feed)
+        return np.vstack([base, frames[:, :3, 3]])
 
     def within_limits(self, q, tol=0.0):
         """True when every joint is within [q_lower - tol, q_upper + tol]."""

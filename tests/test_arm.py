@@ -219,3 +219,47 @@ def test_methods_reject_bad_input(method, value, match):
     arm = SnakeArm(**_good())
     with pytest.raises(ValueError, match=match):
         getattr(arm, method)(value)
+
+
+def test_feed_translates_every_frame_along_base_x(sample_arms, rng):
+    for fixed in sample_arms.values():
+        arm = SnakeArm(
+            fixed.n_modules,
+            fixed.link_lengths,
+            fixed.link_radii,
+            fixed.q_lower,
+            fixed.q_upper,
+            X_WB=fixed.X_WB,
+            feed_range=(-0.1, 0.9),
+        )
+        assert arm.has_feed and arm.feed_range == (-0.1, 0.9)
+        assert not fixed.has_feed and fixed.feed_range is None
+        q = rng.uniform(arm.q_lower, arm.q_upper)
+        f = float(rng.uniform(-0.1, 0.9))
+        P0, P = fixed.joint_points(q), arm.joint_points(q, feed=f)
+        np.testing.assert_allclose(P - P0, np.tile([f, 0.0, 0.0], (arm.n_modules + 1, 1)))
+        np.testing.assert_array_equal(arm.joint_points(q, feed=0.0), P0)
+        T = np.eye(4)
+        T[0, 3] = f
+        np.testing.assert_allclose(arm.fk(q, feed=f), T @ fixed.fk(q), atol=1e-15)
+        np.testing.assert_allclose(arm.link_frames(q, f), T @ fixed.link_frames(q), atol=1e-15)
+        # angles_from_points is the joint-angle inverse: the base offset removed
+        np.testing.assert_allclose(arm.angles_from_points(P - P[0]), q, atol=1e-9)
+
+
+def test_feed_validation_and_equality():
+    with pytest.raises(ValueError, match="feed_range"):
+        SnakeArm.paper(feed_range=(1.0, 0.0))
+    with pytest.raises(ValueError, match="feed_range"):
+        SnakeArm.paper(feed_range=(0.0, float("nan")))
+    with pytest.raises(ValueError, match="feed_range"):
+        SnakeArm.paper(feed_range=0.5)
+    q = np.zeros(20)
+    with pytest.raises(ValueError, match="feed"):
+        SnakeArm.paper().fk(q, feed=0.1)  # a fixed base has no feed
+    with pytest.raises(ValueError, match="feed"):
+        SnakeArm.paper(feed_range=(0.0, 1.0)).fk(q, feed=float("inf"))
+    a, b = SnakeArm.paper(feed_range=(0.0, 1.0)), SnakeArm.paper(feed_range=(0.0, 1.0))
+    assert a == b and hash(a) == hash(b)
+    assert a != SnakeArm.paper() and a != SnakeArm.paper(feed_range=(0.0, 1.1))
+    assert "feed in [0, 1] m" in repr(a) and "feed" not in repr(SnakeArm.paper())

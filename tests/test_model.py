@@ -231,3 +231,73 @@ def test_bad_arguments():
         arm_sdf(SnakeArm.paper(), name="<bad>")
     with pytest.raises(ValueError, match="name"):
         arm_sdf(SnakeArm.paper(), name="")
+
+
+def _with_feed(arm, feed_range):
+    return SnakeArm(
+        arm.n_modules,
+        arm.link_lengths,
+        arm.link_radii,
+        arm.q_lower,
+        arm.q_upper,
+        X_WB=arm.X_WB,
+        feed_range=feed_range,
+    )
+
+
+def test_feed_joint_fk_equals_contract(sample_arms, rng):
+    # the plant's positions are [feed, q]; its tool and every link frame equal
+    # X_WB @ Translation([feed, 0, 0]) @ (the fixed arm's frames), for random q and feed
+    for fixed in sample_arms.values():
+        arm = _with_feed(fixed, (-0.4, 0.7))
+        plant = MultibodyPlant(0.0)
+        instance = add_arm(plant, arm)
+        plant.Finalize()
+        assert plant.num_positions() == arm.nq + 1
+        assert plant.num_actuators() == arm.nq + 1
+        feed_joint = plant.GetJointByName("feed", instance)
+        assert feed_joint.position_start() == 0
+        assert feed_joint.position_lower_limits()[0] == -0.4
+        assert feed_joint.position_upper_limits()[0] == 0.7
+        assert plant.GetJointActuatorByName("feed", instance).input_start() == 0
+        names = joint_names(arm)
+        for i, name in enumerate(names):
+            assert plant.GetJointByName(name, instance).position_start() == i + 1
+        context = plant.CreateDefaultContext()
+        for _ in range(5):
+            q = rng.uniform(arm.q_lower, arm.q_upper)
+            f = rng.uniform(-0.4, 0.7)
+            plant.SetPositions(context, np.r_[f, q])
+            X_WT = plant.CalcRelativeTransform(
+                context, plant.world_frame(), plant.GetFrameByName("tool", instance)
+            ).GetAsMatrix4()
+            np.testing.assert_allclose(X_WT, arm.X_WB @ arm.fk(q, feed=f), rtol=0, atol=1e-12)
+            X_base = plant.CalcRelativeTransform(
+                context, plant.world_frame(), plant.GetFrameByName("base", instance)
+            ).GetAsMatrix4()
+            T = np.eye(4)
+            T[0, 3] = f
+            np.testing.assert_allclose(X_base, arm.X_WB @ T, rtol=0, atol=1e-12)
+            frames = arm.link_frames(q, feed=f)
+            for k, link in enumerate(link_names(arm)):
+                X_WL = plant.CalcRelativeTransform(
+                    context, plant.world_frame(), plant.GetFrameByName(link, instance)
+                ).GetAsMatrix4()
+                # the link body's frame is at its joint; the contract's frame at its tip
+                tip = np.eye(4)
+                tip[0, 3] = arm.link_lengths[k]
+                np.testing.assert_allclose(X_WL @ tip, arm.X_WB @ frames[k], atol=1e-12)
+
+
+def test_feed_arm_sdf_parses_strictly():
+    arm = SnakeArm.paper(feed_range=(0.0, 1.2))
+    plant = MultibodyPlant(0.0)
+    parser = Parser(plant)
+    parser.SetStrictParsing()
+    parser.AddModelsFromString(arm_sdf(arm), "sdf")
+    plant.Finalize()
+    # unwelded: the rail floats (7) and carries the feed (1) and the joints (20)
+    assert plant.num_positions() == 7 + 1 + 20
+    # a fixed-base arm's SDF has neither the rail nor the feed joint
+    assert "prismatic" not in arm_sdf(SnakeArm.paper())
+    assert 'name="rail"' not in arm_sdf(SnakeArm.paper())
