@@ -8,6 +8,7 @@ Drake block (``ScfabrikController``, ``MakeSnakeStation``, ``Scenario``,
 import importlib
 
 from drake_snake.arm import SnakeArm
+from drake_snake.insertion import InsertionResult, insert
 from drake_snake.pipe import Pipe
 from drake_snake.solvers import IkResult, Obstacles, Status, solve
 from drake_snake.tracking import TrackResult, track
@@ -25,6 +26,7 @@ _LAZY = {
 __all__ = [
     "ControllerParams",
     "IkResult",
+    "InsertionResult",
     "MakeSnakeStation",
     "Obstacles",
     "Pipe",
@@ -34,6 +36,7 @@ __all__ = [
     "Status",
     "TrackResult",
     "add_arm",
+    "insert",
     "load_scenario",
     "solve",
     "track",
