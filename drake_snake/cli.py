@@ -87,6 +87,13 @@ def cmd_run(args):
     return main_run(args)
 
 
+def cmd_reach(args):
+    """The reachability map of a scenario's pipe (depth x roll), JSON and PNG."""
+    from drake_snake.reachability import main_reach
+
+    return main_reach(args)
+
+
 def _add_simulation_arguments(p):
     p.add_argument("--html", default=None, help="where to write the HTML replay")
     p.add_argument(
@@ -140,6 +147,12 @@ def build_parser():
     p.add_argument("scenario", help="a scenario YAML file or a built-in scenario name")
     _add_simulation_arguments(p)
     p.set_defaults(handler=cmd_run)
+
+    p = sub.add_parser("reach", help="map where in a scenario's pipe the tool reaches, by roll")
+    from drake_snake.reachability import add_reach_arguments
+
+    add_reach_arguments(p)
+    p.set_defaults(handler=cmd_reach)
 
     # everything after `bench` goes to drake_snake.bench.main (see main())
     p = sub.add_parser("bench", help="run the benchmarks (tables like the paper's III/IV)")

@@ -164,8 +164,9 @@ def follow_the_leader(arm, path, depth, tip=None):
     """The exact follow-the-leader shape at tip depth ``depth`` (m of centerline).
 
     Returns (feed, P) with P (n_modules + 1, 3) the joint points on ``path`` (a
-    :class:`SweptPath`) in B, or (None, None) when the path behind the mouth is too
-    short for the arm. The feed is P[0]'s x; it is not checked against the range.
+    :class:`SweptPath`) in B; the feed is P[0]'s x, not checked against the range,
+    and None when the base would have to be inside the pipe (the arm is shorter than
+    the depth) or the path behind the mouth is too short for the arm (then P is None).
     """
     if tip is None:
         tip = path.pipe.point_at(depth)[0]
@@ -173,7 +174,8 @@ def follow_the_leader(arm, path, depth, tip=None):
     j = _walk_back(path.points, path.index(depth), tip, arm.link_lengths, P)
     if j < 0:
         return None, None
-    return float(P[0, 0]), P
+    # piece 0 is the straight line behind the mouth, on the feed axis
+    return (float(P[0, 0]) if j == 0 else None), P
 
 
 def tangent_frame(pipe, depth, roll=0.0):
@@ -480,13 +482,11 @@ def _position_step(arm, pipe, path, depth, tip, lo_f, hi_f, margin, q_prev, cach
     """(feed, q, status, exact, joint points, clearance) at one depth in position mode."""
     f, P = follow_the_leader(arm, path, depth, tip)
     q_ftl = None
-    if f is not None:
-        f_ok = lo_f - 1e-12 <= f <= hi_f + 1e-12
-        P[:, 0] -= f
-        P[0] = 0.0
-        q_ftl = arm.angles_from_points(P)
+    f_ok = f is not None and lo_f - 1e-12 <= f <= hi_f + 1e-12
+    if P is not None:
         # outside the range the shape is kept as the warm start at the nearest feed
-        f = min(max(f, lo_f), hi_f)
+        q_ftl = arm.angles_from_points(P - P[0])
+        f = min(max(float(P[0, 0]), lo_f), hi_f)
         if f_ok and arm.within_limits(q_ftl):
             P = arm.joint_points(q_ftl, f)
             err = float(np.linalg.norm(P[-1] - tip))
@@ -546,11 +546,9 @@ def _pointing_step(arm, pipe, path, depth, X_t, mode, lo_f, hi_f, margin, q_prev
     last = tip - a[-1] * t
     j = _walk_back(path.points, path.index(depth), last, a[:-1], P[:n])
     P[n] = tip
-    if j >= 0 and lo_f - 1e-12 <= P[0, 0] <= hi_f + 1e-12:
+    if j == 0 and lo_f - 1e-12 <= P[0, 0] <= hi_f + 1e-12:
         f = min(max(float(P[0, 0]), lo_f), hi_f)
-        P[:, 0] -= f
-        P[0] = 0.0
-        q = arm.angles_from_points(P)
+        q = arm.angles_from_points(P - P[0])
         if arm.within_limits(q):
             if mode == "pose":
                 q_new, res, m = _aim(arm, pipe, q, f, X_t, mode, margin, cache)
