@@ -24,6 +24,7 @@ NOTEBOOKS = (
     "02_roll_by_winding",
     "03_compose_a_diagram",
     "04_pipe_tracking",
+    "05_insertion",
 )
 #: Per-cell time limit (s) of the kernel; a notebook that hangs fails instead.
 CELL_TIMEOUT = 600
