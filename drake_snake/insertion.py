@@ -49,27 +49,28 @@ class SweptPath:
 
     Lines are kept as they are, arcs are sampled so that the polyline is within
     ``PATH_CHORD_TOLERANCE`` of them; every sample lies on the smooth centerline.
-    ``back`` metres of the straight extension behind the mouth are included.
+    ``back`` metres of the straight extension behind the mouth are included. Along the
+    samples it carries the roll reference of :meth:`frame`: a frame transported along
+    the centerline without twisting (double reflection), level with B's y at the mouth.
     """
 
-    def __init__(self, pipe, back):
+    def __init__(self, pipe, back=0.0):
         if not isinstance(pipe, Pipe):
             raise ValueError(f"pipe must be a Pipe, got {type(pipe).__name__}")
+        back = finite_scalar("back", back)
+        if back < 0.0:
+            raise ValueError(f"back must be >= 0, got {back!r}")
         mouth = np.asarray(pipe.entry_point, dtype=float)
-        if math.hypot(mouth[1], mouth[2]) > MOUTH_AXIS_TOL * max(1.0, abs(mouth[0])):
-            raise ValueError(
-                "pipe's mouth must lie on the feed axis (B's x axis), got "
-                f"{mouth.tolist()}: the base could never be on the swept path"
-            )
         self.pipe = pipe
         self.mouth_x = float(mouth[0])
-        s_list = [-float(back), 0.0]
-        pts = [mouth - float(back) * np.array([1.0, 0.0, 0.0]), mouth.copy()]
+        self.mouth_off_axis = math.hypot(mouth[1], mouth[2])
+        t0 = np.asarray(pipe.point_at(0.0)[1])
+        s_list, pts, tans = [-back, 0.0], [mouth - [back, 0.0, 0.0], mouth.copy()], [t0, t0]
         bp = np.asarray(pipe.breakpoints)
         for s0, s1 in zip(bp[:-1], bp[1:], strict=True):
-            t0 = pipe.point_at(s0)[1]
-            t1 = pipe.point_at(s1)[1]
-            turn = math.acos(min(1.0, max(-1.0, float(np.dot(t0, t1)))))
+            ta = pipe.point_at(s0)[1]
+            tb = pipe.point_at(s1)[1]
+            turn = math.acos(min(1.0, max(-1.0, float(np.dot(ta, tb)))))
             if turn < 1e-12:
                 count = 1
             else:
@@ -79,11 +80,65 @@ class SweptPath:
                 count = max(2, math.ceil((s1 - s0) / h))
             for i in range(1, count + 1):
                 s = s0 + (s1 - s0) * i / count
+                p, t = pipe.point_at(s)
                 s_list.append(s)
-                pts.append(pipe.point_at(s)[0])
+                pts.append(p)
+                tans.append(t)
         self.s = np.ascontiguousarray(s_list)
         self.points = np.ascontiguousarray(pts)
+        self.tangents = np.ascontiguousarray(tans)
         self.length = float(pipe.length)
+        self.normals = self._transport(self.points, self.tangents)
+
+    @staticmethod
+    def _transport(P, T):
+        """Rotation-minimising normals along the samples (Wang et al.'s double reflection)."""
+        y = np.array([0.0, 1.0, 0.0])
+        if abs(T[0] @ y) > 0.9:
+            y = np.array([0.0, 0.0, 1.0])
+        r = y - (y @ T[0]) * T[0]
+        out = np.empty_like(P)
+        out[0] = r / np.linalg.norm(r)
+        for i in range(P.shape[0] - 1):
+            v1 = P[i + 1] - P[i]
+            c1 = float(v1 @ v1)
+            r, t = out[i], T[i]
+            if c1 > 0.0:
+                r = r - (2.0 / c1) * float(v1 @ r) * v1
+                t = t - (2.0 / c1) * float(v1 @ t) * v1
+            v2 = T[i + 1] - t
+            c2 = float(v2 @ v2)
+            if c2 > 0.0:
+                r = r - (2.0 / c2) * float(v2 @ r) * v2
+            r = r - float(r @ T[i + 1]) * T[i + 1]
+            out[i + 1] = r / np.linalg.norm(r)
+        return out
+
+    def check_feed_axis(self):
+        """ValueError unless the mouth lies on the feed axis (B's x axis)."""
+        if self.mouth_off_axis > MOUTH_AXIS_TOL * max(1.0, abs(self.mouth_x)):
+            raise ValueError(
+                "pipe's mouth must lie on the feed axis (B's x axis), got "
+                f"{np.asarray(self.pipe.entry_point).tolist()}: the base could never be on "
+                "the swept path"
+            )
+
+    def frame(self, depth, roll=0.0):
+        """The tool target at ``depth``: on the centerline, x along the tangent, rolled
+        by ``roll`` (rad) about it from the transported normal (the roll reference)."""
+        p, x = self.pipe.point_at(depth)
+        j = self.index(depth)
+        r = self.normals[j + 1] if depth >= self.s[j + 1] else self.normals[j]
+        y = r - (r @ x) * x
+        y /= np.linalg.norm(y)
+        z = np.cross(x, y)
+        c, s = math.cos(roll), math.sin(roll)
+        X = np.eye(4)
+        X[:3, 0] = x
+        X[:3, 1] = c * y + s * z
+        X[:3, 2] = -s * y + c * z
+        X[:3, 3] = p
+        return X
 
     def index(self, s):
         """The index j of the piece [s_j, s_j+1] that holds arc length s."""
@@ -179,21 +234,11 @@ def follow_the_leader(arm, path, depth, tip=None):
 
 
 def tangent_frame(pipe, depth, roll=0.0):
-    """The tool target at ``depth``: on the centerline, x along the tangent, rolled by
-    ``roll`` (rad) about it from the frame whose y axis is nearest B's y (B's z when the
-    tangent is along y)."""
-    p, x = pipe.point_at(depth)
-    hint = np.array([0.0, 1.0, 0.0]) if abs(x[1]) < 0.9 else np.array([0.0, 0.0, 1.0])
-    y = hint - np.dot(hint, x) * x
-    y /= np.linalg.norm(y)
-    z = np.cross(x, y)
-    c, s = math.cos(roll), math.sin(roll)
-    X = np.eye(4)
-    X[:3, 0] = x
-    X[:3, 1] = c * y + s * z
-    X[:3, 2] = -s * y + c * z
-    X[:3, 3] = p
-    return X
+    """:meth:`SweptPath.frame` of a Pipe (or of a SweptPath, which is faster when
+    called many times): the tool on the centerline along the tangent, rolled by
+    ``roll`` from the roll reference transported along the centerline."""
+    path = pipe if isinstance(pipe, SweptPath) else SweptPath(pipe)
+    return path.frame(finite_scalar("depth", depth), finite_scalar("roll", roll))
 
 
 @dataclass(frozen=True)
@@ -388,7 +433,8 @@ def insert(
     the body leaves the path as little as SCFABRIK with the pipe, warm-started from the
     follow-the-leader shape clipped to the limits, makes it. "pointing" and "pose"
     modes then re-aim the last modules to point the tool along the tangent (rolled by
-    ``roll``, rad, a scalar or one per depth, about the :func:`tangent_frame`).
+    ``roll``, rad, a scalar or one per depth, from the roll reference of
+    :meth:`SweptPath.frame`).
 
     ``inspection`` (a 4x4 X_BT) is reached at the deepest depth by the distal
     ``inspection_modules`` (default: as for the mode, more when needed) with SCFABRIK,
@@ -408,6 +454,7 @@ def insert(
     d = _check_depths(depths, pipe)
     rolls = _check_roll(roll, d.size, mode)
     path = SweptPath(pipe, _back_length(arm, pipe))
+    path.check_feed_axis()
     lo_f, hi_f = _feed_bounds(arm, path)
     n = d.size
     feeds = np.empty(n)
@@ -428,7 +475,7 @@ def insert(
                 arm, pipe, path, d[i], tip, lo_f, hi_f, margin, q_prev, cache
             )
         else:
-            X_t = tangent_frame(pipe, d[i], rolls[i])
+            X_t = path.frame(d[i], rolls[i])
             f, q, status, exact, P, c, distal[i] = _pointing_step(
                 arm, pipe, path, d[i], X_t, mode, lo_f, hi_f, margin, q_prev, cache
             )

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_snake.arm import SnakeArm, finite_scalar
-from drake_snake.insertion import SweptPath, _back_length, _pointing_step, tangent_frame
+from drake_snake.insertion import SweptPath, _back_length, _pointing_step
 from drake_snake.pipe import Pipe
 from drake_snake.solvers import solve
 from drake_snake.tracking import track
@@ -36,7 +36,7 @@ FEED_SETTINGS = 3
 class ReachMap:
     """``fixed[i, j]`` / ``fed[i, j]``: a clear pose was found at ``depths[i]`` (m) with
     tool roll ``rolls[j]`` (rad, about the tangent, see
-    :func:`drake_snake.insertion.tangent_frame`), base fixed / on the feed; ``feed[i]``
+    :meth:`drake_snake.insertion.SweptPath.frame`), base fixed / on the feed; ``feed[i]``
     is the feed used at depth i (NaN where the follow-the-leader shape has none).
     ``fed`` is None when the map was made without a feed."""
 
@@ -143,12 +143,12 @@ def _roll_of(X, X_ref):
     return math.atan2(float(y @ X_ref[:3, 2]), float(y @ X_ref[:3, 1]))
 
 
-def _sweep(arm, pipe, depth, rolls, q_start, X_shift, margin):
+def _sweep(arm, pipe, path, depth, rolls, q_start, X_shift, margin):
     """Cells reached by continuation: from the start shape's own roll, the tool turns
     each way, one roll of the grid at a time, each pose solved by SCFABRIK from the
     previous answer; a way ends at its first roll not found."""
     found = np.zeros(rolls.size, dtype=bool)
-    X_ref = tangent_frame(pipe, depth)
+    X_ref = path.frame(depth)
     X0 = np.linalg.inv(X_shift) @ arm.fk(q_start)  # the start's tool pose in B
     r0 = _roll_of(X0, X_ref)
     # signed turn from r0 to each grid roll, in (-pi, pi]
@@ -158,7 +158,7 @@ def _sweep(arm, pipe, depth, rolls, q_start, X_shift, margin):
         q, X_prev = q_start, X_shift @ X0
         pipe_F = pipe_at(pipe, X_shift)
         for j in order:
-            X = X_shift @ tangent_frame(pipe, depth, rolls[j])
+            X = X_shift @ path.frame(depth, rolls[j])
             # Alg. 4's step (track) from the last pose: local, then sub-steps, then global
             res = track(
                 arm, [X_prev, X], mode="pose", pipe=pipe_F, q0=q, clearance_margin=margin
@@ -190,12 +190,12 @@ def _depth_task(args):
     eye = np.eye(4)
     # fixed base: the pointing pose solved from the straight arm, then seeded restarts
     fixed = np.zeros(rolls.size, dtype=bool)
-    X_t = tangent_frame(pipe, depth)
+    X_t = path.frame(depth)
     starts = [np.zeros(arm.nq)] + [rng.uniform(arm.q_lower, arm.q_upper) for _ in range(RESTARTS)]
     for q0 in starts:
         res = solve(arm, X_t, mode="pointing", q0=q0, pipe=pipe, clearance_margin=margin)
         if res.success:
-            fixed = _sweep(arm, pipe, depth, rolls, res.q, eye, margin)
+            fixed = _sweep(arm, pipe, path, depth, rolls, res.q, eye, margin)
             break
         if res.status.value == "unreachable":
             break
@@ -228,7 +228,7 @@ def _depth_task(args):
             if not res.success:
                 continue
             q0 = res.q
-        fed |= _sweep(fed_arm, pipe, depth, rolls, q0, X_F, margin)
+        fed |= _sweep(fed_arm, pipe, path, depth, rolls, q0, X_F, margin)
     return fixed, fed, f
 
 
@@ -318,7 +318,9 @@ def reach_map(
         feed_range = arm.feed_range if arm.has_feed else default_feed_range(arm, pipe)
     fed_arm = None if feed_range is None else _with_feed(arm, feed_range)
     # the swept path once for all depths (a ValueError if the mouth is off the feed axis)
-    path = None if fed_arm is None else SweptPath(pipe, _back_length(fed_arm, pipe))
+    path = SweptPath(pipe, _back_length(arm if fed_arm is None else fed_arm, pipe))
+    if fed_arm is not None:
+        path.check_feed_axis()
     workers = (os.cpu_count() or 1) if workers is None else _count("workers", workers)
     fixed_arm = _fixed_arm(arm)
     tasks = [

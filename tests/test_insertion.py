@@ -188,6 +188,26 @@ def test_tangent_frame_is_rolled_about_the_tangent(pipe):
     np.testing.assert_allclose(X1[:3, 0], t, atol=1e-15)
     assert np.arccos(X0[:3, 1] @ X1[:3, 1]) == pytest.approx(0.5)
     np.testing.assert_allclose(X1[:3, :3].T @ X1[:3, :3], np.eye(3), atol=1e-14)
+    assert np.linalg.det(X1[:3, :3]) == pytest.approx(1.0)
+
+
+def test_roll_reference_is_carried_without_twist(pipe):
+    path = SweptPath(pipe)
+    depths = np.linspace(0.0, pipe.length, 600)
+    frames = [path.frame(d) for d in depths]
+    np.testing.assert_allclose(frames[0][:3, :3], np.eye(3), atol=1e-15)  # level with B
+    # the first bend is in B's x-y plane: there the frame turns about B's z only
+    first = [X for d, X in zip(depths, frames, strict=True) if d < 1.0]
+    for X in first:
+        np.testing.assert_allclose(X[:3, 2], [0.0, 0.0, 1.0], atol=1e-9)
+    # continuous everywhere, also where the tangent swings round to B's y and up
+    for Xa, Xb in zip(frames[:-1], frames[1:], strict=True):
+        R = Xa[:3, :3].T @ Xb[:3, :3]
+        angle = np.arccos(np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0))
+        assert angle < 2.0 * (depths[1] - depths[0]) / BEND_RADIUS
+        # no twist: the turn between neighbours has no component about the tangent
+        twist = 0.5 * (R[2, 1] - R[1, 2])
+        assert abs(twist) < 1e-5
 
 
 def test_fixed_base_arm_inserts_only_its_slack():
@@ -224,3 +244,31 @@ def test_bad_input(arm, pipe):
         insert(SnakeArm.paper(feed_range=(2.5, 3.0)), pipe, [0.1])
     with pytest.raises(ValueError, match="n_distal"):
         inspect(arm, pipe, np.zeros(arm.nq), 0.1, np.eye(4), n_distal=0)
+
+
+def test_pose_mode_rolls_the_tool_about_the_tangent():
+    # the wide curved pipe: the base fed from 1.6 m behind the mouth up to it
+    pipe = Pipe([[0.4, 0, 0], [1.55, 0, 0], [1.55, 1.5, 0]], 0.14, blend_radius=1.0)
+    arm = SnakeArm.paper(feed_range=(-1.6, 0.4))
+    margin = 0.005
+    depths = np.linspace(1.0, 2.0, 11)
+    a = insert(arm, pipe, depths, mode="pose", roll=0.0, clearance_margin=margin)
+    b = insert(arm, pipe, depths, mode="pose", roll=np.radians(5.0), clearance_margin=margin)
+    assert a.success
+    both = [i for i in range(depths.size) if b.status[i] is Status.CONVERGED]
+    assert len(both) >= 5
+    for res in (a, b):
+        for i, (q, f) in enumerate(zip(res.q, res.feed, strict=True)):
+            assert arm.within_limits(q)
+            P = arm.joint_points(q, f)
+            assert sampled_clearance(arm, pipe, P) >= margin - 1e-6
+            if res.status[i] is Status.CONVERGED:
+                X = arm.fk(q, f)
+                p, t = pipe.point_at(depths[i])
+                assert np.linalg.norm(X[:3, 3] - p) <= 1e-5
+                assert np.degrees(np.arccos(min(1.0, X[:3, 0] @ t))) <= 0.01
+    # whatever the roll's reference, the two plans differ by 5 deg about the tool's x
+    for i in both:
+        R = arm.fk(a.q[i], a.feed[i])[:3, :3].T @ arm.fk(b.q[i], b.feed[i])[:3, :3]
+        assert np.degrees(np.arctan2(R[2, 1], R[1, 1])) == pytest.approx(5.0, abs=0.02)
+        assert abs(R[0, 1]) < 1e-3 and abs(R[0, 2]) < 1e-3
