@@ -434,7 +434,7 @@ def insert(
     follow-the-leader shape clipped to the limits, makes it. "pointing" and "pose"
     modes then re-aim the last modules to point the tool along the tangent (rolled by
     ``roll``, rad, a scalar or one per depth, from the roll reference of
-    :meth:`SweptPath.frame`).
+    :meth:`SweptPath.frame`; None is 0).
 
     ``inspection`` (a 4x4 X_BT) is reached at the deepest depth by the distal
     ``inspection_modules`` (default: as for the mode, more when needed) with SCFABRIK,

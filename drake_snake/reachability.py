@@ -364,6 +364,12 @@ def main_reach(args):
         raise ValueError(f"scenario {sc.name!r} has no pipe to map")
     margin = sc.controller.clearance_margin if args.margin is None else args.margin
     feed_range = None if args.no_feed else ("auto" if args.feed is None else tuple(args.feed))
+    if feed_range == "auto":
+        try:
+            SweptPath(pipe).check_feed_axis()
+        except ValueError as exc:
+            print(f"drake-snake reach: the base fixed only ({exc})", file=sys.stderr)
+            feed_range = None
     t0 = time.perf_counter()
     rmap = reach_map(
         arm,

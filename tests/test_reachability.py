@@ -104,3 +104,26 @@ def test_bad_input(pipe):
         reach_map(arm, pipe, feed_range="some")
     with pytest.raises(ValueError, match="mouth"):
         reach_map(arm, Pipe([[0.4, 0.2, 0], [1.5, 0.2, 0]], 0.14), depths=2, rolls=2)
+
+
+def test_reach_command_without_a_feed_axis(tmp_path, capsys, monkeypatch):
+    # a pipe whose mouth is off the base's x axis: the map is made with the base fixed
+    import drake_snake.reachability as reachability
+    from drake_snake.resources import diagrams_dir
+
+    real = reachability.reach_map
+    seen = {}
+
+    def spy(*args, **kwargs):
+        seen.update(kwargs)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(reachability, "reach_map", spy)
+    scenario = tmp_path / "off_axis.yaml"
+    source = (diagrams_dir() / "curved_pipe.yaml").read_text()
+    scenario.write_text(source.replace("[[0.4, 0.0, 0.0],", "[[0.4, 0.0, 0.05],"))
+    argv = ["reach", str(scenario), "--depths", "2", "--rolls", "2", "--workers", "1"]
+    out = [*argv, "--json", str(tmp_path / "r.json"), "--png", str(tmp_path / "r.png")]
+    assert main(out) == 0
+    assert seen["feed_range"] is None
+    assert "the base fixed only" in capsys.readouterr().err
