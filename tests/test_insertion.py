@@ -118,6 +118,7 @@ def test_sharp_bend_leaves_the_path_but_not_the_bore():
     depths = np.linspace(0.0, 1.33, 28)
     res = insert(arm, pipe, depths, clearance_margin=margin)
     assert res.on_path[:5].all() and not res.on_path.all()
+    assert np.all(np.diff(res.feed) >= 0.0)  # the feed still only advances
     deviations = []
     for i, (q, f) in enumerate(zip(res.q, res.feed, strict=True)):
         assert arm.within_limits(q)
