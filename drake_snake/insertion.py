@@ -21,7 +21,7 @@ import numpy as np
 
 from drake_snake.arm import SnakeArm, check_finite_array, finite_scalar
 from drake_snake.pipe import Pipe
-from drake_snake.solvers import IkResult, Status, orientation_error, solve
+from drake_snake.solvers import IkResult, Status, solve
 
 __all__ = [
     "InsertionResult",
@@ -330,11 +330,21 @@ def _inv(X):
     return out
 
 
+def _orientation_error(mode, R, R_target):
+    """Pointing: the angle between the tool x axes; pose: the angle of R^T R_target."""
+    if mode == "pointing":
+        a, b = R[:, 0], R_target[:, 0]
+        return math.atan2(float(np.linalg.norm(np.cross(a, b))), float(a @ b))
+    E = R.T @ R_target
+    w = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+    return math.atan2(0.5 * float(np.linalg.norm(w)), 0.5 * (float(np.trace(E)) - 1.0))
+
+
 def _measure(arm, q, feed, pipe, X_target, mode, margin, iterations, method):
     """An IkResult of the whole arm at (q, feed), errors by FK in B."""
     X = arm.fk(q, feed)
     pos_err = float(np.linalg.norm(X[:3, 3] - X_target[:3, 3]))
-    ori_err = orientation_error(mode, X[:3, :3], X_target[:3, :3])
+    ori_err = _orientation_error(mode, X[:3, :3], X_target[:3, :3])
     clearance = float(pipe.clearance_of_points(arm.joint_points(q, feed), arm.link_radii)[1])
     tol_o = np.radians(0.01)
     if pos_err <= TOL_POSITION and ori_err <= tol_o and clearance >= margin - 1e-9:

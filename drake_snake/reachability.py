@@ -18,11 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_snake import track
 from drake_snake.arm import SnakeArm, finite_scalar
 from drake_snake.insertion import SweptPath, _back_length, _pointing_step
 from drake_snake.pipe import Pipe
 from drake_snake.solvers import solve
-from drake_snake.tracking import track
 
 __all__ = ["ReachMap", "default_feed_range", "reach_map"]
 
