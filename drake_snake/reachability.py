@@ -15,6 +15,7 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -380,10 +381,14 @@ def main_reach(args):
         feed_range=feed_range,
         workers=args.workers,
         seed=args.seed,
+        progress=False if args.no_progress else None,
     )
     elapsed = time.perf_counter() - t0
-    json_path = args.json or f"{sc.name}_reach.json"
-    png_path = args.png or f"{sc.name}_reach.png"
+    out = Path(args.out or "out")
+    json_path = Path(args.json) if args.json else out / f"{sc.name}_reach.json"
+    png_path = Path(args.png) if args.png else out / f"{sc.name}_reach.png"
+    for path in (json_path, png_path):
+        path.parent.mkdir(parents=True, exist_ok=True)
     rmap.write_json(json_path)
     rmap.write_png(png_path)
     frac = rmap.to_dict()["reachable_fraction"]
@@ -408,5 +413,13 @@ def add_reach_arguments(p):
         "--feed", type=float, nargs=2, default=None, metavar=("LO", "HI"), help="feed range [m]"
     )
     p.add_argument("--no-feed", action="store_true", help="map the fixed base only")
-    p.add_argument("--json", default=None, help="where to write the map (JSON)")
-    p.add_argument("--png", default=None, help="where to write the heat map (PNG)")
+    p.add_argument(
+        "--out", default=None, metavar="DIR", help="folder for the JSON and PNG (default: ./out)"
+    )
+    p.add_argument("--json", default=None, metavar="PATH", help="the map (default: in --out)")
+    p.add_argument("--png", default=None, metavar="PATH", help="the heat map (default: in --out)")
+    p.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar on stderr (none is drawn off a terminal anyway)",
+    )

@@ -127,3 +127,11 @@ def test_reach_command_without_a_feed_axis(tmp_path, capsys, monkeypatch):
     assert main(out) == 0
     assert seen["feed_range"] is None
     assert "the base fixed only" in capsys.readouterr().err
+
+
+def test_reach_command_writes_into_out(tmp_path, capsys):
+    argv = ["reach", "curved_pipe", "--depths", "2", "--rolls", "2", "--workers", "1"]
+    assert main([*argv, "--no-feed", "--no-progress", "--out", str(tmp_path / "o")]) == 0
+    assert (tmp_path / "o" / "curved_pipe_reach.json").is_file()
+    assert (tmp_path / "o" / "curved_pipe_reach.png").is_file()
+    assert capsys.readouterr().err == ""
