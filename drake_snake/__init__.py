@@ -8,6 +8,7 @@ Drake block (``ScfabrikController``, ``MakeSnakeStation``, ``Scenario``,
 import importlib
 
 from drake_snake.arm import SnakeArm
+from drake_snake.insertion import InsertionResult, insert
 from drake_snake.pipe import Pipe
 from drake_snake.solvers import (
     DlsOptions,
@@ -41,6 +42,7 @@ __all__ = [
     "FabrikOptions",
     "IkResult",
     "ImprovedOptions",
+    "InsertionResult",
     "MakeSnakeStation",
     "Obstacles",
     "Pipe",
@@ -53,6 +55,7 @@ __all__ = [
     "TrackResult",
     "TwoLayerOptions",
     "add_arm",
+    "insert",
     "load_scenario",
     "solve",
     "track",

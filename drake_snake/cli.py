@@ -91,6 +91,13 @@ def cmd_run(args: Any) -> int:
     return main_run(args)
 
 
+def cmd_reach(args: Any) -> int:
+    """The reachability map of a scenario's pipe (depth x roll), JSON and PNG."""
+    from drake_snake.reachability import main_reach
+
+    return main_reach(args)
+
+
 def _add_simulation_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--method",
@@ -184,6 +191,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help="a scenario YAML file or a built-in scenario name")
     _add_simulation_arguments(p)
     p.set_defaults(handler=cmd_run)
+
+    p = sub.add_parser("reach", help="map where in a scenario's pipe the tool reaches, by roll")
+    from drake_snake.reachability import add_reach_arguments
+
+    add_reach_arguments(p)
+    p.set_defaults(handler=cmd_reach)
 
     # everything after `bench`, --help included, goes to drake_snake.bench.main (see main())
     p = sub.add_parser(
