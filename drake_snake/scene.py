@@ -40,7 +40,6 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import numba
 import numpy as np
 from pydrake.common import MemoryFile
 from pydrake.geometry import (
@@ -56,6 +55,7 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import CoulombFriction
 
+from drake_snake._jit import jit
 from drake_snake.arm import SnakeArm, check_finite_array
 from drake_snake.model import add_arm
 
@@ -464,7 +464,7 @@ def _box_bound(shape):
     return None
 
 
-@numba.njit(cache=True)
+@jit
 def _point_box_distance(x, y, z, hx, hy, hz):
     dx = max(abs(x) - hx, 0.0)
     dy = max(abs(y) - hy, 0.0)
@@ -472,7 +472,7 @@ def _point_box_distance(x, y, z, hx, hy, hz):
     return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-@numba.njit(cache=True)
+@jit
 def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, out):
     """out[i, j]: a lower bound of the distance between capsule i (segment A[i] B[i],
     radius r_arm[i]) and the shape inside box j (pose R[j], p[j], half sizes h[j])
