@@ -27,6 +27,8 @@ REFINE_ITERATIONS = 40
 SHAPE_GAIN = 0.8
 #: at most this many null-space straightening steps after convergence
 SHAPE_STEPS = 6
+#: iterations one straightening step may use (its refinement's 4 and the step itself)
+STRAIGHTEN_STEP_COST = 5
 #: an attempt that starts from the arm wound around its virtual arm (Alg. 3)
 WINDING = -1
 #: warm starts first try the local refinement alone: the smallest change of shape
@@ -68,9 +70,12 @@ def shape_and_refine(
         n_ref = min(budget - used, REFINE_ITERATIONS)
         it, e_p, e_o = refine(q, a, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, 0.0, cons)
         used += it
-    if e_p <= tol_p and e_o <= tol_o and shape_steps > 0:
+    # a straightening step costs at most STRAIGHTEN_STEP_COST iterations: take only
+    # as many as the budget still pays for
+    steps = min(shape_steps, (budget - used) // STRAIGHTEN_STEP_COST)
+    if e_p <= tol_p and e_o <= tol_o and steps > 0:
         used += straighten(
-            q, qref, a, lo, hi, target, R_t, orient, shape_steps, shape_gain, tol_p, tol_o, cons
+            q, qref, a, lo, hi, target, R_t, orient, steps, shape_gain, tol_p, tol_o, cons
         )
     return used, e_p, e_o
 
