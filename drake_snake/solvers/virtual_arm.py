@@ -51,6 +51,9 @@ ATTEMPTS = {
 WINDING_STEP = np.radians(90.0)
 WINDING_MAX = np.radians(720.0)
 WINDING_RADIUS = 0.07
+#: the most evaluations winding_search may spend (each counted as one iteration): per
+#: direction the walk from 0 to WINDING_MAX and one bracket's 4 regula falsi steps
+WINDING_EVALS_MAX = 2 * (int(round(WINDING_MAX / WINDING_STEP)) + 1 + 4)
 
 
 @jit
@@ -152,6 +155,8 @@ def solve_scfabrik(problem):
             q = np.ascontiguousarray(np.clip(0.5 * hi * np.sin(phase * (k + 1)), lo, hi))
             pointing = POINT_FRAME
         elif attempt == WINDING:
+            if budget - used < WINDING_EVALS_MAX:
+                continue  # the search could spend more than the iterations left
             qw, _, _, evals = winding_search(
                 WINDING_STEP, WINDING_MAX, radius, q0, a, lo, hi, target, R_t, cons
             )
