@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drake_snake.arm import SnakeArm, as_pose_matrix, check_finite_array
+from drake_snake.arm import SnakeArm, as_pose_matrix, check_finite_array, finite_scalar
 
 __all__ = [
     "METHODS",
@@ -252,6 +252,16 @@ def _load_method(method):
     return fn
 
 
+def _positive_int(value):
+    """True for an integer >= 1 (an int, numpy integer or integral float), not a bool."""
+    if isinstance(value, bool):
+        return False
+    try:
+        return int(value) == value and value >= 1
+    except (TypeError, ValueError, OverflowError):
+        return False
+
+
 def measured_clearance(problem, q):
     """Exact minimum clearance (m) of q's constrained links to the problem's pipe and
     obstacles; +inf without either."""
@@ -299,17 +309,13 @@ def solve(
         q0 = np.zeros(arm.nq)
     q0 = arm.clip(arm.check_q(q0, "q0"))
     for name, value in (("tol_position", tol_position), ("tol_orientation", tol_orientation)):
-        if not np.isfinite(value) or value <= 0.0:
+        if finite_scalar(name, value) <= 0.0:
             raise ValueError(f"{name} must be a positive finite number, got {value!r}")
     if max_iterations is None:
         max_iterations = DEFAULT_MAX_ITERATIONS[mode]
-    if (
-        isinstance(max_iterations, bool)
-        or int(max_iterations) != max_iterations
-        or max_iterations < 1
-    ):
+    if not _positive_int(max_iterations):
         raise ValueError(f"max_iterations must be a positive integer, got {max_iterations!r}")
-    if not np.isfinite(clearance_margin) or clearance_margin < 0.0:
+    if finite_scalar("clearance_margin", clearance_margin) < 0.0:
         raise ValueError(f"clearance_margin must be finite and >= 0, got {clearance_margin!r}")
     if obstacles is not None and not isinstance(obstacles, Obstacles):
         try:
