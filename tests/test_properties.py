@@ -87,13 +87,13 @@ def check_result(r, arm_data, X_BT, mode, cap, tol_p=1e-5, tol_o=TOL_O):
         assert e_p > tol_p * (1 - 1e-6) or e_o > tol_o * (1 - 1e-6), (r.status, e_p, e_o)
 
 
-@examples(150)
+@examples(300)
 @given(
     arm_data=arms(),
     method=st.sampled_from(METHODS),
     mode=st.sampled_from(MODES),
     seed=st.integers(0, 2**32 - 1),
-    cap=st.integers(1, 60),
+    cap=st.one_of(st.integers(1, 60), st.sampled_from([200, 400])),
     warm=st.booleans(),
 )
 def test_reachable_targets(arm_data, method, mode, seed, cap, warm):
@@ -123,6 +123,23 @@ def test_far_and_huge_targets_are_unreachable_without_nan(arm_data, method, mode
     r = solve(arm, X_BT, mode=mode, method=method, max_iterations=20)
     check_result(r, arm_data, X_BT, mode, 20)
     assert r.status is Status.UNREACHABLE
+
+
+@SETTINGS
+@given(
+    arm_data=arms(max_modules=30),
+    method=st.sampled_from(METHODS),
+    mode=st.sampled_from(MODES),
+    scale=st.sampled_from([3.0, 1e3, 1e300]),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_a_start_outside_the_limits_is_clipped_not_propagated(arm_data, method, mode, scale, seed):
+    arm, lower, upper, _ = arm_data
+    rng = np.random.default_rng(seed)
+    X_BT = arm.fk(rng.uniform(lower, upper))
+    q0 = scale * rng.normal(size=arm.nq)
+    r = solve(arm, X_BT, mode=mode, method=method, q0=q0, max_iterations=30)
+    check_result(r, arm_data, X_BT, mode, 30)
 
 
 def _bad_rotation(kind, rng):
@@ -163,6 +180,11 @@ GARBAGE_VALUES = st.sampled_from([math.nan, math.inf, -math.inf])
             "mode",
             "method",
             "arm",
+            "obstacles_nan",
+            "obstacles_zero_normal",
+            "obstacles_shape",
+            "obstacles_junk",
+            "clearance_margin",
         ]
     ),
     bad=GARBAGE_VALUES,
@@ -203,13 +225,26 @@ def test_bad_solve_input_is_a_value_error_naming_it(arm_data, method, case, bad,
     elif case == "q0_shape":
         kwargs["q0"], name = np.zeros(arm.nq + int(rng.integers(1, 3))), "q0"
     elif case in ("tol_position", "tol_orientation"):
-        kwargs[case], name = float(rng.choice([0.0, -1e-3, bad])), case
+        kwargs[case], name = [0.0, -1e-3, bad, "1e-3", None, [1e-3]][int(rng.integers(0, 6))], case
     elif case == "max_iterations":
-        kwargs[case], name = [0, -3, 2.5, True, math.nan][int(rng.integers(0, 5))], case
+        junk = [0, -3, 2.5, True, math.nan, math.inf, "7", [3]]
+        kwargs[case], name = junk[int(rng.integers(0, len(junk)))], case
     elif case == "mode":
         kwargs["mode"], name = "orientation", "mode"
     elif case == "method":
         kwargs["method"], name = "newton", "method"
+    elif case.startswith("obstacles"):
+        points, normals = rng.uniform(-1, 1, (3, 3)), rng.normal(size=(3, 3))
+        if case == "obstacles_nan":
+            points[1, 2] = bad
+        elif case == "obstacles_zero_normal":
+            normals[2] = 0.0
+        elif case == "obstacles_shape":
+            normals = normals[:2]
+        kwargs["obstacles"] = "junk" if case == "obstacles_junk" else (points, normals)
+        name = "obstacles"
+    elif case == "clearance_margin":
+        kwargs[case], name = [-0.01, bad, "0.01", None][int(rng.integers(0, 4))], case
     elif case == "arm":
         with pytest.raises(ValueError, match="arm"):
             solve("not an arm", X, **kwargs)
