@@ -11,6 +11,10 @@ arm) and the solve is cold (straight start). A target counts as converged when
 most N forward / pointing / backward sweeps. The traditional FABRIK (the last link put
 along the pointing directly, §2.2-2.3) is measured beside it. Also printed: the median
 and largest |q| of the converged answers (Table III reports the largest joint angle).
+``--alg3`` adds a pure reading of Alg. 3 for the pose (each iteration: the roll error
+updates the winding angle, Eq. 2-3; one Alg. 2 sweep of the virtual arm, Eq. 4-5; the
+real arm wound around it, Figs. 5-7, and made exact by one backward pass). It drives
+the compiled kernels directly, so it imports solver internals.
 Not a test: the table is what docs/paper_iteration.md quotes.
 """
 
@@ -50,9 +54,52 @@ def rate(arm, Xs, mode, method, n_iter):
     return ok, qmax
 
 
+def alg3_iterations(arm, X, n_max, radius=0.07):
+    """Sweeps a pure Alg. 3 needs to reach the pose (None: not within n_max)."""
+    from drake_snake.solvers.constraints import pack_constraints
+    from drake_snake.solvers.fabrik import (
+        POINT_ROTATE,
+        backward_reach,
+        chain_frames,
+        chain_from_q,
+        forward_reach,
+        task_errors,
+        unbend_straight,
+    )
+    from drake_snake.solvers.winding import merge_joints, signed_roll, winding_profile, wound_points
+
+    n = arm.n_modules
+    a, lo, hi = arm.link_lengths.copy(), arm.q_lower.copy(), arm.q_upper.copy()
+    cons = pack_constraints(arm, None, None, 0.0)
+    wide_hi = np.tile([math.pi, math.pi / 2], n)  # the virtual arm has no joint limits
+    wide_lo = -wide_hi
+    target, R_t = X[:3, 3].copy(), np.ascontiguousarray(X[:3, :3])
+    qv, q = unbend_straight(np.zeros(2 * n)), np.zeros(2 * n)
+    rho, phi, av = np.empty(n + 1), np.empty(n + 1), np.empty(n)
+    Pv, V, N = np.empty((n + 1, 3)), np.empty((n + 1, 3)), np.empty((n + 1, 3))
+    Fv, Rv, R = np.empty((n, 3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    v3, m33 = np.empty((6, 3)), np.empty((3, 3, 3))
+    theta = 0.0
+    for it in range(1, n_max + 1):
+        winding_profile(a, radius, theta, rho, phi, av)
+        chain_from_q(qv, av, Pv, Rv)
+        forward_reach(Pv, av, wide_lo, wide_hi, target, R_t, POINT_ROTATE, Rv, cons, v3, m33)
+        backward_reach(Pv, av, wide_lo, wide_hi, qv, Rv, cons, v3, m33)
+        chain_frames(qv, av, V, Fv)
+        wound_points(V, Fv, rho, phi, N)
+        merge_joints(N, a)
+        backward_reach(N, a, lo, hi, q, R, cons, v3, m33)
+        e_p, e_o = task_errors(N, R, target, R_t, 2)
+        if e_p <= 1e-5 and e_o <= math.radians(0.01):
+            return it
+        theta += signed_roll(R, R_t)  # Eq. 2-3: theta = theta_t + delta theta
+    return None
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--count", type=int, default=60)
+    ap.add_argument("--alg3", action="store_true", help="add the pure Alg. 3 rows (pose)")
     args = ap.parse_args(argv)
     Xs = targets(args.count)
     print(f"{args.count} FK-random targets (q uniform in +-45 deg), cold start, 0.01 mm / 0.01 deg")
@@ -74,6 +121,12 @@ def main(argv=None):
                 )
                 cells.append(f"{ok}/{len(Xs)}{extra}")
             print(f"| {method} | {mode} | {name} | " + " | ".join(cells) + " |", flush=True)
+        if args.alg3:
+            its = [alg3_iterations(arm, X, ITERATIONS[-1]) for X in Xs]
+            cells = [
+                f"{sum(1 for i in its if i is not None and i <= n)}/{len(Xs)}" for n in ITERATIONS
+            ]
+            print(f"| pure Alg. 3 | pose | {name} | " + " | ".join(cells) + " |", flush=True)
 
 
 if __name__ == "__main__":
