@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from drake_snake import SnakeArm, Status, solve
 
-METHODS = ("scfabrik", "fabrik", "two_layer", "dls")
+METHODS = ("scfabrik", "improved", "fabrik", "two_layer", "dls")
 MODES = ("position", "pointing", "pose")
 
 
@@ -103,6 +103,26 @@ def test_reachable_targets(arm_data, method, mode, seed, cap, warm):
     q0 = rng.uniform(lower, upper) if warm else None
     r = solve(arm, X_BT, mode=mode, method=method, q0=q0, max_iterations=cap)
     check_result(r, arm_data, X_BT, mode, cap)
+
+
+@SETTINGS
+@given(
+    arm_data=arms(max_modules=30),
+    method=st.sampled_from(METHODS),
+    mode=st.sampled_from(MODES),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_the_base_placement_does_not_change_the_answer(arm_data, method, mode, seed):
+    """Targets are in the base frame B: X_WB places the arm in the world and nothing else."""
+    arm, lower, upper, a = arm_data
+    at_origin = SnakeArm(len(a), a, arm.link_radii, lower, upper)
+    rng = np.random.default_rng(seed)
+    X_BT = arm.fk(rng.uniform(lower, upper))
+    r = solve(arm, X_BT, mode=mode, method=method, max_iterations=40)
+    r0 = solve(at_origin, X_BT, mode=mode, method=method, max_iterations=40)
+    check_result(r, arm_data, X_BT, mode, 40)
+    assert r.status is r0.status
+    assert np.array_equal(r.q, r0.q)
 
 
 @SETTINGS
@@ -225,7 +245,7 @@ def test_bad_solve_input_is_a_value_error_naming_it(arm_data, method, case, bad,
     elif case == "q0_shape":
         kwargs["q0"], name = np.zeros(arm.nq + int(rng.integers(1, 3))), "q0"
     elif case in ("tol_position", "tol_orientation"):
-        kwargs[case], name = [0.0, -1e-3, bad, "1e-3", None, [1e-3]][int(rng.integers(0, 6))], case
+        kwargs[case], name = [0.0, -1e-3, bad, "tight", None, [1e-3]][int(rng.integers(0, 6))], case
     elif case == "max_iterations":
         junk = [0, -3, 2.5, True, math.nan, math.inf, "7", [3]]
         kwargs[case], name = junk[int(rng.integers(0, len(junk)))], case
@@ -244,7 +264,7 @@ def test_bad_solve_input_is_a_value_error_naming_it(arm_data, method, case, bad,
         kwargs["obstacles"] = "junk" if case == "obstacles_junk" else (points, normals)
         name = "obstacles"
     elif case == "clearance_margin":
-        kwargs[case], name = [-0.01, bad, "0.01", None][int(rng.integers(0, 4))], case
+        kwargs[case], name = [-0.01, bad, "wide", None][int(rng.integers(0, 4))], case
     elif case == "arm":
         with pytest.raises(ValueError, match="arm"):
             solve("not an arm", X, **kwargs)
