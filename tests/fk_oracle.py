@@ -44,3 +44,28 @@ def errors(link_lengths, q, X_BT, mode):
         return e_p, 2.0 * math.asin(min(1.0, chord / 2.0))
     chord = np.linalg.norm(R - X_BT[:3, :3])
     return e_p, 2.0 * math.asin(min(1.0, chord / (2.0 * math.sqrt(2.0))))
+
+
+def joint_points(link_lengths, q):
+    """The base, every Hooke-joint point and the tip in the base frame, (n + 1, 3)."""
+    R = np.eye(3)
+    P = [np.zeros(3)]
+    for k, a in enumerate(link_lengths):
+        R = R @ _rz(q[2 * k]) @ _ry(q[2 * k + 1])
+        P.append(P[-1] + a * R[:, 0])
+    return np.array(P)
+
+
+def half_space_clearance(link_lengths, link_radii, q, points, normals, links):
+    """Smallest signed distance (m) from a link's surface to the half-spaces that bind
+    it (row i binds link links[i], or every link when -1); a capsule link is clear of a
+    half-space when both its end points are at least its radius inside."""
+    P = joint_points(link_lengths, q)
+    best = math.inf
+    for p, n, link in zip(points, normals, links, strict=True):
+        n = n / np.linalg.norm(n)
+        for k in range(len(link_lengths)):
+            if link in (-1, k):
+                d = min(float(n @ (P[k] - p)), float(n @ (P[k + 1] - p))) - link_radii[k]
+                best = min(best, d)
+    return best

@@ -12,11 +12,12 @@ import math
 
 import numpy as np
 import pytest
-from fk_oracle import errors
+from fk_oracle import errors, half_space_clearance
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from drake_snake import SnakeArm, Status, solve
+from drake_snake.solvers import Obstacles
 
 METHODS = ("scfabrik", "improved", "fabrik", "two_layer", "dls")
 MODES = ("position", "pointing", "pose")
@@ -160,6 +161,47 @@ def test_a_start_outside_the_limits_is_clipped_not_propagated(arm_data, method, 
     q0 = scale * rng.normal(size=arm.nq)
     r = solve(arm, X_BT, mode=mode, method=method, q0=q0, max_iterations=30)
     check_result(r, arm_data, X_BT, mode, 30)
+
+
+@SETTINGS
+@given(
+    arm_data=arms(max_modules=20),
+    method=st.sampled_from(METHODS),
+    mode=st.sampled_from(MODES),
+    seed=st.integers(0, 2**32 - 1),
+    rows=st.integers(1, 4),
+    margin=st.sampled_from([0.0, 0.005]),
+)
+def test_with_obstacles_converged_means_met_and_clear(arm_data, method, mode, seed, rows, margin):
+    """Half-space obstacles: CONVERGED exactly when the task is met and every bound
+    link is at least the margin clear (both measured by the test's own FK);
+    OBSTRUCTED only for a met task that is not clear or an environment that blocks it."""
+    arm, lower, upper, a = arm_data
+    rng = np.random.default_rng(seed)
+    normals = rng.normal(size=(rows, 3))
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    # each plane is 0.2-1.2 arm lengths from the base, on the side the normal points away
+    points = -rng.uniform(0.2, 1.2, (rows, 1)) * float(np.sum(a)) * normals
+    links = rng.integers(-1, len(a), rows)
+    X_BT = arm.fk(rng.uniform(lower, upper))
+    r = solve(
+        arm, X_BT, mode=mode, method=method, max_iterations=40,
+        obstacles=Obstacles(points, normals, links), clearance_margin=margin,
+    )  # fmt: skip
+    q = np.asarray(r.q)
+    assert np.all(np.isfinite(q)) and np.all(q >= lower) and np.all(q <= upper)
+    assert 0 <= r.iterations <= 40
+    e_p, e_o = errors(a, q, X_BT, mode)
+    c = half_space_clearance(a, arm.link_radii, q, points, normals, links)
+    assert math.isclose(r.clearance, c, rel_tol=1e-9, abs_tol=1e-9)
+    met = e_p <= 1e-5 * (1 + 1e-6) and e_o <= TOL_O * (1 + 1e-6)
+    missed = e_p > 1e-5 * (1 - 1e-6) or e_o > TOL_O * (1 - 1e-6)
+    if r.status is Status.CONVERGED:
+        assert met and c >= margin - 1e-9, (e_p, e_o, c)
+    else:
+        assert missed or c < margin + 1e-9, (r.status, e_p, e_o, c)
+    if r.status is Status.MAX_ITERATIONS:
+        assert missed, (e_p, e_o)
 
 
 def _bad_rotation(kind, rng):
