@@ -33,7 +33,7 @@ def examples(count):
 
 
 SETTINGS = settings(
-    max_examples=40,
+    max_examples=100,
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
@@ -88,7 +88,7 @@ def check_result(r, arm_data, X_BT, mode, cap, tol_p=1e-5, tol_o=TOL_O):
         assert e_p > tol_p * (1 - 1e-6) or e_o > tol_o * (1 - 1e-6), (r.status, e_p, e_o)
 
 
-@examples(300)
+@examples(600)
 @given(
     arm_data=arms(),
     method=st.sampled_from(METHODS),
