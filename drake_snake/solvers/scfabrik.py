@@ -18,7 +18,12 @@ from drake_snake.solvers.kinematics import bend_straight, task_errors
 from drake_snake.solvers.pointing import POINT_FRAME, POINT_NONE, POINT_ROTATE
 from drake_snake.solvers.reaching import reach_loop
 from drake_snake.solvers.refine import refine, straighten
-from drake_snake.solvers.virtual_arm import WINDING_MAX, WINDING_STEP, winding_search
+from drake_snake.solvers.virtual_arm import (
+    WINDING_EVALS_MAX,
+    WINDING_MAX,
+    WINDING_STEP,
+    winding_search,
+)
 
 #: geometric sweeps per attempt before the local refinement takes over, by orientation
 #: measure (position, pointing, pose): on FK-random targets four suffice for position
@@ -29,6 +34,8 @@ REFINE_ITERATIONS = 40
 #: null-space straightening after convergence: gain and at most this many steps
 SHAPE_GAIN = 0.8
 SHAPE_STEPS = 6
+#: iterations one straightening step may use (its refinement's 4 and the step itself)
+STRAIGHTEN_STEP_COST = 5
 
 # Attempts. A non-negative code is a pointing step of the forward pass (pointing.py);
 # the negative codes start from another shape.
@@ -87,9 +94,11 @@ def shape_and_refine(
         n_ref = min(budget - used, REFINE_ITERATIONS)
         it, e_p, e_o = refine(q, a, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, cons)
         used += it
-    if e_p <= tol_p and e_o <= tol_o:
+    # take only as many straightening steps as the budget still pays for
+    steps = min(SHAPE_STEPS, (budget - used) // STRAIGHTEN_STEP_COST)
+    if e_p <= tol_p and e_o <= tol_o and steps > 0:
         used += straighten(
-            q, qref, a, lo, hi, target, R_t, orient, SHAPE_STEPS, SHAPE_GAIN, tol_p, tol_o, cons
+            q, qref, a, lo, hi, target, R_t, orient, steps, SHAPE_GAIN, tol_p, tol_o, cons
         )
     return used, e_p, e_o
 
@@ -206,6 +215,8 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
                 q[k] = min(hi[k], max(lo[k], 0.5 * hi[k] * math.sin(phase * (k + 1))))
             pointing = POINT_FRAME
         elif attempt == WINDING:
+            if budget - used < WINDING_EVALS_MAX:
+                continue  # the search could spend more than the iterations left
             qw = np.empty(nq)
             found, _, _, evals = winding_search(
                 WINDING_STEP, WINDING_MAX, radius, start, a, lo, hi, target, R_t, cons, qw

@@ -24,6 +24,9 @@ WINDING_RADIUS = 0.07
 VIRTUAL_ITERATIONS = 20
 #: regula falsi steps once the roll error is bracketed
 SECANT_STEPS = 4
+#: the most evaluations winding_search may spend (each counted as one iteration): per
+#: direction the walk from 0 to WINDING_MAX and one bracket's secant steps
+WINDING_EVALS_MAX = 2 * (int(round(WINDING_MAX / WINDING_STEP)) + 1 + SECANT_STEPS)
 
 
 @jit
