@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,13 +23,15 @@ class TrackResult:
     ``max_joint_step`` is the largest change of any joint between consecutive
     results (rad, including from q0 to the first); ``min_clearance`` the smallest
     pipe/obstacle clearance over all steps (m, +inf without an environment);
-    ``substeps`` how many extra intermediate solves the Alg. 4 fallback needed.
+    ``substeps`` how many extra intermediate solves the Alg. 4 fallback needed;
+    ``step_times`` the wall-clock seconds each target's step took.
     """
 
     results: tuple
     max_joint_step: float
     min_clearance: float
     substeps: int
+    step_times: tuple = ()
 
     @property
     def q(self):
@@ -104,8 +107,11 @@ def track(
     results = []
     extra = 0
     X_prev = None
+    times = []
     for X in targets:
+        t0 = time.perf_counter()
         res, used = tracking_step(arm, X, q_prev, X_prev, **kwargs)
+        times.append(time.perf_counter() - t0)
         extra += used
         results.append(res)
         # never warm-start from a configuration that cuts the wall
@@ -119,6 +125,7 @@ def track(
         max_joint_step=step,
         min_clearance=float(min(r.clearance for r in results)),
         substeps=extra,
+        step_times=tuple(times),
     )
 
 

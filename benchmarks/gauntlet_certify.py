@@ -1,0 +1,319 @@
+"""Certify the pipe gauntlet independently of SCFABRIK: Drake InverseKinematics + SNOPT.
+
+    .venv/bin/python benchmarks/gauntlet_certify.py [--count 120] [--seed 20241] [--jobs 2]
+
+For every waypoint of every generated pipe (drake_snake.gauntlet.generate), in pose and
+pointing mode: the arm's MultibodyPlant (drake_snake.model.add_arm) is asked for a
+configuration that meets the target (position and orientation / pointing constraints),
+keeps every sampled link point past the entry plane within ``bore - link radius -
+margin`` of the centerline polyline, and minimises the Eq. 6 joint-angle variance (§5.3)
+as its cost. Restarts: the previous waypoint's answer, the arm laid along the
+centerline, and seeded perturbations of it. A waypoint is certified when an answer
+meets the target to the tracking tolerances (1e-5 m, 0.01 deg) and its clearance is
+at least the margin by both the pipe's exact measure and dense sampling
+(drake_snake.gauntlet.dense_clearance); otherwise it is dropped. The result is written
+to drake_snake/data/gauntlet.npz (the q of least variance among the certified answers).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import multiprocessing
+import sys
+import time
+
+import numpy as np
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.solvers import SnoptSolver, SolverOptions
+
+from drake_snake.arm import SnakeArm
+from drake_snake.gauntlet import (
+    CERTIFIED_PATH,
+    DEFAULT_COUNT,
+    DEFAULT_SEED,
+    dense_clearance,
+    generate,
+    laid_along,
+)
+from drake_snake.model import add_arm, joint_names, link_names
+from drake_snake.solvers import orientation_error
+from drake_snake.tracking import interpolate_pose
+
+MARGIN = 0.005
+#: the bore constraint is posed this much tighter than the margin (sampling slack)
+EXTRA = 0.0015
+SAMPLES_PER_LINK = 7
+TOL_POSITION = 1e-5
+TOL_ORIENTATION = math.radians(0.01)
+RESTARTS = 2
+PERTURBATION = 0.15  # rad, of the random restarts
+#: the continuation's step (m, rad) when feeding the arm in towards a waypoint
+FEED_STEP = 0.03
+FEED_ANGLE = math.radians(6.0)
+
+
+class Certifier:
+    """Drake IK with bore constraints for one arm (the plant built once)."""
+
+    def __init__(self, arm):
+        self.arm = arm
+        plant = MultibodyPlant(time_step=0.0)
+        inst = add_arm(plant, SnakeArm(arm.n_modules, arm.link_lengths, arm.link_radii,
+                                       arm.q_lower, arm.q_upper))  # fmt: skip
+        plant.Finalize()
+        self.plant = plant
+        self.ctx = plant.CreateDefaultContext()
+        self.tool = plant.GetFrameByName("tool", inst)
+        self.links = [plant.GetBodyByName(n, inst).body_frame() for n in link_names(arm)]
+        self.index = np.array(
+            [plant.GetJointByName(n, inst).position_start() for n in joint_names(arm)]
+        )
+        t = np.linspace(0.0, 1.0, SAMPLES_PER_LINK)
+        self.p_L = [np.vstack([a * t, 0 * t, 0 * t]) for a in arm.link_lengths]
+        self.radii = np.repeat(arm.link_radii, SAMPLES_PER_LINK)
+        self.solver = SnoptSolver()
+        self.options = SolverOptions()
+        self.options.SetOption(self.solver.solver_id(), "Major step limit", 0.2)
+        self.options.SetOption(self.solver.solver_id(), "Major iterations limit", 150)
+        n = arm.nq
+        self.Q_var = 2.0 * (np.eye(n) - np.ones((n, n)) / n) / n
+
+    def to_arm(self, q_plant):
+        return np.asarray(q_plant, float)[self.index]
+
+    def to_plant(self, q):
+        out = np.empty(len(self.index))
+        out[self.index] = q
+        return out
+
+    def _points(self, q_plant):
+        """Sampled link points (m, 3) and their Jacobian (m, 3, nq) w.r.t. q_plant."""
+        self.plant.SetPositions(self.ctx, q_plant)
+        world = self.plant.world_frame()
+        P, J = [], []
+        for F, p in zip(self.links, self.p_L, strict=True):
+            P.append(self.plant.CalcPointsPositions(self.ctx, F, p, world).T)
+            Jv = self.plant.CalcJacobianTranslationalVelocity(
+                self.ctx, JacobianWrtVariable.kQDot, F, p, world, world
+            )
+            J.append(Jv.reshape(3, p.shape[1], -1).transpose(1, 0, 2))
+        return np.vstack(P), np.concatenate(J)
+
+    def bore_constraint(self, pipe, free):
+        """g(q) = min(h, dist - free) <= 0 per sampled point (h: entry-plane height)."""
+        V = pipe.vertices
+        a, ab = V[:-1], np.diff(V, axis=0)
+        L2 = np.sum(ab * ab, axis=1)
+        e, nrm = pipe.entry_point, pipe.entry_normal
+
+        def values(q_plant):
+            P, J = self._points(q_plant)
+            u = np.clip(np.einsum("mkj,kj->mk", P[:, None, :] - a, ab) / L2, 0.0, 1.0)
+            C = a + u[..., None] * ab
+            d2 = np.sum((P[:, None, :] - C) ** 2, axis=2)
+            k = np.argmin(d2, axis=1)
+            c = C[np.arange(len(P)), k]
+            diff = P - c
+            dist = np.maximum(np.linalg.norm(diff, axis=1), 1e-12)
+            g_bore = dist - free
+            h = (P - e) @ nrm
+            dbore = np.einsum("mi,mij->mj", diff / dist[:, None], J)
+            dh = np.einsum("i,mij->mj", nrm, J)
+            use_h = h < g_bore
+            g = np.where(use_h, h, g_bore)
+            dg = np.where(use_h[:, None], dh, dbore)
+            return g, dg
+
+        def fn(x):
+            if x.dtype == object:
+                xv = ExtractValue(x).reshape(-1)
+                g, dg = values(xv)
+                return InitializeAutoDiff(g, dg @ ExtractGradient(x))
+            return values(np.asarray(x, float))[0]
+
+        return fn
+
+    def solve(self, pipe, X, mode, q_guess, margin):
+        """A cost phase (target as costs, the bore as constraints) then a constraint
+        phase from its answer; q (SnakeArm order) or None."""
+        q = self._solve(pipe, X, mode, q_guess, margin, phase="cost")
+        if q is None:
+            q = q_guess
+        return self._solve(pipe, X, mode, q, margin, phase="constraint")
+
+    def _solve(self, pipe, X, mode, q_guess, margin, phase):
+        ik = InverseKinematics(self.plant, self.plant.CreateDefaultContext(), True)
+        world = self.plant.world_frame()
+        p = X[:3, 3]
+        if phase == "cost":
+            ik.AddPositionCost(world, p, self.tool, np.zeros(3), 1e3 * np.eye(3))
+            if mode == "pose":
+                ik.AddOrientationCost(world, RotationMatrix(X[:3, :3]), self.tool,
+                                      RotationMatrix(), 10.0)  # fmt: skip
+            else:
+                ik.AddAngleBetweenVectorsCost(world, X[:3, 0], self.tool, [1.0, 0.0, 0.0], 10.0)
+            return self._finish(ik, pipe, q_guess, margin)
+        ik.AddPositionConstraint(self.tool, np.zeros(3), world, p - 2e-6, p + 2e-6)
+        # the orientation as positions of tool-fixed points seen from the target frame
+        # (a trace bound on the rotation is ill-conditioned at a tight tolerance)
+        d = float(np.mean(self.arm.link_lengths))
+        X_WA = RigidTransform(RotationMatrix(X[:3, :3]), p)
+        w = 0.3 * TOL_ORIENTATION * d
+        ik.AddPositionConstraint(self.tool, [d, 0.0, 0.0], world, X_WA,
+                                 [-2.0 * d, -w, -w], [2.0 * d, w, w])  # fmt: skip
+        if mode == "pose":
+            ik.AddPositionConstraint(self.tool, [0.0, d, 0.0], world, X_WA,
+                                     [-2.0 * d, -2.0 * d, -w], [2.0 * d, 2.0 * d, w])  # fmt: skip
+        return self._finish(ik, pipe, q_guess, margin)
+
+    def _finish(self, ik, pipe, q_guess, margin):
+        prog = ik.prog()
+        qv = ik.q()
+        free = pipe.radius - float(np.max(self.arm.link_radii)) - margin - EXTRA
+        m = len(self.radii)
+        prog.AddConstraint(self.bore_constraint(pipe, free), np.full(m, -np.inf),
+                           np.zeros(m), qv)  # fmt: skip
+        prog.AddQuadraticCost(self.Q_var, np.zeros(len(qv)), qv, is_convex=True)
+        prog.SetInitialGuess(qv, self.to_plant(q_guess))
+        res = self.solver.Solve(prog, None, self.options)
+        self.last = res
+        q = self.to_arm(res.GetSolution(qv))
+        if not np.all(np.isfinite(q)):
+            return None
+        return np.clip(q, self.arm.q_lower, self.arm.q_upper)
+
+    def check(self, pipe, X, mode, q, margin):
+        """True when q meets X to the tracking tolerances and clears the bore."""
+        T = self.arm.fk(q)
+        if np.linalg.norm(T[:3, 3] - X[:3, 3]) > TOL_POSITION:
+            return False
+        if orientation_error(mode, T[:3, :3], X[:3, :3]) > TOL_ORIENTATION:
+            return False
+        exact = float(pipe.clearance(self.arm, q)[1])
+        return exact >= margin and dense_clearance(self.arm, pipe, q) >= margin
+
+
+def feed_in(cert, pipe, X_goal, mode, margin, q_start):
+    """Continuation: the tool moved in short steps from where the laid-along arm has it
+    to X_goal, each solve warm-started from the last; the last q."""
+    X0 = cert.arm.fk(q_start)
+    dist = float(np.linalg.norm(X_goal[:3, 3] - X0[:3, 3]))
+    ang = orientation_error("pose", X0[:3, :3], X_goal[:3, :3])
+    k = int(min(40, max(2, math.ceil(max(dist / FEED_STEP, ang / FEED_ANGLE)))))
+    q = q_start
+    for j in range(1, k):
+        qn = cert._solve(pipe, interpolate_pose(X0, X_goal, j / k), mode, q, margin, "constraint")
+        if qn is not None:
+            q = qn
+    return q
+
+
+def certify_pipe(args):
+    index, count, seed, margin = args
+    gp = generate(count, seed)[index]
+    arm = SnakeArm.paper()
+    cert = _certifier(arm)
+    pipe = gp.pipe()
+    X = gp.targets(pipe)
+    rng = np.random.default_rng([seed, index])
+    laid = laid_along(arm, pipe)
+    out = {}
+    pose_q = None
+    for mode in ("pose", "pointing"):
+        n = len(X)
+        feas = np.zeros(n, bool)
+        Qv = np.full((n, arm.nq), np.nan)
+        prev = None
+        for i in range(n):
+            # the previous answer, this waypoint's pose answer (clear for pointing too),
+            # the arm fed in from the laid-along shape, then perturbations of that
+            starts = [q for q in (prev, None if pose_q is None else pose_q[i]) if q is not None]
+            starts = [q for q in starts if np.all(np.isfinite(q))]
+            found = False
+            for q0 in starts:
+                q = cert._solve(pipe, X[i], mode, q0, margin, "constraint")
+                if q is not None and cert.check(pipe, X[i], mode, q, margin):
+                    found = True
+                    break
+            if not found and mode == "pose" and (prev is None or i % 6 == 0):
+                q = cert._solve(pipe, X[i], mode, laid, margin, "constraint")
+                found = q is not None and cert.check(pipe, X[i], mode, q, margin)
+                fed = None if found else feed_in(cert, pipe, X[i], mode, margin, laid)
+                for q0 in (
+                    []
+                    if found
+                    else [fed]
+                    + [arm.clip(fed + rng.normal(0, PERTURBATION, arm.nq)) for _ in range(RESTARTS)]
+                ):
+                    q = cert.solve(pipe, X[i], mode, q0, margin)
+                    if q is not None and cert.check(pipe, X[i], mode, q, margin):
+                        found = True
+                        break
+            if found:
+                feas[i], Qv[i] = True, q
+                prev = q
+        out[mode] = (feas, Qv)
+        pose_q = Qv
+    return index, out
+
+
+_CERT = {}
+
+
+def _certifier(arm):
+    if "c" not in _CERT:
+        _CERT["c"] = Certifier(arm)
+    return _CERT["c"]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--count", type=int, default=DEFAULT_COUNT)
+    ap.add_argument("--seed", type=int, default=DEFAULT_SEED)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--margin", type=float, default=MARGIN)
+    ap.add_argument("--out", default=str(CERTIFIED_PATH))
+    ap.add_argument("--only", type=int, nargs="*", help="pipe indices (a dry run, not saved)")
+    a = ap.parse_args(argv)
+    pipes = generate(a.count, a.seed)
+    todo = a.only if a.only else range(a.count)
+    t0 = time.time()
+    work = [(i, a.count, a.seed, a.margin) for i in todo]
+    results = {}
+    with multiprocessing.get_context("fork").Pool(a.jobs) as pool:
+        for i, out in pool.imap_unordered(certify_pipe, work):
+            results[i] = out
+            f = out["pose"][0]
+            g = out["pointing"][0]
+            print(f"{pipes[i].name}: pose {f.sum()}/{len(f)}, pointing {g.sum()}/{len(g)}"
+                  f"  ({time.time() - t0:.0f} s)", flush=True)  # fmt: skip
+    if a.only:
+        return 0
+    offsets = np.concatenate([[0], np.cumsum([len(p.s) for p in pipes])])
+    c_off = np.concatenate([[0], np.cumsum([len(p.centerline) for p in pipes])])
+    data = {
+        "seed": a.seed,
+        "count": a.count,
+        "margin": a.margin,
+        "offsets": offsets,
+        "c_offsets": c_off,
+        "centerlines": np.vstack([p.centerline for p in pipes]),
+    }
+    for mode in ("pose", "pointing"):
+        data[f"{mode}_feasible"] = np.concatenate([results[i][mode][0] for i in range(a.count)])
+        data[f"{mode}_q_minvar"] = np.vstack([results[i][mode][1] for i in range(a.count)])
+    np.savez_compressed(a.out, **data)
+    for mode in ("pose", "pointing"):
+        f = data[f"{mode}_feasible"]
+        print(f"{mode}: {f.sum()}/{len(f)} waypoints certified")
+    print(f"wrote {a.out} in {time.time() - t0:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
