@@ -47,10 +47,10 @@ from drake_snake.tracking import interpolate_pose
 MARGIN = 0.005
 #: the bore constraint is posed this much tighter than the margin (sampling slack)
 EXTRA = 0.0015
-SAMPLES_PER_LINK = 7
+SAMPLES_PER_LINK = 5
 TOL_POSITION = 1e-5
 TOL_ORIENTATION = math.radians(0.01)
-RESTARTS = 2
+RESTARTS = 1
 PERTURBATION = 0.15  # rad, of the random restarts
 #: the continuation's step (m, rad) when feeding the arm in towards a waypoint
 FEED_STEP = 0.03
@@ -79,7 +79,7 @@ class Certifier:
         self.solver = SnoptSolver()
         self.options = SolverOptions()
         self.options.SetOption(self.solver.solver_id(), "Major step limit", 0.2)
-        self.options.SetOption(self.solver.solver_id(), "Major iterations limit", 150)
+        self.options.SetOption(self.solver.solver_id(), "Major iterations limit", 60)
         n = arm.nq
         self.Q_var = 2.0 * (np.eye(n) - np.ones((n, n)) / n) / n
 
@@ -240,7 +240,7 @@ def certify_pipe(args):
                 if q is not None and cert.check(pipe, X[i], mode, q, margin):
                     found = True
                     break
-            if not found and mode == "pose" and (prev is None or i % 6 == 0):
+            if not found and mode == "pose" and prev is None:
                 q = cert._solve(pipe, X[i], mode, laid, margin, "constraint")
                 found = q is not None and cert.check(pipe, X[i], mode, q, margin)
                 fed = None if found else feed_in(cert, pipe, X[i], mode, margin, laid)
@@ -292,8 +292,20 @@ def main(argv=None):
             g = out["pointing"][0]
             print(f"{pipes[i].name}: pose {f.sum()}/{len(f)}, pointing {g.sum()}/{len(g)}"
                   f"  ({time.time() - t0:.0f} s)", flush=True)  # fmt: skip
+            if not a.only:
+                data = _save(a, pipes, results)  # after every pipe: a run can be cut short
     if a.only:
         return 0
+    for mode in ("pose", "pointing"):
+        f = data[f"{mode}_feasible"]
+        print(f"{mode}: {f.sum()}/{len(f)} waypoints certified")
+    print(f"wrote {a.out} in {time.time() - t0:.0f} s")
+    return 0
+
+
+def _save(a, pipes, results):
+    """Write the certified set; pipes not yet certified are marked in ``done``."""
+    nq = SnakeArm.paper().nq
     offsets = np.concatenate([[0], np.cumsum([len(p.s) for p in pipes])])
     c_off = np.concatenate([[0], np.cumsum([len(p.centerline) for p in pipes])])
     data = {
@@ -303,16 +315,15 @@ def main(argv=None):
         "offsets": offsets,
         "c_offsets": c_off,
         "centerlines": np.vstack([p.centerline for p in pipes]),
+        "done": np.array([i in results for i in range(a.count)]),
     }
     for mode in ("pose", "pointing"):
-        data[f"{mode}_feasible"] = np.concatenate([results[i][mode][0] for i in range(a.count)])
-        data[f"{mode}_q_minvar"] = np.vstack([results[i][mode][1] for i in range(a.count)])
+        empty = [(np.zeros(len(p.s), bool), np.full((len(p.s), nq), np.nan)) for p in pipes]
+        got = [results[i][mode] if i in results else empty[i] for i in range(a.count)]
+        data[f"{mode}_feasible"] = np.concatenate([g[0] for g in got])
+        data[f"{mode}_q_minvar"] = np.vstack([g[1] for g in got])
     np.savez_compressed(a.out, **data)
-    for mode in ("pose", "pointing"):
-        f = data[f"{mode}_feasible"]
-        print(f"{mode}: {f.sum()}/{len(f)} waypoints certified")
-    print(f"wrote {a.out} in {time.time() - t0:.0f} s")
-    return 0
+    return data
 
 
 if __name__ == "__main__":

@@ -33,9 +33,9 @@ __all__ = [
 
 FAMILIES = ("elbow", "s_bend", "double_bend", "helix", "straight_roll")
 DEFAULT_SEED = 20241
-DEFAULT_COUNT = 120
+DEFAULT_COUNT = 100
 #: waypoints per path and their spacing along the centerline (m)
-WAYPOINTS = 24
+WAYPOINTS = 12
 SPACING = 0.005
 #: the roll sweep of the straight family: at most this many rad per waypoint
 MAX_ROLL_STEP = math.radians(1.6)
@@ -91,37 +91,34 @@ def _one(index, family, rng, L, arm=None):
     radius = float(rng.uniform(0.08, 0.16))
     bend = float(rng.uniform(0.3, 1.0))
     d = float(rng.uniform(0.2, 1.2))  # the mouth's distance from the base
-    slack = float(rng.uniform(0.02, 0.12))
+    slack = float(rng.uniform(0.0, 0.05))
     n = WAYPOINTS
     # the mouth: direction within 35 deg of the base's x axis; the pipe's axis within
     # 20 deg of that direction; the bends' plane turned at random about the axis
     u = _cone(rng, math.radians(35.0), np.array([1.0, 0.0, 0.0]))
     axis = _cone(rng, math.radians(20.0), u)
-    # the tip's deepest arc length: the arm's length less a smooth way to the mouth
-    # (leaving the base along x, arriving along the axis) and some slack
-    s_end = L - _hermite_length(d * u, axis) - slack
-    s_start = s_end - SPACING * (n - 1)
+    s_est = L - _hermite_length(d * u, axis)  # about how deep the tip can go
     if family == "elbow":
-        lead = float(rng.uniform(0.05, max(0.06, s_end - 0.15)))
+        lead = float(rng.uniform(0.05, max(0.06, s_est - 0.15)))
         turn = float(rng.uniform(math.radians(45), math.radians(90)))
         local = _bends(lead, [(turn, 0.0)], bend, tail=1.0)
     elif family == "s_bend":
-        lead = float(rng.uniform(0.05, max(0.06, s_end - 0.4)))
+        lead = float(rng.uniform(0.05, max(0.06, s_est - 0.4)))
         turn = float(rng.uniform(math.radians(20), math.radians(45)))
         mid = float(rng.uniform(0.0, 0.2))
         local = _bends(lead, [(turn, 0.0), (-turn, 0.0)], bend, tail=1.0, mid=mid)
     elif family == "double_bend":
-        lead = float(rng.uniform(0.05, max(0.06, s_end - 0.5)))
+        lead = float(rng.uniform(0.05, max(0.06, s_est - 0.5)))
         t1 = float(rng.uniform(math.radians(30), math.radians(60)))
         t2 = float(rng.uniform(math.radians(30), math.radians(60)))
         plane = float(rng.uniform(math.radians(60), math.radians(120)))
         mid = float(rng.uniform(0.05, 0.25))
         local = _bends(lead, [(t1, 0.0), (t2, plane)], bend, tail=1.0, mid=mid)
     elif family == "helix":
-        lead = float(rng.uniform(0.05, max(0.06, s_end - 0.3)))
+        lead = float(rng.uniform(0.05, max(0.06, s_est - 0.3)))
         local, bend = _helix(lead, bend, float(rng.uniform(0.3, 0.8)), rng)
     elif family == "straight_roll":
-        local = np.array([[0.0, 0.0, 0.0], [s_end + 0.5, 0.0, 0.0]])
+        local = np.array([[0.0, 0.0, 0.0], [s_est + 0.5, 0.0, 0.0]])
         bend = 0.0
     else:  # pragma: no cover - FAMILIES is closed
         raise ValueError(f"family must be one of {FAMILIES}, got {family!r}")
@@ -131,7 +128,11 @@ def _one(index, family, rng, L, arm=None):
     # the roll: the arm laid along the centerline has a natural roll at its tip (a
     # Hooke chain turns its roll only by winding, §3.2); the path's roll is that plus
     # a small offset, or for the straight family a sweep away from it
-    roll0 = natural_roll(pipe, SnakeArm.paper() if arm is None else arm)
+    arm = SnakeArm.paper() if arm is None else arm
+    roll0, s_laid = natural_roll(pipe, arm)
+    # the path's deepest point: where the laid-along arm's tip is, less some slack
+    s_end = s_laid - slack
+    s_start = s_end - SPACING * (n - 1)
     if family == "straight_roll":
         sweep = float(rng.uniform(math.radians(10), MAX_ROLL_STEP * (n - 1)))
         sweep *= 1.0 if rng.uniform() < 0.5 else -1.0
@@ -175,14 +176,14 @@ def laid_along(arm, pipe):
 
 
 def natural_roll(pipe, arm):
-    """The roll (rad) of the laid-along arm's tool about the tangent, measured from the
-    twist-free frame of :meth:`GauntletPipe.targets` at the tip's arc length."""
+    """(roll, s): the roll (rad) of the laid-along arm's tool about the tangent, measured
+    from the twist-free frame of :meth:`GauntletPipe.targets`, and the tip's arc length."""
     q = laid_along(arm, pipe)
     X = arm.fk(q)
     s_tip = float(pipe.closest_point(X[:3, 3])[1])
     R0 = _transported(pipe, np.array([max(s_tip, 1e-6)]))[0]
     y = R0.T @ X[:3, 1]
-    return float(math.atan2(y[2], y[1]))
+    return float(math.atan2(y[2], y[1])), s_tip
 
 
 def _bends(lead, turns, blend, tail, mid=0.0):
@@ -339,7 +340,9 @@ def load_certified(path=None):
     ``feasible`` (list of bool arrays, one per pipe), ``q`` (certified configurations,
     NaN where not certified) and ``q_minvar`` (the minimum Eq. 6 variance clear
     configuration found, NaN where none); ``margin`` the clearance they were certified
-    with (m). ValueError if the stored centerlines differ from the generator's."""
+    with (m); ``done`` which pipes the certifier has been through (a run cut short
+    leaves the rest uncertified, not infeasible). ValueError if the stored centerlines
+    differ from the generator's."""
     path = CERTIFIED_PATH if path is None else Path(path)
     with np.load(path, allow_pickle=False) as z:
         data = {k: z[k] for k in z.files}
@@ -350,7 +353,14 @@ def load_certified(path=None):
         c = data["centerlines"][data["c_offsets"][i] : data["c_offsets"][i + 1]]
         if c.shape != gp.centerline.shape or not np.allclose(c, gp.centerline, atol=1e-9):
             raise ValueError(f"certified data at {path} does not match pipe {gp.name}")
-    out = {"pipes": pipes, "margin": float(data["margin"]), "seed": seed, "count": count}
+    done = data["done"].astype(bool) if "done" in data else np.ones(count, bool)
+    out = {
+        "pipes": pipes,
+        "margin": float(data["margin"]),
+        "seed": seed,
+        "count": count,
+        "done": done,
+    }
     for mode in ("pose", "pointing"):
         feas = data[f"{mode}_feasible"].astype(bool)
         q = data[f"{mode}_q"]
@@ -377,7 +387,7 @@ def evaluate(
     for i in idx:
         gp = certified["pipes"][i]
         feas = certified[mode]["feasible"][i]
-        if not np.any(feas):
+        if not certified["done"][i] or not np.any(feas):
             continue
         pipe = gp.pipe()
         X = gp.targets(pipe)[feas]

@@ -10,10 +10,23 @@ import numpy as np
 from drake_snake.arm import SnakeArm, as_pose_matrix, check_finite_array
 from drake_snake.solvers import IkResult, Status, solve
 
-__all__ = ["TrackResult", "interpolate_pose", "track", "tracking_step"]
+__all__ = ["MAX_JOINT_STEP", "TrackResult", "interpolate_pose", "track", "tracking_step"]
 
 #: how often a failed step may be split into shorter sub-steps (2, 4, 8 ... pieces)
 MAX_SUBDIVISIONS = 3
+#: the largest change of any joint (rad) between consecutive configurations of the
+#: dense path that track() returns
+MAX_JOINT_STEP = float(np.radians(3.0))
+#: how often a move whose joint step exceeds MAX_JOINT_STEP is split (2 ... 16 pieces)
+MAX_STEP_SUBDIVISIONS = 4
+
+#: per-waypoint outcomes in TrackResult.events
+EVENT_STEP = "step"  # one bounded step to a clear, converged q
+EVENT_SUBDIVIDED = "subdivided"  # bounded sub-steps along the tool path
+EVENT_OFF_PATH = "off_path"  # converged, reached by a bounded clear joint-space move
+EVENT_HELD = "held"  # no bounded clear move found: the last q held, a failure
+EVENT_FAILED = "failed"  # the solver did not converge clear (its best q, bounded)
+EVENT_COLD = "cold"  # the first target, solved from q0 (no continuity asked)
 
 
 @dataclass(frozen=True)
@@ -25,6 +38,14 @@ class TrackResult:
     pipe/obstacle clearance over all steps (m, +inf without an environment);
     ``substeps`` how many extra intermediate solves the Alg. 4 fallback needed;
     ``step_times`` the wall-clock seconds each target's step took.
+
+    ``path`` (M, nq) is every configuration the arm passes through, in order, from
+    the first result on: the waypoints' q and the intermediate q of sub-steps, each
+    clear and within :data:`MAX_JOINT_STEP` of the one before (except where an event
+    says otherwise); ``path_index[i]`` is the row of waypoint i. ``events[i]`` says
+    what happened at waypoint i (the EVENT_* names of this module); a waypoint counts
+    as tracked (:attr:`tracked`) when its result converged and the tool got there
+    along the path (events "cold", "step" or "subdivided").
     """
 
     results: tuple
@@ -32,6 +53,16 @@ class TrackResult:
     min_clearance: float
     substeps: int
     step_times: tuple = ()
+    path: np.ndarray | None = None
+    path_index: tuple = ()
+    events: tuple = ()
+
+    @property
+    def tracked(self):
+        """Per waypoint: converged, clear and reached along the tool path."""
+        on = (EVENT_COLD, EVENT_STEP, EVENT_SUBDIVIDED)
+        events = self.events or (EVENT_STEP,) * len(self.results)
+        return tuple(r.success and e in on for r, e in zip(self.results, events, strict=True))
 
     @property
     def q(self):
@@ -104,16 +135,23 @@ def track(
         obstacles=obstacles,
         **solve_options,
     )
-    results = []
+    results, events, times, path, path_index = [], [], [], [], []
     extra = 0
     X_prev = None
-    times = []
     for X in targets:
         t0 = time.perf_counter()
         res, used = tracking_step(arm, X, q_prev, X_prev, **kwargs)
-        times.append(time.perf_counter() - t0)
         extra += used
+        if X_prev is None:
+            event, seq = EVENT_COLD, [res.q]
+        else:
+            res, event, seq, used = _bounded_step(arm, X_prev, X, q_prev, res, kwargs)
+            extra += used
+        times.append(time.perf_counter() - t0)
         results.append(res)
+        events.append(event)
+        path.extend(seq)
+        path_index.append(len(path) - 1)
         # never warm-start from a configuration that cuts the wall
         if res.success or res.status is not Status.OBSTRUCTED:
             q_prev = res.q
@@ -126,7 +164,97 @@ def track(
         min_clearance=float(min(r.clearance for r in results)),
         substeps=extra,
         step_times=tuple(times),
+        path=np.array(path, float),
+        path_index=tuple(path_index),
+        events=tuple(events),
     )
+
+
+def _joint_step(q_a, q_b):
+    return float(np.max(np.abs(np.asarray(q_b) - np.asarray(q_a))))
+
+
+def _bounded_step(arm, X_a, X_b, q_a, res, kwargs):
+    """Alg. 4's continuity guarantee for one waypoint: (result, event, dense q's, solves).
+
+    A converged clear result within MAX_JOINT_STEP of q_a is one step. Otherwise the
+    tool move X_a -> X_b is split into 2 ... 2**MAX_STEP_SUBDIVISIONS sub-steps, each
+    solved from the last; it counts when every sub-step converges clear within the
+    bound. Failing that, a converged clear result far away is reached by a joint-space
+    move in bounded increments if every increment is clear (the tool leaves the path:
+    "off_path"); otherwise q_a is held and the waypoint reported as failed ("held")."""
+    if res.success and _joint_step(q_a, res.q) <= MAX_JOINT_STEP:
+        return res, EVENT_STEP, [res.q], 0
+    used = 0
+    sub = dict(kwargs, local_only=True) if kwargs.get("method") == "scfabrik" else kwargs
+    for level in range(1, MAX_STEP_SUBDIVISIONS + 1):
+        pieces = 2**level
+        q, seq, last = q_a, [], None
+        for i in range(1, pieces + 1):
+            last = solve(arm, interpolate_pose(X_a, X_b, i / pieces), q0=q, **sub)
+            used += 1
+            if not last.success or _joint_step(q, last.q) > MAX_JOINT_STEP:
+                last = None
+                break
+            seq.append(last.q)
+            q = last.q
+        if last is not None:
+            return last, EVENT_SUBDIVIDED, seq, used
+    if res.success:
+        seq = _joint_space_move(arm, q_a, res.q, kwargs)
+        if seq is not None:
+            return res, EVENT_OFF_PATH, seq, used
+    if not res.success and _joint_step(q_a, res.q) <= MAX_JOINT_STEP:
+        return res, EVENT_FAILED, [res.q], used
+    # hold: the waypoint measured at the last configuration, honestly not converged
+    held = solve(arm, X_b, q0=q_a, **dict(kwargs, max_iterations=1))
+    used += 1
+    if _joint_step(q_a, held.q) > MAX_JOINT_STEP:
+        held = _measured(arm, X_b, q_a, kwargs)
+    if held.success:
+        return held, EVENT_STEP, [held.q], used
+    return held, EVENT_HELD, [held.q], used
+
+
+def _measured(arm, X, q, kwargs):
+    """The IkResult of configuration q for target X (no solve): errors by FK."""
+    from drake_snake.solvers import orientation_error
+
+    mode = kwargs.get("mode", "pose")
+    T = arm.fk(q)
+    pos = float(np.linalg.norm(T[:3, 3] - X[:3, 3]))
+    ori = orientation_error(mode, T[:3, :3], X[:3, :3])
+    clear = _clearance(arm, q, kwargs)
+    return IkResult(
+        q=np.array(q, float),
+        status=Status.MAX_ITERATIONS if clear >= 0.0 else Status.OBSTRUCTED,
+        position_error=pos,
+        orientation_error=ori,
+        iterations=0,
+        mode=mode,
+        method=kwargs.get("method", "scfabrik"),
+        within_limits=True,
+        clearance=clear,
+    )
+
+
+def _clearance(arm, q, kwargs):
+    pipe = kwargs.get("pipe")
+    return float("inf") if pipe is None else float(pipe.clearance(arm, q)[1])
+
+
+def _joint_space_move(arm, q_a, q_b, kwargs):
+    """q_a -> q_b in straight joint-space increments of at most MAX_JOINT_STEP, every
+    one clear of the pipe by the margin; the increments, or None."""
+    n = max(1, int(np.ceil(_joint_step(q_a, q_b) / MAX_JOINT_STEP)))
+    margin = float(kwargs.get("clearance_margin", 0.0))
+    seq = []
+    for i in range(1, n + 1):
+        q = q_a + (q_b - q_a) * (i / n)
+        if _clearance(arm, q, kwargs) < margin - 1e-9:
+            return None
+        seq.append(q)
+    return seq
 
 
 def tracking_step(arm, X_BT, q0, X_prev=None, **solve_kwargs):

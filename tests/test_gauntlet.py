@@ -1,0 +1,143 @@
+"""The pipe gauntlet: generator, certified set, independent clearance, and Alg. 4's
+guarantees (bounded joint steps, honest statuses, clear q) on a few of its pipes."""
+
+import math
+
+import numpy as np
+import pytest
+
+from drake_snake import SnakeArm, track
+from drake_snake.gauntlet import (
+    CERTIFIED_PATH,
+    FAMILIES,
+    dense_clearance,
+    generate,
+    load_certified,
+)
+from drake_snake.solvers import orientation_error
+from drake_snake.tracking import MAX_JOINT_STEP
+
+TOL_P, TOL_R = 1e-5, math.radians(0.01)
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return SnakeArm.paper()
+
+
+@pytest.fixture(scope="module")
+def certified():
+    if not CERTIFIED_PATH.exists():
+        pytest.skip("certified gauntlet data not generated")
+    return load_certified()
+
+
+def test_generator_is_deterministic_and_in_range():
+    a, b = generate(10, seed=7), generate(10, seed=7)
+    c = generate(10, seed=8)
+    for x, y in zip(a, b, strict=True):
+        assert np.array_equal(x.centerline, y.centerline)
+        assert np.array_equal(x.s, y.s) and np.array_equal(x.roll, y.roll)
+    assert not np.allclose(a[0].centerline, c[0].centerline)
+    assert [g.family for g in a] == [FAMILIES[i % len(FAMILIES)] for i in range(10)]
+    for g in a:
+        assert 0.08 <= g.radius <= 0.16
+        d = np.linalg.norm(g.centerline[0])
+        assert 0.2 <= d <= 1.2
+        if g.family not in ("straight_roll", "helix"):
+            assert 0.3 <= g.blend_radius <= 1.0
+        X = g.targets()
+        assert X.shape == (len(g.s), 4, 4)
+        # waypoints on the centerline, x along its tangent, about 5 mm apart
+        pipe = g.pipe()
+        assert np.all(pipe.distance(X[:, :3, 3]) < 2e-4)
+        steps = np.linalg.norm(np.diff(X[:, :3, 3], axis=0), axis=1)
+        assert np.all(steps < 0.0101)
+
+
+def test_generate_rejects_bad_count():
+    with pytest.raises(ValueError, match="count"):
+        generate(0)
+
+
+def test_dense_clearance_agrees_with_exact(arm):
+    g = generate(3)[0]
+    pipe = g.pipe()
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        q = rng.uniform(-0.3, 0.3, arm.nq)
+        exact = pipe.clearance(arm, q)[1]
+        dense = dense_clearance(arm, pipe, q, samples=400)
+        # sampling can only miss the worst point: dense >= exact, and close to it
+        assert dense >= exact - 1e-9
+        assert dense - exact < 2e-3
+
+
+def test_certified_set_matches_generator_and_is_feasible(arm, certified):
+    assert len(certified["pipes"]) >= 100
+    margin = certified["margin"]
+    n_checked = 0
+    for i in range(0, len(certified["pipes"]), 17):
+        g = certified["pipes"][i]
+        pipe = g.pipe()
+        X = g.targets(pipe)
+        for mode in ("pose", "pointing"):
+            feas = certified[mode]["feasible"][i]
+            Q = certified[mode]["q_minvar"][i]
+            assert feas.shape == (len(g.s),)
+            assert np.all(np.isnan(Q[~feas]))
+            for j in np.nonzero(feas)[0][:3]:
+                T = arm.fk(Q[j])
+                assert np.linalg.norm(T[:3, 3] - X[j, :3, 3]) <= TOL_P
+                assert orientation_error(mode, T[:3, :3], X[j, :3, :3]) <= TOL_R
+                assert dense_clearance(arm, pipe, Q[j]) >= margin
+                n_checked += 1
+    assert n_checked > 10
+
+
+def test_certified_data_mismatch_is_a_value_error(tmp_path, certified):
+    with np.load(CERTIFIED_PATH) as z:
+        data = {k: z[k] for k in z.files}
+    data["centerlines"] = data["centerlines"] + 1e-3
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, **data)
+    with pytest.raises(ValueError, match="does not match"):
+        load_certified(bad)
+
+
+@pytest.mark.parametrize("mode", ["pose", "pointing"])
+def test_track_guarantees_on_gauntlet_pipes(arm, certified, mode):
+    margin = certified["margin"]
+    ran = 0
+    for i in (0, 2, 3):
+        g = certified["pipes"][i]
+        feas = certified[mode]["feasible"][i]
+        if not feas.any():
+            continue
+        pipe = g.pipe()
+        X = g.targets(pipe)[feas]
+        res = track(arm, X, mode=mode, pipe=pipe, clearance_margin=margin)
+        ran += 1
+        assert len(res.results) == len(X) and len(res.events) == len(X)
+        P = res.path
+        assert P.shape[1] == arm.nq and res.path_index[-1] == len(P) - 1
+        for k, r in enumerate(res.results):
+            assert np.array_equal(P[res.path_index[k]], r.q)
+        # bounded steps along the dense path (off-path moves are bounded too)
+        assert np.max(np.abs(np.diff(P, axis=0))) <= MAX_JOINT_STEP + 1e-12
+        for k, (r, x) in enumerate(zip(res.results, X, strict=True)):
+            T = arm.fk(r.q)
+            met = (
+                np.linalg.norm(T[:3, 3] - x[:3, 3]) <= TOL_P
+                and orientation_error(mode, T[:3, :3], x[:3, :3]) <= TOL_R
+            )
+            clear = dense_clearance(arm, pipe, r.q) >= margin - 1e-6
+            # honest statuses: converged exactly when the target is met clear
+            assert r.success == (met and clear), (i, k, r.status)
+            if res.tracked[k]:
+                assert r.success
+        # every intermediate configuration of the dense path is clear
+        between = np.setdiff1d(np.arange(len(P)), res.path_index)
+        for j in between:
+            assert dense_clearance(arm, pipe, P[j]) >= margin - 1e-6
+    assert ran
