@@ -48,8 +48,9 @@ def main(argv=None):
     ap.add_argument("--every", type=int, default=1, help="run every k-th pipe")
     ap.add_argument("--margin", type=float, default=0.005)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--data", default=None, help="certified set (default: the package's)")
     a = ap.parse_args(argv)
-    cert = load_certified()
+    cert = load_certified(a.data)
     idx = list(range(0, len(cert["pipes"]), a.every))
     out = []
     print(f"# load {os.getloadavg()}", flush=True)

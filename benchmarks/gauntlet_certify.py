@@ -240,6 +240,11 @@ def certify_pipe(args):
                 if q is not None and cert.check(pipe, X[i], mode, q, margin):
                     found = True
                     break
+                # SNOPT hands back its last iterate: a start that already certifies
+                # (a pose answer for pointing) counts as it is
+                if cert.check(pipe, X[i], mode, q0, margin):
+                    q, found = q0, True
+                    break
             if not found and mode == "pose" and prev is None:
                 q = cert._solve(pipe, X[i], mode, laid, margin, "constraint")
                 found = q is not None and cert.check(pipe, X[i], mode, q, margin)

@@ -337,9 +337,9 @@ def _polyline_distance(X, V):
 def load_certified(path=None):
     """The certified gauntlet: a dict with ``pipes`` (the generated GauntletPipe list,
     regenerated from the stored seed and count) and, per mode ("pose", "pointing"),
-    ``feasible`` (list of bool arrays, one per pipe), ``q`` (certified configurations,
-    NaN where not certified) and ``q_minvar`` (the minimum Eq. 6 variance clear
-    configuration found, NaN where none); ``margin`` the clearance they were certified
+    ``feasible`` (list of bool arrays, one per pipe) and ``q_minvar`` (the certified
+    configuration of least Eq. 6 variance found, NaN where none); ``margin`` the
+    clearance they were certified
     with (m); ``done`` which pipes the certifier has been through (a run cut short
     leaves the rest uncertified, not infeasible). ValueError if the stored centerlines
     differ from the generator's."""
@@ -363,11 +363,9 @@ def load_certified(path=None):
     }
     for mode in ("pose", "pointing"):
         feas = data[f"{mode}_feasible"].astype(bool)
-        q = data[f"{mode}_q"]
         qv = data[f"{mode}_q_minvar"]
         out[mode] = {
             "feasible": [feas[offsets[i] : offsets[i + 1]] for i in range(count)],
-            "q": [q[offsets[i] : offsets[i + 1]] for i in range(count)],
             "q_minvar": [qv[offsets[i] : offsets[i + 1]] for i in range(count)],
         }
     return out
