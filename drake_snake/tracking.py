@@ -41,8 +41,9 @@ class TrackResult:
 
     ``path`` (M, nq) is every configuration the arm passes through, in order, from
     the first result on: the waypoints' q and the intermediate q of sub-steps, each
-    clear and within :data:`MAX_JOINT_STEP` of the one before (except where an event
-    says otherwise); ``path_index[i]`` is the row of waypoint i. ``events[i]`` says
+    within :data:`MAX_JOINT_STEP` of the one before and, after the first, clear of
+    the pipe by the margin (a waypoint that cannot be reached so holds the last q);
+    ``path_index[i]`` is the row of waypoint i. ``events[i]`` says
     what happened at waypoint i (the EVENT_* names of this module); a waypoint counts
     as tracked (:attr:`tracked`) when its result converged and the tool got there
     along the path (events "cold", "step" or "subdivided").
@@ -138,12 +139,15 @@ def track(
     results, events, times, path, path_index = [], [], [], [], []
     extra = 0
     X_prev = None
+    started = False
     for X in targets:
         t0 = time.perf_counter()
-        res, used = tracking_step(arm, X, q_prev, X_prev, **kwargs)
+        # until a start succeeds every waypoint is a cold start (no continuity to keep)
+        res, used = tracking_step(arm, X, q_prev, X_prev if started else None, **kwargs)
         extra += used
-        if X_prev is None:
+        if not started:
             event, seq = EVENT_COLD, [res.q]
+            started = res.success
         else:
             res, event, seq, used = _bounded_step(arm, X_prev, X, q_prev, res, kwargs)
             extra += used
@@ -204,30 +208,37 @@ def _bounded_step(arm, X_a, X_b, q_a, res, kwargs):
         seq = _joint_space_move(arm, q_a, res.q, kwargs)
         if seq is not None:
             return res, EVENT_OFF_PATH, seq, used
-    if not res.success and _joint_step(q_a, res.q) <= MAX_JOINT_STEP:
+    margin = float(kwargs.get("clearance_margin", 0.0))
+    if (
+        _joint_step(q_a, res.q) <= MAX_JOINT_STEP
+        and _clearance(arm, res.q, kwargs) >= margin - 1e-9
+    ):
         return res, EVENT_FAILED, [res.q], used
     # hold: the waypoint measured at the last configuration, honestly not converged
-    held = solve(arm, X_b, q0=q_a, **dict(kwargs, max_iterations=1))
-    used += 1
-    if _joint_step(q_a, held.q) > MAX_JOINT_STEP:
-        held = _measured(arm, X_b, q_a, kwargs)
-    if held.success:
-        return held, EVENT_STEP, [held.q], used
+    held = _measured(arm, X_b, q_a, kwargs)
     return held, EVENT_HELD, [held.q], used
 
 
 def _measured(arm, X, q, kwargs):
     """The IkResult of configuration q for target X (no solve): errors by FK."""
-    from drake_snake.solvers import orientation_error
+    from drake_snake.solvers import DEFAULT_TOL_ORIENTATION, orientation_error
 
     mode = kwargs.get("mode", "pose")
     T = arm.fk(q)
     pos = float(np.linalg.norm(T[:3, 3] - X[:3, 3]))
     ori = orientation_error(mode, T[:3, :3], X[:3, :3])
     clear = _clearance(arm, q, kwargs)
+    met = pos <= kwargs.get("tol_position", 1e-5) and ori <= kwargs.get(
+        "tol_orientation", DEFAULT_TOL_ORIENTATION
+    )
+    if met:
+        ok = clear >= float(kwargs.get("clearance_margin", 0.0)) - 1e-9
+        status = Status.CONVERGED if ok else Status.OBSTRUCTED
+    else:
+        status = Status.MAX_ITERATIONS
     return IkResult(
         q=np.array(q, float),
-        status=Status.MAX_ITERATIONS if clear >= 0.0 else Status.OBSTRUCTED,
+        status=status,
         position_error=pos,
         orientation_error=ori,
         iterations=0,
@@ -250,7 +261,7 @@ def _joint_space_move(arm, q_a, q_b, kwargs):
     margin = float(kwargs.get("clearance_margin", 0.0))
     seq = []
     for i in range(1, n + 1):
-        q = q_a + (q_b - q_a) * (i / n)
+        q = q_b.copy() if i == n else q_a + (q_b - q_a) * (i / n)
         if _clearance(arm, q, kwargs) < margin - 1e-9:
             return None
         seq.append(q)

@@ -74,10 +74,10 @@ def test_dense_clearance_agrees_with_exact(arm):
 
 
 def test_certified_set_matches_generator_and_is_feasible(arm, certified):
-    assert len(certified["pipes"]) >= 100
+    assert len(certified["pipes"]) >= 100 and certified["done"].any()
     margin = certified["margin"]
     n_checked = 0
-    for i in range(0, len(certified["pipes"]), 17):
+    for i in range(0, len(certified["pipes"]), 5):
         g = certified["pipes"][i]
         pipe = g.pipe()
         X = g.targets(pipe)
@@ -86,7 +86,7 @@ def test_certified_set_matches_generator_and_is_feasible(arm, certified):
             Q = certified[mode]["q_minvar"][i]
             assert feas.shape == (len(g.s),)
             assert np.all(np.isnan(Q[~feas]))
-            for j in np.nonzero(feas)[0][:3]:
+            for j in np.nonzero(feas)[0][:2]:
                 T = arm.fk(Q[j])
                 assert np.linalg.norm(T[:3, 3] - X[j, :3, 3]) <= TOL_P
                 assert orientation_error(mode, T[:3, :3], X[j, :3, :3]) <= TOL_R
