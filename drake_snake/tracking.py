@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -11,13 +13,36 @@ from drake_snake.arm import SnakeArm, as_pose_matrix, check_finite_array
 from drake_snake.pipe import Pipe
 from drake_snake.rotation import axis_angle_matrix
 from drake_snake.solvers import METHODS, IkResult, Obstacles, Solver, Status
+from drake_snake.solvers.constraints import pack_constraints
+from drake_snake.solvers.kinematics import as_c, orientation_error
 from drake_snake.solvers.options import options_for
+from drake_snake.solvers.scfabrik import clearance_of
 from drake_snake.solvers.types import DEFAULT_TOL_ORIENTATION, DEFAULT_TOL_POSITION
 
-__all__ = ["TrackResult", "interpolate_pose", "solver_step", "track", "tracking_step"]
+__all__ = [
+    "MAX_JOINT_STEP",
+    "TrackResult",
+    "interpolate_pose",
+    "solver_step",
+    "track",
+    "tracking_step",
+]
 
 #: how often a failed step may be split into shorter sub-steps (2, 4, 8 ... pieces)
 MAX_SUBDIVISIONS = 3
+#: the largest change of any joint (rad) between consecutive configurations of the
+#: dense path that track() returns
+MAX_JOINT_STEP = float(np.radians(3.0))
+#: how often a move whose joint step exceeds MAX_JOINT_STEP is split (2 ... 16 pieces)
+MAX_STEP_SUBDIVISIONS = 4
+
+#: per-waypoint outcomes in TrackResult.events
+EVENT_STEP = "step"  # one bounded step to a clear, converged q
+EVENT_SUBDIVIDED = "subdivided"  # bounded sub-steps along the tool path
+EVENT_OFF_PATH = "off_path"  # converged, reached by a bounded clear joint-space move
+EVENT_HELD = "held"  # no bounded clear move found: the last q held, a failure
+EVENT_FAILED = "failed"  # the solver did not converge clear (its best q, bounded)
+EVENT_COLD = "cold"  # a target solved from q0 before any start succeeded
 
 
 @dataclass(frozen=True)
@@ -27,13 +52,34 @@ class TrackResult:
     ``max_joint_step`` is the largest change of any joint between consecutive
     results (rad, including from q0 to the first); ``min_clearance`` the smallest
     pipe/obstacle clearance over all steps (m, +inf without an environment);
-    ``substeps`` how many extra intermediate solves the Alg. 4 fallback needed.
+    ``substeps`` how many extra intermediate solves the Alg. 4 fallback needed;
+    ``step_times`` the wall-clock seconds each target's step took.
+
+    ``path`` (M, nq) is every configuration the arm passes through, in order, from
+    the first result on: the waypoints' q and the intermediate q of sub-steps, each
+    within :data:`MAX_JOINT_STEP` of the one before and, after the first, clear by the
+    margin (a waypoint that cannot be reached so holds the last q);
+    ``path_index[i]`` is the row of waypoint i. ``events[i]`` says what happened at
+    waypoint i (the EVENT_* names of this module); a waypoint counts as tracked
+    (:attr:`tracked`) when its result converged and the tool got there along the path
+    (events "cold", "step" or "subdivided").
     """
 
     results: tuple[IkResult, ...]
     max_joint_step: float
     min_clearance: float
     substeps: int
+    step_times: tuple[float, ...] = ()
+    path: np.ndarray | None = None
+    path_index: tuple[int, ...] = ()
+    events: tuple[str, ...] = ()
+
+    @property
+    def tracked(self) -> tuple[bool, ...]:
+        """Per waypoint: converged, clear and reached along the tool path."""
+        on = (EVENT_COLD, EVENT_STEP, EVENT_SUBDIVIDED)
+        events = self.events or (EVENT_STEP,) * len(self.results)
+        return tuple(r.success and e in on for r, e in zip(self.results, events, strict=True))
 
     @property
     def q(self) -> np.ndarray:
@@ -120,13 +166,26 @@ def track(
         raise ValueError("X_BT_targets must hold at least one pose")
     q_prev = np.zeros(arm.nq) if q0 is None else arm.clip(arm.check_q(q0, "q0"))
     solver = _solver(arm, mode, pipe, method, clearance_margin, solve_options)
-    results = []
+    results, events, times, path, path_index = [], [], [], [], []
     extra = 0
     X_prev = None
+    started = False
     for X in targets:
-        res, used = solver_step(solver, X, q_prev, X_prev, obstacles)
+        t0 = time.perf_counter()
+        # until a start succeeds every waypoint is a cold start (no continuity to keep)
+        res, used = solver_step(solver, X, q_prev, X_prev if started else None, obstacles)
         extra += used
+        if not started:
+            event, seq = EVENT_COLD, [res.q]
+            started = res.success
+        else:
+            res, event, seq, used = _bounded_step(solver, X_prev, X, q_prev, res, obstacles)
+            extra += used
+        times.append(time.perf_counter() - t0)
         results.append(res)
+        events.append(event)
+        path.extend(seq)
+        path_index.append(len(path) - 1)
         # never warm-start from a configuration that cuts the wall
         if res.success or res.status is not Status.OBSTRUCTED:
             q_prev = res.q
@@ -138,7 +197,101 @@ def track(
         max_joint_step=step,
         min_clearance=float(min(r.clearance for r in results)),
         substeps=extra,
+        step_times=tuple(times),
+        path=np.array(path, float),
+        path_index=tuple(path_index),
+        events=tuple(events),
     )
+
+
+def _joint_step(q_a, q_b):
+    return float(np.max(np.abs(np.asarray(q_b) - np.asarray(q_a))))
+
+
+def _bounded_step(solver, X_a, X_b, q_a, res, obstacles):
+    """Alg. 4's continuity guarantee for one waypoint: (result, event, dense q's, solves).
+
+    A converged clear result within MAX_JOINT_STEP of q_a is one step. Otherwise the
+    tool move X_a -> X_b is split into 2 ... 2**MAX_STEP_SUBDIVISIONS sub-steps, each
+    solved from the last; it counts when every sub-step converges clear within the
+    bound. Failing that, a converged clear result far away is reached by a joint-space
+    move in bounded increments if every increment is clear (the tool leaves the path:
+    "off_path"); otherwise q_a is held and the waypoint reported as failed ("held")."""
+    if res.success and _joint_step(q_a, res.q) <= MAX_JOINT_STEP:
+        return res, EVENT_STEP, [res.q], 0
+    used = 0
+    opts = solver.options
+    sub = solver.with_options(opts.local_step()) if opts.has_local_step else solver
+    for level in range(1, MAX_STEP_SUBDIVISIONS + 1):
+        pieces = 2**level
+        q, seq, last = q_a, [], None
+        for i in range(1, pieces + 1):
+            last = sub.solve(interpolate_pose(X_a, X_b, i / pieces), q0=q, obstacles=obstacles)
+            used += 1
+            if not last.success or _joint_step(q, last.q) > MAX_JOINT_STEP:
+                last = None
+                break
+            seq.append(last.q)
+            q = last.q
+        if last is not None:
+            return last, EVENT_SUBDIVIDED, seq, used
+    clearance = _clearance_measure(solver, obstacles)
+    margin = solver.clearance_margin - CLEARANCE_SLACK
+    if res.success:
+        seq = _joint_space_move(q_a, res.q, clearance, margin)
+        if seq is not None:
+            return res, EVENT_OFF_PATH, seq, used
+    if _joint_step(q_a, res.q) <= MAX_JOINT_STEP and clearance(res.q) >= margin:
+        return res, EVENT_FAILED, [res.q], used
+    # hold: the waypoint measured at the last configuration, honestly not converged
+    held = _held(solver, X_b, q_a, clearance(q_a))
+    return held, EVENT_HELD, [held.q], used
+
+
+#: a clearance this far below the margin still counts as clear (round-off)
+CLEARANCE_SLACK = 1e-9
+
+
+def _clearance_measure(solver, obstacles):
+    """q -> the exact pipe/obstacle clearance of configuration q (m; +inf in free space)."""
+    if solver.pipe is None and (obstacles is None or not len(obstacles)):
+        return lambda q: math.inf
+    arm = solver.arm
+    cons = pack_constraints(arm, solver.pipe, obstacles, solver.clearance_margin)
+    a = as_c(arm.link_lengths)
+    return lambda q: float(clearance_of(as_c(q), a, cons))
+
+
+def _held(solver, X, q, clearance):
+    """The IkResult of keeping configuration q for target X: its FK-measured errors,
+    and a status that is never CONVERGED (the waypoint was not reached along the path)."""
+    T = solver.arm.fk(q)
+    pos = float(np.linalg.norm(T[:3, 3] - X[:3, 3]))
+    ori = orientation_error(solver.mode, T[:3, :3], X[:3, :3])
+    met = pos <= solver.tol_position and ori <= solver.tol_orientation
+    return IkResult(
+        q=np.array(q, float),
+        status=Status.OBSTRUCTED if met else Status.MAX_ITERATIONS,
+        position_error=pos,
+        orientation_error=ori,
+        iterations=0,
+        mode=solver.mode,
+        method=solver.method,
+        clearance=clearance,
+    )
+
+
+def _joint_space_move(q_a, q_b, clearance, margin):
+    """q_a -> q_b in straight joint-space increments of at most MAX_JOINT_STEP, every
+    one clear by the margin; the increments, or None."""
+    n = max(1, int(np.ceil(_joint_step(q_a, q_b) / MAX_JOINT_STEP)))
+    seq = []
+    for i in range(1, n + 1):
+        q = q_b.copy() if i == n else q_a + (q_b - q_a) * (i / n)
+        if clearance(q) < margin:
+            return None
+        seq.append(q)
+    return seq
 
 
 def tracking_step(
