@@ -361,7 +361,6 @@ def _measure(arm, q, feed, pipe, X_target, mode, margin, iterations, method):
         iterations=iterations,
         mode=mode,
         method=method,
-        within_limits=arm.within_limits(q),
         clearance=clearance,
     )
 
