@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from drake_snake.bench import sets
+from drake_snake.bench.gauntlet_section import section_gauntlet
 from drake_snake.bench.machine import load_average, machine_info
 from drake_snake.bench.paper_sections import (
     load_pipe_scenarios,
@@ -28,7 +29,7 @@ from drake_snake.bench.runner import (
 )
 from drake_snake.progress import Progress
 
-__all__ = ["DEFAULT_OUT", "build_parser", "main", "run"]
+__all__ = ["DEFAULT_OUT", "build_parser", "main", "run", "run_pipes"]
 
 DEFAULT_OUT = Path("docs") / "bench"
 
@@ -65,6 +66,13 @@ def build_parser():
         + ", ".join(ALL_METHODS)
         + f" (the headline always runs scfabrik and {DRAKE_IK})",
     )
+    p.add_argument(
+        "--pipes",
+        action="store_true",
+        help="the pipe gauntlet only: every certified gauntlet waypoint tracked by each "
+        "method in pose and pointing mode, margin 5 mm (with --quick: the first "
+        "few certified pipes, no Drake IK)",
+    )
     p.add_argument("--no-plots", action="store_true", help="write tables and data only, no PNGs")
     p.add_argument(
         "--no-progress",
@@ -99,6 +107,19 @@ def run(sizes, methods, progress):
     return bench
 
 
+def run_pipes(quick, methods, progress, certified=None):
+    """The gauntlet section alone; returns the :class:`Bench` with its rows."""
+    import pydrake.common  # noqa: F401
+
+    logging.getLogger("drake").setLevel(logging.ERROR)
+    bench = Bench(sizes=sets.QUICK if quick else sets.FULL, methods=tuple(methods),
+                  progress=progress)  # fmt: skip
+    section_gauntlet(bench, quick, certified=certified)
+    if not bench.rows.get("gauntlet"):
+        bench.errors.append("gauntlet: no method produced a row")
+    return bench
+
+
 def main(argv=None):
     """Run the benchmark; print the tables, write JSON/CSV/markdown and PNGs. Returns 0."""
     args = build_parser().parse_args(argv)
@@ -110,16 +131,21 @@ def main(argv=None):
     out_dir = Path(args.out)
     t0 = time.perf_counter()
     machine = machine_info()
-    bench = run(sizes, methods, Progress("bench", enabled=not args.no_progress))
+    progress = Progress("bench", enabled=not args.no_progress)
+    if args.pipes:
+        bench = run_pipes(args.quick, methods, progress)
+    else:
+        bench = run(sizes, methods, progress)
     elapsed = time.perf_counter() - t0
     machine["load_average_end"] = load_average()
-    write_outputs(bench, out_dir, machine, elapsed, args.quick)
+    write_outputs(bench, out_dir, machine, elapsed, args.quick, pipes=args.pipes)
     if not args.no_plots:
         from drake_snake.bench.plots import draw_plots
 
         draw_plots(bench, out_dir)
     print(
-        f"drake-snake bench{' --quick' if args.quick else ''}: {elapsed:.0f} s on "
+        f"drake-snake bench{' --pipes' if args.pipes else ''}"
+        f"{' --quick' if args.quick else ''}: {elapsed:.0f} s on "
         f"{machine['cpu']} ({machine['cores']} cores, load {machine['load_average']} at the "
         f"start, {machine['load_average_end']} at the end), Python {machine['python']}, "
         f"drake {machine['drake']}, numpy {machine['numpy']}, numba {machine['numba']}; "

@@ -130,6 +130,9 @@ def draw_plots(bench, out_dir):
         )
         ax.legend(fontsize=8)
         written.append(_save(fig, out_dir / "table_iv_pipe_target.png"))
+    worst = bench.plots.get("gauntlet", {}).get("worst")
+    if worst is not None:
+        written.append(draw_gauntlet_worst(worst, bench.plots["gauntlet"]["margin"], out_dir))
     # scaling curve
     rows = bench.rows.get("scaling", [])
     if rows:
@@ -168,3 +171,66 @@ def draw_plots(bench, out_dir):
         ax.legend(fontsize=8)
         written.append(_save(fig, out_dir / "scaling.png"))
     return written
+
+
+def draw_gauntlet_worst(worst, margin, out_dir):
+    """The gauntlet's worst SCFABRIK pipe: every joint angle over the dense path (the
+    waypoints marked), its dense clearance, and the arm in the pipe (projected on the
+    centerline's principal plane) at its waypoints."""
+    from drake_snake.arm import SnakeArm
+    from drake_snake.gauntlet import dense_clearance, generate
+
+    res, row = worst["res"], worst["row"]
+    arm = SnakeArm.paper()
+    gp = generate(worst["index"] + 1)[worst["index"]]
+    pipe = gp.pipe()
+    path = np.asarray(res.path) if res.path is not None and len(res.path) else res.q
+    fig = Figure(figsize=(15, 4.2))
+    FigureCanvasAgg(fig)
+    ax_q, ax_c, ax_p = fig.subplots(1, 3, squeeze=True)
+    k = np.arange(len(path))
+    for j in range(path.shape[1]):
+        ax_q.plot(k, np.degrees(path[:, j]), lw=1.0)
+    for i in res.path_index:
+        ax_q.axvline(i, color="0.85", lw=0.6, zorder=0)
+    ax_q.set_xlabel("configuration along the dense path (grey: waypoints)")
+    ax_q.set_ylabel("joint angle [deg]")
+    ax_q.set_title(
+        f"gauntlet worst case: {row['pipe']}, {worst['mode']}, tracked+clear "
+        f"{row['ok']}/{row['n']}, max step {np.degrees(row['max_step']):.1f} deg",
+        fontsize=9,
+    )
+    ax_q.grid(alpha=0.3)
+    clear = [1e3 * dense_clearance(arm, pipe, q) for q in path]
+    ax_c.plot(k, clear, color="tab:red", lw=1.2)
+    ax_c.axhline(1e3 * margin, color="0.4", ls="--", lw=0.8, label="margin")
+    ax_c.axhline(0.0, color="k", lw=0.8)
+    ax_c.set_xlabel("configuration along the dense path")
+    ax_c.set_ylabel("clearance (dense sampling) [mm]")
+    title = f"min {row['min_clearance'] * 1e3:.1f} mm, in wall {row['contacts']}"
+    ax_c.set_title(title, fontsize=9)
+    ax_c.legend(fontsize=8)
+    ax_c.grid(alpha=0.3)
+    # the picture: the centerline's principal plane through its mean
+    C = pipe.vertices
+    mean = C.mean(axis=0)
+    _, _, Vt = np.linalg.svd(C - mean)
+    E = Vt[:2].T
+    ss = np.linspace(0.0, pipe.length, 300)
+    cl = np.array([pipe.point_at(si)[0] for si in ss])
+    xy = (cl - mean) @ E
+    ax_p.plot(xy[:, 0], xy[:, 1], color="0.5", lw=1.0, ls="--", label="centerline")
+    t2 = np.gradient(xy, axis=0)
+    nrm = np.column_stack([-t2[:, 1], t2[:, 0]]) / np.linalg.norm(t2, axis=1)[:, None]
+    for side in (-1.0, 1.0):
+        w = xy + side * pipe.radius * nrm
+        ax_p.plot(w[:, 0], w[:, 1], color="0.3", lw=0.8, label="bore" if side > 0 else None)
+    for n, i in enumerate(res.results):
+        P = (arm.joint_points(i.q) - mean) @ E
+        ok = i.success
+        ax_p.plot(P[:, 0], P[:, 1], "-", lw=0.9, color="tab:blue" if ok else "tab:red",
+                  alpha=0.35 + 0.65 * (n == len(res.results) - 1))  # fmt: skip
+    ax_p.set_aspect("equal")
+    ax_p.set_title("the arm at each waypoint (red: not converged), projected", fontsize=9)
+    ax_p.legend(fontsize=8)
+    return _save(fig, out_dir / "gauntlet_worst_case.png")

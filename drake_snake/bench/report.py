@@ -207,6 +207,21 @@ def tables_text(bench):
             f"{sc['time_s'] * 1e3:.1f} ms.",
             "",
         ]
+    if R.get("gauntlet"):
+        from drake_snake.bench.gauntlet_section import GAUNTLET_COLUMNS
+
+        margin = R["gauntlet"][0]["margin_mm"]
+        out += [
+            f"### Pipe gauntlet, tracked with `track()` (Alg. 4), margin {margin:.0f} mm",
+            "",
+            "Certified waypoints only; clearances by dense sampling of the links "
+            "(`gauntlet.dense_clearance`), not the solver's measure; max step over the dense "
+            "path; in wall: configurations with negative clearance; times per tracking step, "
+            "the cold start excluded. Methods without a pipe model track without it.",
+            "",
+            markdown_table(R["gauntlet"], GAUNTLET_COLUMNS),
+            "",
+        ]
     comparison = paper_comparison(bench)
     if comparison:
         cols = [("claim", "claim", "s"), ("paper (MATLAB)", "paper", "s"), ("ours", "ours", "s")]
@@ -319,11 +334,13 @@ def _jsonable(v):
     return v
 
 
-def write_outputs(bench, out_dir, machine, elapsed, quick):
+def write_outputs(bench, out_dir, machine, elapsed, quick, pipes=False):
     """bench.json (everything), bench.csv (one row per measurement), tables.md."""
     out_dir.mkdir(parents=True, exist_ok=True)
     doc = {
-        "command": "drake-snake bench" + (" --quick" if quick else ""),
+        "command": "drake-snake bench"
+        + (" --pipes" if pipes else "")
+        + (" --quick" if quick else ""),
         "quick": quick,
         "machine": machine,
         "elapsed_s": elapsed,

@@ -1,0 +1,213 @@
+"""The bench's pipe gauntlet (Alg. 4, §4.2, on pipes of :mod:`drake_snake.gauntlet`):
+every certified waypoint tracked with :func:`drake_snake.track` per method and mode,
+judged by :func:`drake_snake.gauntlet.dense_clearance`, not by the solver's own measure.
+
+Per method and mode: waypoints tracked (converged, reached along the path, see
+``TrackResult.tracked``) and clear by the margin, cold starts (the first waypoint)
+so, the largest joint step over the dense path, the minimum clearance and the
+configurations inside the wall (waypoints and dense path), time per tracking step
+(median / p95, the cold start excluded) and the extra sub-step solves.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from drake_snake.arm import SnakeArm
+from drake_snake.bench.paper_sections import PIPE_BLIND
+from drake_snake.gauntlet import dense_clearance, load_certified
+from drake_snake.tracking import track
+
+__all__ = [
+    "GAUNTLET_COLUMNS",
+    "GAUNTLET_MARGIN",
+    "GAUNTLET_METHODS",
+    "QUICK_PIPES",
+    "certified_pipes",
+    "pipe_figures",
+    "section_gauntlet",
+    "summarise_pipes",
+]
+
+#: the clearance margin of the gauntlet's figures (m)
+GAUNTLET_MARGIN = 0.005
+#: the methods of the gauntlet: SCFABRIK, the baselines, and Drake IK in the full run
+GAUNTLET_METHODS = ("scfabrik", "fabrik", "dls", "two_layer", "drake_ik_snopt")
+#: how many certified pipes the quick variant tracks (the first ones, families in turn)
+QUICK_PIPES = 3
+MODES = ("pose", "pointing")
+#: (header, key, format) of the gauntlet table
+GAUNTLET_COLUMNS = [
+    ("method", "method", "s"),
+    ("mode", "mode", "s"),
+    ("pipes", "pipes", "d"),
+    ("waypoints", "waypoints", "d"),
+    ("tracked+clear", "ok_frac", "pct"),
+    ("pipes all ok", "pipes_all_ok", "d"),
+    ("cold clear", "cold_frac", "pct"),
+    ("max step deg", "max_step_deg", ".2f"),
+    ("pipes >3 deg", "pipes_over_3deg", "d"),
+    ("min clear mm", "min_clear_mm", ".1f"),
+    ("in wall", "contacts", "d"),
+    ("t med ms", "t_med_ms", ".3g"),
+    ("t p95 ms", "t_p95_ms", ".3g"),
+    ("substeps", "substeps", "d"),
+    ("pipe-aware", "pipe_aware", ""),
+]
+
+
+def certified_pipes(certified, mode, count=None):
+    """Indices of the pipes the certifier went through with a feasible waypoint in
+    ``mode``; the first ``count`` of them (all if None)."""
+    out = [
+        i
+        for i in range(len(certified["pipes"]))
+        if certified["done"][i] and np.any(certified[mode]["feasible"][i])
+    ]
+    return out if count is None else out[:count]
+
+
+def pipe_figures(arm, pipe, res, margin):
+    """One pipe's figures from its TrackResult; clearances by ``dense_clearance``."""
+    Q = np.array([r.q for r in res.results])
+    path = Q if res.path is None or len(res.path) == 0 else np.asarray(res.path)
+    steps = np.abs(np.diff(path, axis=0)) if len(path) > 1 else np.zeros((1, arm.nq))
+    clear = np.array([dense_clearance(arm, pipe, q) for q in Q])
+    path_clear = np.array([dense_clearance(arm, pipe, q) for q in path])
+    ok = np.array(res.tracked, dtype=bool) & (clear >= margin - 1e-9)
+    times = np.asarray(res.step_times, float)
+    return {
+        "n": len(Q),
+        "ok": int(ok.sum()),
+        "cold_clear": bool(ok[0]),
+        "max_step": float(steps.max()),
+        "min_clearance": float(min(clear.min(), path_clear.min())),
+        "contacts": _contacts(Q, clear, path, path_clear, res.path_index),
+        "times": times[1:],
+        "substeps": int(res.substeps),
+        "statuses": [r.status.value for r in res.results],
+        "events": list(res.events),
+        "path_len": len(path),
+    }
+
+
+def _contacts(Q, clear, path, path_clear, path_index):
+    """Configurations inside the wall, each counted once: the dense path's, and the
+    results' that are not on the path (a result is its row ``path_index[i]``)."""
+    if path is Q:
+        return int(np.sum(clear < 0.0))
+    on_path = [
+        i < len(path_index) and np.array_equal(path[path_index[i]], Q[i]) for i in range(len(Q))
+    ]
+    return int(np.sum(path_clear < 0.0)) + int(np.sum((clear < 0.0) & ~np.array(on_path)))
+
+
+def summarise_pipes(rows):
+    """The table row of one method and mode from its per-pipe figures."""
+    n = sum(r["n"] for r in rows)
+    times = np.concatenate([r["times"] for r in rows] or [np.zeros(0)])
+    events = {}
+    for r in rows:
+        for e in r["events"]:
+            events[e] = events.get(e, 0) + 1
+    return {
+        "pipes": len(rows),
+        "waypoints": n,
+        "ok_frac": sum(r["ok"] for r in rows) / n if n else None,
+        "pipes_all_ok": sum(r["ok"] == r["n"] for r in rows),
+        "cold_frac": float(np.mean([r["cold_clear"] for r in rows])) if rows else None,
+        "max_step_deg": math.degrees(max((r["max_step"] for r in rows), default=0.0)),
+        "pipes_over_3deg": sum(r["max_step"] > math.radians(3.0) + 1e-9 for r in rows),
+        "min_clear_mm": 1e3 * min((r["min_clearance"] for r in rows), default=math.inf),
+        "contacts": sum(r["contacts"] for r in rows),
+        "t_med_ms": 1e3 * float(np.median(times)) if len(times) else None,
+        "t_p95_ms": 1e3 * float(np.percentile(times, 95)) if len(times) else None,
+        "substeps": sum(r["substeps"] for r in rows),
+        "events": events,
+    }
+
+
+def _worst_key(row):
+    # fewest waypoints tracked and clear, then the largest step, then the least clearance
+    return (row["ok"] - row["n"], -row["max_step"], row["min_clearance"])
+
+
+def section_gauntlet(bench, quick, certified=None, margin=GAUNTLET_MARGIN, methods=None):
+    """The gauntlet table (``bench.rows["gauntlet"]``), the TrackResults and the worst
+    case of SCFABRIK for the plot (``bench.plots["gauntlet"]``). Quick: the first
+    :data:`QUICK_PIPES` certified pipes and no Drake IK."""
+    cert = load_certified() if certified is None else certified
+    arm = SnakeArm.paper()
+    if methods is None:
+        methods = [m for m in GAUNTLET_METHODS if m in bench.methods]
+    if quick:
+        methods = [m for m in methods if not m.startswith("drake_ik")]
+    # compile (or load) every kernel the methods use before anything is timed
+    first = certified_pipes(cert, "pose", 1)
+    for method in methods:
+        for mode in MODES if first else ():
+            gp = cert["pipes"][first[0]]
+            pipe = gp.pipe()
+            kw = dict(mode=mode, method=method, clearance_margin=0.0)
+            bench.guarded(f"gauntlet warm-up {method}", track, arm, gp.targets(pipe)[:2], **kw)
+            bench.guarded(
+                f"gauntlet warm-up {method} pipe", track, arm, gp.targets(pipe)[:2], pipe=pipe, **kw
+            )
+    store = bench.plots.setdefault("gauntlet", {"tracks": {}, "worst": None, "margin": margin})
+    for method in methods:
+        blind = method in PIPE_BLIND
+        for mode in MODES:
+            idx = certified_pipes(cert, mode, QUICK_PIPES if quick else None)
+            bench.progress.start(f"gauntlet {method} {mode}", len(idx))
+            rows, tracks = [], []
+            t0 = time.perf_counter()
+            for i in idx:
+                gp = cert["pipes"][i]
+                feas = cert[mode]["feasible"][i]
+                pipe = gp.pipe()
+                X = gp.targets(pipe)[feas]
+                res = bench.timed(
+                    f"gauntlet {method} {mode} {gp.name}",
+                    track,
+                    arm,
+                    X,
+                    mode=mode,
+                    pipe=None if blind else pipe,
+                    method=method,
+                    clearance_margin=0.0 if blind else margin,
+                )
+                bench.progress.step()
+                if res is None:
+                    continue
+                fig = pipe_figures(arm, pipe, res, margin)
+                fig.update(pipe=gp.name, index=i, family=gp.family)
+                rows.append(fig)
+                tracks.append((i, res))
+            if not rows:
+                continue
+            s = summarise_pipes(rows)
+            s.update(
+                section="gauntlet",
+                method=method,
+                mode=mode,
+                margin_mm=1e3 * margin,
+                pipe_aware=not blind,
+                total_s=time.perf_counter() - t0,
+                per_pipe=[
+                    {k: v for k, v in r.items() if k not in ("times", "events", "statuses")}
+                    for r in rows
+                ],
+            )
+            bench.add("gauntlet", s)
+            store["tracks"][(method, mode)] = tracks
+            if method == "scfabrik":
+                w = min(range(len(rows)), key=lambda k: _worst_key(rows[k]))
+                prev = store["worst"]
+                if prev is None or _worst_key(rows[w]) < _worst_key(prev["row"]):
+                    i, res = tracks[w]
+                    store["worst"] = {"mode": mode, "row": rows[w], "res": res, "index": i}
+            bench.progress.finish(f"tracked+clear {100 * (s['ok_frac'] or 0):.1f}%")
+    return bench.rows.get("gauntlet", [])
