@@ -22,12 +22,14 @@ from drake_snake.scenario import (
 )
 
 BUILTIN = ("curved_pipe", "obstacle", "s_bend", "straight_roll")
-PIPE_SCENARIOS = ("curved_pipe", "s_bend", "straight_roll")
+#: gauntlet pipes as scenarios: a few certified waypoints each (fewer than BUILTIN's)
+GAUNTLET = ("gauntlet_elbow", "gauntlet_helix", "gauntlet_s_bend")
+PIPE_SCENARIOS = ("curved_pipe", "s_bend", "straight_roll", *GAUNTLET)
 
 
 @pytest.fixture(scope="module")
 def scenarios():
-    return {name: load_scenario(name) for name in BUILTIN}
+    return {name: load_scenario(name) for name in BUILTIN + GAUNTLET}
 
 
 def _write(tmp_path, text, name="s.yaml"):
@@ -42,8 +44,8 @@ def _rotation_angle(R):
 
 # ---------------------------------------------------------------------- loading
 def test_builtin_scenarios_are_listed_and_live_in_scenario_dir():
-    assert builtin_scenario_names() == sorted(BUILTIN)
-    for name in BUILTIN:
+    assert builtin_scenario_names() == sorted(BUILTIN + GAUNTLET)
+    for name in BUILTIN + GAUNTLET:
         assert (scenario_dir() / f"{name}.yaml").is_file()
 
 

@@ -6,7 +6,8 @@ Per method and mode: waypoints tracked (converged, reached along the path, see
 ``TrackResult.tracked``) and clear by the margin, cold starts (the first waypoint)
 so, the largest joint step over the dense path, the minimum clearance and the
 configurations inside the wall (waypoints and dense path), time per tracking step
-(median / p95, the cold start excluded) and the extra sub-step solves.
+(median / p95, the cold start excluded), the extra sub-step solves, and the median
+ratio of the Eq. 6 variance to the certifier's least-variance configuration.
 """
 
 from __future__ import annotations
@@ -55,6 +56,7 @@ GAUNTLET_COLUMNS = [
     ("t med ms", "t_med_ms", ".3g"),
     ("t p95 ms", "t_p95_ms", ".3g"),
     ("substeps", "substeps", "d"),
+    ("var / certified min (Eq. 6)", "var_ratio_median", ".2f"),
     ("pipe-aware", "pipe_aware", ""),
 ]
 
@@ -70,8 +72,10 @@ def certified_pipes(certified, mode, count=None):
     return out if count is None else out[:count]
 
 
-def pipe_figures(arm, pipe, res, margin):
-    """One pipe's figures from its TrackResult; clearances by ``dense_clearance``."""
+def pipe_figures(arm, pipe, res, margin, q_minvar=None):
+    """One pipe's figures from its TrackResult; clearances by ``dense_clearance``;
+    with ``q_minvar`` (the certifier's least-variance q per waypoint) the ratio of
+    each tracked waypoint's Eq. 6 variance to it."""
     Q = np.array([r.q for r in res.results])
     path = Q if res.path is None or len(res.path) == 0 else np.asarray(res.path)
     steps = np.abs(np.diff(path, axis=0)) if len(path) > 1 else np.zeros((1, arm.nq))
@@ -79,7 +83,14 @@ def pipe_figures(arm, pipe, res, margin):
     path_clear = np.array([dense_clearance(arm, pipe, q) for q in path])
     ok = np.array(res.tracked, dtype=bool) & (clear >= margin - 1e-9)
     times = np.asarray(res.step_times, float)
+    ratio = np.zeros(0)
+    if q_minvar is not None:
+        var = np.var(np.degrees(Q), axis=1)
+        vmin = np.var(np.degrees(np.asarray(q_minvar)), axis=1)
+        keep = ok & np.isfinite(vmin) & (vmin > 0.0)
+        ratio = var[keep] / vmin[keep]
     return {
+        "var_ratio": ratio,
         "n": len(Q),
         "ok": int(ok.sum()),
         "cold_clear": bool(ok[0]),
@@ -109,6 +120,7 @@ def summarise_pipes(rows):
     """The table row of one method and mode from its per-pipe figures."""
     n = sum(r["n"] for r in rows)
     times = np.concatenate([r["times"] for r in rows] or [np.zeros(0)])
+    ratios = np.concatenate([r["var_ratio"] for r in rows] or [np.zeros(0)])
     events = {}
     for r in rows:
         for e in r["events"]:
@@ -126,6 +138,7 @@ def summarise_pipes(rows):
         "t_med_ms": 1e3 * float(np.median(times)) if len(times) else None,
         "t_p95_ms": 1e3 * float(np.percentile(times, 95)) if len(times) else None,
         "substeps": sum(r["substeps"] for r in rows),
+        "var_ratio_median": float(np.median(ratios)) if len(ratios) else None,
         "events": events,
     }
 
@@ -182,7 +195,7 @@ def section_gauntlet(bench, quick, certified=None, margin=GAUNTLET_MARGIN, metho
                 bench.progress.step()
                 if res is None:
                     continue
-                fig = pipe_figures(arm, pipe, res, margin)
+                fig = pipe_figures(arm, pipe, res, margin, cert[mode]["q_minvar"][i][feas])
                 fig.update(pipe=gp.name, index=i, family=gp.family)
                 rows.append(fig)
                 tracks.append((i, res))
@@ -197,7 +210,11 @@ def section_gauntlet(bench, quick, certified=None, margin=GAUNTLET_MARGIN, metho
                 pipe_aware=not blind,
                 total_s=time.perf_counter() - t0,
                 per_pipe=[
-                    {k: v for k, v in r.items() if k not in ("times", "events", "statuses")}
+                    {
+                        k: v
+                        for k, v in r.items()
+                        if k not in ("times", "events", "statuses", "var_ratio")
+                    }
                     for r in rows
                 ],
             )
