@@ -178,11 +178,37 @@ def winding_radius(arm, pipe, margin):
     return float(min(WINDING_RADIUS, 0.5 * max(free, 0.0)))
 
 
-def _path_point(pipe, s):
-    """Centerline point and tangent at arc length s, continued straight out of the mouth."""
+def _lead_in(pipe, samples=200):
+    """The way from the base to the mouth: a cubic Hermite curve leaving the base along
+    its x axis and entering along the pipe's axis (tangent magnitudes the mouth's
+    distance; a straight line when the mouth lies ahead on that axis). Its points
+    (samples, 3) and their arc lengths from the base, or None with the mouth at the base."""
+    e, nrm = pipe.entry_point, pipe.entry_normal
+    d = float(np.linalg.norm(e))
+    if d < 1e-9:
+        return None
+    u = np.linspace(0.0, 1.0, samples)[:, None]
+    h10, h01, h11 = u**3 - 2.0 * u**2 + u, -2.0 * u**3 + 3.0 * u**2, u**3 - u**2
+    H = h10 * d * np.array([1.0, 0.0, 0.0]) + h01 * e + h11 * d * nrm
+    return H, np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(H, axis=0), axis=1))])
+
+
+def _path_point(pipe, s, lead=None):
+    """Centerline point and tangent at arc length s; before the mouth (s < 0) on the
+    ``lead`` curve (:func:`_lead_in`) and before that straight behind the base, or
+    without one continued straight out of the mouth."""
     if s >= 0.0:
         return pipe.point_at(min(s, pipe.length))
-    return pipe.entry_point + s * pipe.entry_normal, pipe.entry_normal.copy()
+    if lead is None:
+        return pipe.entry_point + s * pipe.entry_normal, pipe.entry_normal.copy()
+    H, sh = lead
+    x = sh[-1] + s
+    if x <= 0.0:
+        return np.array([x, 0.0, 0.0]), np.array([1.0, 0.0, 0.0])
+    k = int(min(max(np.searchsorted(sh, x), 1), len(sh) - 1))
+    seg = max(sh[k] - sh[k - 1], 1e-12)
+    f = (x - sh[k - 1]) / seg
+    return H[k - 1] + f * (H[k] - H[k - 1]), (H[k] - H[k - 1]) / seg
 
 
 def centerline_start(arm, pipe, margin, p_target, a, lo, hi, cons, sign=1.0):
@@ -192,14 +218,15 @@ def centerline_start(arm, pipe, margin, p_target, a, lo, hi, cons, sign=1.0):
     difference (the slack) is taken up by winding the arm in a helix around the
     centerline: each link advances a' along it (Eq. 4: a'^2 = a^2 - (2 R sin(alpha/2))^2,
     with R at most the free bore and alpha = theta / n, Eq. 5), the first and last links
-    tapering onto the axis. With no slack this is follow-the-leader. One backward pass
-    from the base makes it an exact configuration within the limits.
+    tapering onto the axis. With no slack this is follow-the-leader. Before the mouth
+    the path is the lead-in from the base (:func:`_lead_in`). One backward pass from the
+    base makes it an exact configuration within the limits.
     """
     n = arm.n_modules
     _, s_tip, _ = pipe.closest_point(p_target)
-    # the base's place along the path: its distance before the mouth along the axis
-    s_base = float(np.dot(-pipe.entry_point, pipe.entry_normal))
-    s_base = min(0.0, s_base) if s_base > -1e9 else 0.0
+    # the base's place along the path: before the mouth by the lead-in's length
+    lead = _lead_in(pipe)
+    s_base = -float(lead[1][-1]) if lead is not None else 0.0
     path = max(s_tip - s_base, 1e-6)
     scale = min(1.0, path / float(np.sum(a)))
     advance = a * scale
@@ -222,7 +249,7 @@ def centerline_start(arm, pipe, margin, p_target, a, lo, hi, cons, sign=1.0):
     P = np.empty((n + 1, 3))
     y_hint = np.array([0.0, 0.0, 1.0])
     for i in range(n + 1):
-        c, t = _path_point(pipe, s_i[i])
+        c, t = _path_point(pipe, s_i[i], lead)
         e1 = y_hint - np.dot(y_hint, t) * t
         if np.linalg.norm(e1) < 1e-6:
             e1 = np.array([0.0, 1.0, 0.0]) - t[1] * t
