@@ -141,3 +141,22 @@ def test_track_guarantees_on_gauntlet_pipes(arm, certified, mode):
         for j in between:
             assert dense_clearance(arm, pipe, P[j]) >= margin - 1e-6
     assert ran
+
+
+@pytest.mark.parametrize("mode", ["pose", "pointing"])
+def test_cold_starts_are_clear_wherever_the_certifier_found_one(arm, certified, mode):
+    """§3.2 start in the pipe: the first certified waypoint of every certified pipe,
+    solved cold with the 5 mm margin, converges clear by dense sampling."""
+    from drake_snake import solve
+
+    bad = []
+    for i, gp in enumerate(certified["pipes"]):
+        feas = certified[mode]["feasible"][i]
+        if not certified["done"][i] or not feas.any():
+            continue
+        pipe = gp.pipe()
+        X = gp.targets(pipe)[feas][0]
+        r = solve(arm, X, mode=mode, pipe=pipe, clearance_margin=0.005)
+        if not (r.success and dense_clearance(arm, pipe, r.q) >= 0.005 - 1e-6):
+            bad.append((gp.name, r.status.value))
+    assert not bad
