@@ -28,6 +28,7 @@ from drake_snake.tracking import TrackResult, track
 #: names served lazily, so that ``import drake_snake`` does not load pydrake
 _LAZY = {
     "ScfabrikController": "drake_snake.controller",
+    "InsertionController": "drake_snake.controller",
     "ControllerParams": "drake_snake.scenario",
     "MakeSnakeStation": "drake_snake.station",
     "Scenario": "drake_snake.scenario",
@@ -42,6 +43,7 @@ __all__ = [
     "FabrikOptions",
     "IkResult",
     "ImprovedOptions",
+    "InsertionController",
     "InsertionResult",
     "MakeSnakeStation",
     "Obstacles",

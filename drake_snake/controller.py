@@ -29,6 +29,7 @@ __all__ = [
     "STATUS_FIELDS",
     "STATUS_SIZE",
     "ControllerParams",
+    "InsertionController",
     "ScfabrikController",
     "configuration_clearance",
     "half_spaces",
@@ -183,7 +184,13 @@ def _check_params(params):
         raise ValueError(f"params.method must be one of {sorted(METHODS)}, got {params.method!r}")
     if params.mode not in MODES:
         raise ValueError(f"params.mode must be one of {MODES}, got {params.mode!r}")
-    for name in ("tol_position", "tol_orientation", "influence_distance", "max_joint_speed"):
+    for name in (
+        "tol_position",
+        "tol_orientation",
+        "influence_distance",
+        "max_joint_speed",
+        "max_feed_speed",
+    ):
         value = getattr(params, name)
         if (
             isinstance(value, bool)
@@ -290,6 +297,8 @@ class ScfabrikController(LeafSystem):
             arm = SnakeArm.from_plant(plant, model_instance, scene_graph=scene_graph)
         if not isinstance(arm, SnakeArm):
             raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+        if arm.has_feed:
+            raise ValueError("arm has a base feed: drive it by depths with InsertionController")
         if params is None:
             params = ControllerParams()
         _check_params(params)
@@ -641,5 +650,419 @@ class ScfabrikController(LeafSystem):
         status[STATUS_INDEX["solution_orientation_error"]] = sol_ori
         out_q.SetFromVector(q_next)
         out_v.SetFromVector((q_next - q_cmd) / self._time_step)
+        out_status.SetFromVector(status)
+        return EventStatus.Succeeded()
+
+
+#: How often a rate-limited depth step is shrunk before the command is moved straight
+#: towards the plan instead (see :class:`InsertionController`).
+DEPTH_BISECTIONS = 6
+
+
+class InsertionController(LeafSystem):
+    """Follow-the-leader insertion (:func:`drake_snake.insert`) as a discrete-update
+    Drake LeafSystem: drives an arm with a base feed to the tip depths it is given.
+
+    .. pydrake_system::
+
+        name: InsertionController
+        input_ports:
+        - depth_desired
+        - state (optional)
+        - geometry_query (optional)
+        output_ports:
+        - q_commanded
+        - desired_state
+        - status
+        - depth_commanded
+
+    ``depth_desired`` (1) is the tip's arc length along ``pipe``'s centerline from its
+    mouth (m; e.g. :class:`drake_snake.station.InsertionSource`). ``pipe`` is in the
+    arm's base frame B (at zero feed) and its mouth on B's x axis, as for
+    :func:`drake_snake.insert`. The commanded positions are the plant's: ``[feed, q]``
+    (nq + 1), so ``q_commanded`` has nq + 1 entries and ``desired_state`` =
+    [x(t); v] 2 (nq + 1), for the plant's PD desired-state port (the feed actuator
+    first, as :func:`drake_snake.model.arm_sdf` makes it).
+
+    Each update moves the commanded depth towards ``depth_desired`` by at most
+    ``params.max_feed_speed * time_step`` and plans that depth: the exact
+    follow-the-leader shape (every joint point on the path the tip has swept) where it
+    fits the joint limits, the feed range and the bore with ``params.clearance_margin``
+    to spare, else :func:`drake_snake.insert` at that depth (SCFABRIK with the pipe,
+    warm-started from the follow-the-leader shape clipped to the limits). The planned
+    (feed, q) is taken when it is within ``max_feed_speed * time_step`` of the commanded
+    feed and ``max_joint_speed * time_step`` of every commanded joint and the plan is
+    clear; otherwise the depth step is shrunk by the ratio the plan exceeds the limits
+    by (halved when the plan is not clear), up to :data:`DEPTH_BISECTIONS` times.
+    So the arm moves along the follow-the-leader family, never faster than the rate
+    limits. When even the smallest step does not fit (the command is off the family,
+    e.g. from a measured state elsewhere), the command moves straight towards the plan
+    at the current depth at the rate limits, if that keeps the pipe clearance; else it
+    is held.
+
+    ``geometry_query`` (with ``plant`` and ``model_instance``) is only measured: the
+    minimum signed distances from the arm to the pipe wall pieces
+    (``pipe_geometry_ids``) and to everything else are reported in ``status``; the
+    plan knows the pipe, not other obstacles. ``state`` (the plant's [x; v]) seeds the
+    command at initialization. ``status`` has :data:`STATUS_FIELDS`' layout, its
+    errors measured by FK of the commanded (feed, q) against the tip target, the
+    centerline point at ``depth_desired``; ``orientation_error`` is 0 (position mode);
+    ``max_joint_step`` is over the joints, the feed step is the change of
+    ``q_commanded[0]``. ``depth_commanded`` is the depth the command is planned for.
+    The arm is checked against ``plant`` as by :class:`ScfabrikController`, the feed
+    range included.
+    """
+
+    def __init__(
+        self,
+        arm,
+        pipe,
+        time_step,
+        params=None,
+        plant=None,
+        model_instance=None,
+        pipe_geometry_ids=(),
+        depth_initial=0.0,
+        scene_graph=None,
+    ):
+        super().__init__()
+        from drake_snake.insertion import SweptPath
+        from drake_snake.pipe import Pipe
+
+        if (plant is None) != (model_instance is None):
+            raise ValueError("plant and model_instance must be given together")
+        if arm is None:
+            if plant is None:
+                raise ValueError("arm must be a SnakeArm (or None together with plant)")
+            arm = SnakeArm.from_plant(plant, model_instance, scene_graph=scene_graph)
+        if not isinstance(arm, SnakeArm):
+            raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+        if not arm.has_feed:
+            raise ValueError("arm must have a base feed (feed_range); see ScfabrikController")
+        if not isinstance(pipe, Pipe):
+            raise ValueError(f"pipe must be a Pipe, got {type(pipe).__name__}")
+        if params is None:
+            params = ControllerParams()
+        _check_params(params)
+        params = copy.deepcopy(params)
+        if isinstance(time_step, bool) or not isinstance(time_step, (int, float, np.floating)):
+            raise ValueError(f"time_step must be a number, got {time_step!r}")
+        if not math.isfinite(time_step) or time_step <= 0.0:
+            raise ValueError(f"time_step must be positive and finite, got {time_step!r}")
+        self._arm = arm
+        self._pipe = pipe
+        self._params = params
+        self._time_step = float(time_step)
+        self._max_step = params.max_joint_speed * self._time_step
+        self._max_feed_step = params.max_feed_speed * self._time_step
+        lo, hi = arm.feed_range
+        mouth_x = float(pipe.entry_point[0])
+        back = max(arm.length, mouth_x - lo) + arm.length + 1.0
+        self._path = SweptPath(pipe, back)
+        self._path.check_feed_axis()
+        # the base may come up to the mouth's plane, not through it
+        self._feed_lo, self._feed_hi = lo, min(hi, mouth_x)
+        if self._feed_lo > self._feed_hi:
+            raise ValueError(
+                f"the arm's feed_range {arm.feed_range} keeps the base past the pipe's mouth"
+            )
+        self._arm_ids = frozenset()
+        if plant is not None:
+            self._check_against_plant(arm, plant, model_instance)
+            self._arm_ids = frozenset(arm_geometry_ids(plant, model_instance))
+        self._pipe_ids = frozenset(pipe_geometry_ids)
+        self._query = EnvironmentQuery(self._arm_ids, query_only=self._pipe_ids)
+        d0 = self._checked_depth("depth_initial", depth_initial)
+        f0, q0, status0, _ = self.plan(d0)
+        if status0 is not Status.CONVERGED:
+            raise ValueError(f"depth_initial {d0:.6g} m has no clear plan (status {status0.name})")
+        nx = arm.nq + 1
+        self._x_initial = np.concatenate([[f0], q0])
+        self._depth_port = self.DeclareVectorInputPort("depth_desired", 1)
+        self._state_port = self.DeclareVectorInputPort("state", 2 * nx)
+        self._query_port = self.DeclareAbstractInputPort(
+            "geometry_query", AbstractValue.Make(QueryObject())
+        )
+        self._x_index = self.DeclareDiscreteState(BasicVector(self._x_initial))
+        self._status_index = self.DeclareDiscreteState(BasicVector(_initial_status()))
+        self._d_index = self.DeclareDiscreteState(BasicVector([d0]))
+        self._v_index = self.DeclareDiscreteState(BasicVector(np.zeros(nx)))
+        self._x_buffer = np.zeros(2 * nx)
+        self._q_out = self.DeclareStateOutputPort("q_commanded", self._x_index)
+        self._x_out = self.DeclareVectorOutputPort(
+            "desired_state",
+            2 * nx,
+            self._calc_desired_state,
+            prerequisites_of_calc={
+                self.time_ticket(),
+                self.discrete_state_ticket(self._x_index),
+                self.discrete_state_ticket(self._v_index),
+            },
+        )
+        self._status_out = self.DeclareStateOutputPort("status", self._status_index)
+        self._d_out = self.DeclareStateOutputPort("depth_commanded", self._d_index)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
+
+    @staticmethod
+    def _check_against_plant(arm, plant, model_instance):
+        from drake_snake.model import arm_differences
+
+        n_plant = plant.num_positions(model_instance)
+        if n_plant != arm.nq + 1:
+            raise ValueError(
+                f"the plant's model instance has {n_plant} positions, the arm with its feed "
+                f"has nq + 1 = {arm.nq + 1}"
+            )
+        try:
+            plant_arm = SnakeArm.from_plant(plant, model_instance, link_radius=arm.link_radii)
+        except ValueError as exc:
+            raise ValueError(f"arm: cannot read the arm from the plant: {exc}") from None
+        diffs = arm_differences(arm, plant_arm)
+        if diffs:
+            raise ValueError("arm differs from the plant's: " + "; ".join(diffs))
+
+    # ------------------------------------------------------------------ accessors
+    @property
+    def arm(self):
+        return self._arm
+
+    @property
+    def pipe(self):
+        return self._pipe
+
+    @property
+    def params(self):
+        """A copy of the parameters (changing it changes nothing: build a new controller)."""
+        return copy.deepcopy(self._params)
+
+    @property
+    def time_step(self):
+        return self._time_step
+
+    @property
+    def max_joint_step(self):
+        """The largest joint change of the command per update (rad)."""
+        return self._max_step
+
+    @property
+    def max_feed_step(self):
+        """The largest feed change of the command per update: max_feed_speed * time_step (m)."""
+        return self._max_feed_step
+
+    @property
+    def x_initial(self):
+        """The plan [feed, q] of ``depth_initial`` (where the command starts)."""
+        return self._x_initial.copy()
+
+    def get_depth_desired_input_port(self):
+        return self._depth_port
+
+    def get_state_input_port(self):
+        return self._state_port
+
+    def get_geometry_query_input_port(self):
+        return self._query_port
+
+    def get_q_commanded_output_port(self):
+        return self._q_out
+
+    def get_desired_state_output_port(self):
+        return self._x_out
+
+    def get_status_output_port(self):
+        return self._status_out
+
+    def get_depth_commanded_output_port(self):
+        return self._d_out
+
+    def GetPositions(self, context):
+        """The commanded [feed, q] held in ``context``."""
+        return context.get_discrete_state(self._x_index).get_value().copy()
+
+    def GetVelocities(self, context):
+        """The commanded [feed, q] velocity held in ``context``."""
+        return context.get_discrete_state(self._v_index).get_value().copy()
+
+    def GetDepth(self, context):
+        """The depth (m) the command in ``context`` is planned for."""
+        return float(context.get_discrete_state(self._d_index).get_value()[0])
+
+    def GetStatus(self, context):
+        """The status held in ``context`` as a dict (see :data:`STATUS_FIELDS`)."""
+        return status_as_dict(context.get_discrete_state(self._status_index).get_value())
+
+    # ------------------------------------------------------------------ planning
+    def _checked_depth(self, name, depth):
+        d = float(np.asarray(depth, dtype=float).reshape(-1)[0]) if np.size(depth) == 1 else None
+        if d is None or not math.isfinite(d) or not 0.0 <= d <= self._pipe.length:
+            raise ValueError(
+                f"{name} must be a depth in [0, {self._pipe.length:.6g}] m, got {depth!r}"
+            )
+        return d
+
+    def plan(self, depth):
+        """(feed, q, Status, clearance) of the follow-the-leader plan at ``depth`` (m)."""
+        from drake_snake.insertion import follow_the_leader, insert
+
+        arm = self._arm
+        margin = self._params.clearance_margin
+        tip = self._pipe.point_at(depth)[0]
+        f, P = follow_the_leader(arm, self._path, depth, tip)
+        if P is not None and f is not None and self._feed_lo - 1e-12 <= f <= self._feed_hi + 1e-12:
+            q = arm.angles_from_points(P - P[0])
+            if arm.within_limits(q):
+                f = min(max(f, self._feed_lo), self._feed_hi)
+                Pq = arm.joint_points(q, f)
+                c = float(self._pipe.clearance_of_points(Pq, arm.link_radii)[1])
+                if np.linalg.norm(Pq[-1] - tip) <= 1e-5 and c >= margin - 1e-9:
+                    return f, q, Status.CONVERGED, c
+        res = insert(arm, self._pipe, [depth], clearance_margin=margin)
+        return float(res.feed[0]), res.q[0].copy(), res.status[0], float(res.clearance[0])
+
+    def _clearance(self, x):
+        P = self._arm.joint_points(x[1:], x[0])
+        return float(self._pipe.clearance_of_points(P, self._arm.link_radii)[1])
+
+    def _rate_ratio(self, x_from, x_to):
+        """How many times the step x_from -> x_to exceeds the rate limits (<= 1: within)."""
+        return max(
+            abs(x_to[0] - x_from[0]) / self._max_feed_step,
+            float(np.max(np.abs(x_to[1:] - x_from[1:]))) / self._max_step,
+        )
+
+    def _straight_step(self, x_from, x_to):
+        """The straight step from x_from towards x_to at the rate limits (feed and
+        joints), clipped to the limits; (x, motion) with HELD when it is not clear."""
+        d = x_to - x_from
+        scale = max(abs(d[0]) / self._max_feed_step, float(np.max(np.abs(d[1:]))) / self._max_step)
+        if scale <= 1.0:
+            x = x_to.copy()
+        else:
+            x = x_from + d / scale
+        x[0] = min(max(x[0], self._feed_lo), self._feed_hi)
+        x[1:] = self._arm.clip(x[1:])
+        need = min(self._params.clearance_margin, self._clearance(x_from))
+        if self._clearance(x) >= need - 1e-12:
+            return x, (ON_TARGET if scale <= 1.0 else MOVING)
+        return x_from.copy(), HELD
+
+    # ------------------------------------------------------------------ events
+    def _calc_desired_state(self, context, output):
+        x = context.get_discrete_state(self._x_index).get_value()
+        v = context.get_discrete_state(self._v_index).get_value()
+        dt = self._time_step
+        t = context.get_time()
+        since = min(max(t - math.floor(t / dt + 1e-9) * dt, 0.0), dt)
+        out = self._x_buffer
+        n = x.shape[0]
+        np.multiply(v, since - dt, out=out[:n])
+        out[:n] += x
+        out[n:] = v
+        output.SetFromVector(out)
+
+    def _measured_x(self, context):
+        if not self._state_port.HasValue(context):
+            return None, True
+        x = np.asarray(self._state_port.Eval(context), dtype=float)[: self._arm.nq + 1]
+        if not np.all(np.isfinite(x)):
+            return None, False
+        x = x.copy()
+        x[0] = min(max(x[0], self._feed_lo), self._feed_hi)
+        x[1:] = self._arm.clip(x[1:])
+        return x, True
+
+    def _initialize(self, context, discrete_state):
+        x, _ = self._measured_x(context)
+        if x is not None:
+            discrete_state.get_mutable_vector(self._x_index).SetFromVector(x)
+        return EventStatus.Succeeded()
+
+    def _measured_clearances(self, context):
+        if not self._query_port.HasValue(context):
+            return math.inf, math.inf
+        if not self._arm_ids:
+            raise ValueError(
+                "geometry_query is connected but the InsertionController was built without "
+                "plant and model_instance, so it cannot tell the arm's geometries apart"
+            )
+        pairs = self._query.pairs(
+            self._query_port.Eval(context),
+            self._params.influence_distance,
+            distance_only=self._pipe_ids,
+            nearest_only=True,
+        )
+        ids = self._pipe_ids
+        wall = min((e.distance for e in pairs if e.other_id in ids), default=math.inf)
+        other = min((e.distance for e in pairs if e.other_id not in ids), default=math.inf)
+        return wall, other
+
+    def _update(self, context, discrete_state):
+        state = context.get_discrete_state
+        x_cmd = state(self._x_index).get_value().copy()
+        d_cmd = float(state(self._d_index).get_value()[0])
+        if not self._depth_port.HasValue(context):
+            raise RuntimeError(
+                "InsertionController: the required input port 'depth_desired' is not connected"
+            )
+        d_des = float(self._depth_port.Eval(context)[0])
+        wall, other = self._measured_clearances(context)
+        status = _initial_status()
+        status[STATUS_INDEX["min_clearance"]] = min(wall, other)
+        status[STATUS_INDEX["min_wall_clearance"]] = wall
+        status[STATUS_INDEX["min_obstacle_clearance"]] = other
+        status[STATUS_INDEX["num_obstacle_constraints"]] = 0.0
+        _, valid = self._measured_x(context)
+        status[STATUS_INDEX["state_valid"]] = 1.0 if valid else 0.0
+        out_x = discrete_state.get_mutable_vector(self._x_index)
+        out_v = discrete_state.get_mutable_vector(self._v_index)
+        out_d = discrete_state.get_mutable_vector(self._d_index)
+        out_status = discrete_state.get_mutable_vector(self._status_index)
+        if not (math.isfinite(d_des) and 0.0 <= d_des <= self._pipe.length):
+            out_x.SetFromVector(x_cmd)
+            out_v.SetFromVector(np.zeros_like(x_cmd))
+            out_d.SetFromVector([d_cmd])
+            out_status.SetFromVector(status)
+            return EventStatus.Succeeded()
+        # the depth moves at most as far as the feed may (the feed follows the depth)
+        step = min(max(d_des - d_cmd, -self._max_feed_step), self._max_feed_step)
+        x_next, d_next, motion = None, d_cmd, HELD
+        for _ in range(DEPTH_BISECTIONS + 1):
+            f, q, st, _ = self.plan(d_cmd + step)
+            x_try = np.concatenate([[f], q])
+            ratio = self._rate_ratio(x_cmd, x_try)
+            if st is Status.CONVERGED and ratio <= 1.0 + 1e-9:
+                x_next, d_next = x_try, d_cmd + step
+                motion = ON_TARGET if d_next == d_des else MOVING
+                break
+            # the plan moves about linearly with a small depth step: shrink it by the
+            # ratio it overshoots the rate limits by (at least halve when not clear)
+            step *= 0.5 if st is not Status.CONVERGED else min(0.95, 0.98 / ratio)
+        if x_next is None:
+            # off the follow-the-leader family: straight towards the plan at d_cmd
+            f, q, st, _ = self.plan(d_cmd)
+            x_next, m = self._straight_step(x_cmd, np.concatenate([[f], q]))
+            motion = MOVING if m != HELD else HELD
+        f_sol, q_sol, st_sol, c_sol = self.plan(d_des)
+        tip = self._pipe.point_at(d_des)[0]
+        pos = float(np.linalg.norm(self._arm.fk(x_next[1:], x_next[0])[:3, 3] - tip))
+        sol_pos = float(np.linalg.norm(self._arm.fk(q_sol, f_sol)[:3, 3] - tip))
+        on_target = motion == ON_TARGET and d_next == d_des
+        status[STATUS_INDEX["converged"]] = (
+            1.0 if (on_target and st_sol is Status.CONVERGED) else 0.0
+        )
+        status[STATUS_INDEX["iterations"]] = 0.0
+        status[STATUS_INDEX["position_error"]] = pos
+        status[STATUS_INDEX["orientation_error"]] = 0.0
+        status[STATUS_INDEX["solver_clearance"]] = c_sol
+        status[STATUS_INDEX["target_valid"]] = 1.0
+        status[STATUS_INDEX["status_code"]] = STATUS_CODES.index(st_sol)
+        status[STATUS_INDEX["motion"]] = motion
+        status[STATUS_INDEX["max_joint_step"]] = float(np.max(np.abs(x_next[1:] - x_cmd[1:])))
+        status[STATUS_INDEX["solution_position_error"]] = sol_pos
+        status[STATUS_INDEX["solution_orientation_error"]] = 0.0
+        out_x.SetFromVector(x_next)
+        out_v.SetFromVector((x_next - x_cmd) / self._time_step)
+        out_d.SetFromVector([d_next])
         out_status.SetFromVector(status)
         return EventStatus.Succeeded()

@@ -121,6 +121,9 @@ def run_scenario(
     measured_by_controller = station.geometry_query_connected
     probe = scenario.controller.influence_distance if measured_by_controller else CLEARANCE_PROBE
     log_t, log_q, log_qc, log_wall, log_obs, log_conv = [], [], [], [], [], []
+    # an arm on a base feed: the plant's positions are [feed, q]
+    nf = 1 if arm.has_feed else 0
+    log_feed, log_feed_c = [], []
     track = []
     name = scenario.name or "scenario"  # a Scenario built in code may have none
     bar = Progress("drake-snake", enabled=progress)
@@ -141,9 +144,13 @@ def run_scenario(
             ) from exc
         q = plant.GetPositions(plant_context, scene.arm_instance)
         status = status_port.Eval(context)
+        qc = controller.GetPositions(controller.GetMyContextFromRoot(context))
         log_t.append(t)
-        log_q.append(q)
-        log_qc.append(controller.GetPositions(controller.GetMyContextFromRoot(context)))
+        log_q.append(q[nf:])
+        log_qc.append(qc[nf:])
+        if nf:
+            log_feed.append(q[0])
+            log_feed_c.append(qc[0])
         if measured_by_controller:
             # the controller queried SceneGraph at its last update: no second query
             log_wall.append(status[STATUS_INDEX["min_wall_clearance"]])
@@ -222,6 +229,9 @@ def run_scenario(
         "joint_limit_rad": float(np.min(np.minimum(-arm.q_lower, arm.q_upper))),
         "max_command_tracking_rad": float(np.abs(Q - np.array(log_qc)).max()),
         "converged_fraction": float(np.mean(log_conv)),
+        "feed_range_m": arm.feed_range,
+        "feed_min_m": float(np.min(log_feed)) if log_feed else math.nan,
+        "feed_max_m": float(np.max(log_feed)) if log_feed else math.nan,
         "clearance_probe_m": probe,
         "meshcat_url": meshcat.web_url() if meshcat is not None else None,
         "files": files,
@@ -233,6 +243,8 @@ def run_scenario(
         "wall_clearance": wall_c,
         "obstacle_clearance": obs_c,
         "tracking": tr,
+        "feed": np.array(log_feed),
+        "feed_commanded": np.array(log_feed_c),
     }
     return summary
 
@@ -280,6 +292,11 @@ def format_summary(s: dict[str, Any]) -> str:
         f"{math.degrees(s['joint_limit_rad']):.3g} deg); max |q_plant - q_commanded| "
         f"{math.degrees(s['max_command_tracking_rad']):.3g} deg",
     ]
+    if s.get("feed_range_m") is not None:
+        lo, hi = s["feed_range_m"]
+        lines.append(
+            f"feed {s['feed_min_m']:.4g} .. {s['feed_max_m']:.4g} m (range {lo:.4g} .. {hi:.4g} m)"
+        )
     for kind, path in s["files"].items():
         lines.append(f"wrote {kind}: {path}")
     return "\n".join(lines)

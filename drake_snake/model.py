@@ -284,24 +284,34 @@ def arm_from_plant(plant, model_instance, link_radius=None, scene_graph=None, to
     The link radii are ``link_radius`` (scalar or per link), or read from the link
     bodies' capsule/cylinder collision geometry through ``scene_graph``.
 
+    A prismatic joint named ``feed`` (:data:`FEED_JOINT`) that carries the first
+    module's parent body is the arm's base feed: its position limits are the arm's
+    ``feed_range`` and X_WB is the base at zero feed (for :func:`add_arm`'s model, the
+    weld of the ``rail``). The kinematics check below includes random feeds, so a
+    feed that does not slide along the base's x axis is a ValueError.
+
     The result is checked against the plant: its forward kinematics must reproduce the
     plant's tool pose at q = 0 and at two other configurations within
     :data:`FROM_PLANT_TOL`. Anything that does not follow SnakeArm's kinematics (yaw
     about z, then pitch about the new y, links along x) is a ValueError saying what.
     """
-    from pydrake.multibody.tree import RevoluteJoint
+    from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
 
     if not plant.is_finalized():
         raise ValueError("plant must be finalized")
     if not plant.HasModelInstanceNamed(plant.GetModelInstanceName(model_instance)):
         raise ValueError(f"model_instance {model_instance} is not in the plant")
     joints = []
+    feed = None
     for j in plant.GetJointIndices(model_instance):
         joint = plant.get_joint(j)
         if joint.num_positions() == 0:
             continue
         if joint.parent_body().index() == plant.world_body().index() and joint.num_positions() > 1:
             continue  # a floating base: its pose comes from the default context
+        if isinstance(joint, PrismaticJoint) and joint.name() == FEED_JOINT and feed is None:
+            feed = joint
+            continue
         if not isinstance(joint, RevoluteJoint):
             raise ValueError(
                 f"joint {joint.name()!r} is a {joint.type_name()} joint; a snake arm has "
@@ -325,9 +335,14 @@ def arm_from_plant(plant, model_instance, link_radius=None, scene_graph=None, to
     if tool.body().index() != joints[-1].child_body().index():
         raise ValueError(f"frame {tool_frame!r} is not on the last joint's child body")
 
+    feed_range = None
+    if feed is not None:
+        feed_range = _feed_range_of(plant, feed, joints[0])
     ctx = plant.CreateDefaultContext()
     for joint in joints:
         joint.set_angle(ctx, 0.0)
+    if feed is not None:
+        feed.set_translation(ctx, 0.0)
     world = plant.world_frame()
 
     def pose(frame):
@@ -366,7 +381,7 @@ def arm_from_plant(plant, model_instance, link_radius=None, scene_graph=None, to
             _link_radius_from_geometry(plant, j.child_body(), scene_graph) for j in joints[1::2]
         ]
     try:
-        arm = SnakeArm(n, lengths, link_radius, lower, upper, X_WB=X_WB)
+        arm = SnakeArm(n, lengths, link_radius, lower, upper, X_WB=X_WB, feed_range=feed_range)
     except ValueError as exc:
         raise ValueError(f"the plant's arm does not make a SnakeArm: {exc}") from None
     # the plant's tool against the arm's forward kinematics
@@ -375,17 +390,35 @@ def arm_from_plant(plant, model_instance, link_radius=None, scene_graph=None, to
         q = np.zeros(nq) if trial == 0 else rng.uniform(arm.q_lower, arm.q_upper)
         for joint, qi in zip(joints, q, strict=True):
             joint.set_angle(ctx, qi)
+        f = 0.0
+        if feed is not None and trial > 0:
+            f = float(rng.uniform(*feed_range))
+            feed.set_translation(ctx, f)
         X_plant = pose(tool)
-        X_arm = arm.X_WB @ arm.fk(q)
+        X_arm = arm.X_WB @ arm.fk(q, feed=f)
         dp = float(np.linalg.norm(X_plant[:3, 3] - X_arm[:3, 3]))
         dR = float(np.max(np.abs(X_plant[:3, :3] - X_arm[:3, :3])))
         if dp > FROM_PLANT_TOL * max(1.0, arm.length) or dR > FROM_PLANT_TOL * 10:
             raise ValueError(
                 "the plant's kinematics do not follow SnakeArm's (yaw about z, then pitch "
-                f"about the new y, links along x): at q = {np.round(q, 4).tolist()} the "
+                f"about the new y, links along x, the feed along the base's x): at feed "
+                f"{f:.4g} m, q = {np.round(q, 4).tolist()} the "
                 f"plant's tool is {dp:.3g} m / {dR:.3g} (rotation entries) from the arm's"
             )
     return arm
+
+
+def _feed_range_of(plant, feed, first):
+    """(lo, hi) of the feed joint; ValueError unless it carries the first module."""
+    if feed.child_body().index() != first.parent_body().index():
+        raise ValueError(
+            f"joint {FEED_JOINT!r} must carry the body of joint {first.name()!r} (the base)"
+        )
+    lo = float(feed.position_lower_limits()[0])
+    hi = float(feed.position_upper_limits()[0])
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ValueError(f"joint {FEED_JOINT!r} has no finite position limits")
+    return (lo, hi)
 
 
 def arm_differences(arm, plant_arm, tol=FROM_PLANT_TOL):
@@ -410,6 +443,16 @@ def arm_differences(arm, plant_arm, tol=FROM_PLANT_TOL):
             f"link_lengths[{k}]: the arm's is {arm.link_lengths[k]:.6g} m, the plant's "
             f"{plant_arm.link_lengths[k]:.6g} m"
         )
+    if arm.has_feed != plant_arm.has_feed:
+        has = "has" if arm.has_feed else "has no"
+        out.append(f"feed_range: the arm {has} a base feed, the plant's arm the opposite")
+    elif arm.has_feed:
+        (lo, hi), (plo, phi) = arm.feed_range, plant_arm.feed_range
+        if plo - lo > tol or hi - phi > tol:
+            out.append(
+                f"feed_range: the arm allows [{lo:.6g}, {hi:.6g}] m, the plant "
+                f"[{plo:.6g}, {phi:.6g}] m"
+            )
     below = plant_arm.q_lower - arm.q_lower
     above = arm.q_upper - plant_arm.q_upper
     if np.any(below > tol) or np.any(above > tol):

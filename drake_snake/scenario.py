@@ -58,7 +58,7 @@ __all__ = [
     "transported_frames",
 ]
 
-TARGET_KINDS = ("centerline", "roll_in_place", "poses")
+TARGET_KINDS = ("centerline", "roll_in_place", "poses", "insertion")
 OBSTACLE_SHAPES = {"box": 3, "sphere": 1, "cylinder": 2}
 
 
@@ -92,7 +92,9 @@ class ArmConfig:
     """The snake arm (paper §2.1, Table II) and where its base B stands in the world.
 
     ``joint_limit`` is a symmetric +-limit on every joint (rad); ``X_WB`` (Drake's
-    transform schema) is the base pose in the world.
+    transform schema) is the base pose in the world. ``feed_range: [lo, hi]`` (m) puts
+    the base on a feed along its own x axis (:class:`SnakeArm`'s ``feed_range``; X_WB is
+    then the base at zero feed); None is a fixed base.
     """
 
     n_modules: int = 10
@@ -100,6 +102,7 @@ class ArmConfig:
     link_radius: float = 0.0275
     joint_limit: float = 0.7853981633974483
     X_WB: Transform = field(default_factory=Transform)
+    feed_range: list[float] | None = None
 
     def base_pose(self) -> np.ndarray:
         """The base pose X_WB in the world, 4x4."""
@@ -110,8 +113,21 @@ class ArmConfig:
         lim = _number("arm.joint_limit", self.joint_limit)
         if not lim > 0.0:
             raise ValueError(f"arm.joint_limit must be positive, got {self.joint_limit!r}")
+        feed = None
+        if self.feed_range is not None:
+            feed = check_finite_array("arm.feed_range", self.feed_range)
+            if feed.shape != (2,) or feed[0] > feed[1]:
+                raise ValueError(
+                    f"arm.feed_range must be [lo, hi] with lo <= hi, got {list(self.feed_range)}"
+                )
         return SnakeArm(
-            self.n_modules, self.link_length, self.link_radius, -lim, lim, X_WB=self.base_pose()
+            self.n_modules,
+            self.link_length,
+            self.link_radius,
+            -lim,
+            lim,
+            X_WB=self.base_pose(),
+            feed_range=feed,
         )
 
 
@@ -188,7 +204,12 @@ class TargetsConfig:
         ``roll_start -> roll_end -> roll_start`` linearly (a triangle in the waypoint
         index; with an odd count the middle waypoint is exactly ``roll_end``);
       * "poses": the explicit list ``poses`` of tool poses X_WT (Drake's transform
-        schema, world frame).
+        schema, world frame);
+      * "insertion": the tip's ``depths`` (m of the pipe's centerline from its mouth,
+        in the order visited: increasing to insert, decreasing to retract) for an arm
+        with a base feed, planned by follow-the-leader insertion
+        (:func:`drake_snake.insert`); the waypoints X_WT are the centerline frames at
+        those depths (:meth:`drake_snake.insertion.SweptPath.frame`, roll 0).
     """
 
     kind: str = "centerline"
@@ -199,6 +220,7 @@ class TargetsConfig:
     roll_start: float = 0.0
     roll_end: float = 0.0
     poses: list[Transform] = field(default_factory=list)
+    depths: list[float] = field(default_factory=list)
 
 
 @dataclass
@@ -207,7 +229,8 @@ class ControllerParams:
     obstacle query distance, whether it warm-starts from measured q (drake#9773:
     by default it warm-starts from its own state) and uses the analytic pipe, and the
     joint speed limit of its commands (rad/s: each update moves every commanded joint
-    by at most ``max_joint_speed * time_step``).
+    by at most ``max_joint_speed * time_step``) and, for an arm with a base feed, the
+    feed's speed limit (m/s, ``max_feed_speed``).
 
     The controller validates and copies them when it is built; to change them, build a
     new controller."""
@@ -222,6 +245,7 @@ class ControllerParams:
     use_q_measured: bool = False
     use_pipe: bool = True
     max_joint_speed: float = 1.0
+    max_feed_speed: float = 0.1
 
     def validate(self):
         """ValueError naming the first bad parameter."""
@@ -231,7 +255,13 @@ class ControllerParams:
             raise ValueError(f"controller.method must be one of {sorted(METHODS)}")
         if self.mode not in MODES:
             raise ValueError(f"controller.mode must be one of {MODES}, got {self.mode!r}")
-        for name in ("tol_position", "tol_orientation", "influence_distance", "max_joint_speed"):
+        for name in (
+            "tol_position",
+            "tol_orientation",
+            "influence_distance",
+            "max_joint_speed",
+            "max_feed_speed",
+        ):
             if not _number(f"controller.{name}", getattr(self, name)) > 0.0:
                 raise ValueError(f"controller.{name} must be positive")
         if not _number("controller.clearance_margin", self.clearance_margin) >= 0.0:
@@ -317,6 +347,8 @@ class Scenario:
         kind = t.kind
         if kind not in TARGET_KINDS:
             raise ValueError(f"targets.kind must be one of {TARGET_KINDS}, got {kind!r}")
+        if kind == "insertion":
+            return self._insertion_targets()
         count = _count("targets.count", t.count)
         if kind == "poses":
             if not t.poses:
@@ -344,6 +376,32 @@ class Scenario:
             X[i, :3, 3] = pipe.point_at(s[i])[0]
             X[i, :3, :3] = R[i] @ _rot_x(roll[i])
         return X
+
+    def make_depths(self) -> np.ndarray:
+        """The tip's depths (m) of an "insertion" scenario, (N,); ValueError otherwise."""
+        if self.targets.kind != "insertion":
+            raise ValueError(f"targets.kind must be 'insertion', got {self.targets.kind!r}")
+        pipe = self.make_pipe()
+        if pipe is None:
+            raise ValueError(f"targets.kind 'insertion' needs a pipe (scenario {self.name!r})")
+        if not self.make_arm().has_feed:
+            raise ValueError("targets.kind 'insertion' needs an arm with arm.feed_range")
+        d = check_finite_array("targets.depths", self.targets.depths)
+        if d.ndim != 1 or d.size == 0:
+            raise ValueError("targets.depths must be a non-empty list of depths (m)")
+        if np.any(d < 0.0) or np.any(d > pipe.length):
+            raise ValueError(
+                f"targets.depths must lie in [0, {pipe.length:.6g}] m (the pipe's centerline)"
+            )
+        return d
+
+    def _insertion_targets(self) -> np.ndarray:
+        from drake_snake.insertion import SweptPath
+
+        d = self.make_depths()
+        path = SweptPath(self.make_pipe())
+        X_WB = self.arm.base_pose()
+        return np.array([X_WB @ path.frame(float(di)) for di in d])
 
     @staticmethod
     def _arc_length(name, value, pipe):

@@ -31,10 +31,10 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
-from pydrake.trajectories import PiecewisePose
+from pydrake.trajectories import PiecewisePolynomial, PiecewisePose
 from pydrake.visualization import ApplyVisualizationConfig
 
-from drake_snake.controller import ScfabrikController, half_spaces
+from drake_snake.controller import InsertionController, ScfabrikController, half_spaces
 from drake_snake.resources import add_package
 from drake_snake.scene import add_scene, arm_link_of_geometry, environment_pairs
 from drake_snake.solvers import solve
@@ -42,6 +42,8 @@ from drake_snake.visualization import TargetTriadPublisher, draw_path, set_camer
 
 __all__ = [
     "DWELL_FRACTION",
+    "FEED_STOP_MARGIN",
+    "InsertionSource",
     "PD_BANDWIDTH",
     "PD_DAMPING",
     "MakeSnakeStation",
@@ -60,6 +62,9 @@ PD_BANDWIDTH = 90.0
 PD_DAMPING = 0.6
 #: How far (rad) the plant's joint stops sit outside the IK's joint limits.
 JOINT_STOP_MARGIN = 0.01
+#: How far (m) the plant's feed stops sit outside the arm's feed range (for the same
+#: reason: a plan at the end of the range commands the PD to exactly the stop).
+FEED_STOP_MARGIN = 0.01
 #: Fraction of each segment that the target source holds the waypoint it reached:
 #: the PD gets that long to settle before the tracking is measured.
 DWELL_FRACTION = 0.7
@@ -138,6 +143,106 @@ class TargetSource(LeafSystem):
         output.set_value(self._trajectory.GetPose(context.get_time()))
 
 
+class InsertionSource(LeafSystem):
+    """Plays the tip depths (m, along the pipe's centerline from its mouth) over time,
+    with the timing of :class:`TargetSource`: the first depth until ``settle_time``,
+    then each segment moves to the next depth (linearly) during its first ``1 -
+    dwell_fraction`` and holds it for the rest.
+
+    Outputs ``depth`` (1) for :class:`drake_snake.controller.InsertionController` and
+    ``X_WT`` (abstract RigidTransform), the tip target at that depth: on the centerline,
+    x along its tangent (:meth:`drake_snake.insertion.SweptPath.frame`, roll 0) in the
+    world. ``pipe`` is in the arm's base frame B, which ``X_WB`` places in the world.
+
+    .. pydrake_system::
+
+        name: InsertionSource
+        output_ports:
+        - depth
+        - X_WT
+    """
+
+    def __init__(
+        self, depths, pipe, X_WB, settle_time, segment_duration, dwell_fraction=DWELL_FRACTION
+    ):
+        super().__init__()
+        from drake_snake.insertion import SweptPath
+
+        d = np.asarray(depths, dtype=float).reshape(-1)
+        if d.size < 1 or not np.all(np.isfinite(d)):
+            raise ValueError(f"depths must be a non-empty list of finite depths, got {depths!r}")
+        if np.any(d < 0.0) or np.any(d > pipe.length):
+            raise ValueError(f"depths must lie in [0, {pipe.length:.6g}] m")
+        for name, value in (("settle_time", settle_time), ("segment_duration", segment_duration)):
+            if not math.isfinite(value) or value < 0.0:
+                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+        if d.size > 1 and segment_duration <= 0.0:
+            raise ValueError("segment_duration must be positive when there are several depths")
+        if not (0.0 <= dwell_fraction < 1.0):
+            raise ValueError(f"dwell_fraction must be in [0, 1), got {dwell_fraction!r}")
+        self._depths = d
+        self._path = SweptPath(pipe)
+        self._X_WB = np.asarray(X_WB, dtype=float)
+        self._settle = float(settle_time)
+        self._segment = float(segment_duration)
+        times, values = [0.0, self._settle], [d[0], d[0]]
+        move = (1.0 - dwell_fraction) * self._segment
+        for i in range(1, d.size):
+            t0 = self._settle + (i - 1) * self._segment
+            times += [t0 + move, t0 + self._segment]
+            values += [d[i], d[i]]
+        if self._settle == 0.0:
+            times, values = times[1:], values[1:]
+        if len(times) == 1:
+            times, values = [0.0, 1.0], [d[0], d[0]]
+        self._trajectory = PiecewisePolynomial.FirstOrderHold(
+            np.array(times), np.array(values)[None, :]
+        )
+        self._waypoints = np.array([self._X_WB @ self._path.frame(float(di)) for di in d])
+        self.DeclareVectorOutputPort(
+            "depth", 1, self._calc_depth, prerequisites_of_calc={self.time_ticket()}
+        )
+        self.DeclareAbstractOutputPort(
+            "X_WT",
+            lambda: AbstractValue.Make(RigidTransform()),
+            self._calc_pose,
+            prerequisites_of_calc={self.time_ticket()},
+        )
+
+    @property
+    def depths(self):
+        return self._depths.copy()
+
+    @property
+    def waypoints(self):
+        """The tip targets X_WT at the depths, (N, 4, 4)."""
+        return self._waypoints
+
+    @property
+    def end_time(self):
+        """When the last depth's hold ends (s)."""
+        return self.waypoint_time(self._depths.size - 1)
+
+    def waypoint_time(self, i):
+        """The end of depth i's hold (s)."""
+        return self._settle + self._segment * i
+
+    def depth(self, t):
+        """The depth (m) at time t (held after the last one)."""
+        t = min(max(float(t), self._trajectory.start_time()), self._trajectory.end_time())
+        return float(self._trajectory.value(t)[0, 0])
+
+    def pose(self, t):
+        """The tip target X_WT (RigidTransform) at time t."""
+        return RigidTransform(self._X_WB @ self._path.frame(self.depth(t)))
+
+    def _calc_depth(self, context, output):
+        output.SetAtIndex(0, self.depth(context.get_time()))
+
+    def _calc_pose(self, context, output):
+        output.set_value(self.pose(context.get_time()))
+
+
 def pd_gains(plant, plant_context, model_instance, bandwidth=PD_BANDWIDTH, damping=PD_DAMPING):
     """(kp, kd) per joint of ``model_instance``: m_j w^2 and 2 zeta m_j w.
 
@@ -214,7 +319,8 @@ class SnakeStation(Diagram):
 
     @property
     def q_initial(self):
-        """The q that the plant and the controller start from (IK of the first waypoint)."""
+        """The q that the plant and the controller start from (IK of the first waypoint;
+        for an arm on a base feed, [feed, q] of the first depth's insertion plan)."""
         return self._q_initial.copy()
 
     @property
@@ -243,12 +349,16 @@ def _widen_joint_stops(plant, instance, margin=JOINT_STOP_MARGIN):
     limit commands the PD to exactly the stop; SAP then holds a PD constraint and a
     limit constraint at the same point and stops converging once the arm is at rest.
     """
+    from drake_snake.model import FEED_JOINT
+
     for j in plant.GetJointIndices(instance):
         joint = plant.get_mutable_joint(j)
         if joint.num_positions() != 1:
             continue
+        # the prismatic feed (m) by its own margin
+        m = FEED_STOP_MARGIN if joint.name() == FEED_JOINT else margin
         joint.set_position_limits(
-            joint.position_lower_limits() - margin, joint.position_upper_limits() + margin
+            joint.position_lower_limits() - m, joint.position_upper_limits() + m
         )
 
 
@@ -347,6 +457,10 @@ def MakeSnakeStation(
     pipe = scenario.make_pipe()
     targets = np.asarray(scenario.make_targets(), dtype=float)
     params = scenario.controller
+    # an arm on a base feed is driven by depths (targets.kind "insertion")
+    insertion = scenario.targets.kind == "insertion"
+    if arm.has_feed and not insertion:
+        raise ValueError("an arm with arm.feed_range needs targets.kind 'insertion'")
     for name, value in (("pd_bandwidth", pd_bandwidth), ("pd_damping", pd_damping)):
         if not math.isfinite(value) or value <= 0.0:
             raise ValueError(f"{name} must be positive and finite, got {value!r}")
@@ -384,7 +498,22 @@ def MakeSnakeStation(
         to_pose.get_output_port(), query_graph.get_source_pose_port(query_plant.get_source_id())
     )
 
-    q_initial = _initial_q(scenario, arm, pipe, params, targets[0], connect_geometry_query)
+    if insertion:
+        depths = scenario.make_depths()
+        controller_system = InsertionController(
+            arm,
+            pipe,
+            scenario.controller_period,
+            params,
+            plant=query_plant,
+            model_instance=scene.arm_instance,
+            pipe_geometry_ids=scene.pipe_geometry_ids,
+            depth_initial=depths[0],
+        )
+        # the plant's positions [feed, q]: the plan of the first depth
+        q_initial = controller_system.x_initial
+    else:
+        q_initial = _initial_q(scenario, arm, pipe, params, targets[0], connect_geometry_query)
     instance = contact_scene.arm_instance
     plant.SetDefaultPositions(instance, q_initial)
     gain_context = plant.CreateDefaultContext()
@@ -392,9 +521,8 @@ def MakeSnakeStation(
     for a, p, d in zip(plant.GetJointActuatorIndices(instance), kp, kd, strict=True):
         plant.get_joint_actuator(a).set_controller_gains(PdControllerGains(p=p, d=d))
 
-    controller = builder.AddNamedSystem(
-        "controller",
-        ScfabrikController(
+    if not insertion:
+        controller_system = ScfabrikController(
             arm,
             scenario.controller_period,
             params,
@@ -403,8 +531,8 @@ def MakeSnakeStation(
             pipe=pipe,
             pipe_geometry_ids=scene.pipe_geometry_ids,
             q_initial=q_initial,
-        ),
-    )
+        )
+    controller = builder.AddNamedSystem("controller", controller_system)
     if connect_geometry_query:
         builder.Connect(
             query_graph.get_query_output_port(), controller.get_geometry_query_input_port()
@@ -414,7 +542,23 @@ def MakeSnakeStation(
     )
 
     source = None
-    if target_source:
+    if insertion and target_source:
+        source = builder.AddNamedSystem(
+            "target_source",
+            InsertionSource(
+                depths,
+                pipe,
+                arm.X_WB,
+                scenario.settle_time,
+                scenario.segment_duration,
+                dwell_fraction,
+            ),
+        )
+        builder.Connect(source.GetOutputPort("depth"), controller.get_depth_desired_input_port())
+        builder.ExportOutput(source.GetOutputPort("X_WT"), "X_WT_target")
+    elif insertion:
+        builder.ExportInput(controller.get_depth_desired_input_port(), "depth_desired")
+    elif target_source:
         source = builder.AddNamedSystem(
             "target_source",
             TargetSource(targets, scenario.settle_time, scenario.segment_duration, dwell_fraction),
@@ -462,14 +606,16 @@ def MakeSnakeStation(
         set_camera(meshcat, np.vstack(seen))
         triad = builder.AddNamedSystem("target_triad", TargetTriadPublisher(meshcat))
         if source is not None:
-            builder.Connect(source.get_output_port(), triad.get_input_port())
-        else:
+            builder.Connect(source.GetOutputPort("X_WT"), triad.get_input_port())
+        elif not insertion:
             builder.ConnectInput("X_WT_desired", triad.get_input_port())
 
     builder.ExportOutput(controller.get_q_commanded_output_port(), "q_commanded")
     builder.ExportOutput(controller.get_desired_state_output_port(), "desired_state")
     builder.ExportOutput(controller.get_status_output_port(), "controller_status")
     builder.ExportOutput(plant.get_state_output_port(instance), "arm_state")
+    if insertion:
+        builder.ExportOutput(controller.get_depth_commanded_output_port(), "depth_commanded")
     builder.ExportOutput(query_graph.get_query_output_port(), "query_object")
 
     station = SnakeStation()
