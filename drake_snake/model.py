@@ -444,8 +444,10 @@ def arm_differences(arm, plant_arm, tol=FROM_PLANT_TOL):
             f"{plant_arm.link_lengths[k]:.6g} m"
         )
     if arm.has_feed != plant_arm.has_feed:
-        has = "has" if arm.has_feed else "has no"
-        out.append(f"feed_range: the arm {has} a base feed, the plant's arm the opposite")
+        if arm.has_feed:
+            out.append("feed_range: the arm has a base feed, the plant's arm has none")
+        else:
+            out.append("feed_range: the arm has no base feed, the plant's arm has one")
     elif arm.has_feed:
         (lo, hi), (plo, phi) = arm.feed_range, plant_arm.feed_range
         if plo - lo > tol or hi - phi > tol:
