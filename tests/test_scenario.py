@@ -42,7 +42,8 @@ def _rotation_angle(R):
 
 # ---------------------------------------------------------------------- loading
 def test_builtin_scenarios_are_listed_and_live_in_scenario_dir():
-    assert builtin_scenario_names() == sorted(BUILTIN)
+    # and the insertion on a base feed (tests/test_insertion_station.py)
+    assert builtin_scenario_names() == sorted((*BUILTIN, "insertion"))
     for name in BUILTIN:
         assert (scenario_dir() / f"{name}.yaml").is_file()
 

@@ -69,14 +69,16 @@ class PipeCase:
 
 def load_pipe_scenarios(bench):
     """The built-in scenarios that have a pipe, as :class:`PipeCase` (their extra
-    obstacles, which the controller sees through SceneGraph, are left out). Having
-    none is an error of the run, not a silent skip."""
+    obstacles, which the controller sees through SceneGraph, are left out; an
+    insertion on a base feed, planned by depth, is not a fixed-base tracking case).
+    Having none is an error of the run, not a silent skip."""
     from drake_snake import scenario as sc
 
     out = []
     for name in sc.builtin_scenario_names():
         s = bench.guarded(f"load scenario {name}", sc.load_scenario, name)
-        if s is not None and s.pipe is not None:
+        # an insertion on a base feed is planned by depth, not tracked from a fixed base
+        if s is not None and s.pipe is not None and s.targets.kind != "insertion":
             case = bench.guarded(f"scenario {name}", PipeCase.from_scenario, s)
             if case is not None:
                 out.append(case)
