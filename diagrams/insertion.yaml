@@ -14,6 +14,9 @@
 # depth by follow-the-leader (every joint point on the path the tip has swept: the
 # centerline extended straight back out of the mouth), the joints within 23 deg and
 # the body >= 32 mm from the wall; the feed moves at most 0.4 m/s, the joints 1 rad/s.
+# The tip's position is commanded (the tool points along its last link, which on a
+# bend is off the tangent by up to half a link's turn: the summary's orientation
+# error). The replay shows the arm sliding in through both bends and back out.
 name: insertion
 arm:
   n_modules: 10

@@ -2,7 +2,9 @@
 
 Target source -> ScfabrikController -> the plant's built-in joint PD (desired state
 [q; v], rate-limited) -> MultibodyPlant/SceneGraph -> (geometry_query) back to the
-controller, and MeshcatVisualizer when a Meshcat is passed.
+controller, and MeshcatVisualizer when a Meshcat is passed. An arm on a base feed:
+InsertionSource (tip depths) -> InsertionController -> the PD of the feed and the
+joints ([feed, q]), the rest alike.
 
 Two SceneGraphs: the plant's own carries the arm, the obstacles and the pipe wall as
 a coarse contact ring (the physics); a second one, posed from the plant's state by
@@ -268,6 +270,13 @@ class SnakeStation(Diagram):
     :data:`drake_snake.controller.STATUS_FIELDS`), ``arm_state`` (the plant's [q; v],
     2 nq) and ``query_object`` (the QueryObject of the queried SceneGraph: arm,
     obstacles and the fine wall pieces, posed from the plant's state).
+
+    An arm on a base feed (an "insertion" scenario) is driven by
+    :class:`drake_snake.controller.InsertionController` from an :class:`InsertionSource`:
+    ``q_commanded`` is then [feed, q] (nq + 1), ``desired_state`` and ``arm_state``
+    2 (nq + 1), ``X_WT_target`` the tip target on the centerline, and
+    ``depth_commanded`` (1) is exported too; ``target_source=False`` exports the
+    input ``depth_desired`` instead.
     """
 
     def __init__(self):
