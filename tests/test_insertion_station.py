@@ -260,3 +260,33 @@ def test_closed_loop_writes_the_replay(closed_loop):
     assert summary["files"]["html"] == str(html)
     text = html.read_text(encoding="utf-8")
     assert len(text) > 100_000 and "<html" in text.lower()
+
+
+def test_the_feed_station_wires_the_plant_in_its_order():
+    from drake_snake.station import MakeSnakeStation
+
+    scenario = load_scenario("insertion")
+    station = MakeSnakeStation(scenario, target_source=False)
+    plant = station.plant()
+    instance = station.scene.arm_instance
+    nx = scenario.make_arm().nq + 1
+    assert plant.num_positions(instance) == nx
+    assert plant.GetJointByName("feed", instance).position_start() == 0
+    assert plant.get_desired_state_input_port(instance).size() == 2 * nx
+    assert station.GetInputPort("depth_desired").size() == 1
+    assert station.GetOutputPort("q_commanded").size() == nx
+    assert station.GetOutputPort("depth_commanded").size() == 1
+    # the query plant mirrors the feed: its positions are the plant's
+    query = station.query_plant()
+    assert query.num_positions(station.scene.arm_instance) == nx
+    # the plant starts at the plan of the first depth
+    x0 = station.q_initial
+    plan = insert(scenario.make_arm(), scenario.make_pipe(), scenario.make_depths()[:1],
+                  clearance_margin=scenario.controller.clearance_margin)  # fmt: skip
+    np.testing.assert_allclose(x0, np.r_[plan.feed[0], plan.q[0]], rtol=0, atol=1e-12)
+    # the feed's stops sit outside its range, its PD gain is positive
+    feed = plant.GetJointByName("feed", instance)
+    lo, hi = scenario.make_arm().feed_range
+    assert feed.position_lower_limits()[0] < lo and feed.position_upper_limits()[0] > hi
+    gains = plant.GetJointActuatorByName("feed", instance).get_controller_gains()
+    assert gains.p > 0.0 and gains.d > 0.0
