@@ -1035,6 +1035,8 @@ class InsertionController(LeafSystem):
                 x_next, d_next = x_try, d_cmd + step
                 motion = ON_TARGET if d_next == d_des else MOVING
                 break
+            if step == 0.0:
+                break  # the command is off the plan of its own depth
             # the plan moves about linearly with a small depth step: shrink it by the
             # ratio it overshoots the rate limits by (at least halve when not clear)
             step *= 0.5 if st is not Status.CONVERGED else min(0.95, 0.98 / ratio)

@@ -290,3 +290,35 @@ def test_the_feed_station_wires_the_plant_in_its_order():
     assert feed.position_lower_limits()[0] < lo and feed.position_upper_limits()[0] > hi
     gains = plant.GetJointActuatorByName("feed", instance).get_controller_gains()
     assert gains.p > 0.0 and gains.d > 0.0
+
+
+def test_a_command_off_the_plan_returns_to_it_at_the_rate_limits():
+    arm = SnakeArm.paper(feed_range=(0.0, 2.1))
+    pipe = _pipe_ahead()
+    params = ControllerParams(max_feed_speed=0.1, max_joint_speed=1.0, clearance_margin=MARGIN)
+    builder = DiagramBuilder()
+    ctrl = builder.AddSystem(InsertionController(arm, pipe, 0.01, params, depth_initial=0.1))
+    x_off = ctrl.x_initial
+    x_off[0] -= 0.02  # the feed 2 cm back, a joint 3 deg off
+    x_off[6] += math.radians(3.0)
+    measured = builder.AddSystem(ConstantVectorSource(np.r_[x_off, np.zeros(arm.nq + 1)]))
+    builder.Connect(measured.get_output_port(), ctrl.get_state_input_port())
+    depth = builder.AddSystem(ConstantVectorSource([0.2]))
+    builder.Connect(depth.get_output_port(), ctrl.get_depth_desired_input_port())
+    sim = Simulator(builder.Build())
+    ctx = ctrl.GetMyContextFromRoot(sim.get_context())
+    sim.Initialize()
+    np.testing.assert_array_equal(ctrl.GetPositions(ctx), x_off)  # seeded from the state
+    X, d = [x_off], []
+    for k in range(40):
+        sim.AdvanceTo(k * 0.01 + 1e-6)
+        X.append(ctrl.GetPositions(ctx))
+        d.append(ctrl.GetDepth(ctx))
+    X = np.array(X)
+    assert np.max(np.abs(np.diff(X[:, 0]))) <= 0.1 * 0.01 + 1e-12
+    assert np.max(np.abs(np.diff(X[:, 1:], axis=0))) <= 1.0 * 0.01 + 1e-12
+    # back on the plan of its depth, and on the way to the target depth
+    plan = insert(arm, pipe, [d[-1]], clearance_margin=MARGIN)
+    np.testing.assert_allclose(X[-1], np.r_[plan.feed[0], plan.q[0]], rtol=0, atol=1e-12)
+    # first straight back (the depth held: 2 cm of feed at 1 mm per update), then on
+    assert d[15] == 0.1 and 0.1 < d[-1] <= 0.2
