@@ -268,7 +268,9 @@ def _tracking_lines(s):
         f"tracking at the end of each waypoint's hold ({s['waypoints_measured']} of "
         f"{s['waypoints_total']} waypoints), plant tool pose vs target: max position error "
         f"{_mm(s['max_tool_position_error_m'])}, max orientation error "
-        f"{math.degrees(s['max_tool_orientation_error_rad']):.3g} deg",
+        f"{math.degrees(s['max_tool_orientation_error_rad']):.3g} deg"
+        # on a base feed the depths command the tip's position only
+        + (" (not commanded: tip depths)" if s.get("feed_range_m") is not None else ""),
         f"solver's own error at those instants: {_mm(s['max_solver_position_error_m'])}, "
         f"{math.degrees(s['max_solver_orientation_error_rad']):.3g} deg; converged in "
         f"{100 * s['converged_fraction']:.0f}% of the sampled updates",
