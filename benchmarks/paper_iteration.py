@@ -15,7 +15,7 @@ and largest |q| of the converged answers (Table III reports the largest joint an
 updates the winding angle, Eq. 2-3; one Alg. 2 sweep of the virtual arm, Eq. 4-5; the
 real arm wound around it, Figs. 5-7, and made exact by one backward pass). It drives
 the compiled kernels directly, so it imports solver internals.
-Not a test: the table is what docs/paper_iteration.md quotes.
+Not a test: the table is what docs/ARCHITECTURE.md ("The paper's iteration alone") quotes.
 """
 
 from __future__ import annotations

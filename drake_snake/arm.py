@@ -234,6 +234,18 @@ class SnakeArm:
     def has_feed(self) -> bool:
         return self._feed_range is not None
 
+    def with_feed_range(self, feed_range: Any) -> SnakeArm:
+        """This arm with the base feed ``feed_range`` ((lo, hi) in m; None: a fixed base)."""
+        return SnakeArm(
+            self.n_modules,
+            self.link_lengths,
+            self.link_radii,
+            self.q_lower,
+            self.q_upper,
+            X_WB=self.X_WB,
+            feed_range=feed_range,
+        )
+
     def __repr__(self) -> str:
         feed = (
             ""

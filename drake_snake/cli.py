@@ -12,46 +12,19 @@ from typing import Any
 import numpy as np
 
 import drake_snake
-from drake_snake.arm import SnakeArm
+from drake_snake.arm import SnakeArm, check_finite_array
+from drake_snake.rotation import pose_from_xyz_rpy
 from drake_snake.solvers import METHODS, MODES, solve
 
-__all__ = ["DEMO_Q_DEG", "build_parser", "main", "target_from_xyz_rpy"]
-
-#: Joint angles (deg, [yaw_0, pitch_0, yaw_1, ...]) whose tool pose is the demo's
-#: target: a gentle S-shaped arm, well inside the paper arm's +-45 deg limits.
-DEMO_Q_DEG = (20.0, -10.0, 15.0, -20.0, 10.0, 15.0, -10.0, 25.0, -20.0, 10.0) + (
-    -15.0,
-    -5.0,
-    10.0,
-    -20.0,
-    20.0,
-    10.0,
-    -5.0,
-    15.0,
-    10.0,
-    -10.0,
-)
+__all__ = ["build_parser", "main", "target_from_xyz_rpy"]
 
 
 def target_from_xyz_rpy(
     xyz: Sequence[float], rpy_deg: Sequence[float] = (0.0, 0.0, 0.0)
 ) -> np.ndarray:
     """A 4x4 pose from a position (m) and roll-pitch-yaw angles (deg), R = Rz(y) Ry(p) Rx(r)."""
-    p = np.asarray(xyz, dtype=float)
-    a = np.asarray(rpy_deg, dtype=float)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
-        raise ValueError(f"xyz must be 3 finite numbers, got {xyz!r}")
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise ValueError(f"rpy must be 3 finite numbers (deg), got {rpy_deg!r}")
-    (cr, cp, cy), (sr, sp, sy) = np.cos(np.radians(a)), np.sin(np.radians(a))
-    X = np.eye(4)
-    X[:3, :3] = [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ]
-    X[:3, 3] = p
-    return X
+    rpy = check_finite_array("rpy_deg", rpy_deg, (3,))
+    return pose_from_xyz_rpy(xyz, np.radians(rpy), name="target")
 
 
 def _print_result(res: Any, X_target: np.ndarray) -> None:
@@ -59,7 +32,7 @@ def _print_result(res: Any, X_target: np.ndarray) -> None:
     np.set_printoptions(precision=3, suppress=True, linewidth=100)
     print(f"target position [m]: {X_target[:3, 3]}")
     print(f"method: {res.method}  mode: {res.mode}  iterations: {res.iterations}")
-    print(f"status: {res.status.value}  success: {res.success}  within limits: {res.within_limits}")
+    print(f"status: {res.status.value}  success: {res.success}")
     print(f"position error: {res.position_error * 1e3:.3g} mm")
     print(f"orientation error: {np.degrees(res.orientation_error):.3g} deg")
     q = np.degrees(res.q)

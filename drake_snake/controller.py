@@ -21,8 +21,8 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 from drake_snake.arm import SnakeArm
 from drake_snake.scenario import ControllerParams
 from drake_snake.scene import EnvironmentQuery, arm_geometry_ids, arm_link_of_geometry
-from drake_snake.solvers import METHODS, MODES, Obstacles, Status, orientation_error
-from drake_snake.tracking import interpolate_pose, tracking_step
+from drake_snake.solvers import METHODS, MODES, Obstacles, Solver, Status, orientation_error
+from drake_snake.tracking import interpolate_pose, solver_step
 
 __all__ = [
     "MOTION_CODES",
@@ -318,6 +318,17 @@ class ScfabrikController(LeafSystem):
             q_initial = np.zeros(nq)
         q_initial = self._checked_q("q_initial", q_initial)
         self._solver_pipe = pipe if params.use_pipe else None
+        # built (and validated) once; every update solves with it
+        self._solver = Solver(
+            arm,
+            params.mode,
+            params.method,
+            self._solver_pipe,
+            tol_position=params.tol_position,
+            tol_orientation=params.tol_orientation,
+            clearance_margin=params.clearance_margin,
+            max_iterations=params.max_iterations,
+        )
         self._X_BW = np.linalg.inv(arm.X_WB)
 
         self._X_port = self.DeclareAbstractInputPort(
@@ -508,20 +519,9 @@ class ScfabrikController(LeafSystem):
         return half_spaces(pairs, self._X_BW, self._link_of, skip), clearances
 
     def _solve(self, X_BT, q0, obstacles):
-        """One step of Alg. 4 from q0, from the pose q0 reaches
-        (:func:`drake_snake.tracking.tracking_step`)."""
-        p = self._params
-        kwargs = dict(
-            mode=p.mode,
-            method=p.method,
-            tol_position=p.tol_position,
-            tol_orientation=p.tol_orientation,
-            max_iterations=p.max_iterations,
-            pipe=self._solver_pipe,
-            clearance_margin=p.clearance_margin,
-            obstacles=obstacles,
-        )
-        return tracking_step(self._arm, X_BT, q0, self._arm.fk(q0), **kwargs)[0]
+        """One step of Alg. 4 from q0, from the pose q0 reaches, with the controller's
+        Solver (:func:`drake_snake.tracking.solver_step`)."""
+        return solver_step(self._solver, X_BT, q0, self._arm.fk(q0), obstacles)[0]
 
     def _errors(self, q, X_BT):
         X = self._arm.fk(q)

@@ -21,6 +21,7 @@ import numpy as np
 from drake_snake._jit import jit
 from drake_snake.arm import SnakeArm, check_finite_array, finite_scalar
 from drake_snake.pipe import Pipe
+from drake_snake.pipe_clearance import closest_points_on_polyline
 from drake_snake.solvers import IkResult, Status, solve
 
 __all__ = [
@@ -156,30 +157,13 @@ class SweptPath:
         V = np.empty((j + 2, 3))
         V[: j + 1] = self.points[: j + 1]
         V[j + 1] = end
-        out = np.empty(P.shape[0])
-        _polyline_distances(np.ascontiguousarray(P, dtype=float), V, out)
+        d = np.diff(V, axis=0)
+        lens = np.linalg.norm(d, axis=1)
+        dirs = np.divide(d, lens[:, None], out=np.zeros_like(d), where=lens[:, None] > 0.0)
+        P = np.array(P, dtype=float, order="C")
+        out, closest = np.empty(P.shape[0]), np.empty((P.shape[0], 3))
+        closest_points_on_polyline(P, V, dirs, lens, out, closest)
         return out
-
-
-@jit
-def _polyline_distances(P, V, out):
-    for i in range(P.shape[0]):
-        best = np.inf
-        for j in range(V.shape[0] - 1):
-            dx = V[j + 1, 0] - V[j, 0]
-            dy = V[j + 1, 1] - V[j, 1]
-            dz = V[j + 1, 2] - V[j, 2]
-            wx = P[i, 0] - V[j, 0]
-            wy = P[i, 1] - V[j, 1]
-            wz = P[i, 2] - V[j, 2]
-            dd = dx * dx + dy * dy + dz * dz
-            t = (wx * dx + wy * dy + wz * dz) / dd if dd > 0.0 else 0.0
-            t = min(max(t, 0.0), 1.0)
-            ex, ey, ez = wx - t * dx, wy - t * dy, wz - t * dz
-            d2 = ex * ex + ey * ey + ez * ez
-            if d2 < best:
-                best = d2
-        out[i] = math.sqrt(best)
 
 
 @jit
@@ -361,7 +345,6 @@ def _measure(arm, q, feed, pipe, X_target, mode, margin, iterations, method):
         iterations=iterations,
         mode=mode,
         method=method,
-        within_limits=arm.within_limits(q),
         clearance=clearance,
     )
 

@@ -122,20 +122,8 @@ def default_feed_range(arm, pipe):
     return (min(0.0, mouth - arm.length), mouth)
 
 
-def _with_feed(arm, feed_range):
-    return SnakeArm(
-        arm.n_modules,
-        arm.link_lengths,
-        arm.link_radii,
-        arm.q_lower,
-        arm.q_upper,
-        X_WB=arm.X_WB,
-        feed_range=feed_range,
-    )
-
-
 def _fixed_arm(arm):
-    return _with_feed(arm, None) if arm.has_feed else arm
+    return arm.with_feed_range(None) if arm.has_feed else arm
 
 
 def _roll_of(X, X_ref):
@@ -317,7 +305,7 @@ def reach_map(
                 f"feed_range must be 'auto', a (lo, hi) pair or None, got {feed_range!r}"
             )
         feed_range = arm.feed_range if arm.has_feed else default_feed_range(arm, pipe)
-    fed_arm = None if feed_range is None else _with_feed(arm, feed_range)
+    fed_arm = None if feed_range is None else arm.with_feed_range(feed_range)
     # the swept path once for all depths (a ValueError if the mouth is off the feed axis)
     path = SweptPath(pipe, _back_length(arm if fed_arm is None else fed_arm, pipe))
     if fed_arm is not None:

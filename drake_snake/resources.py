@@ -1,4 +1,4 @@
-"""Where the package's data lives: the arm models and the scenario YAMLs (DESIGN.md §2)."""
+"""Where the package's data lives: the arm models and the scenario YAMLs."""
 
 from __future__ import annotations
 

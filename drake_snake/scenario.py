@@ -25,7 +25,6 @@ bends in the base's x-y plane this is the frame a yaw-only arm would have.
 
 import collections.abc
 import dataclasses
-import math
 import types
 import typing
 from dataclasses import dataclass, field
@@ -42,6 +41,7 @@ from pydrake.visualization import VisualizationConfig
 from drake_snake.arm import SnakeArm, check_finite_array, finite_scalar
 from drake_snake.pipe import Pipe
 from drake_snake.resources import diagrams_dir
+from drake_snake.rotation import pose_from_xyz_rpy, rot_x, smallest_rotation
 
 __all__ = [
     "ArmConfig",
@@ -59,6 +59,7 @@ __all__ = [
 ]
 
 TARGET_KINDS = ("centerline", "roll_in_place", "poses")
+#: The obstacle shapes and how many numbers each one's ``size`` holds.
 OBSTACLE_SHAPES = {"box": 3, "sphere": 1, "cylinder": 2}
 
 
@@ -342,7 +343,7 @@ class Scenario:
         X = np.tile(np.eye(4), (count, 1, 1))
         for i in range(count):
             X[i, :3, 3] = pipe.point_at(s[i])[0]
-            X[i, :3, :3] = R[i] @ _rot_x(roll[i])
+            X[i, :3, :3] = R[i] @ rot_x(roll[i])
         return X
 
     @staticmethod
@@ -499,16 +500,6 @@ def check_keys(value: Any, schema: Any, path: str = "") -> None:
 
 
 # ---------------------------------------------------------------------- geometry helpers
-def pose_from_xyz_rpy(xyz, rpy, name="pose"):
-    """4x4 pose from a translation and Drake roll-pitch-yaw (R = Rz(y) Ry(p) Rx(r))."""
-    p = check_finite_array(f"{name} xyz", xyz, (3,))
-    r, pch, y = check_finite_array(f"{name} rpy", rpy, (3,))
-    X = np.eye(4)
-    X[:3, :3] = _rot_z(y) @ _rot_y(pch) @ _rot_x(r)
-    X[:3, 3] = p
-    return X
-
-
 def transported_frames(pipe, s, y_hint):
     """Rotations R (N, 3, 3) along ``pipe`` at arc lengths s: x = the unit tangent,
     carried without twist (parallel transport) from the mouth, where y is ``y_hint``
@@ -534,37 +525,10 @@ def transported_frames(pipe, s, y_hint):
     tangent = x0
     for si in stations:
         t = pipe.point_at(si)[1]
-        frame = _smallest_rotation(tangent, t) @ frame
+        frame = smallest_rotation(tangent, t) @ frame
         tangent = t
         at[si] = frame
     return np.array([at[si] for si in np.clip(s, 0.0, pipe.length)])
-
-
-def _smallest_rotation(u, v):
-    """The rotation about u x v taking unit u to unit v (identity if they are equal)."""
-    w = np.cross(u, v)
-    sn = float(np.linalg.norm(w))
-    c = float(np.dot(u, v))
-    if sn < 1e-15:
-        return np.eye(3)  # no turn; a half turn cannot occur (Pipe rejects folds)
-    k = w / sn
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + sn * K + (1.0 - c) * (K @ K)
-
-
-def _rot_x(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _rot_y(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def _rot_z(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 _number = finite_scalar

@@ -58,9 +58,9 @@ from pydrake.multibody.plant import CoulombFriction
 from drake_snake._jit import jit
 from drake_snake.arm import SnakeArm, check_finite_array
 from drake_snake.model import add_arm
+from drake_snake.scenario import OBSTACLE_SHAPES
 
 __all__ = [
-    "OBSTACLE_SHAPES",
     "EnvironmentPair",
     "EnvironmentQuery",
     "SceneRecord",
@@ -90,7 +90,6 @@ CONTACT_CHORD = 0.01
 CANDIDATE_SLACK = 1e-4
 #: Pieces shorter than this after the miter cut are dropped (m).
 MIN_PIECE_LENGTH = 1e-4
-OBSTACLE_SHAPES = ("box", "sphere", "cylinder")
 PIPE_RGBA = np.array([0.55, 0.7, 0.85, 0.25])
 OBSTACLE_RGBA = np.array([0.8, 0.2, 0.2, 0.8])
 _FRICTION = CoulombFriction(0.5, 0.5)
@@ -345,7 +344,7 @@ def _obstacle_shape(shape, size):
         if size.shape != (2,):
             raise ValueError(f"a cylinder obstacle needs size [r, length], got {size.tolist()}")
         return Cylinder(size[0], size[1])
-    raise ValueError(f"obstacle shape must be one of {OBSTACLE_SHAPES}, got {shape!r}")
+    raise ValueError(f"obstacle shape must be one of {sorted(OBSTACLE_SHAPES)}, got {shape!r}")
 
 
 def add_obstacle(plant, config):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -11,7 +11,7 @@ from drake_snake.arm import SnakeArm, as_pose_matrix, check_finite_array
 from drake_snake.pipe import Pipe
 from drake_snake.rotation import axis_angle_matrix
 from drake_snake.solvers import METHODS, IkResult, Obstacles, Solver, Status
-from drake_snake.solvers.options import options_for
+from drake_snake.solvers.options import ScfabrikOptions, options_for
 from drake_snake.solvers.types import DEFAULT_TOL_ORIENTATION, DEFAULT_TOL_POSITION
 
 __all__ = ["TrackResult", "interpolate_pose", "solver_step", "track", "tracking_step"]
@@ -172,9 +172,9 @@ def solver_step(
     converged answers the one nearest q0. The first step of a run (X_prev None), and
     methods without a local step, are a plain solve.
     Returns (IkResult, number of extra solves)."""
-    opts = solver.options
-    if X_prev is None or not opts.has_local_step:
+    if X_prev is None or not solver.options.has_local_step:
         return solver.solve(X_BT, q0=q0, obstacles=obstacles), 0
+    opts = cast(ScfabrikOptions, solver.options)  # the one method with a local step
     local = solver.with_options(opts.local_step())
     res = local.solve(X_BT, q0=q0, obstacles=obstacles)
     if res.success:

@@ -45,7 +45,6 @@ def _check_result(arm, res, mode, method, X_target):
     assert res.method == method
     assert res.q.shape == (arm.nq,)
     assert np.all(np.isfinite(res.q))
-    assert res.within_limits
     assert np.all(res.q >= arm.q_lower) and np.all(res.q <= arm.q_upper)
     assert isinstance(res.iterations, int) and res.iterations >= 0
     pos, ori = _expected_errors(arm, mode, res.q, X_target)
@@ -149,7 +148,7 @@ def test_unreachable_target(arm, method, mode):
     assert not res.success
     assert res.status is Status.UNREACHABLE
     assert np.all(np.isfinite(res.q))
-    assert res.within_limits
+    assert arm.within_limits(res.q)
     # the best the arm can do is stretch straight toward the target: 1 m short
     assert res.position_error == pytest.approx(3.0 - arm.length, abs=1e-3)
     _check_result(arm, res, mode, method, X)

@@ -1,4 +1,4 @@
-"""The demo's replay in a real browser: headless Chromium renders the 3-D scene (issue 7).
+"""The demo's replay in a real browser: headless Chromium renders the 3-D scene.
 
 ``drake-snake demo`` writes Meshcat's standalone HTML; Chromium opens it as a file,
 runs its WebGL (software rendering, no GPU), and takes a screenshot. The scene has

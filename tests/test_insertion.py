@@ -166,7 +166,7 @@ def test_inspection_by_the_distal_modules(arm, pipe):
     X_look[:3, 3] = X[:3, 3] + 0.015 * X[:3, 2] - 0.05 * X[:3, 0]
     res = insert(arm, pipe, depths, inspection=X_look)
     ins = res.inspection
-    assert ins.success and ins.within_limits
+    assert ins.success and arm.within_limits(ins.q)
     X_got = arm.fk(ins.q, res.feed[-1])
     assert np.linalg.norm(X_got[:3, 3] - X_look[:3, 3]) <= 1e-5
     # the proximal body did not move: it is still on the path

@@ -1,4 +1,4 @@
-"""The generated SDF and add_arm: actuators, collision filtering, package URLs (issue 2, §3)."""
+"""The generated SDF and add_arm: actuators, collision filtering, package URLs."""
 
 from __future__ import annotations
 
@@ -233,23 +233,11 @@ def test_bad_arguments():
         arm_sdf(SnakeArm.paper(), name="")
 
 
-def _with_feed(arm, feed_range):
-    return SnakeArm(
-        arm.n_modules,
-        arm.link_lengths,
-        arm.link_radii,
-        arm.q_lower,
-        arm.q_upper,
-        X_WB=arm.X_WB,
-        feed_range=feed_range,
-    )
-
-
 def test_feed_joint_fk_equals_contract(sample_arms, rng):
     # the plant's positions are [feed, q]; its tool and every link frame equal
     # X_WB @ Translation([feed, 0, 0]) @ (the fixed arm's frames), for random q and feed
     for fixed in sample_arms.values():
-        arm = _with_feed(fixed, (-0.4, 0.7))
+        arm = fixed.with_feed_range((-0.4, 0.7))
         plant = MultibodyPlant(0.0)
         instance = add_arm(plant, arm)
         plant.Finalize()

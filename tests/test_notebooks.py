@@ -1,4 +1,4 @@
-"""The tutorials in notebooks/ run top to bottom (DESIGN.md §3, "notebooks").
+"""The tutorials in notebooks/ run top to bottom.
 
 Each notebook is executed by nbclient in a subprocess with a fresh kernel, the way
 Drake's ``jupyter_bazel`` tests its own: ``_DRAKE_DEPRECATION_IS_ERROR=1`` (read by
@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
-#: The tutorials of issue 7, in reading order; a missing one fails its test.
+#: The tutorials, in reading order; a missing one fails its test.
 NOTEBOOKS = (
     "01_solve_a_pose",
     "02_roll_by_winding",

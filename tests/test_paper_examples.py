@@ -1,9 +1,9 @@
 """The paper's own iteration (method "improved": Alg. 1-2 with the §4.1 limit avoidance,
 no local refinement) in the settings of its examples: Table III and Figs. 10-11
 (position + pointing, no joint limits, N = 15 sweeps) and Figs. 12-13 (the same with
-limit avoidance). What these tests assert is what docs/paper_iteration.md reports:
-every status agrees with an independent FK at the paper's tolerances (0.01 mm,
-0.01 deg); the iteration reaches zero error within N = 15 on about half of the
+limit avoidance). What these tests assert is what docs/ARCHITECTURE.md reports ("The
+paper's iteration alone"): every status agrees with an independent FK at the paper's
+tolerances (0.01 mm, 0.01 deg); the iteration reaches zero error within N = 15 on about half of the
 FK-random targets; where it stops short it stops at a fixed point of the sweeps
 (more sweeps change nothing), a limit of the method, not of the iteration count.
 """
@@ -112,7 +112,7 @@ def test_the_misses_end_on_fixed_points_of_the_sweeps(targets):
         assert moved < 1e-10
         assert np.linalg.norm(P[-1] - X[:3, 3]) > 1e-3
         assert check_status(arm, X, solve(arm, X, mode="pointing"))
-    assert misses >= 1  # the limit documented in docs/paper_iteration.md
+    assert misses >= 1  # the limit documented in docs/ARCHITECTURE.md
 
 
 def test_traditional_fabrik_reaches_every_target_without_limits(targets):

@@ -28,7 +28,7 @@ def check_result(arm, X, res, mode):
     assert isinstance(res, IkResult)
     assert res.method == "two_layer" and res.mode == mode
     assert res.q.shape == (arm.nq,) and np.all(np.isfinite(res.q))
-    assert res.within_limits and arm.within_limits(res.q)
+    assert arm.within_limits(res.q)
     X_fk = arm.fk(res.q)
     assert res.position_error == pytest.approx(np.linalg.norm(X_fk[:3, 3] - X[:3, 3]), abs=1e-15)
     assert res.orientation_error == pytest.approx(

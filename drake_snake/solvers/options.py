@@ -18,6 +18,7 @@ __all__ = [
     "FabrikOptions",
     "ImprovedOptions",
     "ScfabrikOptions",
+    "MethodOptions",
     "TwoLayerOptions",
     "options_for",
 ]
@@ -130,8 +131,18 @@ class DrakeIkOptions:
             )
 
 
+#: the options object of any method
+MethodOptions = (
+    ScfabrikOptions
+    | ImprovedOptions
+    | FabrikOptions
+    | TwoLayerOptions
+    | DlsOptions
+    | DrakeIkOptions
+)
+
 #: method name -> its options class
-OPTIONS = {
+OPTIONS: dict[str, type[MethodOptions]] = {
     "scfabrik": ScfabrikOptions,
     "improved": ImprovedOptions,
     "fabrik": FabrikOptions,
@@ -142,7 +153,7 @@ OPTIONS = {
 }
 
 
-def options_for(method: str, options: object = None, **kwargs: Any) -> object:
+def options_for(method: str, options: MethodOptions | None = None, **kwargs: Any) -> MethodOptions:
     """The validated options object of ``method``: ``options`` (an instance of the
     method's class, or None for the defaults) with ``kwargs`` replaced; an unknown
     keyword is a ValueError naming it."""

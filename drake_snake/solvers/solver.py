@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import importlib
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -17,7 +17,7 @@ from drake_snake.pipe import Pipe
 from drake_snake.solvers import scfabrik as _sc
 from drake_snake.solvers.constraints import pack_constraints
 from drake_snake.solvers.kinematics import ORIENT, as_c
-from drake_snake.solvers.options import options_for
+from drake_snake.solvers.options import MethodOptions, ScfabrikOptions, options_for
 from drake_snake.solvers.types import (
     DEFAULT_MAX_ITERATIONS,
     DEFAULT_TOL_ORIENTATION,
@@ -171,7 +171,7 @@ class Solver:
         mode: str = "pose",
         method: str = "scfabrik",
         pipe: Pipe | None = None,
-        options: object = None,
+        options: MethodOptions | None = None,
         *,
         tol_position: float = DEFAULT_TOL_POSITION,
         tol_orientation: float = DEFAULT_TOL_ORIENTATION,
@@ -221,9 +221,9 @@ class Solver:
         self._lo = as_c(arm.q_lower)
         self._hi = as_c(arm.q_upper)
         self._cons = pack_constraints(arm, pipe, None, self._margin)
-        self._variants: dict[object, Solver] = {}
+        self._variants: dict[MethodOptions, Solver] = {}
         if method == "scfabrik":
-            opts = self._options
+            opts = cast(ScfabrikOptions, self._options)
             # the warm list; the kernel skips its leading LOCAL on a cold start
             self._attempts = _sc.attempt_list(mode, True, pipe is not None, opts.local_only)
             self._fp = np.array(
@@ -253,7 +253,7 @@ class Solver:
         return self._method
 
     @property
-    def options(self) -> object:
+    def options(self) -> MethodOptions:
         """The method's options dataclass."""
         return self._options
 
@@ -277,7 +277,7 @@ class Solver:
     def max_iterations(self) -> int:
         return self._max_iterations
 
-    def with_options(self, options: object) -> Solver:
+    def with_options(self, options: MethodOptions) -> Solver:
         """The same solver with other options of its method (kept, so that tracking
         asks for its local and last-resort variants once)."""
         if options == self._options:
@@ -422,9 +422,11 @@ def finish(problem: Problem, out: MethodOutput, method: str) -> IkResult:
     e_p, e_o = _sc.measure(q, a, target, R_t, orient)
     constrained = problem.pipe is not None or problem.obstacles is not None
     clearance = _sc.clearance_of(q, a, problem.cons) if constrained else math.inf
-    method_status = {Status.UNREACHABLE: _sc.UNREACHABLE, Status.OBSTRUCTED: _sc.OBSTRUCTED}.get(
-        out.status, _sc.NO_STATUS
-    )
+    known: dict[Status | None, int] = {
+        Status.UNREACHABLE: _sc.UNREACHABLE,
+        Status.OBSTRUCTED: _sc.OBSTRUCTED,
+    }
+    method_status = known.get(out.status, _sc.NO_STATUS)
     unreachable = float(np.linalg.norm(target)) > arm.length
     code = _sc.decide_status(
         e_p, e_o, clearance, problem.tol_position, problem.tol_orientation,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -110,7 +110,7 @@ class Problem:
     pipe: Pipe | None = None
     clearance_margin: float = 0.0
     obstacles: Obstacles | None = None
-    options: object = None  # the method's options dataclass (options.py)
+    options: Any = None  # the method's options dataclass (options.py)
     #: the packed constraint arrays of the kernels (constraints.pack_constraints)
     cons: tuple = ()
 
@@ -173,8 +173,3 @@ class IkResult:
     def success(self) -> bool:
         """Converged: within both tolerances (and clear of the pipe and obstacles)."""
         return self.status is Status.CONVERGED
-
-    @property
-    def within_limits(self) -> bool:
-        """Always True: every q a solve returns is within the joint limits."""
-        return True
