@@ -11,14 +11,19 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Iterable
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import QueryObject
+from pydrake.geometry import GeometryId, QueryObject, SceneGraph
 from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_snake.arm import SnakeArm
+from drake_snake.pipe import Pipe
 from drake_snake.scenario import ControllerParams
 from drake_snake.scene import EnvironmentQuery, arm_geometry_ids, arm_link_of_geometry
 from drake_snake.solvers import METHODS, MODES, Obstacles, Solver, Status, orientation_error
@@ -271,16 +276,16 @@ class ScfabrikController(LeafSystem):
 
     def __init__(
         self,
-        arm,
-        time_step,
-        params=None,
-        plant=None,
-        model_instance=None,
-        pipe=None,
-        pipe_geometry_ids=(),
-        q_initial=None,
-        scene_graph=None,
-    ):
+        arm: SnakeArm | None,
+        time_step: float,
+        params: ControllerParams | None = None,
+        plant: MultibodyPlant | None = None,
+        model_instance: ModelInstanceIndex | None = None,
+        pipe: Pipe | None = None,
+        pipe_geometry_ids: Iterable[GeometryId] = (),
+        q_initial: ArrayLike | None = None,
+        scene_graph: SceneGraph | None = None,
+    ) -> None:
         super().__init__()
         if (plant is None) != (model_instance is None):
             raise ValueError("plant and model_instance must be given together")
@@ -304,7 +309,7 @@ class ScfabrikController(LeafSystem):
         self._max_step = params.max_joint_speed * self._time_step
         self._pipe = pipe
         nq = arm.nq
-        self._arm_ids = frozenset()
+        self._arm_ids: frozenset[GeometryId] = frozenset()
         self._link_of = {}
         if plant is not None:
             self._check_against_plant(arm, plant, model_instance)

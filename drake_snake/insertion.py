@@ -17,12 +17,13 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from drake_snake._jit import jit
 from drake_snake.arm import SnakeArm, check_finite_array, finite_scalar
 from drake_snake.pipe import Pipe
 from drake_snake.pipe_clearance import closest_points_on_polyline
-from drake_snake.solvers import IkResult, Status, solve
+from drake_snake.solvers import IkResult, Status, orientation_error, solve
 
 __all__ = [
     "InsertionResult",
@@ -314,21 +315,11 @@ def _inv(X):
     return out
 
 
-def _orientation_error(mode, R, R_target):
-    """Pointing: the angle between the tool x axes; pose: the angle of R^T R_target."""
-    if mode == "pointing":
-        a, b = R[:, 0], R_target[:, 0]
-        return math.atan2(float(np.linalg.norm(np.cross(a, b))), float(a @ b))
-    E = R.T @ R_target
-    w = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-    return math.atan2(0.5 * float(np.linalg.norm(w)), 0.5 * (float(np.trace(E)) - 1.0))
-
-
 def _measure(arm, q, feed, pipe, X_target, mode, margin, iterations, method):
     """An IkResult of the whole arm at (q, feed), errors by FK in B."""
     X = arm.fk(q, feed)
     pos_err = float(np.linalg.norm(X[:3, 3] - X_target[:3, 3]))
-    ori_err = _orientation_error(mode, X[:3, :3], X_target[:3, :3])
+    ori_err = orientation_error(mode, X[:3, :3], X_target[:3, :3])
     clearance = float(pipe.clearance_of_points(arm.joint_points(q, feed), arm.link_radii)[1])
     tol_o = np.radians(0.01)
     if pos_err <= TOL_POSITION and ori_err <= tol_o and clearance >= margin - 1e-9:
@@ -406,16 +397,16 @@ def _check_roll(roll, n, mode):
 
 
 def insert(
-    arm,
-    pipe,
-    depths,
-    mode="position",
-    roll=None,
-    clearance_margin=0.0,
-    inspection=None,
-    inspection_mode="pose",
-    inspection_modules=None,
-):
+    arm: SnakeArm,
+    pipe: Pipe,
+    depths: ArrayLike,
+    mode: str = "position",
+    roll: ArrayLike | None = None,
+    clearance_margin: float = 0.0,
+    inspection: ArrayLike | None = None,
+    inspection_mode: str = "pose",
+    inspection_modules: int | None = None,
+) -> InsertionResult:
     """Plan a follow-the-leader insertion of ``arm`` into ``pipe`` (both in B).
 
     ``depths`` (m) are the tip's arc lengths along the centerline from the mouth, in
@@ -458,7 +449,7 @@ def insert(
     clearance = np.empty(n)
     distal = np.zeros(n, dtype=np.int64)
     times = np.empty(n)
-    cache = {}
+    cache: dict = {}
     q_prev = held = None
     for i in range(n):
         t0 = time.perf_counter()

@@ -11,11 +11,16 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from drake_snake.arm import SnakeArm
 from drake_snake.resources import PACKAGE_NAME, add_package, models_dir
+
+if TYPE_CHECKING:
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import ModelInstanceIndex
 
 __all__ = [
     "BASE_MASS",
@@ -222,7 +227,12 @@ def write_paper_sdf(path=None):
     return path
 
 
-def add_arm(plant, arm=None, model_name=PAPER_MODEL_NAME, weld=True):
+def add_arm(
+    plant: MultibodyPlant,
+    arm: SnakeArm | None = None,
+    model_name: str = PAPER_MODEL_NAME,
+    weld: bool = True,
+) -> ModelInstanceIndex:
     """Add ``arm`` (default: the paper's) to a MultibodyPlant; returns its ModelInstanceIndex.
 
     The paper arm loads from ``package://drake_snake/snake_arm.sdf`` (the package is

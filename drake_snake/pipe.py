@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from drake_snake.arm import check_finite_array, finite_scalar
 from drake_snake.pipe_clearance import closest_points_on_polyline, segment_max_distances
@@ -60,7 +61,13 @@ class Pipe:
     Bad input is a ValueError naming the argument.
     """
 
-    def __init__(self, centerline, radius, blend_radius=0.0, chord_tolerance=None):
+    def __init__(
+        self,
+        centerline: ArrayLike,
+        radius: float,
+        blend_radius: float = 0.0,
+        chord_tolerance: float | None = None,
+    ) -> None:
         pts = check_finite_array("centerline", centerline)
         if pts.ndim != 2 or pts.shape[1] != 3:
             raise ValueError(f"centerline must have shape (k, 3), got {pts.shape}")

@@ -23,7 +23,13 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role, SceneGraph
+from pydrake.geometry import (
+    Meshcat,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    Role,
+    SceneGraph,
+)
 from pydrake.lcm import DrakeLcm
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
@@ -36,6 +42,7 @@ from pydrake.visualization import ApplyVisualizationConfig
 
 from drake_snake.controller import ScfabrikController, half_spaces
 from drake_snake.resources import add_package
+from drake_snake.scenario import Scenario
 from drake_snake.scene import add_scene, arm_link_of_geometry, environment_pairs
 from drake_snake.solvers import solve
 from drake_snake.visualization import TargetTriadPublisher, draw_path, set_camera
@@ -314,14 +321,14 @@ def _initial_q(scenario, arm, pipe, params, X_WT0, use_scene_graph=True):
 
 
 def MakeSnakeStation(
-    scenario,
-    meshcat=None,
-    target_source=True,
-    pd_bandwidth=PD_BANDWIDTH,
-    pd_damping=PD_DAMPING,
-    dwell_fraction=DWELL_FRACTION,
-    connect_geometry_query=True,
-):
+    scenario: Scenario,
+    meshcat: Meshcat | None = None,
+    target_source: bool = True,
+    pd_bandwidth: float = PD_BANDWIDTH,
+    pd_damping: float = PD_DAMPING,
+    dwell_fraction: float = DWELL_FRACTION,
+    connect_geometry_query: bool = True,
+) -> SnakeStation:
     """Build the closed-loop station Diagram of a :class:`drake_snake.scenario.Scenario`.
 
     A discrete plant (``scenario.plant_config``, gravity off, see the module

@@ -263,3 +263,23 @@ def test_feed_validation_and_equality():
     assert a == b and hash(a) == hash(b)
     assert a != SnakeArm.paper() and a != SnakeArm.paper(feed_range=(0.0, 1.1))
     assert "feed in [0, 1] m" in repr(a) and "feed" not in repr(SnakeArm.paper())
+
+
+def test_with_feed_range_keeps_everything_but_the_feed():
+    X_WB = np.eye(4)
+    X_WB[:3, 3] = [0.1, -0.2, 0.3]
+    arm = SnakeArm(3, [0.3, 0.15, 0.25], [0.03, 0.02, 0.02], -0.6, [0.5, 0.6, 0.7] * 2, X_WB=X_WB)
+    fed = arm.with_feed_range((-0.2, 0.4))
+    assert fed.feed_range == (-0.2, 0.4) and not arm.has_feed
+    assert fed == SnakeArm(
+        3,
+        [0.3, 0.15, 0.25],
+        [0.03, 0.02, 0.02],
+        -0.6,
+        [0.5, 0.6, 0.7] * 2,
+        X_WB=X_WB,
+        feed_range=(-0.2, 0.4),
+    )
+    assert fed.with_feed_range(None) == arm
+    with pytest.raises(ValueError, match="feed"):
+        arm.with_feed_range((1.0, 0.0))
