@@ -1,4 +1,4 @@
-"""The ``drake-snake`` command: demo | solve | run SCENARIO | bench."""
+"""The ``drake-snake`` command: demo | solve | run SCENARIO | reach SCENARIO | bench."""
 
 from __future__ import annotations
 
