@@ -11,18 +11,23 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Iterable
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import QueryObject
+from pydrake.geometry import GeometryId, QueryObject, SceneGraph
 from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_snake.arm import SnakeArm
+from drake_snake.pipe import Pipe
 from drake_snake.scenario import ControllerParams
 from drake_snake.scene import EnvironmentQuery, arm_geometry_ids, arm_link_of_geometry
-from drake_snake.solvers import METHODS, MODES, Obstacles, Status, orientation_error
-from drake_snake.tracking import interpolate_pose, tracking_step
+from drake_snake.solvers import METHODS, MODES, Obstacles, Solver, Status, orientation_error
+from drake_snake.tracking import interpolate_pose, solver_step
 
 __all__ = [
     "MOTION_CODES",
@@ -278,16 +283,16 @@ class ScfabrikController(LeafSystem):
 
     def __init__(
         self,
-        arm,
-        time_step,
-        params=None,
-        plant=None,
-        model_instance=None,
-        pipe=None,
-        pipe_geometry_ids=(),
-        q_initial=None,
-        scene_graph=None,
-    ):
+        arm: SnakeArm | None,
+        time_step: float,
+        params: ControllerParams | None = None,
+        plant: MultibodyPlant | None = None,
+        model_instance: ModelInstanceIndex | None = None,
+        pipe: Pipe | None = None,
+        pipe_geometry_ids: Iterable[GeometryId] = (),
+        q_initial: ArrayLike | None = None,
+        scene_graph: SceneGraph | None = None,
+    ) -> None:
         super().__init__()
         if (plant is None) != (model_instance is None):
             raise ValueError("plant and model_instance must be given together")
@@ -313,7 +318,7 @@ class ScfabrikController(LeafSystem):
         self._max_step = params.max_joint_speed * self._time_step
         self._pipe = pipe
         nq = arm.nq
-        self._arm_ids = frozenset()
+        self._arm_ids: frozenset[GeometryId] = frozenset()
         self._link_of = {}
         if plant is not None:
             self._check_against_plant(arm, plant, model_instance)
@@ -327,6 +332,17 @@ class ScfabrikController(LeafSystem):
             q_initial = np.zeros(nq)
         q_initial = self._checked_q("q_initial", q_initial)
         self._solver_pipe = pipe if params.use_pipe else None
+        # built (and validated) once; every update solves with it
+        self._solver = Solver(
+            arm,
+            params.mode,
+            params.method,
+            self._solver_pipe,
+            tol_position=params.tol_position,
+            tol_orientation=params.tol_orientation,
+            clearance_margin=params.clearance_margin,
+            max_iterations=params.max_iterations,
+        )
         self._X_BW = np.linalg.inv(arm.X_WB)
 
         self._X_port = self.DeclareAbstractInputPort(
@@ -517,20 +533,9 @@ class ScfabrikController(LeafSystem):
         return half_spaces(pairs, self._X_BW, self._link_of, skip), clearances
 
     def _solve(self, X_BT, q0, obstacles):
-        """One step of Alg. 4 from q0, from the pose q0 reaches
-        (:func:`drake_snake.tracking.tracking_step`)."""
-        p = self._params
-        kwargs = dict(
-            mode=p.mode,
-            method=p.method,
-            tol_position=p.tol_position,
-            tol_orientation=p.tol_orientation,
-            max_iterations=p.max_iterations,
-            pipe=self._solver_pipe,
-            clearance_margin=p.clearance_margin,
-            obstacles=obstacles,
-        )
-        return tracking_step(self._arm, X_BT, q0, self._arm.fk(q0), **kwargs)[0]
+        """One step of Alg. 4 from q0, from the pose q0 reaches, with the controller's
+        Solver (:func:`drake_snake.tracking.solver_step`)."""
+        return solver_step(self._solver, X_BT, q0, self._arm.fk(q0), obstacles)[0]
 
     def _errors(self, q, X_BT):
         X = self._arm.fk(q)

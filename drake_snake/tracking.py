@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -15,7 +15,7 @@ from drake_snake.rotation import axis_angle_matrix
 from drake_snake.solvers import METHODS, IkResult, Obstacles, Solver, Status
 from drake_snake.solvers.constraints import pack_constraints
 from drake_snake.solvers.kinematics import as_c, orientation_error
-from drake_snake.solvers.options import options_for
+from drake_snake.solvers.options import ScfabrikOptions, options_for
 from drake_snake.solvers.scfabrik import clearance_of
 from drake_snake.solvers.types import DEFAULT_TOL_ORIENTATION, DEFAULT_TOL_POSITION
 
@@ -220,7 +220,7 @@ def _bounded_step(solver, X_a, X_b, q_a, res, obstacles):
     if res.success and _joint_step(q_a, res.q) <= MAX_JOINT_STEP:
         return res, EVENT_STEP, [res.q], 0
     used = 0
-    opts = solver.options
+    opts = cast(ScfabrikOptions, solver.options)  # the one method with a local step
     sub = solver.with_options(opts.local_step()) if opts.has_local_step else solver
     for level in range(1, MAX_STEP_SUBDIVISIONS + 1):
         pieces = 2**level
@@ -325,9 +325,9 @@ def solver_step(
     converged answers the one nearest q0. The first step of a run (X_prev None), and
     methods without a local step, are a plain solve.
     Returns (IkResult, number of extra solves)."""
-    opts = solver.options
-    if X_prev is None or not opts.has_local_step:
+    if X_prev is None or not solver.options.has_local_step:
         return solver.solve(X_BT, q0=q0, obstacles=obstacles), 0
+    opts = cast(ScfabrikOptions, solver.options)  # the one method with a local step
     local = solver.with_options(opts.local_step())
     res = local.solve(X_BT, q0=q0, obstacles=obstacles)
     if res.success:
