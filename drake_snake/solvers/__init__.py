@@ -160,7 +160,9 @@ class IkResult:
     ``orientation_error`` is 0 in position mode, the angle between the tool x axis
     and the target's in pointing mode, and the angle of the full rotation error in
     pose mode (radians). ``clearance`` is the minimum pipe/obstacle clearance over
-    the constrained links (m), +inf when there is no pipe or obstacle.
+    the constrained links (m), +inf when there is no pipe or obstacle. ``q_raw`` is
+    the method's own q before the final clip into the joint limits (``q`` is that
+    clip), so that a method's respect of the limits can be checked.
     """
 
     q: np.ndarray
@@ -172,6 +174,7 @@ class IkResult:
     method: str
     within_limits: bool
     clearance: float = float("inf")
+    q_raw: np.ndarray | None = None
 
     @property
     def success(self):
@@ -379,4 +382,5 @@ def finish(problem, out, method):
         method=method,
         within_limits=within,
         clearance=clearance,
+        q_raw=q_in.copy(),
     )
