@@ -7,7 +7,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.drake-snake-installed
 
-.PHONY: demo test bench lint clean venv browser
+.PHONY: demo test bench lint clean venv browser mutants
 
 demo: $(STAMP)
 	$(BIN)/drake-snake demo
@@ -22,6 +22,12 @@ bench: $(STAMP)
 # runs it too. Needs Debian's chromium: .ci/run installs it.
 browser: $(STAMP)
 	$(BIN)/python -m pytest -q tests/test_browser.py
+
+# Mutation testing (tools/mutants.py): each curated mutation of the core run against
+# its tests with a fresh numba cache; prints the kill ratio and the survivors. Slow
+# (every mutant recompiles the kernels), so not part of `make test`.
+mutants: $(STAMP)
+	$(BIN)/python tools/mutants.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -2,11 +2,18 @@
 
 Every entry of :data:`MUTANTS` names a file, an exact snippet that must occur exactly
 once in it, and the replacement (the "bug"). For each mutant the harness copies the
-project into a fresh temporary directory, applies the one edit, points
-``NUMBA_CACHE_DIR`` at a fresh empty directory (numba's on-disk cache would otherwise
-keep the unmutated kernels) and runs the mutant's test subset there with
+project into a temporary directory, applies the one edit, points ``NUMBA_CACHE_DIR``
+at a fresh directory of its own and runs the mutant's test subset there with
 ``pytest -x``. A failing (or timed-out) run kills the mutant; a green one lets it
 survive. The kill ratio and the survivors are printed at the end.
+
+The numba cache: numba keys a cached kernel on its own source file only, so a kernel
+that calls (or reads a constant from) a mutated file would be loaded stale. Each
+mutant's fresh cache is therefore seeded from the unmutated run's cache *minus* every
+entry that could depend on the mutated file: the file's own kernels and, transitively,
+those of every kernel file importing from it (for a file without kernels, those whose
+kernels use a name imported from it). ``--cold`` starts every mutant from an empty
+cache instead (slower: every kernel recompiles).
 
     python tools/mutants.py            # every mutant (``make mutants``)
     python tools/mutants.py --check    # only verify that every snippet is found once
@@ -21,6 +28,7 @@ A mutant known to be equivalent (no test can tell it apart) carries the reason i
 from __future__ import annotations
 
 import argparse
+import ast
 import os
 import shutil
 import signal
@@ -332,10 +340,83 @@ def pytest_args(tree, subset):
     return args if files else None
 
 
-def run_tests(tree, args, timeout):
+_KERNEL_DECORATORS = {"jit", "_jit", "njit"}
+
+
+def _decorator_name(d):
+    if isinstance(d, ast.Call):
+        d = d.func
+    if isinstance(d, ast.Attribute):
+        return d.attr
+    return d.id if isinstance(d, ast.Name) else ""
+
+
+def _module_of(rel):
+    parts = list(Path(rel).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def kernel_files(tree):
+    """{relative path: (imports {module: names}, names used inside its kernels)} for
+    every project file that defines a numba kernel."""
+    out = {}
+    for f in sorted((tree / "drake_snake").rglob("*.py")):
+        mod = ast.parse(f.read_text())
+        kernels = [
+            n
+            for n in ast.walk(mod)
+            if isinstance(n, ast.FunctionDef)
+            and any(_decorator_name(d) in _KERNEL_DECORATORS for d in n.decorator_list)
+        ]
+        if not kernels:
+            continue
+        imports = {}
+        for n in ast.walk(mod):
+            if isinstance(n, ast.ImportFrom) and n.module and n.level == 0:
+                imports.setdefault(n.module, set()).update(a.asname or a.name for a in n.names)
+            elif isinstance(n, ast.Import):
+                for a in n.names:
+                    imports.setdefault(a.name, set()).add(a.asname or a.name)
+        used = {x.id for k in kernels for x in ast.walk(k) if isinstance(x, ast.Name)}
+        out[str(f.relative_to(tree))] = (imports, used)
+    return out
+
+
+def stale_kernel_files(tree, mutated):
+    """The kernel files whose cached kernels may depend on the mutated file."""
+    files = kernel_files(tree)
+    target = _module_of(mutated)
+    if mutated in files:
+        stale = {mutated}
+    else:
+        stale = {f for f, (imp, used) in files.items() if imp.get(target, set()) & used}
+    grew = True
+    while grew:
+        mods = {_module_of(f) for f in stale}
+        new = {f for f, (imp, _) in files.items() if f not in stale and mods & set(imp)}
+        grew = bool(new)
+        stale |= new
+    return stale
+
+
+def seed_cache(warm, cache, tree, stale):
+    """Copy the warm cache into cache, leaving out the entries of the stale files."""
+    shutil.copytree(warm, cache, dirs_exist_ok=True)
+    dropped = 0
+    for rel in stale:
+        f = tree / rel
+        sub = cache / str(f.parent.resolve()).lstrip(os.sep)
+        for entry in sub.glob(f.stem + ".*"):
+            entry.unlink()
+            dropped += 1
+    return dropped
+
+
+def run_tests(tree, args, timeout, cache):
     """(outcome, seconds, tail of output): outcome 'pass', 'fail' or 'timeout'."""
-    cache = tempfile.mkdtemp(prefix="numba-cache-", dir=tree)
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(tree))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), PYTHONPATH=str(tree))
     env["PYTHONDONTWRITEBYTECODE"] = "1"
     env.pop("PYTEST_ADDOPTS", None)
     cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *args]
@@ -362,7 +443,7 @@ def main(argv=None):
     ap.add_argument("--only", default="", help="comma-separated mutant names")
     ap.add_argument("--ref", default=None, help="mutate this commit's tree (default: work tree)")
     ap.add_argument("--timeout", type=float, default=1200.0, help="seconds per mutant")
-    ap.add_argument("--no-baseline", action="store_true", help="skip the unmutated run")
+    ap.add_argument("--cold", action="store_true", help="every mutant from an empty cache")
     ap.add_argument("-v", "--verbose", action="store_true", help="print each failing test")
     args = ap.parse_args(argv)
 
@@ -375,6 +456,7 @@ def main(argv=None):
         mutants = [m for m in MUTANTS if m.name in wanted]
 
     work = Path(tempfile.mkdtemp(prefix="drake-snake-mutants-"))
+    results = []
     try:
         pristine = work / "pristine"
         pristine.mkdir()
@@ -383,40 +465,52 @@ def main(argv=None):
         print(f"{len(mutants)} mutants, every snippet found exactly once", flush=True)
         if args.check:
             return 0
-        if not args.no_baseline:
-            subsets = sorted({m.tests for m in mutants})
-            for subset in subsets:
-                a = pytest_args(pristine, subset)
-                if a is None:
-                    continue
-                outcome, secs, tail = run_tests(pristine, a, args.timeout)
-                print(f"baseline {subset:<11} {outcome} ({secs:.0f} s)", flush=True)
-                if outcome != "pass":
-                    raise SystemExit(f"the unmutated suite is not green ({subset}):\n{tail}")
-        results = []
+        # every run happens at the same path, so that the cached kernels of unchanged
+        # files (same path, same mtime: copytree keeps it) stay valid for numba
+        tree = work / "tree"
+        warm = work / "warm-cache"
+        warm.mkdir()
+        shutil.copytree(pristine, tree)
+        for subset in sorted({m.tests for m in mutants}):
+            a = pytest_args(tree, subset)
+            if a is None:
+                continue
+            outcome, secs, tail = run_tests(tree, a, args.timeout, warm)
+            print(f"unmutated {subset:<11} {outcome} ({secs:.0f} s)", flush=True)
+            if outcome != "pass":
+                raise SystemExit(f"the unmutated suite is not green ({subset}):\n{tail}")
         for i, m in enumerate(mutants, 1):
-            tree = work / f"m{i:03d}"
+            shutil.rmtree(tree)
             shutil.copytree(pristine, tree)
             f = tree / m.path
             f.write_text(f.read_text().replace(m.snippet, m.replacement, 1))
+            cache = Path(tempfile.mkdtemp(prefix="numba-cache-", dir=work))
+            stale = stale_kernel_files(tree, m.path)
+            if not args.cold:
+                seed_cache(warm, cache, tree, stale)
             a = pytest_args(tree, m.tests)
             if a is None:
                 outcome, secs, tail = "no tests", 0.0, ""
             else:
-                outcome, secs, tail = run_tests(tree, a, args.timeout)
+                outcome, secs, tail = run_tests(tree, a, args.timeout, cache)
+            shutil.rmtree(cache, ignore_errors=True)
             killed = outcome in ("fail", "timeout")
             verdict = "KILLED" if killed else "SURVIVED"
             if outcome.startswith("error") or outcome == "no tests":
                 verdict = "ERROR"
             results.append((m, verdict, outcome))
-            print(f"[{i:2d}/{len(mutants)}] {verdict:<8} {m.name:<38} {secs:5.0f} s", flush=True)
+            recompiled = "all" if args.cold else len(stale)
+            print(
+                f"[{i:2d}/{len(mutants)}] {verdict:<8} {m.name:<36} {secs:5.0f} s "
+                f"(kernel files recompiled: {recompiled})",
+                flush=True,
+            )
             if args.verbose and killed:
                 failed = [ln for ln in tail.splitlines() if ln.startswith(("FAILED", "ERROR"))]
                 for ln in failed[:3]:
                     print(f"          {ln[:150]}")
             if verdict == "ERROR":
                 print(tail)
-            shutil.rmtree(tree, ignore_errors=True)
     finally:
         shutil.rmtree(work, ignore_errors=True)
 

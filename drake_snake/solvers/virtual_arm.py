@@ -89,7 +89,8 @@ def solve_scfabrik(problem):
     attempt, keep the converged answer nearest q0), ``best_shape`` (cold starts: try
     every attempt, keep the straightest; default on in a pipe), ``attempts`` (override
     the list), ``shape_steps`` / ``shape_gain`` (null-space straightening),
-    ``geometric_iterations``, ``winding_radius`` (prism radius, m), ``pipe_attempts``.
+    ``geometric_iterations``, ``winding_radius`` (prism radius, m), ``pipe_attempts``,
+    ``winding`` (default True; False leaves out the virtual-arm winding attempt).
     """
     q0, a, lo, hi, target, R_t, cons = kernel_args(problem)
     # shape control pulls towards the straight arm, or, when warm-started, towards the
@@ -128,6 +129,8 @@ def solve_scfabrik(problem):
         in_pipe = tuple(pipe_first) if problem.pipe is not None else ()
         first = ((LOCAL,) if warm else ()) + in_pipe
         attempts = problem.options.get("attempts", first + ATTEMPTS[mode])
+    if not problem.options.get("winding", True):
+        attempts = tuple(a for a in attempts if a != WINDING)
     if reach_status(problem) is Status.UNREACHABLE:
         attempts = attempts[:1]  # beyond reach: the first attempt's stretch is the best effort
     for attempt in attempts:
