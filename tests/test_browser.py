@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -32,7 +33,13 @@ WINDOW = (1280, 800)
 #: Virtual milliseconds Chromium lets the page run (load, parse the scene, animate)
 #: before the screenshot; virtual time advances as fast as the page allows.
 VIRTUAL_TIME_BUDGET_MS = 15000
-CHROMIUM_TIMEOUT_S = 180
+#: Wall-clock seconds one Chromium run may take; past it the run's whole process group
+#: (browser, zygote, renderer, GPU process) is killed.
+CHROMIUM_TIMEOUT_S = 120
+#: Runs per screenshot. Headless Chromium now and then never ends a run whose virtual
+#: time budget has expired (the screenshot is not taken, the browser idles); a fresh run
+#: with a fresh profile does not repeat it. That stall is Chromium's, so one retry.
+CHROMIUM_ATTEMPTS = 2
 #: A colour class is present when at least this many pixels fall in it.
 MIN_PIXELS = 300
 #: Hue window (fraction of the colour wheel) and the fraction of the reference
@@ -97,10 +104,47 @@ def colour_pixel_counts(image, colours):
     return counts
 
 
+def run_bounded(cmd, timeout):
+    """Run cmd in its own session with its output in a file; (exit code or None on
+    timeout, output). On timeout the whole session is killed.
+
+    Not subprocess.run(capture_output=True, timeout=...): that kills only the direct
+    child and then waits for the pipes to close, which Chromium's helper processes
+    (they inherit the pipes) never do: the wait, and the test, hang past the timeout."""
+    with tempfile.TemporaryFile() as log:
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        try:
+            code = proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            code = None
+        finally:
+            # the helpers can outlive the browser process: end the whole group either way
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            proc.wait()
+        log.seek(0)
+        return code, log.read().decode("utf-8", errors="replace")
+
+
 def screenshot(chromium_exe, html, png, budget_ms=VIRTUAL_TIME_BUDGET_MS):
-    """Open ``html`` as a file in headless Chromium and write a PNG screenshot."""
+    """Open ``html`` as a file in headless Chromium and write a PNG screenshot (at most
+    CHROMIUM_ATTEMPTS runs of at most CHROMIUM_TIMEOUT_S seconds each)."""
     html, png = Path(html).resolve(), Path(png).resolve()
     png.parent.mkdir(parents=True, exist_ok=True)
+    failures = []
+    for attempt in range(CHROMIUM_ATTEMPTS):
+        png.unlink(missing_ok=True)
+        code, output = _chromium_once(chromium_exe, html, png, budget_ms)
+        if code == 0 and png.is_file():
+            return png
+        what = "timed out" if code is None else f"exit {code}"
+        failures.append(f"run {attempt + 1}: {what}\n{output[-2000:]}")
+    raise RuntimeError("chromium failed:\n" + "\n".join(failures))
+
+
+def _chromium_once(chromium_exe, html, png, budget_ms):
     with tempfile.TemporaryDirectory(prefix="drake-snake-chromium-") as profile:
         cmd = [
             chromium_exe,
@@ -122,10 +166,7 @@ def screenshot(chromium_exe, html, png, budget_ms=VIRTUAL_TIME_BUDGET_MS):
             f"--screenshot={png}",
             html.as_uri(),
         ]
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=CHROMIUM_TIMEOUT_S)
-    if proc.returncode != 0 or not png.is_file():
-        raise RuntimeError(f"chromium failed ({proc.returncode}):\n{proc.stderr[-4000:]}")
-    return png
+        return run_bounded(cmd, CHROMIUM_TIMEOUT_S)
 
 
 def write_demo_html(html, duration, cwd):
@@ -162,6 +203,31 @@ def test_a_missing_browser_skips_only_outside_ci(monkeypatch):
     monkeypatch.delenv("CI")
     with pytest.raises(pytest.skip.Exception):
         require_chromium()
+
+
+def test_a_run_past_its_timeout_ends_with_all_its_processes():
+    """The cause of the old hang, reproduced without a browser: a child that leaves a
+    helper process holding its output. run_bounded returns at the timeout and the
+    helper is gone (subprocess.run(capture_output=True) would wait for the helper)."""
+    import time
+
+    script = "sleep 60 & echo $! ; wait"
+    t0 = time.monotonic()
+    code, output = run_bounded(["bash", "-c", script], timeout=1.0)
+    assert code is None
+    assert time.monotonic() - t0 < 20.0
+    helper = int(output.split()[0])
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline:
+        try:
+            os.kill(helper, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.05)
+    else:
+        raise AssertionError(f"helper process {helper} outlived the timeout")
+    # a run that ends in time gives its exit code and its output
+    assert run_bounded(["bash", "-c", "echo hi; exit 3"], timeout=30.0) == (3, "hi\n")
 
 
 def test_colour_counter_tells_the_arm_from_the_background():

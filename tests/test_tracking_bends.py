@@ -1,0 +1,139 @@
+"""track() in a curved pipe and an S-bend, with steps too long for one local solve.
+
+Alg. 4's fallback splits such a step into 2, 4, 8 ... sub-steps. These tests count the
+solves themselves (a wrapper around the solver), check where the sub-step targets lie,
+and recompute every figure TrackResult reports: the errors and clearances by the
+independent oracles of tests/test_oracles.py, ``max_joint_step`` from the q's,
+``substeps`` from the solves counted.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from test_oracles import chain, sampled_pipe_clearance, task_errors
+
+import drake_snake.tracking as tracking
+from drake_snake.scenario import load_scenario, transported_frames
+from drake_snake.tracking import track
+
+MARGIN = 0.005
+TOL_P, TOL_O = 1e-5, math.radians(0.01)
+
+
+def centerline_poses(pipe, s):
+    """Tool poses on the centerline at arc lengths s, x along the tangent, no twist."""
+    R = transported_frames(pipe, s, np.array([0.0, 1.0, 0.0]))
+    X = np.tile(np.eye(4), (len(s), 1, 1))
+    for i, si in enumerate(s):
+        X[i, :3, 3] = pipe.point_at(si)[0]
+        X[i, :3, :3] = R[i]
+    return X
+
+
+class CountingSolve:
+    """Wraps tracking's solve: records every target it is asked for."""
+
+    def __init__(self, monkeypatch):
+        self.targets = []
+        self._solve = tracking.solve
+        monkeypatch.setattr(tracking, "solve", self)
+
+    def __call__(self, arm, X, **kwargs):
+        self.targets.append(np.array(X, dtype=float))
+        return self._solve(arm, X, **kwargs)
+
+
+CASES = {
+    # tool 30 cm back along the bend in two moves (measured: 27 extra solves)
+    "curved_pipe": np.linspace(1.6, 1.3, 3),
+    # 24 cm back through the S-bend in two moves (measured: 12 extra solves)
+    "s_bend": np.linspace(1.69, 1.45, 3),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(CASES))
+def case(request):
+    sc = load_scenario(request.param)
+    arm, pipe = sc.make_arm(), sc.make_pipe()
+    return request.param, arm, pipe, centerline_poses(pipe, CASES[request.param])
+
+
+def test_long_steps_are_split_and_every_target_is_met(case, monkeypatch):
+    name, arm, pipe, targets = case
+    calls = CountingSolve(monkeypatch)
+    run = track(arm, targets, pipe=pipe, clearance_margin=MARGIN)
+    # reported sub-steps = the solves beyond one per target
+    assert run.substeps == len(calls.targets) - len(targets)
+    # more than the one global retry per step: the moves were subdivided
+    assert run.substeps > 2 * (len(targets) - 1), run.substeps
+    assert run.success and run.converged_fraction == 1.0
+    # every intermediate target lies on the straight line between two waypoints, at a
+    # fraction i / 2^k of the way; the last solve of each step is the waypoint itself
+    p = targets[:, :3, 3]
+    inner = 0
+    for X in calls.targets:
+        if any(np.allclose(X, T, atol=1e-12) for T in targets):
+            continue
+        inner += 1
+        for a, b in zip(p[:-1], p[1:], strict=True):
+            s = float(np.dot(X[:3, 3] - a, b - a) / np.dot(b - a, b - a))
+            if np.allclose(X[:3, 3], a + s * (b - a), atol=1e-12) and 0 < s < 1:
+                frac = s * 8.0
+                assert abs(frac - round(frac)) < 1e-9, s  # halves, quarters, eighths
+                break
+        else:
+            raise AssertionError(f"sub-step target {X[:3, 3]} is off every segment")
+    assert inner >= 2
+    # what each step returns is the result for its own waypoint, met and clear
+    for X, res in zip(targets, run.results, strict=True):
+        pos, ori = task_errors(arm, res.q, X, "pose")
+        assert pos <= TOL_P and ori <= TOL_O
+        P, _ = chain(arm, res.q)
+        per_link, step = sampled_pipe_clearance(P, arm.link_radii, pipe.vertices, pipe.radius)
+        assert np.min(per_link) >= MARGIN - 1e-9
+        assert np.min(per_link) - step - 1e-12 <= res.clearance <= np.min(per_link) + 1e-12
+
+
+def test_reported_figures_equal_recomputed_ones(case):
+    name, arm, pipe, targets = case
+    run = track(arm, targets, pipe=pipe, clearance_margin=MARGIN)
+    Q = np.array([r.q for r in run.results])
+    # with no q0 the first result is the reference (no step before it)
+    assert run.max_joint_step == np.max(np.abs(np.diff(Q, axis=0)))
+    np.testing.assert_array_equal(run.q, Q)
+    sampled = []
+    for res in run.results:
+        P, _ = chain(arm, res.q)
+        per_link, step = sampled_pipe_clearance(P, arm.link_radii, pipe.vertices, pipe.radius)
+        sampled.append(np.min(per_link))
+    assert run.min_clearance == min(r.clearance for r in run.results)
+    assert min(sampled) - step - 1e-12 <= run.min_clearance <= min(sampled) + 1e-12
+    # the sub-steps keep the joints moving gently: a step that jumped to the end in one
+    # solve moved a joint by 74 deg in the curved pipe; with them it is under 45 deg
+    assert 0.0 < run.max_joint_step < math.radians(45.0)
+
+
+def test_max_joint_step_counts_the_move_from_q0(case):
+    name, arm, pipe, _ = case
+    q0 = np.zeros(arm.nq)
+    s0 = CASES[name][0]
+    targets = centerline_poses(pipe, [s0, s0 - 0.01])  # one long move, then a short one
+    run = track(arm, targets, pipe=pipe, q0=q0, clearance_margin=MARGIN)
+    Q = np.vstack([q0, [r.q for r in run.results]])
+    expected = np.max(np.abs(np.diff(Q, axis=0)))
+    assert run.max_joint_step == expected
+    # from the straight arm deep into the pipe is the largest move here
+    assert expected == np.max(np.abs(run.results[0].q))
+    assert expected > np.max(np.abs(run.results[1].q - run.results[0].q))
+
+
+def test_min_clearance_is_the_smallest_over_the_steps():
+    sc = load_scenario("curved_pipe")
+    arm, pipe = sc.make_arm(), sc.make_pipe()
+    # the tool going deeper: the clearance changes from step to step
+    targets = centerline_poses(pipe, np.linspace(1.46, 1.64, 4))
+    run = track(arm, targets, pipe=pipe, clearance_margin=MARGIN)
+    clearances = [r.clearance for r in run.results]
+    assert max(clearances) - min(clearances) > 1e-4
+    assert run.min_clearance == min(clearances)
