@@ -56,6 +56,8 @@ FLOORS = {
     ("three", "dls", "pose"): 0.95,  # (1.00)
     ("three", "dls", "pointing"): 0.95,  # (1.00)
     ("per_joint", "fabrik", "position"): 0.93,  # (0.98)
+    ("three", "improved", "pointing"): 0.45,  # (0.55)
+    ("three", "improved", "position"): 0.88,  # (0.93)
 }
 
 

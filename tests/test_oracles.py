@@ -214,7 +214,7 @@ def test_pipe_clearance_equals_dense_sampling(name, rng):
     verts = np.array(pipe.vertices)
     qs = [rng.uniform(-0.4, 0.4, arm.nq) for _ in range(6)]
     # and configurations the solver finds inside (they sit close to the wall)
-    for s in (0.9, 1.1):
+    for s in (0.9, 1.1, 1.3, 1.4):
         c, t = pipe.point_at(s)
         X = np.eye(4)
         X[:3, 3] = c
@@ -228,6 +228,9 @@ def test_pipe_clearance_equals_dense_sampling(name, rng):
         assert res.clearance >= np.min(per_link) - step - 1e-12
         if res.status is Status.CONVERGED:
             assert np.min(per_link) >= 0.003 - 1e-9
+        if s >= 1.3 and name != "blended":
+            # deep in: the slack is small, the tapered arm fits with its margin
+            assert res.success, (name, s, res.status)
     for q in qs:
         P, _ = chain(arm, q)
         per_link, step = sampled_pipe_clearance(P, arm.link_radii, verts, pipe.radius)

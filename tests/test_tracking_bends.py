@@ -14,6 +14,7 @@ import pytest
 from test_oracles import chain, sampled_pipe_clearance, task_errors
 
 import drake_snake.tracking as tracking
+from drake_snake import solve
 from drake_snake.scenario import load_scenario, transported_frames
 from drake_snake.tracking import track
 
@@ -137,3 +138,21 @@ def test_min_clearance_is_the_smallest_over_the_steps():
     clearances = [r.clearance for r in run.results]
     assert max(clearances) - min(clearances) > 1e-4
     assert run.min_clearance == min(clearances)
+
+
+def test_a_cold_start_in_a_pipe_keeps_the_straightest_converged_shape():
+    """In a pipe, a cold start tries every attempt and keeps the converged shape of
+    least |q|^2 (option best_shape, on by default there); without it the first
+    converged attempt wins. Measured: 0.37 against 2.75 rad^2 at the curved pipe's
+    shallowest waypoint, 1.99 against 2.97 at the S-bend's first."""
+    gains = []
+    for name, index in (("curved_pipe", 59), ("s_bend", 0), ("s_bend", 30)):
+        sc = load_scenario(name)
+        arm, pipe = sc.make_arm(), sc.make_pipe()
+        X = np.linalg.inv(arm.X_WB) @ sc.make_targets()[index]
+        best = solve(arm, X, pipe=pipe, clearance_margin=MARGIN)
+        first = solve(arm, X, pipe=pipe, clearance_margin=MARGIN, best_shape=False)
+        assert best.success and first.success
+        assert best.q @ best.q <= first.q @ first.q + 1e-9
+        gains.append(first.q @ first.q - best.q @ best.q)
+    assert max(gains) > 1.0, gains
