@@ -33,13 +33,15 @@ WINDOW = (1280, 800)
 #: Virtual milliseconds Chromium lets the page run (load, parse the scene, animate)
 #: before the screenshot; virtual time advances as fast as the page allows.
 VIRTUAL_TIME_BUDGET_MS = 15000
-#: Wall-clock seconds one Chromium run may take; past it the run's whole process group
-#: (browser, zygote, renderer, GPU process) is killed.
-CHROMIUM_TIMEOUT_S = 120
-#: Runs per screenshot. Headless Chromium now and then never ends a run whose virtual
-#: time budget has expired (the screenshot is not taken, the browser idles); a fresh run
-#: with a fresh profile does not repeat it. That stall is Chromium's, so one retry.
-CHROMIUM_ATTEMPTS = 2
+#: Wall-clock seconds one Chromium run may take (a run takes 4-10 s on a loaded 2-core
+#: machine); past it the run's whole process group (browser, zygotes, renderers, GPU
+#: process) is killed.
+CHROMIUM_TIMEOUT_S = 90
+#: Runs per screenshot. About one headless run in ten never ends: the scene renders
+#: (the GPU process logs its ReadPixels) but the virtual time budget never expires, so
+#: no screenshot is written and the browser idles. A fresh run with a fresh profile
+#: does not repeat it. The stall is Chromium's, hence the retries.
+CHROMIUM_ATTEMPTS = 3
 #: A colour class is present when at least this many pixels fall in it.
 MIN_PIXELS = 300
 #: Hue window (fraction of the colour wheel) and the fraction of the reference
@@ -228,6 +230,28 @@ def test_a_run_past_its_timeout_ends_with_all_its_processes():
         raise AssertionError(f"helper process {helper} outlived the timeout")
     # a run that ends in time gives its exit code and its output
     assert run_bounded(["bash", "-c", "echo hi; exit 3"], timeout=30.0) == (3, "hi\n")
+
+
+def test_a_stalled_chromium_run_is_retried(tmp_path, monkeypatch):
+    """A stand-in browser that stalls on its first run (a helper holding on) and writes
+    the screenshot on its second: screenshot() ends the first at the timeout, retries."""
+    marker = tmp_path / "ran-once"
+    fake = tmp_path / "fake-chromium"
+    fake.write_text(
+        "#!/bin/bash\n"
+        'for a in "$@"; do case "$a" in --screenshot=*) png="${a#--screenshot=}";; esac; done\n'
+        f'if [ ! -e "{marker}" ]; then touch "{marker}"; sleep 60 & wait; fi\n'
+        'printf png > "$png"\n'
+    )
+    fake.chmod(0o755)
+    monkeypatch.setattr(sys.modules[__name__], "CHROMIUM_TIMEOUT_S", 1.0)
+    png = screenshot(str(fake), tmp_path / "page.html", tmp_path / "shot.png")
+    assert marker.exists() and png.read_bytes() == b"png"
+    # a browser that always stalls fails after CHROMIUM_ATTEMPTS bounded runs
+    marker.unlink()
+    fake.write_text("#!/bin/bash\nsleep 60 & wait\n")
+    with pytest.raises(RuntimeError, match="timed out"):
+        screenshot(str(fake), tmp_path / "page.html", tmp_path / "shot.png")
 
 
 def test_colour_counter_tells_the_arm_from_the_background():
