@@ -401,16 +401,27 @@ def stale_kernel_files(tree, mutated):
     return stale
 
 
+def _cache_subdir(py_file):
+    """The folder numba's NUMBA_CACHE_DIR locator files a source file's kernels under
+    (``<parent name>_<sha1 of the parent path>``)."""
+    from numba.core.caching import _CacheLocator
+
+    return _CacheLocator.get_suitable_cache_subpath(str(py_file))
+
+
 def seed_cache(warm, cache, tree, stale):
-    """Copy the warm cache into cache, leaving out the entries of the stale files."""
+    """Copy the warm cache into cache, leaving out the entries of the stale files.
+    Returns how many entries were left out; stale files none of which has an entry in
+    the warm cache are an error (the cache layout is not what this harness expects)."""
     shutil.copytree(warm, cache, dirs_exist_ok=True)
     dropped = 0
-    for rel in stale:
+    for rel in sorted(stale):
         f = tree / rel
-        sub = cache / str(f.parent.resolve()).lstrip(os.sep)
-        for entry in sub.glob(f.stem + ".*"):
+        for entry in (cache / _cache_subdir(f)).glob(f.stem + ".*"):
             entry.unlink()
             dropped += 1
+    if stale and not dropped:
+        raise SystemExit(f"no cached kernels of {sorted(stale)} in {cache}: cannot drop them")
     return dropped
 
 
@@ -486,8 +497,7 @@ def main(argv=None):
             f.write_text(f.read_text().replace(m.snippet, m.replacement, 1))
             cache = Path(tempfile.mkdtemp(prefix="numba-cache-", dir=work))
             stale = stale_kernel_files(tree, m.path)
-            if not args.cold:
-                seed_cache(warm, cache, tree, stale)
+            dropped = 0 if args.cold else seed_cache(warm, cache, tree, stale)
             a = pytest_args(tree, m.tests)
             if a is None:
                 outcome, secs, tail = "no tests", 0.0, ""
@@ -502,7 +512,7 @@ def main(argv=None):
             recompiled = "all" if args.cold else len(stale)
             print(
                 f"[{i:2d}/{len(mutants)}] {verdict:<8} {m.name:<36} {secs:5.0f} s "
-                f"(kernel files recompiled: {recompiled})",
+                f"(kernel files recompiled: {recompiled}, cache entries dropped: {dropped})",
                 flush=True,
             )
             if args.verbose and killed:
