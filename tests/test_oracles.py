@@ -278,3 +278,24 @@ def test_scfabrik_clearance_with_obstacles_is_the_independent_one(mode):
     ref = sampled_half_space_clearance(P, arm.link_radii, points, normals, [-1])
     assert res.clearance == pytest.approx(np.min(ref), abs=1e-12)
     assert res.success and np.min(ref) >= 0.004 - 1e-9
+
+
+@pytest.mark.parametrize("depth, roll_deg", [(1.9, 0.0), (1.9, 20.0), (1.8, 0.0)])
+def test_alternating_link_radii_wind_clear_of_the_wall(depth, roll_deg):
+    """Thick (6 cm) and thin (2 cm) links alternate, so every joint is shared by one of
+    each; the slack of a tool held 1.8-1.9 m deep winds the arm against the bore, where
+    the thick link's end, not the thin one's, must keep the margin (measured: the joints
+    sit 78 mm off the axis, 0.14 - 0.06 - 0.002 m)."""
+    pipe = Pipe([[0.0, 0.0, 0.0], [2.5, 0.0, 0.0]], 0.14)
+    radii = np.where(np.arange(10) % 2 == 0, 0.06, 0.02)
+    arm = SnakeArm(10, 0.2, radii, -math.radians(45.0), math.radians(45.0))
+    X = np.eye(4)
+    X[:3, :3] = _rodrigues([1.0, 0.0, 0.0], math.radians(roll_deg))
+    X[:3, 3] = [depth, 0.0, 0.0]
+    res = solve(arm, X, pipe=pipe, clearance_margin=0.002)
+    assert res.success, res.status
+    P, _ = chain(arm, res.q)
+    per_link, step = sampled_pipe_clearance(P, radii, np.array(pipe.vertices), pipe.radius)
+    assert np.min(per_link) >= 0.002 - 1e-9
+    # the case is tight: some joint sits at the thick links' limit
+    assert np.max(np.hypot(P[:, 1], P[:, 2])) > 0.14 - 0.06 - 0.002 - 1e-3
