@@ -156,3 +156,26 @@ def test_a_cold_start_in_a_pipe_keeps_the_straightest_converged_shape():
         assert best.q @ best.q <= first.q @ first.q + 1e-9
         gains.append(first.q @ first.q - best.q @ best.q)
     assert max(gains) > 1.0, gains
+
+
+def test_prefer_continuity_keeps_the_converged_answer_nearest_the_start():
+    """Tracking's last resort (option prefer_continuity): every attempt runs and the
+    converged answer that moves the joints least wins. It is never farther from q0 than
+    the default's first converged answer, which is one of its candidates, and on these
+    targets it is often nearer (measured: by over 1 deg on 17 of 38)."""
+    from drake_snake import SnakeArm
+    from drake_snake.bench import random_set
+
+    arm = SnakeArm.paper()
+    targets = random_set(arm, 40, seed=21)
+    q0 = solve(arm, targets[0]).q
+    nearer = 0
+    for X in targets[1:]:
+        near = solve(arm, X, q0=q0, prefer_continuity=True)
+        first = solve(arm, X, q0=q0)
+        if not (near.success and first.success):
+            continue
+        d_near, d_first = np.max(np.abs(near.q - q0)), np.max(np.abs(first.q - q0))
+        assert d_near <= d_first + 1e-12
+        nearer += d_near < d_first - math.radians(1.0)
+    assert nearer >= 10, nearer
