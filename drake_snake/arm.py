@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
-import numba
 import numpy as np
+from numpy.typing import ArrayLike
+
+from drake_snake._jit import jit
+from drake_snake.rotation import rot_y, rot_z
 
 __all__ = ["SnakeArm", "as_pose_matrix", "check_finite_array", "finite_scalar"]
 
@@ -17,7 +21,7 @@ _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 _I3 = np.eye(3)
 
 
-def check_finite_array(name, value, shape=None):
+def check_finite_array(name: str, value: Any, shape: tuple | None = None) -> np.ndarray:
     """Return ``value`` as a float array, raising ValueError naming ``name`` on bad input."""
     if type(value) is np.ndarray and value.dtype == np.float64:
         arr = value
@@ -45,7 +49,7 @@ def _det3(R):
     return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
 
 
-def finite_scalar(name, value):
+def finite_scalar(name: str, value: Any) -> float:
     """``value`` as a finite float, raising ValueError naming ``name`` otherwise."""
     if isinstance(value, bool):
         raise ValueError(f"{name} must be a number, got {value!r}")
@@ -58,7 +62,7 @@ def finite_scalar(name, value):
     return v
 
 
-def as_pose_matrix(name, X, tol=1e-6):
+def as_pose_matrix(name: str, X: Any, tol: float = 1e-6) -> np.ndarray:
     """A 4x4 homogeneous matrix from a 4x4 array or a pydrake RigidTransform, validated."""
     if hasattr(X, "GetAsMatrix4"):
         X = X.GetAsMatrix4()
@@ -71,19 +75,9 @@ def as_pose_matrix(name, X, tol=1e-6):
     return X.copy()
 
 
-def _rot_z(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _rot_y(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-@numba.njit(cache=True)
-def _link_frames_kernel(q, a, out):
-    """out[k] = X_BL_k (4x4) for every link, by the contract of DESIGN.md §3."""
+@jit
+def link_frames_into(q, a, out):
+    """out[k] = X_BL_k (4x4) for every link, by the kinematics of :class:`SnakeArm`."""
     r00, r01, r02 = 1.0, 0.0, 0.0
     r10, r11, r12 = 0.0, 1.0, 0.0
     r20, r21, r22 = 0.0, 0.0, 1.0
@@ -128,7 +122,7 @@ def _broadcast(name, value, n, positive=False):
 class SnakeArm:
     """A chain of ``n_modules`` Hooke-joint modules (paper §2.1, Table II).
 
-    Kinematics contract (DESIGN.md §3): module k rotates by ``q[2k]`` about the
+    Kinematics: module k rotates by ``q[2k]`` about the
     current z axis (yaw), then by ``q[2k+1]`` about the new y axis (pitch), then
     translates ``link_length[k]`` along the new x axis. The tool frame T is at the
     tip with the last module's axes; its x axis is the pointing direction and the
@@ -137,9 +131,24 @@ class SnakeArm:
 
     ``joint_lower`` / ``joint_upper`` are a scalar, a (2,) [yaw, pitch] pair,
     or per-joint arrays of shape (2 * n_modules,).
+
+    ``feed_range=(lo, hi)`` (m) gives the arm a base feed: a prismatic joint that
+    slides the base along B's x axis, so that the base at feed f sits at
+    ``X_WB @ Translation([f, 0, 0])``; ``None`` (the default) is a fixed base. B is
+    the base frame at zero feed, and ``fk``, ``joint_points`` and ``link_frames``
+    express their results in it for the ``feed=`` they are given.
     """
 
-    def __init__(self, n_modules, link_length, link_radius, joint_lower, joint_upper, X_WB=None):
+    def __init__(
+        self,
+        n_modules: int,
+        link_length: ArrayLike,
+        link_radius: ArrayLike,
+        joint_lower: ArrayLike,
+        joint_upper: ArrayLike,
+        X_WB: Any = None,
+        feed_range: Any = None,
+    ) -> None:
         if isinstance(n_modules, bool) or not isinstance(n_modules, (int, np.integer)):
             raise ValueError(f"n_modules must be an integer, got {n_modules!r}")
         if n_modules < 1:
@@ -153,8 +162,18 @@ class SnakeArm:
         if np.any(self._lo > self._hi):
             raise ValueError("joint_lower must not exceed joint_upper")
         self._X_WB = np.eye(4) if X_WB is None else as_pose_matrix("X_WB", X_WB)
+        self._feed_range = None if feed_range is None else self._check_feed_range(feed_range)
         for arr in (self._a, self._r, self._lo, self._hi, self._X_WB):
             arr.setflags(write=False)
+
+    @staticmethod
+    def _check_feed_range(value):
+        arr = check_finite_array("feed_range", value)
+        if arr.shape != (2,):
+            raise ValueError(f"feed_range must be a (lo, hi) pair or None, got shape {arr.shape}")
+        if arr[0] > arr[1]:
+            raise ValueError(f"feed_range lo must not exceed hi, got {tuple(arr.tolist())}")
+        return (float(arr[0]), float(arr[1]))
 
     def _joint_array(self, name, value):
         arr = check_finite_array(name, value)
@@ -168,81 +187,132 @@ class SnakeArm:
         raise ValueError(f"{name} must be a scalar, shape (2,) or ({nq},), got {arr.shape}")
 
     @classmethod
-    def paper(cls, X_WB=None):
+    def paper(cls, X_WB: Any = None, feed_range: Any = None) -> SnakeArm:
         """The paper's arm: 10 modules, 200 mm links, 55 mm diameter, +-45 deg joints."""
         lim = np.radians(45.0)
-        return cls(10, 0.2, 0.0275, -lim, lim, X_WB=X_WB)
+        return cls(10, 0.2, 0.0275, -lim, lim, X_WB=X_WB, feed_range=feed_range)
 
     # ------------------------------------------------------------------ properties
     @property
-    def n_modules(self):
+    def n_modules(self) -> int:
         return self._n
 
     @property
-    def nq(self):
+    def nq(self) -> int:
         return 2 * self._n
 
     @property
-    def link_lengths(self):
+    def link_lengths(self) -> np.ndarray:
         return self._a
 
     @property
-    def link_radii(self):
+    def link_radii(self) -> np.ndarray:
         return self._r
 
     @property
-    def q_lower(self):
+    def q_lower(self) -> np.ndarray:
         return self._lo
 
     @property
-    def q_upper(self):
+    def q_upper(self) -> np.ndarray:
         return self._hi
 
     @property
-    def length(self):
+    def length(self) -> float:
         return float(np.sum(self._a))
 
     @property
-    def X_WB(self):
+    def X_WB(self) -> np.ndarray:
         return self._X_WB
 
-    def __repr__(self):
+    @property
+    def feed_range(self) -> tuple[float, float] | None:
+        """(lo, hi) of the base feed (m), or None for a fixed base."""
+        return self._feed_range
+
+    @property
+    def has_feed(self) -> bool:
+        return self._feed_range is not None
+
+    def __repr__(self) -> str:
+        feed = (
+            ""
+            if self._feed_range is None
+            else ", feed in [{:.4g}, {:.4g}] m".format(*self._feed_range)
+        )
         return (
             f"SnakeArm(n_modules={self._n}, length={self.length:.4g} m, "
-            f"q in [{np.degrees(self._lo.min()):.4g}, {np.degrees(self._hi.max()):.4g}] deg)"
+            f"q in [{np.degrees(self._lo.min()):.4g}, {np.degrees(self._hi.max()):.4g}] deg{feed})"
         )
 
+    def __eq__(self, other):
+        if not isinstance(other, SnakeArm):
+            return NotImplemented
+        return (
+            self._n == other._n
+            and self._feed_range == other._feed_range
+            and all(
+                np.array_equal(a, b)
+                for a, b in (
+                    (self._a, other._a),
+                    (self._r, other._r),
+                    (self._lo, other._lo),
+                    (self._hi, other._hi),
+                    (self._X_WB, other._X_WB),
+                )
+            )
+        )
+
+    def __hash__(self):
+        return hash((self._n, self._a.tobytes(), self._feed_range, self._X_WB.tobytes()))
+
     # ------------------------------------------------------------------ kinematics
-    def check_q(self, q, name="q"):
+    def check_q(self, q: ArrayLike, name: str = "q") -> np.ndarray:
         """Return q as a float array of shape (nq,), raising ValueError otherwise."""
         return check_finite_array(name, q, (self.nq,))
 
-    def link_frames(self, q):
+    def check_feed(self, feed: float, name: str = "feed") -> float:
+        """Return the feed as a float; ValueError unless finite (and 0 for a fixed base).
+
+        A feed outside ``feed_range`` is accepted, as q outside the limits is by ``fk``.
+        """
+        f = finite_scalar(name, feed)
+        if self._feed_range is None and f != 0.0:
+            raise ValueError(f"{name} must be 0 for an arm without a feed, got {feed!r}")
+        return f
+
+    def link_frames(self, q: ArrayLike, feed: float = 0.0) -> np.ndarray:
         """Poses X_BL_k of every link frame (at the link's tip), shape (n_modules, 4, 4)."""
         q = self.check_q(q)
+        f = self.check_feed(feed)
         out = np.empty((self._n, 4, 4))
-        _link_frames_kernel(q, self._a, out)
+        link_frames_into(q, self._a, out)
+        if f != 0.0:
+            out[:, 0, 3] += f
         return out
 
-    def fk(self, q):
-        """Tool pose X_BT (4x4) in the base frame."""
-        return self.link_frames(q)[-1]
+    def fk(self, q: ArrayLike, feed: float = 0.0) -> np.ndarray:
+        """Tool pose X_BT (4x4) in the base frame (at zero feed)."""
+        return self.link_frames(q, feed)[-1]
 
-    def joint_points(self, q):
-        """The Hooke-joint points and the tip in B, shape (n_modules + 1, 3); row 0 is the base."""
-        frames = self.link_frames(q)
-        return np.vstack([np.zeros(3), frames[:, :3, 3]])
+    def joint_points(self, q: ArrayLike, feed: float = 0.0) -> np.ndarray:
+        """The Hooke-joint points and the tip in B, shape (n_modules + 1, 3); row 0 is the
+        base (at ``[feed, 0, 0]``)."""
+        frames = self.link_frames(q, feed)
+        base = np.zeros(3)
+        base[0] = self.check_feed(feed)
+        return np.vstack([base, frames[:, :3, 3]])
 
-    def within_limits(self, q, tol=0.0):
+    def within_limits(self, q: ArrayLike, tol: float = 0.0) -> bool:
         """True when every joint is within [q_lower - tol, q_upper + tol]."""
         q = self.check_q(q)
         return bool(np.all(q >= self._lo - tol) and np.all(q <= self._hi + tol))
 
-    def clip(self, q):
+    def clip(self, q: ArrayLike) -> np.ndarray:
         """q clipped into the joint limits."""
         return np.clip(self.check_q(q), self._lo, self._hi)
 
-    def angles_from_points(self, P, tol=POINTS_LENGTH_TOL):
+    def angles_from_points(self, P: ArrayLike, tol: float = POINTS_LENGTH_TOL) -> np.ndarray:
         """The paper's Shape2angle: joint angles whose joint points are P (Alg. 1, line 7).
 
         P has shape (n_modules + 1, 3) in the base frame with P[0] at the origin.
@@ -276,5 +346,16 @@ class SnakeArm:
             yaw = np.arctan2(v[1], v[0]) if horiz > 1e-15 else 0.0
             q[2 * k] = yaw
             q[2 * k + 1] = pitch
-            R = R @ _rot_z(yaw) @ _rot_y(pitch)
+            R = R @ rot_z(yaw) @ rot_y(pitch)
         return q
+
+    @classmethod
+    def from_plant(
+        cls, plant, model_instance, link_radius=None, scene_graph=None, tool_frame="tool"
+    ):
+        """The arm of ``model_instance`` in a finalized MultibodyPlant: base pose (the weld,
+        or the default context), link lengths, joint order and limits, checked against
+        the plant's kinematics (:func:`drake_snake.model.arm_from_plant`)."""
+        from drake_snake.model import arm_from_plant
+
+        return arm_from_plant(plant, model_instance, link_radius, scene_graph, tool_frame)

@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from drake_snake.demo import _Progress, format_summary
+from drake_snake.demo import format_summary
+from drake_snake.progress import Progress
 from drake_snake.scenario import load_scenario, scenario_dir
 
 
@@ -46,7 +47,9 @@ def test_demo_writes_where_it_is_told_and_says_when_no_waypoint_was_reached(tmp_
     paths = _meshcat_paths(html.read_text(encoding="utf-8"))
     assert "/drake/illustration/snake_arm/link_0" in paths
     assert "/drake/proximity/snake_arm/link_0" in paths
-    assert "/drake/proximity/pipe_wall_0" in paths
+    assert "/drake/proximity/pipe_contact_0" in paths  # what the plant's contact steps on
+    assert "/drake/clearance/pipe_wall_0" in paths  # the wall the clearances are measured on
+    assert "/drake/clearance/snake_arm/link_0" in paths
     assert (tmp_path / "plots" / "q.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not (tmp_path / "out").exists()
     assert "Meshcat: http://localhost:" in out.stdout
@@ -125,16 +128,16 @@ class _Tty(io.StringIO):
 def test_progress_is_drawn_on_a_terminal_only():
     tty, pipe = _Tty(), io.StringIO()
     for stream in (tty, pipe):
-        bar = _Progress(1.0, True, "x", stream=stream)
-        bar.update(0.5, 0.1)
-        bar.update(1.0, 0.2)
-        bar.close()
-    assert "50%" in tty.getvalue() and "100%" in tty.getvalue()
+        bar = Progress("x", stream=stream)
+        bar.start("run", 1.0, percent=True)
+        bar.update(0.5)
+        bar.finish()
+    assert " 50%" in tty.getvalue() and "100%" in tty.getvalue()
     assert pipe.getvalue() == ""
     off = _Tty()
-    bar = _Progress(1.0, False, "x", stream=off)  # --no-progress
-    bar.update(1.0, 0.2)
-    bar.close()
+    bar = Progress("x", stream=off, enabled=False)  # --no-progress
+    bar.start("run", 1.0, percent=True)
+    bar.finish()
     assert off.getvalue() == ""
 
 

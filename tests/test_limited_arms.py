@@ -13,7 +13,7 @@ import pytest
 from test_oracles import task_errors
 
 from drake_snake import SnakeArm, solve
-from drake_snake.bench import random_set
+from drake_snake.bench.sets import random_set
 
 TOL_P, TOL_O = 1e-5, math.radians(0.01)
 

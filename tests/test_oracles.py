@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from drake_snake import SnakeArm, Status, solve
-from drake_snake.bench import random_set
+from drake_snake.bench.sets import random_set
 from drake_snake.pipe import Pipe
 from drake_snake.solvers import Obstacles
 

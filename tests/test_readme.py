@@ -148,7 +148,7 @@ def test_the_sections_users_look_for_are_there_with_code():
     assert any("pip install ." in b for b in install)
     assert any("pip install dist/drake_snake-" in b for b in install)
     testing = "".join(code_blocks(found["Testing a diagram with the controller"], "python"))
-    assert "EvalUniquePeriodicDiscreteUpdate" in testing and "solve(" in testing
+    assert "EvalUniquePeriodicDiscreteUpdate" in testing and "tracking_step(" in testing
     (station,) = code_blocks(found["In a HardwareStation"], "python")
     assert "MakeHardwareStation" in station and "JointStiffnessDriver" in station
     assert "add_weld" in station and "rotation: !Rpy" in station
@@ -165,12 +165,13 @@ def test_yaml_snippet_uses_drakes_config_structs(readme_scenarios):
     assert scenario.plant_config.time_step == 0.001
     assert scenario.visualization.publish_proximity
     # the post, added by directives, is in the plant, welded, and is an obstacle (its
-    # collision geometry with the sphere's) to the controller and the measurements
+    # collision geometry with the sphere's) to the controller and the measurements,
+    # which query the station's query plant (the same models, the fine wall)
     station = MakeSnakeStation(scenario)
-    plant = station.plant()
-    post = plant.GetModelInstanceByName("post")
-    X_WP = plant.GetFrameByName("base", post).CalcPoseInWorld(plant.CreateDefaultContext())
-    np.testing.assert_allclose(X_WP.translation(), [-0.5, 0.8, -0.6])
+    for plant in (station.plant(), station.query_plant()):
+        post = plant.GetModelInstanceByName("post")
+        X_WP = plant.GetFrameByName("base", post).CalcPoseInWorld(plant.CreateDefaultContext())
+        np.testing.assert_allclose(X_WP.translation(), [-0.5, 0.8, -0.6])
     post_ids = {
         gid
         for b in plant.GetBodyIndices(post)

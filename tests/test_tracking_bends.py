@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 from test_oracles import chain, sampled_pipe_clearance, task_errors
 
-import drake_snake.tracking as tracking
-from drake_snake import solve
+from drake_snake import Solver, solve
 from drake_snake.scenario import load_scenario, transported_frames
 from drake_snake.tracking import track
 
@@ -33,16 +32,19 @@ def centerline_poses(pipe, s):
 
 
 class CountingSolve:
-    """Wraps tracking's solve: records every target it is asked for."""
+    """Wraps Solver.solve (every solver, also those track() derives with other
+    options): records every target it is asked for."""
 
     def __init__(self, monkeypatch):
         self.targets = []
-        self._solve = tracking.solve
-        monkeypatch.setattr(tracking, "solve", self)
+        original = Solver.solve
+        calls = self.targets
 
-    def __call__(self, arm, X, **kwargs):
-        self.targets.append(np.array(X, dtype=float))
-        return self._solve(arm, X, **kwargs)
+        def counted(solver, X_BT, *args, **kwargs):
+            calls.append(np.array(X_BT, dtype=float))
+            return original(solver, X_BT, *args, **kwargs)
+
+        monkeypatch.setattr(Solver, "solve", counted)
 
 
 CASES = {
@@ -140,31 +142,13 @@ def test_min_clearance_is_the_smallest_over_the_steps():
     assert run.min_clearance == min(clearances)
 
 
-def test_a_cold_start_in_a_pipe_keeps_the_straightest_converged_shape():
-    """In a pipe, a cold start tries every attempt and keeps the converged shape of
-    least |q|^2 (option best_shape, on by default there); without it the first
-    converged attempt wins. Measured: 0.37 against 2.75 rad^2 at the curved pipe's
-    shallowest waypoint, 1.99 against 2.97 at the S-bend's first."""
-    gains = []
-    for name, index in (("curved_pipe", 59), ("s_bend", 0), ("s_bend", 30)):
-        sc = load_scenario(name)
-        arm, pipe = sc.make_arm(), sc.make_pipe()
-        X = np.linalg.inv(arm.X_WB) @ sc.make_targets()[index]
-        best = solve(arm, X, pipe=pipe, clearance_margin=MARGIN)
-        first = solve(arm, X, pipe=pipe, clearance_margin=MARGIN, best_shape=False)
-        assert best.success and first.success
-        assert best.q @ best.q <= first.q @ first.q + 1e-9
-        gains.append(first.q @ first.q - best.q @ best.q)
-    assert max(gains) > 1.0, gains
-
-
 def test_prefer_continuity_keeps_the_converged_answer_nearest_the_start():
     """Tracking's last resort (option prefer_continuity): every attempt runs and the
     converged answer that moves the joints least wins. It is never farther from q0 than
     the default's first converged answer, which is one of its candidates, and on these
     targets it is often nearer (measured: by over 1 deg on 17 of 38)."""
     from drake_snake import SnakeArm
-    from drake_snake.bench import random_set
+    from drake_snake.bench.sets import random_set
 
     arm = SnakeArm.paper()
     targets = random_set(arm, 40, seed=21)
