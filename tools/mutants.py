@@ -7,13 +7,13 @@ at a fresh directory of its own and runs the mutant's test subset there with
 ``pytest -x``. A failing (or timed-out) run kills the mutant; a green one lets it
 survive. The kill ratio and the survivors are printed at the end.
 
-The numba cache: numba keys a cached kernel on its own source file only, so a kernel
-that calls (or reads a constant from) a mutated file would be loaded stale. Each
-mutant's fresh cache is therefore seeded from the unmutated run's cache *minus* every
-entry that could depend on the mutated file: the file's own kernels and, transitively,
-those of every kernel file importing from it (for a file without kernels, those whose
-kernels use a name imported from it). ``--cold`` starts every mutant from an empty
-cache instead (slower: every kernel recompiles).
+The numba cache: numba alone keys a cached kernel on its own file, so a kernel that
+inlined a mutated callee would be loaded stale. The package keys its kernel cache
+(``drake_snake/__pycache__/kernels-<hash>``, see drake_snake/_jit.py) on a digest of
+every kernel source, so a mutant of any kernel source recompiles every kernel, while
+a mutant of plain Python reuses the unmutated run's kernels, which it cannot affect.
+Each mutant also gets a fresh, empty ``NUMBA_CACHE_DIR``. ``--cold`` starts every
+mutant without the unmutated run's kernels (slower: every kernel recompiles).
 
     python tools/mutants.py            # every mutant (``make mutants``)
     python tools/mutants.py --check    # only verify that every snippet is found once
@@ -28,7 +28,6 @@ A mutant known to be equivalent (no test can tell it apart) carries the reason i
 from __future__ import annotations
 
 import argparse
-import ast
 import os
 import shutil
 import signal
@@ -97,15 +96,12 @@ SUBSETS = {
     "pipe": ["tests/test_pipe.py", "tests/test_oracles.py"],
     "tracking": ["tests/test_tracking_bends.py", "tests/test_tracking.py"],
     "controller": ["tests/test_status_boundaries.py", "tests/test_controller.py"],
-    "bench": [
-        "tests/test_bench.py",
-        "tests/test_bench_summaries.py",
-        "--deselect=tests/test_bench.py::test_quick_run_writes_every_method",
-        "--deselect=tests/test_bench.py::test_quick_run_writes_csv_tables_and_plots",
-    ],
+    # the bench's arithmetic, not the quick run (minutes of solving)
+    "bench": ["tests/test_bench.py", "-k", "not quick_run"],
 }
 
 S = "drake_snake/solvers/"
+B = S + "baselines/"
 MUTANTS = [
     # ------------------------------------------------------------------ arm
     Mutant("fk-yaw-sign", "drake_snake/arm.py",
@@ -119,92 +115,80 @@ MUTANTS = [
     Mutant("within-limits-or", "drake_snake/arm.py",
            "np.all(q >= self._lo - tol) and np.all(q <= self._hi + tol)",
            "np.all(q >= self._lo - tol) or np.all(q <= self._hi + tol)", "arm"),
-    # ------------------------------------------------------------------ solve / finish
-    Mutant("finish-tol-x10", S + "__init__.py",
-           "met = pos_err <= problem.tol_position and ori_err <= problem.tol_orientation",
-           "met = pos_err <= 10 * problem.tol_position and ori_err <= 10 * problem.tol_orientation",
+    # ------------------------------------------------------------------ status logic
+    Mutant("status-tol-x10", S + "scfabrik.py",
+           "met = e_p <= tol_p and e_o <= tol_o", "met = e_p <= 10 * tol_p and e_o <= 10 * tol_o",
            "solve"),
-    Mutant("finish-ignores-margin", S + "__init__.py",
-           "clear = clearance >= problem.clearance_margin - 1e-9",
-           "clear = clearance >= -1e-9", "solve"),
-    Mutant("finish-obstructed-as-maxit", S + "__init__.py",
-           "elif met and not clear:\n        status = Status.OBSTRUCTED",
-           "elif met and not clear:\n        status = Status.MAX_ITERATIONS", "solve"),
-    Mutant("finish-unreachable-2x", S + "__init__.py",
-           "elif np.linalg.norm(problem.p_target) > arm.length:",
-           "elif np.linalg.norm(problem.p_target) > 2.0 * arm.length:", "solve"),
-    Mutant("pointing-error-wrong-axis", S + "__init__.py",
+    Mutant("status-ignores-margin", S + "scfabrik.py",
+           "clear = clearance >= margin - CLEARANCE_SLACK", "clear = clearance >= -CLEARANCE_SLACK",
+           "solve"),
+    Mutant("status-obstructed-as-maxit", S + "scfabrik.py",
+           "    if met:\n        return OBSTRUCTED", "    if met:\n        return MAX_ITERATIONS",
+           "solve"),
+    Mutant("finish-unreachable-2x", S + "solver.py",
+           "unreachable = float(np.linalg.norm(target)) > arm.length",
+           "unreachable = float(np.linalg.norm(target)) > 2.0 * arm.length", "solve"),
+    Mutant("pointing-error-wrong-axis", S + "kinematics.py",
            "R_actual[:, 0].tolist(), R_target[:, 0].tolist()",
            "R_actual[:, 1].tolist(), R_target[:, 1].tolist()", "solve"),
-    Mutant("pose-error-trace", S + "__init__.py",
+    Mutant("pose-error-trace", S + "kinematics.py",
            "c = 0.5 * (r00 + r11 + r22 - 1.0)", "c = 0.5 * (r00 + r11 + r22 - 1.0) + 1e-4",
            "solve"),
-    Mutant("obstacle-distance-no-radius", S + "__init__.py",
+    Mutant("obstacle-distance-no-radius", S + "types.py",
            "return np.min(seg, axis=1) - radii", "return np.min(seg, axis=1)", "env"),
-    Mutant("obstacle-segment-max", S + "__init__.py",
+    Mutant("obstacle-segment-max", S + "types.py",
            "seg = np.minimum(h[:-1], h[1:])", "seg = np.maximum(h[:-1], h[1:])", "env"),
     # ------------------------------------------------------------------ reaching passes
-    Mutant("forward-yaw-pitch-limits-swapped", S + "fabrik.py",
+    Mutant("forward-yaw-pitch-limits-swapped", S + "reaching.py",
            "lo[2 * k + 2], hi[2 * k + 2], lo[2 * k + 3], hi[2 * k + 3]",
            "lo[2 * k + 3], hi[2 * k + 3], lo[2 * k + 2], hi[2 * k + 2]", "limits"),
-    Mutant("backward-yaw-pitch-limits-swapped", S + "fabrik.py",
+    Mutant("backward-yaw-pitch-limits-swapped", S + "reaching.py",
            "lo[2 * k], hi[2 * k], lo[2 * k + 1], hi[2 * k + 1]",
            "lo[2 * k + 1], hi[2 * k + 1], lo[2 * k], hi[2 * k]", "limits"),
-    Mutant("reach-stops-at-10x-tol", S + "fabrik.py",
+    Mutant("reach-stops-at-10x-tol", S + "reaching.py",
            "while it < max_iter and best > 1.0:", "while it < max_iter and best > 10.0:",
            "baselines"),
-    Mutant("no-unbend-of-straight-start", S + "fabrik.py",
-           "if np.max(np.abs(q)) < 1e-6:", "if np.max(np.abs(q)) < -1.0:", "scfabrik"),
-    Mutant("alg2-rotation-reversed", S + "fabrik.py",
+    Mutant("alg2-rotation-reversed", S + "pointing.py",
            "rotation_between(u, R_t[:, 0], Rot)", "rotation_between(R_t[:, 0], u, Rot)",
-           "scfabrik"),
+           "baselines"),
     # ------------------------------------------------------------------ joint limits (§4.1)
     Mutant("clamp-no-yaw-upper", S + "limits.py",
            "horiz > 1e-15 else 0.0\n    y = min(hi_y, max(lo_y, yaw))",
-           "horiz > 1e-15 else 0.0\n    y = max(lo_y, yaw)",
-           "limits"),
-    Mutant("clamp-rest-not-rotated", S + "limits.py",
-           "rotate_points_about(P, k + 1, P.shape[0], P[k], Rot)",
-           "rotate_points_about(P, k + 1, k + 2, P[k], Rot)", "limits"),
-    Mutant("frame-pitch-sign", S + "limits.py",
+           "horiz > 1e-15 else 0.0\n    y = max(lo_y, yaw)", "limits"),
+    Mutant("frame-pitch-sign", S + "kinematics.py",
            "R[i, 0] = cp * a0 - sp * r2", "R[i, 0] = cp * a0 + sp * r2", "solve"),
     Mutant("reverse-yaw-sign", S + "limits.py",
            "yaw = -math.asin(w1)", "yaw = math.asin(w1)", "limits"),
     # ------------------------------------------------------------------ scfabrik (Alg. 3)
-    Mutant("no-winding-attempt", S + "virtual_arm.py",
+    Mutant("no-winding-attempt", S + "scfabrik.py",
            '"pose": (POINT_FRAME, POINT_NONE, POINT_ROTATE, WINDING, RESTART_1, RESTART_2),',
            '"pose": (POINT_FRAME, POINT_NONE, POINT_ROTATE, RESTART_1, RESTART_2),',
            "scfabrik"),
-    Mutant("attempt-stops-when-not-clear", S + "virtual_arm.py",
+    Mutant("attempt-stops-when-not-clear", S + "scfabrik.py",
            "if score <= 1.0 and clear and not (continuity or best_shape):",
            "if score <= 1.0 and not (continuity or best_shape):", "env"),
-    Mutant("scfabrik-ignores-margin", S + "virtual_arm.py",
-           "clear = c >= problem.clearance_margin - 1e-9", "clear = c >= -1e-9", "env"),
-    Mutant("no-straightening", S + "virtual_arm.py", "SHAPE_STEPS = 6", "SHAPE_STEPS = 0",
+    Mutant("scfabrik-ignores-margin", S + "scfabrik.py",
+           "clear = clearance_of(q, a, cons) >= margin - CLEARANCE_SLACK",
+           "clear = clearance_of(q, a, cons) >= -CLEARANCE_SLACK", "env"),
+    Mutant("no-straightening", S + "scfabrik.py", "SHAPE_STEPS = 6", "SHAPE_STEPS = 0",
            "scfabrik"),
-    Mutant("never-warm", S + "virtual_arm.py",
-           "warm = bool(np.any(problem.q0 != 0.0))", "warm = False", "tracking"),
-    Mutant("continuity-ignored", S + "virtual_arm.py",
-           "score = 1e-3 * (1.0 + float(np.max(np.abs(q - problem.q0))))", "score = 1e-3",
-           "tracking"),
-    Mutant("best-shape-ignored", S + "virtual_arm.py",
-           "score = 1e-3 * (1.0 + float(np.dot(q, q)))", "score = 1e-3", "env"),
+    Mutant("continuity-ignored", S + "scfabrik.py",
+           "score = 1e-3 * (1.0 + dev)", "score = 1e-3", "tracking"),
+    Mutant("best-shape-ignored", S + "scfabrik.py",
+           "score = 1e-3 * (1.0 + qq)", "score = 1e-3", "env"),
     # ------------------------------------------------------------------ winding (§3.2)
-    Mutant("winding-ends-not-tapered", S + "winding.py",
+    Mutant("winding-ends-not-tapered", S + "virtual_arm.py",
            "rho[i] = radius if 0 < i < n - 1 else 0.0", "rho[i] = radius", "scfabrik"),
-    Mutant("winding-eq4-no-shortening", S + "winding.py",
+    Mutant("winding-eq4-no-shortening", S + "virtual_arm.py",
            "a_virtual[k] = math.sqrt(max(a[k] * a[k] - c2, 1e-6 * a[k] * a[k]))",
            "a_virtual[k] = a[k]", "scfabrik"),
-    Mutant("roll-sign", S + "winding.py",
+    Mutant("roll-sign", S + "kinematics.py",
            "return math.atan2(yz, yy)", "return math.atan2(-yz, yy)", "scfabrik"),
     # ------------------------------------------------------------------ refinement
     Mutant("refine-damping-grows", S + "refine.py",
            "lam2 = max(1e-12, lam2 * 0.1)", "lam2 = max(1e-12, lam2 * 10.0)", "scfabrik"),
     Mutant("refine-pose-error-sign", S + "refine.py",
            "w0 = 0.5 * (M[2, 1] - M[1, 2])", "w0 = 0.5 * (M[1, 2] - M[2, 1])", "scfabrik"),
-    Mutant("violation-ignores-pipe", S + "refine.py",
-           "                if d > lim:\n                    total += d - lim",
-           "                if d > lim + 0.002:\n                    total += d - lim", "env"),
     Mutant("straighten-ignores-violation", S + "refine.py",
            "            or violation(P, cons) > viol0 + 1e-12\n", "", "env"),
     # ------------------------------------------------------------------ constraints (§4.2)
@@ -217,21 +201,19 @@ MUTANTS = [
     Mutant("row-binds-one-end", S + "constraints.py",
            "return link < 0 or link == k or link == k - 1", "return link < 0 or link == k",
            "env"),
-    Mutant("polyline-pruning-wrong", S + "constraints.py",
-           "e2 >= (best + seg_len[j]) ** 2", "e2 >= (best + 0.0 * seg_len[j]) ** 2", "env"),
     # ------------------------------------------------------------------ baselines
-    Mutant("dls-leaves-limits", S + "jacobian.py",
+    Mutant("dls-leaves-limits", B + "dls.py",
            "q_new = np.clip(q + dq, lo, hi)", "q_new = q + dq", "baselines"),
-    Mutant("dls-damping-up-on-success", S + "jacobian.py",
+    Mutant("dls-damping-up-on-success", B + "dls.py",
            "lam = max(lam * LAMBDA_DOWN, LAMBDA_MIN)", "lam = max(lam * LAMBDA_UP, LAMBDA_MIN)",
            "baselines"),
-    Mutant("dls-jacobian-cross-order", S + "jacobian.py",
+    Mutant("dls-jacobian-cross-order", B + "dls.py",
            "J[:3] = np.cross(axes, X_BT[:3, 3] - points).T",
            "J[:3] = np.cross(X_BT[:3, 3] - points, axes).T", "baselines"),
-    Mutant("two-layer-gain-sign", S + "two_layer.py",
+    Mutant("two-layer-gain-sign", B + "two_layer.py",
            "gained = (roll - new_roll + math.pi)", "gained = (new_roll - roll + math.pi)",
            "baselines"),
-    Mutant("improved-pointing-none", S + "pointing.py",
+    Mutant("improved-pointing-none", B + "improved.py",
            '"pointing": POINT_ROTATE, "pose": POINT_FRAME}',
            '"pointing": POINT_NONE, "pose": POINT_FRAME}', "baselines"),
     # ------------------------------------------------------------------ pipe
@@ -242,10 +224,10 @@ MUTANTS = [
            "per_link = self._radius - self._segment_distances(P[:-1], P[1:])", "pipe"),
     Mutant("pipe-projection-before-entry", "drake_snake/pipe.py",
            "move = (self.entry_distance(P) >= 0.0) & (d > r)", "move = d > r", "pipe"),
-    Mutant("pipe-candidate-pruning", "drake_snake/pipe.py",
+    Mutant("pipe-candidate-pruning", "drake_snake/pipe_clearance.py",
            "math.sqrt(dx * dx + dy * dy + dz * dz) - half - h <= ub",
            "math.sqrt(dx * dx + dy * dy + dz * dz) - half <= ub", "pipe"),
-    Mutant("pipe-entry-not-clipped", "drake_snake/pipe.py",
+    Mutant("pipe-entry-not-clipped", "drake_snake/pipe_clearance.py",
            "tlo = min(1.0, ha / (ha - hb))", "tlo = 0.0", "pipe"),
     # ------------------------------------------------------------------ tracking (Alg. 4)
     Mutant("track-never-substeps", "drake_snake/tracking.py",
@@ -265,7 +247,7 @@ MUTANTS = [
            "return (not res.success, ", "return (res.success, ", "tracking"),
     # ------------------------------------------------------------------ controller
     Mutant("controller-always-converged", "drake_snake/controller.py",
-           'status[STATUS_INDEX["converged"]] = 1.0 if res.success else 0.0',
+           'status[STATUS_INDEX["converged"]] = 1.0 if (on_target and res.success) else 0.0',
            'status[STATUS_INDEX["converged"]] = 1.0', "controller"),
     Mutant("controller-status-code-zero", "drake_snake/controller.py",
            'status[STATUS_INDEX["status_code"]] = STATUS_CODES.index(res.status)',
@@ -274,15 +256,15 @@ MUTANTS = [
            'status[STATUS_INDEX["min_clearance"]] = min(wall, other)',
            'status[STATUS_INDEX["min_clearance"]] = wall', "controller"),
     # ------------------------------------------------------------------ bench
-    Mutant("bench-median-is-mean", "drake_snake/bench.py",
-           "pos_err_median_mm=_stat(pe, np.median)", "pos_err_median_mm=_stat(pe, np.mean)",
+    Mutant("bench-median-is-mean", "drake_snake/bench/stats.py",
+           "return float(np.median(v)) if v.size else None",
+           "return float(np.mean(v)) if v.size else None", "bench"),
+    Mutant("bench-p95-is-median", "drake_snake/bench/stats.py",
+           "np.percentile(v, 95.0)", "np.percentile(v, 50.0)", "bench"),
+    Mutant("bench-step-no-abs", "drake_snake/bench/stats.py",
+           "np.max(np.abs(np.diff(np.array(Q), axis=0)))", "np.max(np.diff(np.array(Q), axis=0))",
            "bench"),
-    Mutant("bench-p95-is-median", "drake_snake/bench.py",
-           "np.percentile(v, 95)", "np.percentile(v, 50)", "bench"),
-    Mutant("bench-step-no-abs", "drake_snake/bench.py",
-           "np.degrees(np.max(np.abs(np.diff(Q, axis=0))))",
-           "np.degrees(np.max(np.diff(Q, axis=0)))", "bench"),
-    Mutant("bench-variance-ddof1", "drake_snake/bench.py",
+    Mutant("bench-variance-ddof1", "drake_snake/bench/stats.py",
            "np.var(np.degrees(np.asarray(q, dtype=float)))",
            "np.var(np.degrees(np.asarray(q, dtype=float)), ddof=1)", "bench"),
 ]  # fmt: skip
@@ -340,89 +322,17 @@ def pytest_args(tree, subset):
     return args if files else None
 
 
-_KERNEL_DECORATORS = {"jit", "_jit", "njit"}
+#: a module whose functions are numba kernels imports this (drake_snake/_jit.py)
+KERNEL_MARKER = "from drake_snake._jit import"
 
 
-def _decorator_name(d):
-    if isinstance(d, ast.Call):
-        d = d.func
-    if isinstance(d, ast.Attribute):
-        return d.attr
-    return d.id if isinstance(d, ast.Name) else ""
+def is_kernel_source(tree, rel):
+    return rel.endswith("_jit.py") or KERNEL_MARKER in (tree / rel).read_text()
 
 
-def _module_of(rel):
-    parts = list(Path(rel).with_suffix("").parts)
-    if parts[-1] == "__init__":
-        parts.pop()
-    return ".".join(parts)
-
-
-def kernel_files(tree):
-    """{relative path: (imports {module: names}, names used inside its kernels)} for
-    every project file that defines a numba kernel."""
-    out = {}
-    for f in sorted((tree / "drake_snake").rglob("*.py")):
-        mod = ast.parse(f.read_text())
-        kernels = [
-            n
-            for n in ast.walk(mod)
-            if isinstance(n, ast.FunctionDef)
-            and any(_decorator_name(d) in _KERNEL_DECORATORS for d in n.decorator_list)
-        ]
-        if not kernels:
-            continue
-        imports = {}
-        for n in ast.walk(mod):
-            if isinstance(n, ast.ImportFrom) and n.module and n.level == 0:
-                imports.setdefault(n.module, set()).update(a.asname or a.name for a in n.names)
-            elif isinstance(n, ast.Import):
-                for a in n.names:
-                    imports.setdefault(a.name, set()).add(a.asname or a.name)
-        used = {x.id for k in kernels for x in ast.walk(k) if isinstance(x, ast.Name)}
-        out[str(f.relative_to(tree))] = (imports, used)
-    return out
-
-
-def stale_kernel_files(tree, mutated):
-    """The kernel files whose cached kernels may depend on the mutated file."""
-    files = kernel_files(tree)
-    target = _module_of(mutated)
-    if mutated in files:
-        stale = {mutated}
-    else:
-        stale = {f for f, (imp, used) in files.items() if imp.get(target, set()) & used}
-    grew = True
-    while grew:
-        mods = {_module_of(f) for f in stale}
-        new = {f for f, (imp, _) in files.items() if f not in stale and mods & set(imp)}
-        grew = bool(new)
-        stale |= new
-    return stale
-
-
-def _cache_subdir(py_file):
-    """The folder numba's NUMBA_CACHE_DIR locator files a source file's kernels under
-    (``<parent name>_<sha1 of the parent path>``)."""
-    from numba.core.caching import _CacheLocator
-
-    return _CacheLocator.get_suitable_cache_subpath(str(py_file))
-
-
-def seed_cache(warm, cache, tree, stale):
-    """Copy the warm cache into cache, leaving out the entries of the stale files.
-    Returns how many entries were left out; stale files none of which has an entry in
-    the warm cache are an error (the cache layout is not what this harness expects)."""
-    shutil.copytree(warm, cache, dirs_exist_ok=True)
-    dropped = 0
-    for rel in sorted(stale):
-        f = tree / rel
-        for entry in (cache / _cache_subdir(f)).glob(f.stem + ".*"):
-            entry.unlink()
-            dropped += 1
-    if stale and not dropped:
-        raise SystemExit(f"no cached kernels of {sorted(stale)} in {cache}: cannot drop them")
-    return dropped
+def kernel_caches(tree):
+    """The package's on-disk kernel caches (drake_snake/__pycache__/kernels-<hash>)."""
+    return sorted((tree / "drake_snake" / "__pycache__").glob("kernels-*"))
 
 
 def run_tests(tree, args, timeout, cache):
@@ -479,25 +389,30 @@ def main(argv=None):
         # every run happens at the same path, so that the cached kernels of unchanged
         # files (same path, same mtime: copytree keeps it) stay valid for numba
         tree = work / "tree"
-        warm = work / "warm-cache"
+        warm = work / "warm-kernels"
         warm.mkdir()
         shutil.copytree(pristine, tree)
         for subset in sorted({m.tests for m in mutants}):
             a = pytest_args(tree, subset)
             if a is None:
                 continue
-            outcome, secs, tail = run_tests(tree, a, args.timeout, warm)
+            cache = Path(tempfile.mkdtemp(prefix="numba-cache-", dir=work))
+            outcome, secs, tail = run_tests(tree, a, args.timeout, cache)
             print(f"unmutated {subset:<11} {outcome} ({secs:.0f} s)", flush=True)
             if outcome != "pass":
                 raise SystemExit(f"the unmutated suite is not green ({subset}):\n{tail}")
+        for d in kernel_caches(tree):
+            shutil.copytree(d, warm / d.name)
         for i, m in enumerate(mutants, 1):
             shutil.rmtree(tree)
             shutil.copytree(pristine, tree)
             f = tree / m.path
             f.write_text(f.read_text().replace(m.snippet, m.replacement, 1))
             cache = Path(tempfile.mkdtemp(prefix="numba-cache-", dir=work))
-            stale = stale_kernel_files(tree, m.path)
-            dropped = 0 if args.cold else seed_cache(warm, cache, tree, stale)
+            if not args.cold:
+                for d in warm.iterdir():
+                    shutil.copytree(d, tree / "drake_snake" / "__pycache__" / d.name)
+            kernel = is_kernel_source(tree, m.path)
             a = pytest_args(tree, m.tests)
             if a is None:
                 outcome, secs, tail = "no tests", 0.0, ""
@@ -509,10 +424,10 @@ def main(argv=None):
             if outcome.startswith("error") or outcome == "no tests":
                 verdict = "ERROR"
             results.append((m, verdict, outcome))
-            recompiled = "all" if args.cold else len(stale)
+            kernels = "recompiled" if (args.cold or kernel) else "reused"
             print(
                 f"[{i:2d}/{len(mutants)}] {verdict:<8} {m.name:<36} {secs:5.0f} s "
-                f"(kernel files recompiled: {recompiled}, cache entries dropped: {dropped})",
+                f"(kernels {kernels})",
                 flush=True,
             )
             if args.verbose and killed:
