@@ -163,3 +163,16 @@ def test_prefer_continuity_keeps_the_converged_answer_nearest_the_start():
         assert d_near <= d_first + 1e-12
         nearer += d_near < d_first - math.radians(1.0)
     assert nearer >= 10, nearer
+
+
+def test_a_cold_start_in_a_pipe_keeps_the_straightest_shape():
+    """The Table IV target (the curved pipe's last waypoint), solved cold: in a pipe the
+    solver tries every attempt and keeps the converged shape of least |q|^2. Measured:
+    0.37 rad^2 (Eq. 6 variance 2 deg^2 per joint); the first attempt to converge there
+    leaves 2.75 rad^2."""
+    sc = load_scenario("curved_pipe")
+    arm, pipe = sc.make_arm(), sc.make_pipe()
+    X = np.linalg.inv(arm.X_WB) @ sc.make_targets()[-1]
+    res = solve(arm, X, pipe=pipe, clearance_margin=MARGIN)
+    assert res.success
+    assert res.q @ res.q < 1.0, res.q @ res.q

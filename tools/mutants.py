@@ -374,7 +374,8 @@ def main(argv=None):
         unknown = wanted - {m.name for m in MUTANTS}
         if unknown:
             raise SystemExit(f"unknown mutants: {sorted(unknown)}")
-        mutants = [m for m in MUTANTS if m.name in wanted]
+        by_name = {m.name: m for m in MUTANTS}
+        mutants = [by_name[n] for n in dict.fromkeys(args.only.split(","))]  # in that order
 
     work = Path(tempfile.mkdtemp(prefix="drake-snake-mutants-"))
     results = []
