@@ -365,6 +365,11 @@ def main(argv=None):
     ap.add_argument("--ref", default=None, help="mutate this commit's tree (default: work tree)")
     ap.add_argument("--timeout", type=float, default=1200.0, help="seconds per mutant")
     ap.add_argument("--cold", action="store_true", help="every mutant from an empty cache")
+    ap.add_argument(
+        "--no-baseline",
+        action="store_true",
+        help="skip the unmutated run (no check that it is green; implies --cold)",
+    )
     ap.add_argument("-v", "--verbose", action="store_true", help="print each failing test")
     args = ap.parse_args(argv)
 
@@ -393,7 +398,8 @@ def main(argv=None):
         warm = work / "warm-kernels"
         warm.mkdir()
         shutil.copytree(pristine, tree)
-        for subset in sorted({m.tests for m in mutants}):
+        args.cold = args.cold or args.no_baseline
+        for subset in [] if args.no_baseline else sorted({m.tests for m in mutants}):
             a = pytest_args(tree, subset)
             if a is None:
                 continue
