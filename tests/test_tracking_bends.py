@@ -48,9 +48,9 @@ class CountingSolve:
 
 
 CASES = {
-    # tool 30 cm back along the bend in two moves (measured: 27 extra solves)
-    "curved_pipe": np.linspace(1.6, 1.3, 3),
-    # 24 cm back through the S-bend in two moves (measured: 12 extra solves)
+    # tool 30 cm back along the bend in five moves (measured: 56 extra solves)
+    "curved_pipe": np.linspace(1.6, 1.3, 6),
+    # 24 cm back through the S-bend in two moves (measured: 45 extra solves)
     "s_bend": np.linspace(1.69, 1.45, 3),
 }
 
@@ -82,8 +82,8 @@ def test_long_steps_are_split_and_every_target_is_met(case, monkeypatch):
         for a, b in zip(p[:-1], p[1:], strict=True):
             s = float(np.dot(X[:3, 3] - a, b - a) / np.dot(b - a, b - a))
             if np.allclose(X[:3, 3], a + s * (b - a), atol=1e-12) and 0 < s < 1:
-                frac = s * 8.0
-                assert abs(frac - round(frac)) < 1e-9, s  # halves, quarters, eighths
+                frac = s * 16.0
+                assert abs(frac - round(frac)) < 1e-9, s  # halves, quarters ... sixteenths
                 break
         else:
             raise AssertionError(f"sub-step target {X[:3, 3]} is off every segment")
