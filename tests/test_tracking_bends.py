@@ -176,3 +176,26 @@ def test_a_cold_start_in_a_pipe_keeps_the_straightest_shape():
     res = solve(arm, X, pipe=pipe, clearance_margin=MARGIN)
     assert res.success
     assert res.q @ res.q < 1.0, res.q @ res.q
+
+
+def test_one_tracking_step_splits_a_long_move(monkeypatch):
+    """tracking_step (Alg. 4's step, the controller's too) on its own: a 15 cm move along
+    the bend fails as one local solve, and the move split into sub-steps succeeds; the
+    extra solves it reports are the ones it made."""
+    from drake_snake.tracking import tracking_step
+
+    sc = load_scenario("curved_pipe")
+    arm, pipe = sc.make_arm(), sc.make_pipe()
+    X_prev, X = centerline_poses(pipe, [1.6, 1.45])
+    q0 = solve(arm, X_prev, pipe=pipe, clearance_margin=MARGIN).q
+    local = solve(arm, X, q0=q0, pipe=pipe, clearance_margin=MARGIN, local_only=True)
+    assert not local.success  # one local step is not enough
+    calls = CountingSolve(monkeypatch)
+    res, extra = tracking_step(arm, X, q0, X_prev, pipe=pipe, clearance_margin=MARGIN)
+    assert extra == len(calls.targets) - 1 >= 2
+    assert res.success
+    pos, ori = task_errors(arm, res.q, X, "pose")
+    assert pos <= TOL_P and ori <= TOL_O
+    # the solves after the first are sub-steps on the way (fractions of the move)
+    inner = [T for T in calls.targets[1:] if not np.allclose(T, X, atol=1e-12)]
+    assert inner, "no sub-step target between the two waypoints"
