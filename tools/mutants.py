@@ -183,7 +183,11 @@ MUTANTS = [
            "a_virtual[k] = math.sqrt(max(a[k] * a[k] - c2, 1e-6 * a[k] * a[k]))",
            "a_virtual[k] = a[k]", "scfabrik"),
     Mutant("roll-sign", S + "kinematics.py",
-           "return math.atan2(yz, yy)", "return math.atan2(-yz, yy)", "scfabrik"),
+           "return math.atan2(yz, yy)", "return math.atan2(-yz, yy)", "scfabrik",
+           equivalent="both users are blind to the roll error's sign: the winding search "
+           "brackets a sign change and keeps the smallest |error| (the roots of -f are "
+           "those of f), and the two-layer outer loop re-measures its gain by secant, "
+           "so a negated roll flips the gain too and the turn phi = roll / gain is the same"),
     # ------------------------------------------------------------------ refinement
     Mutant("refine-damping-grows", S + "refine.py",
            "lam2 = max(1e-12, lam2 * 0.1)", "lam2 = max(1e-12, lam2 * 10.0)", "scfabrik"),
