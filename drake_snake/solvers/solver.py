@@ -226,7 +226,7 @@ class Solver:
             opts = self._options
             # the warm list; the kernel skips its leading LOCAL on a cold start
             self._attempts = _sc.attempt_list(
-                mode, True, pipe is not None, opts.local_only, opts.winding
+                mode, True, pipe is not None, opts.local_only, getattr(opts, "winding", True)
             )
             self._fp = np.array(
                 [tol_p, tol_o, self._margin, winding_radius(arm, pipe, self._margin)]
