@@ -39,17 +39,19 @@ class ScfabrikOptions:
     ``local_only``: only the local refinement from q0, no global attempts (the first
     try of a tracking step, Alg. 4). ``prefer_continuity``: when warm-started, try
     every attempt and keep the converged configuration nearest q0 (a tracking step's
-    last resort).
+    last resort). ``winding``: False leaves out the pose attempt that winds the arm
+    around its virtual arm (§3.2), to measure what it contributes.
     """
 
     local_only: bool = False
     prefer_continuity: bool = False
+    winding: bool = True
 
     #: the method has a warm local step (Alg. 4 tracks with it)
     has_local_step: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
-        for name in ("local_only", "prefer_continuity"):
+        for name in ("local_only", "prefer_continuity", "winding"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
 

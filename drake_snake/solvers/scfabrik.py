@@ -69,12 +69,14 @@ F_TOL_P, F_TOL_O, F_MARGIN, F_RADIUS = 0, 1, 2, 3
 I_BUDGET, I_ORIENT, I_CONSTRAINED, I_CONTINUITY, I_BEST_SHAPE = 0, 1, 2, 3, 4
 
 
-def attempt_list(mode, warm, in_pipe, local_only):
-    """The attempts of one solve, in order (an int64 array for the kernel)."""
+def attempt_list(mode, warm, in_pipe, local_only, winding=True):
+    """The attempts of one solve, in order (an int64 array for the kernel); ``winding``
+    False leaves out the virtual-arm winding."""
     if local_only:
         return np.array([LOCAL], dtype=np.int64)
     first = ((LOCAL,) if warm else ()) + ((FOLLOW, FOLLOW_OTHER_WAY) if in_pipe else ())
-    return np.array(first + ATTEMPTS[mode], dtype=np.int64)
+    rest = tuple(a for a in ATTEMPTS[mode] if winding or a != WINDING)
+    return np.array(first + rest, dtype=np.int64)
 
 
 @jit

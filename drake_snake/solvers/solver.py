@@ -225,7 +225,9 @@ class Solver:
         if method == "scfabrik":
             opts = cast(ScfabrikOptions, self._options)
             # the warm list; the kernel skips its leading LOCAL on a cold start
-            self._attempts = _sc.attempt_list(mode, True, pipe is not None, opts.local_only)
+            self._attempts = _sc.attempt_list(
+                mode, True, pipe is not None, opts.local_only, getattr(opts, "winding", True)
+            )
             self._fp = np.array(
                 [tol_p, tol_o, self._margin, winding_radius(arm, pipe, self._margin)]
             )
@@ -356,6 +358,7 @@ class Solver:
             mode=self._mode,
             method="scfabrik",
             clearance=clearance,
+            q_raw=q_out.copy(),  # the kernel's own answer (it clips nothing afterwards)
         )
 
     def _target(self, X_BT, name):
@@ -415,6 +418,7 @@ def finish(problem: Problem, out: MethodOutput, method: str) -> IkResult:
     if q.shape != (arm.nq,) or not np.all(np.isfinite(q)):
         # a method must never hand back NaN; fall back to the start rather than leak it
         q = problem.q0.copy()
+    q_raw = q.copy()
     q = np.clip(q, arm.q_lower, arm.q_upper)
     a = as_c(arm.link_lengths)
     orient = ORIENT[problem.mode]
@@ -441,6 +445,7 @@ def finish(problem: Problem, out: MethodOutput, method: str) -> IkResult:
         mode=problem.mode,
         method=method,
         clearance=clearance,
+        q_raw=q_raw,
     )
 
 
