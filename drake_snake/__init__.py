@@ -12,6 +12,7 @@ from drake_snake.insertion import InsertionResult, insert
 from drake_snake.pipe import Pipe
 from drake_snake.solvers import (
     DlsOptions,
+    DrakeIkLeanOptions,
     DrakeIkOptions,
     FabrikOptions,
     IkResult,
@@ -38,6 +39,7 @@ _LAZY = {
 __all__ = [
     "ControllerParams",
     "DlsOptions",
+    "DrakeIkLeanOptions",
     "DrakeIkOptions",
     "FabrikOptions",
     "IkResult",

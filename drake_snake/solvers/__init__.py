@@ -12,6 +12,7 @@ local refinement), solver (the Solver object), baselines/ (the methods compared)
 from drake_snake.solvers.kinematics import orientation_error
 from drake_snake.solvers.options import (
     DlsOptions,
+    DrakeIkLeanOptions,
     DrakeIkOptions,
     FabrikOptions,
     ImprovedOptions,
@@ -38,6 +39,7 @@ __all__ = [
     "METHODS",
     "MODES",
     "DlsOptions",
+    "DrakeIkLeanOptions",
     "DrakeIkOptions",
     "FabrikOptions",
     "IkResult",

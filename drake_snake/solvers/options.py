@@ -14,6 +14,7 @@ from typing import Any, ClassVar
 
 __all__ = [
     "DlsOptions",
+    "DrakeIkLeanOptions",
     "DrakeIkOptions",
     "FabrikOptions",
     "ImprovedOptions",
@@ -130,6 +131,26 @@ class DrakeIkOptions:
             )
 
 
+@dataclass(frozen=True)
+class DrakeIkLeanOptions:
+    """Drake InverseKinematics + SNOPT, the program built once (baselines/drake_ik_lean.py).
+    ``major_step_limit``: SNOPT's "Major step limit" (its default, 2, lets the first
+    quasi-Newton step jump into a corner of the joint box); ``major_feasibility_tolerance``:
+    SNOPT's "Major feasibility tolerance" (the orientation constraint bounds a trace,
+    quadratic in the angle, so its default 1e-6 would accept ~0.06 deg)."""
+
+    major_step_limit: float = 0.2
+    major_feasibility_tolerance: float = 1e-9
+
+    has_local_step: ClassVar[bool] = False
+
+    def __post_init__(self) -> None:
+        for name in ("major_step_limit", "major_feasibility_tolerance"):
+            v = getattr(self, name)
+            if not _is_number(v) or not math.isfinite(v) or v <= 0.0:
+                raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+
+
 #: method name -> its options class
 OPTIONS = {
     "scfabrik": ScfabrikOptions,
@@ -139,6 +160,7 @@ OPTIONS = {
     "dls": DlsOptions,
     "drake_ik_snopt": DrakeIkOptions,
     "drake_ik_ipopt": DrakeIkOptions,
+    "drake_ik_lean": DrakeIkLeanOptions,
 }
 
 

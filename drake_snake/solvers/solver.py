@@ -43,6 +43,7 @@ METHODS = {
     "dls": "drake_snake.solvers.baselines.dls:solve_dls",
     "drake_ik_snopt": "drake_snake.solvers.baselines.drake_ik:solve_drake_ik_snopt",
     "drake_ik_ipopt": "drake_snake.solvers.baselines.drake_ik:solve_drake_ik_ipopt",
+    "drake_ik_lean": "drake_snake.solvers.baselines.drake_ik_lean:solve_drake_ik_lean",
 }
 
 #: Status by the kernels' status code
