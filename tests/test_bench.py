@@ -16,7 +16,13 @@ from drake_snake import SnakeArm, solve
 from drake_snake.bench import build_parser
 from drake_snake.bench.paper_sections import roll_about_x
 from drake_snake.bench.report import goal_met, headline, markdown_table
-from drake_snake.bench.runner import ALL_METHODS, DRAKE_IK, Bench
+from drake_snake.bench.runner import (
+    ALL_METHODS,
+    DRAKE_IK,
+    DRAKE_IK_PEERS,
+    DRAKE_IK_TWO_PHASE,
+    Bench,
+)
 from drake_snake.bench.sets import QUICK
 from drake_snake.bench.stats import (
     eq6_variance,
@@ -125,12 +131,12 @@ def test_max_joint_step_is_the_largest_change_between_consecutive_results():
 
 def test_headline_ratios_and_goals_from_rows():
     bench = Bench(sizes=QUICK, methods=("scfabrik",), progress=Progress("t", enabled=False))
-    for mode, ours, theirs in (
-        ("pose", 0.05, 1.2),
-        ("pointing", 0.04, 0.9),
-        ("position", 0.02, 0.5),
+    for mode, ours, theirs, two in (
+        ("pose", 0.05, 1.2, 8.0),
+        ("pointing", 0.04, 0.9, 6.0),
+        ("position", 0.02, 0.5, 1.0),
     ):
-        for m, t in (("scfabrik", ours), (DRAKE_IK, theirs)):
+        for m, t in (("scfabrik", ours), (DRAKE_IK, theirs), (DRAKE_IK_TWO_PHASE, two)):
             bench.add(
                 "cold",
                 {"method": m, "mode": mode, "time_median_ms": t, "time_p95_ms": 3 * t,
@@ -138,6 +144,8 @@ def test_headline_ratios_and_goals_from_rows():
                  "success": 0.995, "max_abs_q_median_deg": 20.0, "targets": 7},
             )  # fmt: skip
     bench.rows["cold"][0]["variance_ratio_median"] = 0.97  # scfabrik, pose
+    bench.rows["cold"][0][f"variance_ratio_{DRAKE_IK_TWO_PHASE}_median"] = 0.99
+    bench.rows["cold"][2]["success"] = 0.999  # the two-phase peer, pose
     bench.add("path", {"method": "scfabrik", "warm_step_median_ms": 0.018, "success": 1.0,
                        "max_joint_step_deg": 1.5})  # fmt: skip
     bench.add("scaling", {"method": "scfabrik", "modules": 10, "time_median_ms": 0.1})
@@ -153,6 +161,13 @@ def test_headline_ratios_and_goals_from_rows():
     assert h["scaling_ratio"] == pytest.approx(3.0)
     assert h["path_step_median_us"] == pytest.approx(18.0)
     assert h["variance_ratio"] == pytest.approx(0.97)
+    # the second peer's ratios and success, beside the headline peer's
+    assert h["pose_two_phase_speed_ratio"] == pytest.approx(160.0)
+    assert h["position_two_phase_speed_ratio"] == pytest.approx(50.0)
+    assert h["pose_two_phase_cpu_p95_ratio"] == pytest.approx(160.0)
+    assert h["pose_two_phase_success"] == pytest.approx(0.999)
+    assert h["pose_drake_ik_success"] == pytest.approx(0.995)
+    assert h["variance_ratio_two_phase"] == pytest.approx(0.99)
     assert goal_met("pose_speed_ratio", 24.0) and not goal_met("pose_speed_ratio", 9.9)
     assert goal_met("scaling_ratio", 3.0) is False and goal_met("pose_median_us", 50.0)
     assert not goal_met("position_success", 0.995) and goal_met("pose_success", 0.995)
@@ -281,8 +296,10 @@ def test_quick_run_has_every_section_and_method(quick_run):
         "cold", "path", "random", "pipe", "table_iii", "table_iv", "roll_shapes", "scaling",
     }  # fmt: skip
     assert {(r["method"], r["mode"]) for r in doc["sections"]["cold"]} == {
-        (m, mode) for m in ("scfabrik", DRAKE_IK) for mode in MODES
+        (m, mode) for m in ("scfabrik", *DRAKE_IK_PEERS) for mode in MODES
     }
+    assert doc["peer"] == DRAKE_IK == "drake_ik_lean"
+    assert doc["peer_two_phase"] == DRAKE_IK_TWO_PHASE == "drake_ik_snopt"
     for section in ("random", "table_iv"):
         assert [r["method"] for r in doc["sections"][section]] == list(ALL_METHODS), section
     assert [r["method"] for r in doc["sections"]["path"]] == list(ALL_METHODS)
@@ -306,13 +323,22 @@ def test_quick_run_figures_are_sane(quick_run):
     for mode in MODES:
         ours = _one(doc, "cold", method="scfabrik", mode=mode)
         peer = _one(doc, "cold", method=DRAKE_IK, mode=mode)
-        assert ours["targets"] == peer["targets"] == doc["sizes"]["cold"]
+        two = _one(doc, "cold", method=DRAKE_IK_TWO_PHASE, mode=mode)
+        assert ours["targets"] == peer["targets"] == two["targets"] == doc["sizes"]["cold"]
         assert ours["success"] >= 0.95, mode
-        # faster than Drake IK + SNOPT on the same targets, and the ratio is theirs / ours
+        assert peer["success"] >= 0.8 and two["success"] >= 0.8, mode
+        # faster than both Drake IK + SNOPT peers on the same targets (by far more than
+        # any load can blur), and each ratio is theirs / ours
         assert ours["time_median_ms"] < peer["time_median_ms"], mode
+        assert ours["time_median_ms"] < two["time_median_ms"], mode
         assert h[f"{mode}_speed_ratio"] == pytest.approx(
             peer["time_median_ms"] / ours["time_median_ms"]
         )
+        assert h[f"{mode}_two_phase_speed_ratio"] == pytest.approx(
+            two["time_median_ms"] / ours["time_median_ms"]
+        )
+        assert h[f"{mode}_drake_ik_success"] == peer["success"]
+        assert h[f"{mode}_two_phase_success"] == two["success"]
         assert h[f"{mode}_median_us"] == pytest.approx(1e3 * ours["time_median_ms"])
         assert h[f"{mode}_success"] == ours["success"]
         assert ours["time_p95_ms"] >= ours["time_median_ms"] > 0.0
@@ -347,6 +373,7 @@ def test_quick_run_pose_figures_recomputed_independently(quick_run):
     targets = _fk_random(arm, doc["sizes"]["cold"], doc["seeds"]["cold"] + k)
     ours = [solve(arm, X, mode="pose") for X in targets]
     peer = [solve(arm, X, mode="pose", method=DRAKE_IK) for X in targets]
+    two = [solve(arm, X, mode="pose", method=DRAKE_IK_TWO_PHASE) for X in targets]
 
     def var(q):
         d = np.degrees(q)
@@ -360,9 +387,20 @@ def test_quick_run_pose_figures_recomputed_independently(quick_run):
         np.median([np.degrees(np.max(np.abs(r.q))) for r in ok])
     )
     assert row["pos_err_max_mm"] == pytest.approx(1e3 * max(r.position_error for r in ours))
-    both = [var(a.q) / var(b.q) for a, b in zip(ours, peer, strict=True) if a.success and b.success]
-    assert row["variance_ratio_targets"] == len(both)
-    assert doc["headline"]["variance_ratio"] == pytest.approx(np.median(both), rel=1e-6)
+    for theirs, key, peer_name in (
+        (peer, "variance_ratio", DRAKE_IK),
+        (two, "variance_ratio_two_phase", DRAKE_IK_TWO_PHASE),
+    ):
+        both = [
+            var(a.q) / var(b.q)
+            for a, b in zip(ours, theirs, strict=True)
+            if a.success and b.success
+        ]
+        assert row[f"variance_ratio_{peer_name}_targets"] == len(both)
+        assert doc["headline"][key] == pytest.approx(np.median(both), rel=1e-6)
+        peer_row = _one(doc, "cold", method=peer_name, mode="pose")
+        assert peer_row["success"] == pytest.approx(np.mean([r.success for r in theirs]))
+    assert row["variance_ratio_targets"] == row[f"variance_ratio_{DRAKE_IK}_targets"]
 
 
 def test_quick_run_path_step_recomputed_independently(quick_run):

@@ -19,6 +19,7 @@ from drake_snake.bench.report import tables_text, write_outputs
 from drake_snake.bench.runner import (
     ALL_METHODS,
     DRAKE_IK,
+    DRAKE_IK_TWO_PHASE,
     Bench,
     section_cold,
     section_path,
@@ -39,7 +40,8 @@ def build_parser():
         prog="drake-snake bench",
         description=(
             "Every IK method on the same targets, measured in one run: the headline "
-            f"figures of SCFABRIK against Drake IK + SNOPT ({DRAKE_IK!r}) per mode, a warm "
+            f"figures of SCFABRIK against Drake IK + SNOPT ({DRAKE_IK!r}, the program built "
+            f"once; and the two-phase {DRAKE_IK_TWO_PHASE!r}) per mode, a warm "
             "path, the module-count sweep, the pipe scenarios, and tables like the paper's "
             "III and IV. Prints the tables; writes bench.json, bench.csv, tables.md and "
             "the PNG plots to --out."
@@ -63,7 +65,7 @@ def build_parser():
         default=",".join(ALL_METHODS),
         help="comma-separated methods of the all-methods tables, a subset of: "
         + ", ".join(ALL_METHODS)
-        + f" (the headline always runs scfabrik and {DRAKE_IK})",
+        + f" (the headline always runs scfabrik, {DRAKE_IK} and {DRAKE_IK_TWO_PHASE})",
     )
     p.add_argument("--no-plots", action="store_true", help="write tables and data only, no PNGs")
     p.add_argument(

@@ -20,7 +20,7 @@ COLORS = {
     "fabrik": "tab:blue",
     "two_layer": "tab:cyan",
     "dls": "tab:green",
-    DRAKE_IK: "tab:purple",
+    DRAKE_IK: "tab:pink",
     "drake_ik_snopt": "tab:purple",
     "drake_ik_ipopt": "tab:brown",
 }

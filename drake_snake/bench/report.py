@@ -12,7 +12,7 @@ import numpy as np
 
 from drake_snake.bench import sets
 from drake_snake.bench.paper_sections import PAPER
-from drake_snake.bench.runner import DRAKE_IK
+from drake_snake.bench.runner import DRAKE_IK, DRAKE_IK_TWO_PHASE
 from drake_snake.bench.stats import ratio
 
 __all__ = [
@@ -288,7 +288,7 @@ def paper_comparison(bench):
         )
     rnd = R.get("random", [])
     sc = _find(rnd, method="scfabrik")
-    for m in ("drake_ik_snopt", "drake_ik_ipopt", "dls", "two_layer"):
+    for m in (DRAKE_IK, DRAKE_IK_TWO_PHASE, "drake_ik_ipopt", "dls", "two_layer"):
         r = _find(rnd, method=m)
         if sc is None or r is None:
             continue
@@ -332,6 +332,7 @@ def write_outputs(bench, out_dir, machine, elapsed, quick):
         "seeds": dict(sets.SEEDS),
         "hot_loop": bench.hot_loop,
         "peer": DRAKE_IK,
+        "peer_two_phase": DRAKE_IK_TWO_PHASE,
         "tolerances": {"position_m": 1e-5, "orientation_deg": 0.01},
         "paper": PAPER,
         "headline": headline(bench),
@@ -371,33 +372,40 @@ GOALS = {
     "pose_success": (">=", 0.994),
     "variance_ratio": ("<=", 1.0),
 }
-#: the rows of the headline table: (figure, ours, Drake IK's, ratio, format)
+#: the rows of the headline table: (figure, ours, the lean Drake IK's, ratio, the
+#: two-phase Drake IK's, its ratio, format); a key is None where there is no figure
 HEADLINE_ROWS = [
     *[
         (f"{mode}, cold: {stat}", f"{mode}_{stat}_us", f"{mode}_drake_ik_{stat}_us",
-         f"{mode}_speed_ratio" if stat == "median" else f"{mode}_p95_ratio", ".3g")
+         f"{mode}_speed_ratio" if stat == "median" else f"{mode}_p95_ratio",
+         f"{mode}_two_phase_{stat}_us",
+         f"{mode}_two_phase_speed_ratio" if stat == "median" else f"{mode}_two_phase_p95_ratio",
+         ".3g")
         for mode in ("pose", "pointing", "position")
         for stat in ("median", "p95")
     ],
     *[
         (f"{mode}, cold: process CPU {stat}", f"{mode}_cpu_{stat}_us",
-         f"{mode}_drake_ik_cpu_{stat}_us", f"{mode}_cpu_{stat}_ratio", ".3g")
+         f"{mode}_drake_ik_cpu_{stat}_us", f"{mode}_cpu_{stat}_ratio",
+         f"{mode}_two_phase_cpu_{stat}_us", f"{mode}_two_phase_cpu_{stat}_ratio", ".3g")
         for mode in ("pose", "pointing", "position")
         for stat in ("median", "p95")
     ],
     *[
-        (f"{mode}, cold: success", f"{mode}_success", f"{mode}_drake_ik_success", None, "pct")
+        (f"{mode}, cold: success", f"{mode}_success", f"{mode}_drake_ik_success", None,
+         f"{mode}_two_phase_success", None, "pct")
         for mode in ("pose", "pointing", "position")
     ],
     ("pose, cold: median max abs q deg (solved)", "pose_max_abs_q_deg",
-     "pose_drake_ik_max_abs_q_deg", None, ".1f"),
-    ("pose, cold: median over targets of Eq. 6 variance, ours / Drake IK's", "variance_ratio",
-     None, None, ".3f"),
-    ("warm path: step median us", "path_step_median_us", None, None, ".3g"),
-    ("warm path: step process CPU median us", "path_step_cpu_median_us", None, None, ".3g"),
-    ("warm path: max joint step deg", "path_max_step_deg", None, None, ".2f"),
-    ("warm path: success", "path_success", None, None, "pct"),
-    ("100-module / 10-module pose median", "scaling_ratio", None, None, ".2f"),
+     "pose_drake_ik_max_abs_q_deg", None, "pose_two_phase_max_abs_q_deg", None, ".1f"),
+    ("pose, cold: median over targets of Eq. 6 variance, ours / the peer's",
+     None, None, "variance_ratio", None, "variance_ratio_two_phase", ".3f"),
+    ("warm path: step median us", "path_step_median_us", None, None, None, None, ".3g"),
+    ("warm path: step process CPU median us", "path_step_cpu_median_us",
+     None, None, None, None, ".3g"),
+    ("warm path: max joint step deg", "path_max_step_deg", None, None, None, None, ".2f"),
+    ("warm path: success", "path_success", None, None, None, None, "pct"),
+    ("100-module / 10-module pose median", "scaling_ratio", None, None, None, None, ".2f"),
 ]  # fmt: skip
 
 
@@ -408,14 +416,16 @@ def _us(row, key):
 
 def headline(bench):
     """The headline figures from the rows of one run (times in us, success fractions,
-    ratios): SCFABRIK against Drake IK + SNOPT on the same cold targets per mode, the
-    warm path, the module-count ratio, the shape ratio."""
+    ratios): SCFABRIK against both Drake IK + SNOPT peers on the same cold targets per
+    mode (``drake_ik_``: the lean one, whose ratios are the headline's; ``two_phase_``:
+    the two-phase one), the warm path, the module-count ratio, the shape ratios."""
     R = bench.rows
     cold = {(r["method"], r["mode"]): r for r in R.get("cold", [])}
     h = {}
     for mode in ("position", "pointing", "pose"):
         ours, peer = cold.get(("scfabrik", mode)), cold.get((DRAKE_IK, mode))
-        for name, row in (("", ours), ("drake_ik_", peer)):
+        two = cold.get((DRAKE_IK_TWO_PHASE, mode))
+        for name, row in (("", ours), ("drake_ik_", peer), ("two_phase_", two)):
             h[f"{mode}_{name}median_us"] = _us(row, "time_median_ms")
             h[f"{mode}_{name}p95_us"] = _us(row, "time_p95_ms")
             h[f"{mode}_{name}cpu_median_us"] = _us(row, "cpu_median_ms")
@@ -429,9 +439,19 @@ def headline(bench):
             h[f"{mode}_cpu_{stat}_ratio"] = ratio(
                 h[f"{mode}_drake_ik_cpu_{stat}_us"], h[f"{mode}_cpu_{stat}_us"]
             )
+        h[f"{mode}_two_phase_speed_ratio"] = ratio(
+            h[f"{mode}_two_phase_median_us"], h[f"{mode}_median_us"]
+        )
+        h[f"{mode}_two_phase_p95_ratio"] = ratio(h[f"{mode}_two_phase_p95_us"], h[f"{mode}_p95_us"])
+        for stat in ("median", "p95"):
+            h[f"{mode}_two_phase_cpu_{stat}_ratio"] = ratio(
+                h[f"{mode}_two_phase_cpu_{stat}_us"], h[f"{mode}_cpu_{stat}_us"]
+            )
     pose = cold.get(("scfabrik", "pose")) or {}
     h["variance_ratio"] = pose.get("variance_ratio_median")
     h["variance_ratio_targets"] = pose.get("variance_ratio_targets")
+    h["variance_ratio_two_phase"] = pose.get(f"variance_ratio_{DRAKE_IK_TWO_PHASE}_median")
+    h["variance_ratio_two_phase_targets"] = pose.get(f"variance_ratio_{DRAKE_IK_TWO_PHASE}_targets")
     path = _find(R.get("path", []), method="scfabrik")
     h["path_step_median_us"] = _us(path, "warm_step_median_ms")
     h["path_step_cpu_median_us"] = _us(path, "warm_step_cpu_median_ms")
@@ -460,7 +480,7 @@ def goal_met(key, value):
 def headline_rows(h):
     """The headline table's rows (dicts) from :func:`headline`'s figures."""
     rows = []
-    for label, ours, peer, rat, spec in HEADLINE_ROWS:
+    for label, ours, peer, rat, two, rat_two, spec in HEADLINE_ROWS:
         goal_key = rat if rat in GOALS else ours
         op_bound = GOALS.get(goal_key)
         goal = "-"
@@ -479,6 +499,8 @@ def headline_rows(h):
                 "scfabrik": cell(ours),
                 "drake_ik": cell(peer),
                 "ratio": cell(rat, ".3g"),
+                "two_phase": cell(two),
+                "ratio_two_phase": cell(rat_two, ".3g"),
                 "goal": goal,
                 "met": goal_met(goal_key, h.get(goal_key)),
             }
@@ -491,6 +513,8 @@ HEADLINE_COLUMNS = [
     ("SCFABRIK", "scfabrik", "s"),
     ("Drake IK + SNOPT", "drake_ik", "s"),
     ("ratio (Drake IK / ours)", "ratio", "s"),
+    ("two-phase Drake IK + SNOPT", "two_phase", "s"),
+    ("ratio (two-phase / ours)", "ratio_two_phase", "s"),
     ("goal", "goal", "s"),
     ("met", "met", ""),
 ]
@@ -504,6 +528,12 @@ def headline_text(bench):
         [
             f"### Headline: SCFABRIK against Drake IK + SNOPT, the same {n} cold FK-random "
             "targets per mode (paper arm), measured in this run",
+            "",
+            f"Drake IK + SNOPT ({DRAKE_IK}, the peer of the goals): InverseKinematics built "
+            "once per arm and mode, position + orientation (pointing: angle-between-vectors) "
+            "constraints updated per target, one SNOPT feasibility solve from the straight "
+            f"arm. Two-phase ({DRAKE_IK_TWO_PHASE}): a program built per solve, a cost "
+            "phase then a constraint phase (two SNOPT solves).",
             "",
             "Times in us per solve: wall clock, and the process CPU time (which a loaded "
             "machine's preemption does not inflate). The goals apply to the wall clock.",

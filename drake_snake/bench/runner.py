@@ -29,6 +29,8 @@ from drake_snake.solvers import MODES, solve
 __all__ = [
     "ALL_METHODS",
     "DRAKE_IK",
+    "DRAKE_IK_PEERS",
+    "DRAKE_IK_TWO_PHASE",
     "Bench",
     "compiled_kernels",
     "run_set",
@@ -41,9 +43,17 @@ __all__ = [
 ]
 
 #: every method of the all-methods tables, in table order
-ALL_METHODS = ("scfabrik", "fabrik", "two_layer", "dls", "drake_ik_snopt", "drake_ik_ipopt")
-#: the peer of the headline figures: Drake's InverseKinematics solved by SNOPT
-DRAKE_IK = "drake_ik_snopt"
+ALL_METHODS = (
+    "scfabrik", "fabrik", "two_layer", "dls", "drake_ik_lean", "drake_ik_snopt", "drake_ik_ipopt",
+)  # fmt: skip
+#: the peer of the headline ratios: Drake's InverseKinematics + SNOPT as a Drake user
+#: writes it (one feasibility solve on a program built once per arm and mode)
+DRAKE_IK = "drake_ik_lean"
+#: the second headline peer: the two-phase "cost+points" Drake IK + SNOPT (two solves,
+#: a program built per solve; it succeeds more often, at a higher cost)
+DRAKE_IK_TWO_PHASE = "drake_ik_snopt"
+#: both Drake IK peers of the headline, the ratio's first
+DRAKE_IK_PEERS = (DRAKE_IK, DRAKE_IK_TWO_PHASE)
 #: the methods of the module-count sweep
 SCALING_METHODS = ("scfabrik", "fabrik", "dls")
 
@@ -136,7 +146,7 @@ def run_set(arm, targets, mode, method, warm=False, progress=None):
 
 def timed_methods(bench):
     """Every method a section times: the chosen ones and the headline peer."""
-    return tuple(dict.fromkeys(("scfabrik", DRAKE_IK, *bench.methods)))
+    return tuple(dict.fromkeys(("scfabrik", *DRAKE_IK_PEERS, *bench.methods)))
 
 
 def warm_up(bench, scenarios):
@@ -183,14 +193,16 @@ def warm_up(bench, scenarios):
 
 def section_cold(bench):
     """The headline set: per mode, FK-random targets on the paper arm solved cold by
-    SCFABRIK and by Drake IK + SNOPT, the same targets for both; per target the Eq. 6
-    variance ratio (ours / Drake IK's) where both succeed."""
+    SCFABRIK and by both Drake IK + SNOPT peers, the same targets for all; per target
+    the Eq. 6 variance ratio (ours / the peer's) where both succeed, on our row:
+    ``variance_ratio_median`` against the headline peer, ``variance_ratio_<peer>_median``
+    against each."""
     arm = SnakeArm.paper()
     n = bench.sizes.cold
     for k, mode in enumerate(MODES):
         targets = sets.random_set(arm, n, sets.SEEDS["cold"] + k)
         out = {}
-        for m in ("scfabrik", DRAKE_IK):
+        for m in ("scfabrik", *DRAKE_IK_PEERS):
             bench.progress.start(f"cold {mode}, {m}", n)
             res = bench.timed(
                 f"cold {mode} {m}", run_set, arm, targets, mode, m, False, bench.progress
@@ -202,16 +214,22 @@ def section_cold(bench):
             row["max_abs_q_median_all_deg"] = median(max_abs_q_deg(r.q) for r in res[0])
             bench.add("cold", row)
             bench.progress.finish(f"success {100 * row['success']:.1f}%")
-        if len(out) == 2:
-            ours, theirs = out["scfabrik"][0], out[DRAKE_IK][0]
+        if "scfabrik" not in out:
+            continue
+        ours = out["scfabrik"][0]
+        row = next(r for r in bench.rows["cold"] if r["method"] == "scfabrik" and r["mode"] == mode)
+        for peer in DRAKE_IK_PEERS:
+            if peer not in out:
+                continue
             per = [
                 eq6_variance(a.q) / eq6_variance(b.q)
-                for a, b in zip(ours, theirs, strict=True)
+                for a, b in zip(ours, out[peer][0], strict=True)
                 if a.success and b.success and eq6_variance(b.q) > 0.0
             ]
-            bench.rows["cold"][-2].update(
-                variance_ratio_median=median(per), variance_ratio_targets=len(per)
-            )
+            row[f"variance_ratio_{peer}_median"] = median(per)
+            row[f"variance_ratio_{peer}_targets"] = len(per)
+            if peer == DRAKE_IK:
+                row.update(variance_ratio_median=median(per), variance_ratio_targets=len(per))
 
 
 def section_random(bench):
