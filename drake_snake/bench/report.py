@@ -481,6 +481,8 @@ def headline_rows(h):
     """The headline table's rows (dicts) from :func:`headline`'s figures."""
     rows = []
     for label, ours, peer, rat, two, rat_two, spec in HEADLINE_ROWS:
+        # the shape ratios near 1 keep their third decimal
+        ratio_spec = spec if spec == ".3f" else ".3g"
         goal_key = rat if rat in GOALS else ours
         op_bound = GOALS.get(goal_key)
         goal = "-"
@@ -498,9 +500,9 @@ def headline_rows(h):
                 "figure": label,
                 "scfabrik": cell(ours),
                 "drake_ik": cell(peer),
-                "ratio": cell(rat, ".3g"),
+                "ratio": cell(rat, ratio_spec),
                 "two_phase": cell(two),
-                "ratio_two_phase": cell(rat_two, ".3g"),
+                "ratio_two_phase": cell(rat_two, ratio_spec),
                 "goal": goal,
                 "met": goal_met(goal_key, h.get(goal_key)),
             }

@@ -1,6 +1,6 @@
 """§1, Table I: the nonlinear-programming baseline, Drake InverseKinematics + SNOPT/IPOPT.
 
-The one solver module that imports Drake. The arm's MultibodyPlant comes from the
+With drake_ik_lean.py, the solver modules that import Drake. The arm's MultibodyPlant comes from the
 project's SDF generator (:func:`drake_snake.model.add_arm`) with its base welded at
 the origin, so the program is posed in the arm's base frame B like every other
 method; plants are cached per arm, the MathematicalProgram is built per solve.
