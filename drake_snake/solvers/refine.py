@@ -275,16 +275,19 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
 
 
 @jit
-def _nullspace_step(q, qref, a, lo, hi, R_t, orient, gain, qn):
-    """qn = q - gain * (I - J+ J) (q - qref): move the shape towards qref without (to
-    first order) moving the tool, within the joint limits."""
+def _nullspace_step(q, qref, a, lo, hi, target, R_t, orient, gain, qn):
+    """qn = q - gain * (I - J+ J) (q - qref) + J+ e: move the shape towards qref without
+    (to first order) moving the tool, and close the task error e left so far in the same
+    linear solve, within the joint limits."""
     n = a.shape[0]
     nq = 2 * n
     P = np.empty((n + 1, 3))
     R = np.empty((3, 3))
     J = np.empty((6, nq))
+    e = np.empty(6)
     chain_from_q(q, a, P, R)
     _task_jacobian(q, a, P, R, J, np.empty((nq, 3)), orient)
+    _error(P, R, target, R_t, orient, e)
     m = 3 if orient == 0 else 6
     A = np.zeros((m, m))
     rhs = np.zeros(m)
@@ -298,21 +301,26 @@ def _nullspace_step(q, qref, a, lo, hi, R_t, orient, gain, qn):
         s = 0.0
         for j in range(nq):
             s += J[r, j] * (q[j] - qref[j])
-        rhs[r] = s
+        rhs[r] = gain * s + e[r]
     y = _solve_spd(A, rhs)
     for j in range(nq):
         s = 0.0
         for r in range(m):
             s += J[r, j] * y[r]
-        qn[j] = min(hi[j], max(lo[j], q[j] - gain * (q[j] - qref[j] - s)))
+        qn[j] = min(hi[j], max(lo[j], q[j] - gain * (q[j] - qref[j]) + s))
 
 
 @jit
-def straighten(q, qref, a, lo, hi, target, R_t, orient, steps, gain, tol_p, tol_o, cons):
+def straighten(q, qref, a, lo, hi, target, R_t, orient, steps, gain, min_drop, tol_p, tol_o, cons):
     """Shape control after convergence: null-space steps towards the reference shape
     qref (the straight arm for a cold start, the previous solution when tracking), each
-    re-converged by :func:`refine`; a step is kept only if the task stays within
-    tolerance, the arm stays clear and |q - qref|^2 drops. Returns the iterations used."""
+    one also closing the task error the previous step left (one Jacobian a step); the
+    iterate is kept as the answer whenever the task is within tolerance, the arm stays
+    clear and |q - qref|^2 has dropped by the fraction min_drop; the steps stop once
+    a step within tolerance gains no more. An iterate left outside tolerance at the end
+    is re-converged by :func:`refine`. Returns the iterations used."""
+    nq = q.shape[0]
+    qc = q.copy()
     qn = q.copy()
     used = 0
     P = np.empty((a.shape[0] + 1, 3))
@@ -320,23 +328,38 @@ def straighten(q, qref, a, lo, hi, target, R_t, orient, steps, gain, tol_p, tol_
     chain_from_q(q, a, P, R)
     viol0 = violation(P, cons)
     norm0 = 0.0
-    for j in range(q.shape[0]):
+    for j in range(nq):
         norm0 += (q[j] - qref[j]) ** 2
+    pending = False
     for _ in range(steps):
-        _nullspace_step(q, qref, a, lo, hi, R_t, orient, gain, qn)
-        it, e_p, e_o = refine(qn, a, lo, hi, target, R_t, orient, 4, tol_p, tol_o, cons)
-        used += it + 1
+        _nullspace_step(qc, qref, a, lo, hi, target, R_t, orient, gain, qn)
+        used += 1
         norm1 = 0.0
-        for j in range(q.shape[0]):
+        for j in range(nq):
             norm1 += (qn[j] - qref[j]) ** 2
         chain_from_q(qn, a, P, R)
-        if (
-            e_p > tol_p
-            or e_o > tol_o
-            or norm1 >= norm0 * (1.0 - 1e-4)
-            or violation(P, cons) > viol0 + 1e-12
-        ):
+        e_p, e_o = task_errors(P, R, target, R_t, orient)
+        if violation(P, cons) > viol0 + 1e-12 or norm1 >= norm0:
+            pending = False
             break
-        q[:] = qn
-        norm0 = norm1
+        qc[:] = qn
+        if e_p <= tol_p and e_o <= tol_o:
+            pending = False
+            q[:] = qn
+            gained = norm1 < norm0 * (1.0 - min_drop)
+            norm0 = norm1
+            if not gained:
+                break
+        else:
+            pending = True
+    if pending:
+        # the last iterate is straighter but off the task: re-converge it
+        it, e_p, e_o = refine(qc, a, lo, hi, target, R_t, orient, 4, tol_p, tol_o, cons)
+        used += it
+        norm1 = 0.0
+        for j in range(nq):
+            norm1 += (qc[j] - qref[j]) ** 2
+        chain_from_q(qc, a, P, R)
+        if e_p <= tol_p and e_o <= tol_o and norm1 < norm0 and violation(P, cons) <= viol0 + 1e-12:
+            q[:] = qc
     return used

@@ -26,15 +26,18 @@ from drake_snake.solvers.virtual_arm import (
 )
 
 #: geometric sweeps per attempt before the local refinement takes over, by orientation
-#: measure (position, pointing, pose): on FK-random targets four suffice for position
-#: and pointing, the pose needs six to keep its success rate
-GEOMETRIC_ITERATIONS = (4, 4, 6)
+#: measure (position, pointing, pose): on FK-random targets two suffice for position
+#: and three for pointing; the pose needs six to keep its success rate
+GEOMETRIC_ITERATIONS = (2, 3, 6)
 #: refinement steps per attempt
 REFINE_ITERATIONS = 40
-#: null-space straightening after convergence: gain and at most this many steps
-SHAPE_GAIN = 0.8
+#: null-space straightening after convergence: gain (1: the whole first-order null-space
+#: component of q - qref a step) and at most this many steps
+SHAPE_GAIN = 1.0
 SHAPE_STEPS = 6
-#: iterations one straightening step may use (its refinement's 4 and the step itself)
+#: the straightening stops after a step that cuts |q - qref|^2 by less than this fraction
+SHAPE_MIN_DROP = 1e-2
+#: iterations the straightening may use per step (with its closing refinement's 4)
 STRAIGHTEN_STEP_COST = 5
 
 # Attempts. A non-negative code is a pointing step of the forward pass (pointing.py);
@@ -64,9 +67,9 @@ CONVERGED, MAX_ITERATIONS, UNREACHABLE, OBSTRUCTED, NO_STATUS = 0, 1, 2, 3, -1
 CLEARANCE_SLACK = 1e-9
 
 #: the per-call scalars of :func:`scfabrik`, by index into its float vector
-F_TOL_P, F_TOL_O, F_MARGIN, F_RADIUS = 0, 1, 2, 3
+F_TOL_P, F_TOL_O, F_MARGIN, F_RADIUS, F_SHAPE_GAIN, F_SHAPE_DROP = 0, 1, 2, 3, 4, 5
 #: ... and into its integer vector
-I_BUDGET, I_ORIENT, I_CONSTRAINED, I_CONTINUITY, I_BEST_SHAPE = 0, 1, 2, 3, 4
+I_BUDGET, I_ORIENT, I_CONSTRAINED, I_CONTINUITY, I_BEST_SHAPE, I_SHAPE_STEPS, I_GEO = range(7)
 
 
 def attempt_list(mode, warm, in_pipe, local_only):
@@ -80,7 +83,7 @@ def attempt_list(mode, warm, in_pipe, local_only):
 @jit
 def shape_and_refine(
     q, qref, a, lo, hi, target, R_t, pointing, orient, cons, geo, budget, tol_p, tol_o,
-    constrained,
+    constrained, shape_steps, shape_gain, shape_drop,
 ):  # fmt: skip
     """One attempt: the geometric shaping sweeps, the local refinement when the task
     (or, in an environment, the free space) is not met yet, and the null-space
@@ -95,11 +98,12 @@ def shape_and_refine(
         it, e_p, e_o = refine(q, a, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, cons)
         used += it
     # take only as many straightening steps as the budget still pays for
-    steps = min(SHAPE_STEPS, (budget - used) // STRAIGHTEN_STEP_COST)
+    steps = min(shape_steps, (budget - used) // STRAIGHTEN_STEP_COST)
     if e_p <= tol_p and e_o <= tol_o and steps > 0:
         used += straighten(
-            q, qref, a, lo, hi, target, R_t, orient, steps, SHAPE_GAIN, tol_p, tol_o, cons
-        )
+            q, qref, a, lo, hi, target, R_t, orient, steps, shape_gain, shape_drop, tol_p,
+            tol_o, cons,
+        )  # fmt: skip
     return used, e_p, e_o
 
 
@@ -203,7 +207,7 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
         attempt = attempts[t]
         q[:] = start
         pointing = attempt
-        geo = min(budget - used, GEOMETRIC_ITERATIONS[orient])
+        geo = min(budget - used, ip[I_GEO])
         if attempt == LOCAL:
             pointing, geo = POINT_NONE, 0
         elif attempt == FOLLOW or attempt == FOLLOW_OTHER_WAY:
@@ -227,7 +231,7 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
             pointing = POINT_NONE
         it, e_p, e_o = shape_and_refine(
             q, qref, a, lo, hi, target, R_t, pointing, orient, cons, geo, budget - used,
-            tol_p, tol_o, constrained,
+            tol_p, tol_o, constrained, ip[I_SHAPE_STEPS], fp[F_SHAPE_GAIN], fp[F_SHAPE_DROP],
         )  # fmt: skip
         used += it
         # the task error decides convergence; the exact clearance decides "clear"

@@ -48,6 +48,7 @@ METHODS = {
 #: Status by the kernels' status code
 _STATUS = (Status.CONVERGED, Status.MAX_ITERATIONS, Status.UNREACHABLE, Status.OBSTRUCTED)
 _LAST_ROW = (0.0, 0.0, 0.0, 1.0)
+_new = object.__new__
 #: tolerance of the target's orthonormality and last row
 POSE_TOL = 1e-6
 #: target check codes of :func:`check_target`
@@ -226,10 +227,14 @@ class Solver:
             opts = self._options
             # the warm list; the kernel skips its leading LOCAL on a cold start
             self._attempts = _sc.attempt_list(mode, True, pipe is not None, opts.local_only)
-            self._fp = np.array(
-                [tol_p, tol_o, self._margin, winding_radius(arm, pipe, self._margin)]
-            )
-            ip = np.zeros(5, dtype=np.int64)
+            fp = np.zeros(6)
+            fp[_sc.F_TOL_P], fp[_sc.F_TOL_O], fp[_sc.F_MARGIN] = tol_p, tol_o, self._margin
+            fp[_sc.F_RADIUS] = winding_radius(arm, pipe, self._margin)
+            fp[_sc.F_SHAPE_GAIN], fp[_sc.F_SHAPE_DROP] = _sc.SHAPE_GAIN, _sc.SHAPE_MIN_DROP
+            self._fp = fp
+            ip = np.zeros(7, dtype=np.int64)
+            ip[_sc.I_SHAPE_STEPS] = _sc.SHAPE_STEPS
+            ip[_sc.I_GEO] = _sc.GEOMETRIC_ITERATIONS[self._orient]
             ip[_sc.I_BUDGET] = self._max_iterations
             ip[_sc.I_ORIENT] = self._orient
             ip[_sc.I_CONTINUITY] = int(opts.prefer_continuity)
@@ -347,7 +352,9 @@ class Solver:
         used, e_p, e_o, clearance, status = _sc.scfabrik(
             q, self._a, self._lo, self._hi, X, cons, attempts, seeds, self._fp, ip, q_out,
         )  # fmt: skip
-        return IkResult(
+        # the fields set directly: the frozen dataclass's __init__ costs a few us a call
+        r = _new(IkResult)
+        r.__dict__.update(
             q=q_out,
             status=_STATUS[status],
             position_error=e_p,
@@ -357,6 +364,7 @@ class Solver:
             method="scfabrik",
             clearance=clearance,
         )
+        return r
 
     def _target(self, X_BT, name):
         if hasattr(X_BT, "GetAsMatrix4"):
