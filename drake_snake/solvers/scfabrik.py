@@ -277,3 +277,33 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
     clearance = clearance_of(q_out, a, cons) if constrained else np.inf
     status = decide_status(e_p, e_o, clearance, tol_p, tol_o, margin, method_status, unreachable)
     return max(used, 1), e_p, e_o, clearance, status
+
+
+@jit
+def free_space(n):
+    """The constraint arrays (constraints.pack_constraints) of free space for n modules:
+    no pipe and no obstacle, so the kernels never read the radii and offsets."""
+    return (
+        np.zeros((0, 3)),
+        np.zeros((0, 3)),
+        np.zeros(0),
+        np.zeros(3),
+        np.array([1.0, 0.0, 0.0]),
+        np.full(n + 1, np.inf),
+        np.full(n, np.inf),
+        np.zeros((0, 3)),
+        np.zeros((0, 3)),
+        np.zeros(n + 1),
+        np.zeros(0, dtype=np.int64),
+        np.zeros(n),
+    )
+
+
+@jit
+def scfabrik_free(q_start, a, lo, hi, X_BT, attempts, fp, ip, q_out):
+    """:func:`scfabrik` in free space (no pipe, no obstacle): the constraint arrays are
+    made here rather than handed over from Python with every call."""
+    seeds = np.zeros((0, q_start.shape[0]))
+    return scfabrik(
+        q_start, a, lo, hi, X_BT, free_space(a.shape[0]), attempts, seeds, fp, ip, q_out
+    )

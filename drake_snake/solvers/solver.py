@@ -348,10 +348,17 @@ class Solver:
                 ]
             )
         q_out = np.empty(nq)
-        announce_compile(_sc.scfabrik, "SCFABRIK solver")
-        used, e_p, e_o, clearance, status = _sc.scfabrik(
-            q, self._a, self._lo, self._hi, X, cons, attempts, seeds, self._fp, ip, q_out,
-        )  # fmt: skip
+        if ip is self._ip_free:
+            # free space: the kernel makes its own (empty) constraint arrays
+            announce_compile(_sc.scfabrik_free, "SCFABRIK solver")
+            used, e_p, e_o, clearance, status = _sc.scfabrik_free(
+                q, self._a, self._lo, self._hi, X, attempts, self._fp, ip, q_out
+            )
+        else:
+            announce_compile(_sc.scfabrik, "SCFABRIK solver")
+            used, e_p, e_o, clearance, status = _sc.scfabrik(
+                q, self._a, self._lo, self._hi, X, cons, attempts, seeds, self._fp, ip, q_out,
+            )  # fmt: skip
         # the fields set directly: the frozen dataclass's __init__ costs a few us a call
         r = _new(IkResult)
         r.__dict__.update(
