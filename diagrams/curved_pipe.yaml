@@ -52,7 +52,7 @@ controller_period: 0.01
 segment_duration: 0.1
 settle_time: 0.5
 plant_config:                        # Drake's MultibodyPlantConfig
-  time_step: 0.001
+  time_step: 0.004
 simulator_config:                    # Drake's SimulatorConfig
   target_realtime_rate: 0.0          # as fast as it goes; 1.0 for wall-clock speed
 visualization:                       # Drake's VisualizationConfig (ApplyVisualizationConfig)
