@@ -184,6 +184,8 @@ def _add_ball_on_link(link, radius):
 
 def _run_station(bandwidth):
     scenario = load_scenario("curved_pipe")
+    # a 1 ms plant step: the lag then is the gains', not one plant step of the command
+    scenario.plant_config.time_step = 0.001
     station = MakeSnakeStation(scenario, target_source=False, pd_bandwidth=bandwidth)
     W = scenario.make_targets()
     builder = DiagramBuilder()
