@@ -52,6 +52,9 @@ controller_period: 0.01
 segment_duration: 0.1
 settle_time: 0.5
 plant_config:                        # Drake's MultibodyPlantConfig
+  # 4 ms: SAP's implicit joint PD holds each waypoint at least as well as at 1 ms
+  # (the demo's tracking) at a quarter of the plant steps; 10 ms needs stiffer gains
+  # to settle within each hold, and those stall SAP once the arm is at rest
   time_step: 0.004
 simulator_config:                    # Drake's SimulatorConfig
   target_realtime_rate: 0.0          # as fast as it goes; 1.0 for wall-clock speed

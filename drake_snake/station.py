@@ -54,8 +54,10 @@ __all__ = [
 #: joint by the row sums of |M| (see :func:`pd_gains`). The plant's PD is implicit in
 #: SAP, yet at 1 ms SAP stops converging once the arm has settled to round-off if the
 #: gains are much stiffer than this: on the paper arm 120 rad/s already fails (the
-#: threshold falls as |q| grows), 100 rad/s runs; 90 rad/s keeps a margin. The
-#: tracking that this buys is measured by ``drake-snake demo``.
+#: threshold falls as |q| grows), 100 rad/s runs; 90 rad/s keeps a margin. Larger
+#: plant steps do not lift that limit: at 10 ms, 150 rad/s stalls at rest after the
+#: curved-pipe run as well. The tracking that this buys is measured by
+#: ``drake-snake demo``.
 PD_BANDWIDTH = 90.0
 PD_DAMPING = 0.6
 #: How far (rad) the plant's joint stops sit outside the IK's joint limits.

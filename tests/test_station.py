@@ -125,6 +125,21 @@ def test_closed_loop_never_touches_the_wall(curved_run):
     assert s["max_abs_q_rad"] <= s["joint_limit_rad"] + 1e-9
 
 
+def test_the_demo_tracks_every_waypoint_and_rests_on_its_plant_step():
+    # the whole demo scenario on its own plant step, then a second at rest (where stiff
+    # joint PD would stall SAP): every waypoint within the figures of a 1 ms plant step
+    # (46 um, 0.0034 deg measured), the SceneGraph wall clearance within 1 mm of the margin
+    scenario = load_scenario("curved_pipe")
+    assert scenario.plant_time_step > 0.001
+    s = run_scenario(scenario, duration=scenario.duration() + 1.0, meshcat=False, progress=False)
+    assert s["waypoints_measured"] == s["waypoints_total"] == len(scenario.make_targets())
+    assert s["max_tool_position_error_m"] < 5e-5
+    assert math.degrees(s["max_tool_orientation_error_rad"]) < 0.0034
+    assert s["min_wall_clearance_m"] >= scenario.controller.clearance_margin - 1e-3
+    assert not s["wall_penetration"]
+    assert s["converged_fraction"] == 1.0
+
+
 def test_tracking_is_measured_on_the_plant(curved_run):
     # recompute one entry of the tracking log from the logged plant q by FK
     scenario, s = curved_run
