@@ -88,6 +88,8 @@ CONTACT_PIECES = 6
 CONTACT_CHORD = 0.01
 #: Slack (m) of the pre-test that picks the pairs SceneGraph is asked about.
 CANDIDATE_SLACK = 1e-4
+#: Bound of the golden-section steps of that pre-test (each shrinks the bracket by 0.618).
+GOLDEN_ITERATIONS = 40
 #: Pieces shorter than this after the miter cut are dropped (m).
 MIN_PIECE_LENGTH = 1e-4
 OBSTACLE_SHAPES = ("box", "sphere", "cylinder")
@@ -478,8 +480,10 @@ def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, out):
     radius r_arm[i]) and the shape inside box j (pose R[j], p[j], half sizes h[j])
     when it is within max_distance + CANDIDATE_SLACK, else +inf: the segment's
     distance to the box (a convex function along the segment, minimised by golden
-    section) less the radius, less CANDIDATE_SLACK. Unbounded shapes (inf sizes) get
-    -inf (always asked)."""
+    section) less the radius, less CANDIDATE_SLACK; a segment that may enter the
+    box gets minus the two shapes' widths along the box's thinnest axis (the deepest
+    the capsule can then penetrate), less CANDIDATE_SLACK. Unbounded shapes (inf
+    sizes) get -inf (always asked)."""
     g = 0.5 * (math.sqrt(5.0) - 1.0)
     for i in range(A.shape[0]):
         for j in range(p.shape[0]):
@@ -509,8 +513,14 @@ def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, out):
                 continue
             if min(az, bz) - hz > reach or -hz - max(az, bz) > reach:
                 continue
+            # golden section until the bracket's span along the segment is within the
+            # slack: d then exceeds the minimum by at most half the slack (d is
+            # 1-Lipschitz along the segment), so d - CANDIDATE_SLACK stays a lower bound
+            seg = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
             lo, hi = 0.0, 1.0
-            for _ in range(40):
+            for _ in range(GOLDEN_ITERATIONS):
+                if (hi - lo) * seg <= CANDIDATE_SLACK:
+                    break
                 t1 = hi - g * (hi - lo)
                 t2 = lo + g * (hi - lo)
                 f1 = _point_box_distance(
@@ -529,6 +539,16 @@ def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, out):
             )
             if d <= reach:
                 out[i, j] = d - r_arm[i] - CANDIDATE_SLACK
+            if d <= 0.5 * CANDIDATE_SLACK:
+                # the core segment may enter the box: the penetration depth is at most
+                # the two shapes' widths along the box's thinnest axis
+                if hx <= hy and hx <= hz:
+                    width = 2.0 * hx + abs(bx - ax)
+                elif hy <= hz:
+                    width = 2.0 * hy + abs(by - ay)
+                else:
+                    width = 2.0 * hz + abs(bz - az)
+                out[i, j] = -width - 2.0 * r_arm[i] - CANDIDATE_SLACK
 
 
 class EnvironmentQuery:
@@ -610,10 +630,9 @@ class EnvironmentQuery:
         A = np.empty((len(self._arm), 3))
         B = np.empty((len(self._arm), 3))
         for i, g in enumerate(self._arm):
-            X = query_object.GetPoseInWorld(g)
-            p, z = X.translation(), X.rotation().matrix()[:, 2]
-            A[i] = p - self._arm_half[i] * z
-            B[i] = p + self._arm_half[i] * z
+            X = query_object.GetPoseInWorld(g).GetAsMatrix34()
+            A[i] = X[:, 3] - self._arm_half[i] * X[:, 2]
+            B[i] = X[:, 3] + self._arm_half[i] * X[:, 2]
         near = self._near
         _near_pairs(
             A,

@@ -230,6 +230,25 @@ def test_environment_query_equals_scenegraphs_full_query(scene, seed, max_distan
     }
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_candidate_bounds_lie_below_scenegraphs_distances(scene, seed):
+    # the pre-test's bound (what the nearest-only query stops on) never exceeds
+    # SceneGraph's distance of that pair, and no pair within reach is left out
+    arm, _, record, *_ = scene
+    q = np.random.default_rng(10 + seed).uniform(-0.3, 0.3, arm.nq)
+    query = _query_at(scene, q)
+    arm_ids = frozenset(record.arm_geometry_ids)
+    max_distance = 0.05
+    bounds = {(a, o): b for a, o, b in EnvironmentQuery(arm_ids).candidates(query, max_distance)}
+    assert bounds
+    for (a, o), b in bounds.items():
+        assert b <= query.ComputeSignedDistancePairClosestPoints(a, o).distance
+    for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=max_distance):
+        if (pair.id_A in arm_ids) != (pair.id_B in arm_ids):
+            a, o = (pair.id_A, pair.id_B) if pair.id_A in arm_ids else (pair.id_B, pair.id_A)
+            assert (a, o) in bounds
+
+
 def test_environment_query_skips_filtered_pairs_unless_query_only():
     arm = SnakeArm.paper()
     builder = DiagramBuilder()
