@@ -12,6 +12,7 @@ from drake_snake.insertion import InsertionResult, insert
 from drake_snake.pipe import Pipe
 from drake_snake.solvers import (
     DlsOptions,
+    DrakeIkLeanOptions,
     DrakeIkOptions,
     FabrikOptions,
     IkResult,
@@ -28,6 +29,7 @@ from drake_snake.tracking import TrackResult, track
 #: names served lazily, so that ``import drake_snake`` does not load pydrake
 _LAZY = {
     "ScfabrikController": "drake_snake.controller",
+    "InsertionController": "drake_snake.controller",
     "ControllerParams": "drake_snake.scenario",
     "MakeSnakeStation": "drake_snake.station",
     "Scenario": "drake_snake.scenario",
@@ -38,10 +40,12 @@ _LAZY = {
 __all__ = [
     "ControllerParams",
     "DlsOptions",
+    "DrakeIkLeanOptions",
     "DrakeIkOptions",
     "FabrikOptions",
     "IkResult",
     "ImprovedOptions",
+    "InsertionController",
     "InsertionResult",
     "MakeSnakeStation",
     "Obstacles",

@@ -14,10 +14,12 @@ from typing import Any, ClassVar
 
 __all__ = [
     "DlsOptions",
+    "DrakeIkLeanOptions",
     "DrakeIkOptions",
     "FabrikOptions",
     "ImprovedOptions",
     "ScfabrikOptions",
+    "MethodOptions",
     "TwoLayerOptions",
     "options_for",
 ]
@@ -38,17 +40,19 @@ class ScfabrikOptions:
     ``local_only``: only the local refinement from q0, no global attempts (the first
     try of a tracking step, Alg. 4). ``prefer_continuity``: when warm-started, try
     every attempt and keep the converged configuration nearest q0 (a tracking step's
-    last resort).
+    last resort). ``winding``: False leaves out the pose attempt that winds the arm
+    around its virtual arm (§3.2), to measure what it contributes.
     """
 
     local_only: bool = False
     prefer_continuity: bool = False
+    winding: bool = True
 
     #: the method has a warm local step (Alg. 4 tracks with it)
     has_local_step: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
-        for name in ("local_only", "prefer_continuity"):
+        for name in ("local_only", "prefer_continuity", "winding"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
 
@@ -130,8 +134,39 @@ class DrakeIkOptions:
             )
 
 
+@dataclass(frozen=True)
+class DrakeIkLeanOptions:
+    """Drake InverseKinematics + SNOPT, the program built once (baselines/drake_ik_lean.py).
+    ``major_step_limit``: SNOPT's "Major step limit" (its default, 2, lets the first
+    quasi-Newton step jump into a corner of the joint box); ``major_feasibility_tolerance``:
+    SNOPT's "Major feasibility tolerance" (the orientation constraint bounds a trace,
+    quadratic in the angle, so its default 1e-6 would accept ~0.06 deg)."""
+
+    major_step_limit: float = 0.2
+    major_feasibility_tolerance: float = 1e-9
+
+    has_local_step: ClassVar[bool] = False
+
+    def __post_init__(self) -> None:
+        for name in ("major_step_limit", "major_feasibility_tolerance"):
+            v = getattr(self, name)
+            if not _is_number(v) or not math.isfinite(v) or v <= 0.0:
+                raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+
+
+#: the options object of any method
+MethodOptions = (
+    ScfabrikOptions
+    | ImprovedOptions
+    | FabrikOptions
+    | TwoLayerOptions
+    | DlsOptions
+    | DrakeIkOptions
+    | DrakeIkLeanOptions
+)
+
 #: method name -> its options class
-OPTIONS = {
+OPTIONS: dict[str, type[MethodOptions]] = {
     "scfabrik": ScfabrikOptions,
     "improved": ImprovedOptions,
     "fabrik": FabrikOptions,
@@ -139,10 +174,11 @@ OPTIONS = {
     "dls": DlsOptions,
     "drake_ik_snopt": DrakeIkOptions,
     "drake_ik_ipopt": DrakeIkOptions,
+    "drake_ik_lean": DrakeIkLeanOptions,
 }
 
 
-def options_for(method: str, options: object = None, **kwargs: Any) -> object:
+def options_for(method: str, options: MethodOptions | None = None, **kwargs: Any) -> MethodOptions:
     """The validated options object of ``method``: ``options`` (an instance of the
     method's class, or None for the defaults) with ``kwargs`` replaced; an unknown
     keyword is a ValueError naming it."""

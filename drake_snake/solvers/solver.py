@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import importlib
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -17,7 +17,7 @@ from drake_snake.pipe import Pipe
 from drake_snake.solvers import scfabrik as _sc
 from drake_snake.solvers.constraints import pack_constraints
 from drake_snake.solvers.kinematics import ORIENT, as_c
-from drake_snake.solvers.options import options_for
+from drake_snake.solvers.options import MethodOptions, ScfabrikOptions, options_for
 from drake_snake.solvers.types import (
     DEFAULT_MAX_ITERATIONS,
     DEFAULT_TOL_ORIENTATION,
@@ -43,11 +43,13 @@ METHODS = {
     "dls": "drake_snake.solvers.baselines.dls:solve_dls",
     "drake_ik_snopt": "drake_snake.solvers.baselines.drake_ik:solve_drake_ik_snopt",
     "drake_ik_ipopt": "drake_snake.solvers.baselines.drake_ik:solve_drake_ik_ipopt",
+    "drake_ik_lean": "drake_snake.solvers.baselines.drake_ik_lean:solve_drake_ik_lean",
 }
 
 #: Status by the kernels' status code
 _STATUS = (Status.CONVERGED, Status.MAX_ITERATIONS, Status.UNREACHABLE, Status.OBSTRUCTED)
 _LAST_ROW = (0.0, 0.0, 0.0, 1.0)
+_new = object.__new__
 #: tolerance of the target's orthonormality and last row
 POSE_TOL = 1e-6
 #: target check codes of :func:`check_target`
@@ -171,7 +173,7 @@ class Solver:
         mode: str = "pose",
         method: str = "scfabrik",
         pipe: Pipe | None = None,
-        options: object = None,
+        options: MethodOptions | None = None,
         *,
         tol_position: float = DEFAULT_TOL_POSITION,
         tol_orientation: float = DEFAULT_TOL_ORIENTATION,
@@ -221,15 +223,21 @@ class Solver:
         self._lo = as_c(arm.q_lower)
         self._hi = as_c(arm.q_upper)
         self._cons = pack_constraints(arm, pipe, None, self._margin)
-        self._variants: dict[object, Solver] = {}
+        self._variants: dict[MethodOptions, Solver] = {}
         if method == "scfabrik":
-            opts = self._options
+            opts = cast(ScfabrikOptions, self._options)
             # the warm list; the kernel skips its leading LOCAL on a cold start
-            self._attempts = _sc.attempt_list(mode, True, pipe is not None, opts.local_only)
-            self._fp = np.array(
-                [tol_p, tol_o, self._margin, winding_radius(arm, pipe, self._margin)]
+            self._attempts = _sc.attempt_list(
+                mode, True, pipe is not None, opts.local_only, opts.winding
             )
-            ip = np.zeros(5, dtype=np.int64)
+            fp = np.zeros(6)
+            fp[_sc.F_TOL_P], fp[_sc.F_TOL_O], fp[_sc.F_MARGIN] = tol_p, tol_o, self._margin
+            fp[_sc.F_RADIUS] = winding_radius(arm, pipe, self._margin)
+            fp[_sc.F_SHAPE_GAIN], fp[_sc.F_SHAPE_DROP] = _sc.SHAPE_GAIN, _sc.SHAPE_MIN_DROP
+            self._fp = fp
+            ip = np.zeros(7, dtype=np.int64)
+            ip[_sc.I_SHAPE_STEPS] = _sc.SHAPE_STEPS
+            ip[_sc.I_GEO] = _sc.GEOMETRIC_ITERATIONS[self._orient]
             ip[_sc.I_BUDGET] = self._max_iterations
             ip[_sc.I_ORIENT] = self._orient
             ip[_sc.I_CONTINUITY] = int(opts.prefer_continuity)
@@ -253,7 +261,7 @@ class Solver:
         return self._method
 
     @property
-    def options(self) -> object:
+    def options(self) -> MethodOptions:
         """The method's options dataclass."""
         return self._options
 
@@ -277,7 +285,7 @@ class Solver:
     def max_iterations(self) -> int:
         return self._max_iterations
 
-    def with_options(self, options: object) -> Solver:
+    def with_options(self, options: MethodOptions) -> Solver:
         """The same solver with other options of its method (kept, so that tracking
         asks for its local and last-resort variants once)."""
         if options == self._options:
@@ -343,11 +351,20 @@ class Solver:
                 ]
             )
         q_out = np.empty(nq)
-        announce_compile(_sc.scfabrik, "SCFABRIK solver")
-        used, e_p, e_o, clearance, status = _sc.scfabrik(
-            q, self._a, self._lo, self._hi, X, cons, attempts, seeds, self._fp, ip, q_out,
-        )  # fmt: skip
-        return IkResult(
+        if ip is self._ip_free:
+            # free space: the kernel makes its own (empty) constraint arrays
+            announce_compile(_sc.scfabrik_free, "SCFABRIK solver")
+            used, e_p, e_o, clearance, status = _sc.scfabrik_free(
+                q, self._a, self._lo, self._hi, X, attempts, self._fp, ip, q_out
+            )
+        else:
+            announce_compile(_sc.scfabrik, "SCFABRIK solver")
+            used, e_p, e_o, clearance, status = _sc.scfabrik(
+                q, self._a, self._lo, self._hi, X, cons, attempts, seeds, self._fp, ip, q_out,
+            )  # fmt: skip
+        # the fields set directly: the frozen dataclass's __init__ costs a few us a call
+        r = _new(IkResult)
+        r.__dict__.update(
             q=q_out,
             status=_STATUS[status],
             position_error=e_p,
@@ -356,7 +373,9 @@ class Solver:
             mode=self._mode,
             method="scfabrik",
             clearance=clearance,
+            q_raw=q_out.copy(),  # the kernel's own answer (it clips nothing afterwards)
         )
+        return r
 
     def _target(self, X_BT, name):
         if hasattr(X_BT, "GetAsMatrix4"):
@@ -415,6 +434,7 @@ def finish(problem: Problem, out: MethodOutput, method: str) -> IkResult:
     if q.shape != (arm.nq,) or not np.all(np.isfinite(q)):
         # a method must never hand back NaN; fall back to the start rather than leak it
         q = problem.q0.copy()
+    q_raw = q.copy()
     q = np.clip(q, arm.q_lower, arm.q_upper)
     a = as_c(arm.link_lengths)
     orient = ORIENT[problem.mode]
@@ -422,9 +442,11 @@ def finish(problem: Problem, out: MethodOutput, method: str) -> IkResult:
     e_p, e_o = _sc.measure(q, a, target, R_t, orient)
     constrained = problem.pipe is not None or problem.obstacles is not None
     clearance = _sc.clearance_of(q, a, problem.cons) if constrained else math.inf
-    method_status = {Status.UNREACHABLE: _sc.UNREACHABLE, Status.OBSTRUCTED: _sc.OBSTRUCTED}.get(
-        out.status, _sc.NO_STATUS
-    )
+    known: dict[Status | None, int] = {
+        Status.UNREACHABLE: _sc.UNREACHABLE,
+        Status.OBSTRUCTED: _sc.OBSTRUCTED,
+    }
+    method_status = known.get(out.status, _sc.NO_STATUS)
     unreachable = float(np.linalg.norm(target)) > arm.length
     code = _sc.decide_status(
         e_p, e_o, clearance, problem.tol_position, problem.tol_orientation,
@@ -439,6 +461,7 @@ def finish(problem: Problem, out: MethodOutput, method: str) -> IkResult:
         mode=problem.mode,
         method=method,
         clearance=clearance,
+        q_raw=q_raw,
     )
 
 

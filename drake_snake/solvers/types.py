@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -110,7 +110,7 @@ class Problem:
     pipe: Pipe | None = None
     clearance_margin: float = 0.0
     obstacles: Obstacles | None = None
-    options: object = None  # the method's options dataclass (options.py)
+    options: Any = None  # the method's options dataclass (options.py)
     #: the packed constraint arrays of the kernels (constraints.pack_constraints)
     cons: tuple = ()
 
@@ -157,7 +157,9 @@ class IkResult:
     ``orientation_error`` is 0 in position mode, the angle between the tool x axis
     and the target's in pointing mode, and the angle of the full rotation error in
     pose mode (radians). ``clearance`` is the minimum pipe/obstacle clearance over
-    the constrained links (m), +inf when there is no pipe or obstacle.
+    the constrained links (m), +inf when there is no pipe or obstacle. ``q_raw`` is
+    the method's own q before the final clip into the joint limits (``q`` is that
+    clip), so that a method's respect of the limits can be checked.
     """
 
     q: np.ndarray
@@ -168,13 +170,9 @@ class IkResult:
     mode: str
     method: str
     clearance: float = float("inf")
+    q_raw: np.ndarray | None = None
 
     @property
     def success(self) -> bool:
         """Converged: within both tolerances (and clear of the pipe and obstacles)."""
         return self.status is Status.CONVERGED
-
-    @property
-    def within_limits(self) -> bool:
-        """Always True: every q a solve returns is within the joint limits."""
-        return True
