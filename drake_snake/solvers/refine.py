@@ -314,13 +314,9 @@ def _nullspace_step(q, qref, a, lo, hi, target, R_t, orient, gain, qn):
 def straighten(q, qref, a, lo, hi, target, R_t, orient, steps, gain, min_drop, tol_p, tol_o, cons):
     """Shape control after convergence: null-space steps towards the reference shape
     qref (the straight arm for a cold start, the previous solution when tracking), each
-    one also closing the task error the previous step left (one Jacobian a step); the
-    iterate is kept as the answer whenever the task is within tolerance, the arm stays
-    clear and |q - qref|^2 has dropped by the fraction min_drop; the steps stop once
-    a step within tolerance gains no more. An iterate left outside tolerance at the end
-    is re-converged by :func:`refine`. Returns the iterations used."""
-    nq = q.shape[0]
-    qc = q.copy()
+    re-converged by :func:`refine`; a step is kept only if the task stays within
+    tolerance, the arm stays clear and |q - qref|^2 drops by at least the fraction
+    min_drop. Returns the iterations used."""
     qn = q.copy()
     used = 0
     P = np.empty((a.shape[0] + 1, 3))
@@ -328,38 +324,23 @@ def straighten(q, qref, a, lo, hi, target, R_t, orient, steps, gain, min_drop, t
     chain_from_q(q, a, P, R)
     viol0 = violation(P, cons)
     norm0 = 0.0
-    for j in range(nq):
+    for j in range(q.shape[0]):
         norm0 += (q[j] - qref[j]) ** 2
-    pending = False
     for _ in range(steps):
-        _nullspace_step(qc, qref, a, lo, hi, target, R_t, orient, gain, qn)
-        used += 1
+        _nullspace_step(q, qref, a, lo, hi, target, R_t, orient, gain, qn)
+        it, e_p, e_o = refine(qn, a, lo, hi, target, R_t, orient, 4, tol_p, tol_o, cons)
+        used += it + 1
         norm1 = 0.0
-        for j in range(nq):
+        for j in range(q.shape[0]):
             norm1 += (qn[j] - qref[j]) ** 2
         chain_from_q(qn, a, P, R)
-        e_p, e_o = task_errors(P, R, target, R_t, orient)
-        if violation(P, cons) > viol0 + 1e-12 or norm1 >= norm0:
-            pending = False
+        if (
+            e_p > tol_p
+            or e_o > tol_o
+            or norm1 >= norm0 * (1.0 - min_drop)
+            or violation(P, cons) > viol0 + 1e-12
+        ):
             break
-        qc[:] = qn
-        if e_p <= tol_p and e_o <= tol_o:
-            pending = False
-            q[:] = qn
-            gained = norm1 < norm0 * (1.0 - min_drop)
-            norm0 = norm1
-            if not gained:
-                break
-        else:
-            pending = True
-    if pending:
-        # the last iterate is straighter but off the task: re-converge it
-        it, e_p, e_o = refine(qc, a, lo, hi, target, R_t, orient, 4, tol_p, tol_o, cons)
-        used += it
-        norm1 = 0.0
-        for j in range(nq):
-            norm1 += (qc[j] - qref[j]) ** 2
-        chain_from_q(qc, a, P, R)
-        if e_p <= tol_p and e_o <= tol_o and norm1 < norm0 and violation(P, cons) <= viol0 + 1e-12:
-            q[:] = qc
+        q[:] = qn
+        norm0 = norm1
     return used

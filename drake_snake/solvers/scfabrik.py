@@ -26,17 +26,21 @@ from drake_snake.solvers.virtual_arm import (
 )
 
 #: geometric sweeps per attempt before the local refinement takes over, by orientation
-#: measure (position, pointing, pose): on FK-random targets two suffice for position
-#: and three for pointing; the pose needs six to keep its success rate
-GEOMETRIC_ITERATIONS = (2, 3, 6)
+#: measure (position, pointing, pose). On FK-random targets in free space two and three
+#: would do for position and pointing, but in pipes fewer sweeps leave shapes that the
+#: refinement drags along the wall (measured on the gauntlet: a wall contact and a 32
+#: deg step in pointing mode with (2, 3, 6)); four keep the pipe shapes
+GEOMETRIC_ITERATIONS = (4, 4, 6)
 #: refinement steps per attempt
 REFINE_ITERATIONS = 40
-#: null-space straightening after convergence: gain (1: the whole first-order null-space
-#: component of q - qref a step) and at most this many steps
-SHAPE_GAIN = 1.0
+#: null-space straightening after convergence: gain (the fraction of the first-order
+#: null-space component of q - qref taken a step) and at most this many steps
+SHAPE_GAIN = 0.8
 SHAPE_STEPS = 6
-#: the straightening stops after a step that cuts |q - qref|^2 by less than this fraction
-SHAPE_MIN_DROP = 1e-2
+#: the straightening stops after a step that cuts |q - qref|^2 by less than this
+#: fraction (a larger one made pipe-tracking shapes 1.3-2.2x the certified minimum
+#: Eq. 6 variance on the gauntlet, against 1.01)
+SHAPE_MIN_DROP = 1e-4
 #: iterations the straightening may use per step (with its closing refinement's 4)
 STRAIGHTEN_STEP_COST = 5
 
