@@ -57,24 +57,12 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons, v3, m33):
         for i in range(3):
             u[i] = R_t[i, 0]
     else:
-        for i in range(3):
-            u[i] = P[n, i] - P[n - 1, i]
-        _normalize_or(u, F[:, 0])
-    rotation_between(F[:, 0], u, Rot)
-    _premultiply(Rot, F, G)
-    F_tip[:, :] = F
-    for i in range(3):
-        P[n - 1, i] = P[n, i] - a[n - 1] * u[i]
+        _tip_link_direction(P, n, F, u)
+    _place_tip_link(P, n, a, u, F, F_tip, Rot, G)
     if pointing != POINT_ALIGN and n > 1:
         if env and project_joint_point(P[n - 1], n - 1, cons, sc):
-            for i in range(3):
-                u[i] = P[n, i] - P[n - 1, i]
-            _normalize_or(u, F[:, 0])
-            rotation_between(F[:, 0], u, Rot)
-            _premultiply(Rot, F, G)
-            F_tip[:, :] = F
-            for i in range(3):
-                P[n - 1, i] = P[n, i] - a[n - 1] * u[i]
+            _tip_link_direction(P, n, F, u)
+            _place_tip_link(P, n, a, u, F, F_tip, Rot, G)
     # the §4.1 rotations of the proximal arm not yet applied to P[0:k+1]
     M = np.empty((3, 4))
     reset_motion(M)
@@ -102,6 +90,25 @@ def forward_reach(P, a, lo, hi, target, R_t, pointing, F, cons, v3, m33):
         for i in range(3):
             P[k, i] = P[k + 1, i] - a[k] * F[i, 0]
     pointing_step(P, R_t, pointing, F_tip, u, Rot)
+
+
+@jit
+def _tip_link_direction(P, n, F, u):
+    """u = the unit direction of the last link, from P[n - 1] to the tip P[n]."""
+    for i in range(3):
+        u[i] = P[n, i] - P[n - 1, i]
+    _normalize_or(u, F[:, 0])
+
+
+@jit
+def _place_tip_link(P, n, a, u, F, F_tip, Rot, G):
+    """Turn the tip frame F onto u (F_tip keeps it) and put joint point n - 1 one link
+    length behind the tip along u."""
+    rotation_between(F[:, 0], u, Rot)
+    _premultiply(Rot, F, G)
+    F_tip[:, :] = F
+    for i in range(3):
+        P[n - 1, i] = P[n, i] - a[n - 1] * u[i]
 
 
 @jit
