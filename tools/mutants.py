@@ -28,7 +28,11 @@ A mutant known to be equivalent (no test can tell it apart) carries the reason i
 from __future__ import annotations
 
 import argparse
+import ast
+import importlib.util
 import os
+import pickle
+import re
 import shutil
 import signal
 import subprocess
@@ -257,8 +261,11 @@ MUTANTS = [
            'status[STATUS_INDEX["status_code"]] = STATUS_CODES.index(res.status)',
            'status[STATUS_INDEX["status_code"]] = 0', "controller"),
     Mutant("controller-min-clearance-wall-only", "drake_snake/controller.py",
-           'status[STATUS_INDEX["min_clearance"]] = min(wall, other)',
-           'status[STATUS_INDEX["min_clearance"]] = wall', "controller"),
+           'self._environment(context)\n        status = _initial_status()\n'
+           '        status[STATUS_INDEX["min_clearance"]] = min(wall, other)',
+           'self._environment(context)\n        status = _initial_status()\n'
+           '        status[STATUS_INDEX["min_clearance"]] = wall',
+           "controller"),
     # ------------------------------------------------------------------ bench
     Mutant("bench-median-is-mean", "drake_snake/bench/stats.py",
            "return float(np.median(v)) if v.size else None",
@@ -291,6 +298,11 @@ def check(mutants, root):
             problems.append(f"{m.name}: snippet found {count} times in {m.path}: {m.snippet!r}")
         if m.snippet == m.replacement:
             problems.append(f"{m.name}: replacement equals the snippet")
+        if count == 1:
+            try:
+                compile(f.read_text().replace(m.snippet, m.replacement, 1), m.path, "exec")
+            except SyntaxError as e:
+                problems.append(f"{m.name}: the mutated {m.path} does not compile: {e}")
     if problems:
         raise SystemExit("mutation list does not match the tree:\n  " + "\n  ".join(problems))
 
@@ -339,6 +351,220 @@ def kernel_caches(tree):
     return sorted((tree / "drake_snake" / "__pycache__").glob("kernels-*"))
 
 
+# ---------------------------------------------------------------- kernel cache reuse
+# Every kernel of the package is cached in drake_snake/__pycache__/kernels-<hash>, one
+# index file (.nbi) per kernel, named "<module>.<function>-<module path>.<line>.pyXY",
+# and stamped with <hash>, a digest of every kernel source (drake_snake/_jit.py). A
+# mutant of a kernel source changes <hash>, so numba would recompile every kernel the
+# tests call, about three minutes per mutant. Instead, the harness works out which
+# top-level definitions can see the mutation: the mutated definition and, transitively,
+# every definition whose code names one of them (through the module's imports, so a
+# kernel in another file that calls or inlines a mutated kernel, or reads a mutated
+# constant, counts; numba itself tracks neither). The baseline's cached kernels that
+# none of these reach are copied to the mutant's cache directory with their index
+# restamped to the mutant's <hash>; the others are left out and recompile. A survivor
+# that ran on reused kernels is rerun from an empty cache before it is reported
+# (--no-confirm skips that), so a dependency the analysis missed can only cost time.
+
+
+def _module_name(tree, path):
+    """'solvers.reaching' for drake_snake/solvers/reaching.py ('' for the package)."""
+    rel = path.relative_to(tree / "drake_snake").with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _span(node):
+    first = min([node.lineno] + [d.lineno for d in getattr(node, "decorator_list", [])])
+    return first, node.end_lineno
+
+
+def _top_names(node):
+    """The names a top-level statement defines."""
+    if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+        return [node.name]
+    targets = []
+    if isinstance(node, ast.Assign):
+        targets = node.targets
+    elif isinstance(node, (ast.AnnAssign, ast.AugAssign)):
+        targets = [node.target]
+    return [n.id for t in targets for n in ast.walk(t) if isinstance(n, ast.Name)]
+
+
+class DependencyGraph:
+    """Top-level definitions of the package's modules and which names each one's code
+    uses, resolved through the imports to the defining (module, name)."""
+
+    def __init__(self, tree):
+        self.modules = {}  # module -> (source lines, ast)
+        for p in sorted((tree / "drake_snake").rglob("*.py")):
+            if "__pycache__" not in p.parts:
+                src = p.read_text()
+                self.modules[_module_name(tree, p)] = ast.parse(src)
+        self.aliases = {m: self._aliases(m, t) for m, t in self.modules.items()}
+        self.defs = {}  # (module, name) -> (first line, last line)
+        self.kernels = set()  # the (module, name) of every @jit function
+        self.uses = {}  # (module, name) -> set of (module, name)
+        for m, t in self.modules.items():
+            for node in t.body:
+                for name in _top_names(node):
+                    self.defs[(m, name)] = _span(node)
+                decorators = getattr(node, "decorator_list", [])
+                if any(ast.unparse(d).split(".")[-1] in ("jit", "njit") for d in decorators):
+                    self.kernels.add((m, node.name))
+        for m, t in self.modules.items():
+            for node in t.body:
+                used = self._used(m, node)
+                for name in _top_names(node):
+                    self.uses.setdefault((m, name), set()).update(used)
+
+    def _aliases(self, module, t):
+        """local name -> ('mod', module) or ('name', module, name), from every import."""
+        out = {}
+        for node in ast.walk(t):
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                if node.module.split(".")[0] != "drake_snake":
+                    continue
+                src = node.module[len("drake_snake") :].lstrip(".")
+                for a in node.names:
+                    sub = f"{src}.{a.name}".lstrip(".")
+                    if sub in self.modules:
+                        out[a.asname or a.name] = ("mod", sub)
+                    else:
+                        out[a.asname or a.name] = ("name", src, a.name)
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name.split(".")[0] == "drake_snake":
+                        mod = a.name[len("drake_snake") :].lstrip(".")
+                        out[a.asname or "drake_snake"] = ("mod", mod if a.asname else "")
+        return out
+
+    def resolve(self, module, name, depth=0):
+        """The (module, name) that defines name as seen from module, or (module, '*')
+        (the whole module) when it cannot be told."""
+        if (module, name) in self.defs or depth > 20:
+            return (module, name)
+        alias = self.aliases.get(module, {}).get(name)
+        if alias is None:
+            return None  # a builtin, a local or an outside name
+        if alias[0] == "mod":
+            return (alias[1], "*")
+        return self.resolve(alias[1], alias[2], depth + 1) or (alias[1], "*")
+
+    def _used(self, module, node):
+        used = set()
+        for n in ast.walk(node):
+            if isinstance(n, ast.Name):
+                r = self.resolve(module, n.id)
+                if r is not None:
+                    used.add(r)
+            elif isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name):
+                alias = self.aliases.get(module, {}).get(n.value.id)
+                if alias is not None and alias[0] == "mod":
+                    used.add(self.resolve(alias[1], n.attr) or (alias[1], "*"))
+        return used
+
+    def enclosing(self, module, first, last):
+        """The top-level definitions of module overlapping lines first..last (the whole
+        module, '*', when the lines lie outside any definition)."""
+        hit = {k for k, (a, b) in self.defs.items() if k[0] == module and a <= last and first <= b}
+        return hit or {(module, "*")}
+
+    def affected(self, seeds):
+        """Every definition that can see a change of the seed definitions."""
+        whole = {m for m, n in seeds if n == "*"}
+        out = set(seeds) | {k for k in self.defs if k[0] in whole}
+        changed = True
+        while changed:
+            changed = False
+            for k, used in self.uses.items():
+                if k in out:
+                    continue
+                if used & out or any(m in whole or (m, "*") in out for m, _ in used):
+                    out.add(k)
+                    changed = True
+        return out
+
+    def definition_at(self, module, line):
+        for (m, name), (a, b) in self.defs.items():
+            if m == module and a <= line <= b:
+                return (m, name)
+        return (module, "*")
+
+
+_CACHE_ENTRY = re.compile(r"-(?P<module>[\w.]+?)\.(?P<line>\d+)\.py\d+")
+
+
+def cache_entry_key(graph, filename):
+    """The (module, definition) a cache file belongs to (None: not a package kernel)."""
+    hit = _CACHE_ENTRY.search(filename)
+    if hit is None or hit["module"] not in graph.modules:
+        return None
+    return graph.definition_at(hit["module"], int(hit["line"]))
+
+
+def mutated_definitions(graph, pristine, m, mutated=False):
+    """The top-level definitions the mutant's edit lies in: by the lines of the pristine
+    file, or (mutated True, graph of the mutated tree) by those of the mutated one."""
+    src = (pristine / m.path).read_text()
+    i = src.index(m.snippet)  # the text before it is the same in both files
+    first = src[:i].count("\n") + 1
+    last = first + (m.replacement if mutated else m.snippet).count("\n")
+    return graph.enclosing(_module_name(pristine, pristine / m.path), first, last)
+
+
+def kernel_hash(tree):
+    """The kernel cache's <hash> for tree's sources (by tree's own drake_snake/_jit.py;
+    loading it also makes tree's empty kernels-<hash> directory)."""
+    spec = importlib.util.spec_from_file_location(
+        f"_mutant_jit_{time.monotonic_ns()}", tree / "drake_snake" / "_jit.py"
+    )
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.KERNEL_HASH
+
+
+def restamp(src, dest, stamp):
+    """Copy a numba cache index with its source stamp replaced."""
+    with open(src, "rb") as f:
+        version = pickle.load(f)
+        _, overloads = pickle.loads(f.read())
+    with open(dest, "wb") as f:
+        pickle.dump(version, f, protocol=-1)
+        f.write(pickle.dumps((stamp, overloads), protocol=-1))
+
+
+def seed_cache(warm, tree, graph, stale):
+    """Copy the baseline's kernels (warm, compiled from the pristine tree whose
+    DependencyGraph is graph) into tree's cache, restamped, except those whose
+    definition is in stale. Returns (the cache directory, the index files copied)."""
+    new = kernel_hash(tree)
+    dest = tree / "drake_snake" / "__pycache__" / f"kernels-{new}"
+    dest.mkdir(parents=True, exist_ok=True)
+    copied = {}
+    for f in sorted(warm.iterdir()):
+        key = cache_entry_key(graph, f.name)
+        if key is None or key in stale:
+            continue
+        if f.suffix == ".nbi":
+            restamp(f, dest / f.name, new)
+            copied[f.name] = (dest / f.name).stat().st_mtime_ns
+        else:
+            shutil.copy2(f, dest / f.name)
+    return dest, copied
+
+
+def compiled_in_run(cache_dir, copied):
+    """The kernels (index files) compiled during a run: new or rewritten ones."""
+    if cache_dir is None or not cache_dir.is_dir():
+        return []
+    return sorted(
+        f.name for f in cache_dir.glob("*.nbi") if copied.get(f.name) != f.stat().st_mtime_ns
+    )
+
+
 def run_tests(tree, args, timeout, cache):
     """(outcome, seconds, tail of output): outcome 'pass', 'fail' or 'timeout'."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), PYTHONPATH=str(tree))
@@ -362,13 +588,66 @@ def run_tests(tree, args, timeout, cache):
     return outcome, time.monotonic() - t0, out[-2000:]
 
 
+def apply(tree, m):
+    f = tree / m.path
+    f.write_text(f.read_text().replace(m.snippet, m.replacement, 1))
+
+
+def run_mutant(m, pristine, tree, warm, graph, timeout, cold):
+    """Run one mutant in a fresh copy of pristine at tree. Returns (outcome, seconds,
+    tail of output, kernels compiled, kernels reused, whether the mutated kernel, if
+    the mutation lies in one, was among those compiled)."""
+    shutil.rmtree(tree, ignore_errors=True)
+    shutil.copytree(pristine, tree)
+    apply(tree, m)
+    cache = Path(tempfile.mkdtemp(prefix="numba-cache-", dir=tree.parent))
+    cache_dir, copied = None, {}
+    if not cold:
+        stale = graph.affected(mutated_definitions(graph, pristine, m))
+        cache_dir, copied = seed_cache(warm, tree, graph, stale)
+    a = pytest_args(tree, m.tests)
+    if a is None:
+        return "no tests", 0.0, "", [], 0, None
+    outcome, secs, tail = run_tests(tree, a, timeout, cache)
+    shutil.rmtree(cache, ignore_errors=True)
+    if cache_dir is None:
+        dirs = kernel_caches(tree)
+        cache_dir = dirs[0] if dirs else None
+    compiled = compiled_in_run(cache_dir, copied)
+    mutated_graph = DependencyGraph(tree)
+    in_kernel = (
+        mutated_definitions(mutated_graph, pristine, m, mutated=True) & mutated_graph.kernels
+    )
+    seen = None
+    if in_kernel:
+        keys = {cache_entry_key(mutated_graph, name) for name in compiled}
+        seen = bool(in_kernel & keys)
+    return outcome, secs, tail, compiled, len(copied), seen
+
+
+def verdict_of(outcome):
+    if outcome.startswith("error") or outcome == "no tests":
+        return "ERROR"
+    return "KILLED" if outcome in ("fail", "timeout") else "SURVIVED"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--check", action="store_true", help="only verify the snippets")
-    ap.add_argument("--only", default="", help="comma-separated mutant names")
+    ap.add_argument("--check", action="store_true", help="only apply every snippet (seconds)")
+    ap.add_argument("--only", nargs="+", default=[], metavar="NAME", help="these mutants")
     ap.add_argument("--ref", default=None, help="mutate this commit's tree (default: work tree)")
     ap.add_argument("--timeout", type=float, default=1200.0, help="seconds per mutant")
     ap.add_argument("--cold", action="store_true", help="every mutant from an empty cache")
+    ap.add_argument(
+        "--no-confirm",
+        action="store_true",
+        help="report a survivor on reused kernels without rerunning it from an empty cache",
+    )
+    ap.add_argument(
+        "--compare-cold",
+        action="store_true",
+        help="run every mutant both on reused kernels and from an empty cache and compare",
+    )
     ap.add_argument(
         "--no-baseline",
         action="store_true",
@@ -379,15 +658,16 @@ def main(argv=None):
 
     mutants = MUTANTS
     if args.only:
-        wanted = set(args.only.split(","))
-        unknown = wanted - {m.name for m in MUTANTS}
+        wanted = [n for arg in args.only for n in arg.split(",") if n]
+        unknown = set(wanted) - {m.name for m in MUTANTS}
         if unknown:
             raise SystemExit(f"unknown mutants: {sorted(unknown)}")
         by_name = {m.name: m for m in MUTANTS}
-        mutants = [by_name[n] for n in dict.fromkeys(args.only.split(","))]  # in that order
+        mutants = [by_name[n] for n in dict.fromkeys(wanted)]  # in that order
 
     work = Path(tempfile.mkdtemp(prefix="drake-snake-mutants-"))
     results = []
+    t_start = time.monotonic()
     try:
         pristine = work / "pristine"
         pristine.mkdir()
@@ -396,11 +676,11 @@ def main(argv=None):
         print(f"{len(mutants)} mutants, every snippet found exactly once", flush=True)
         if args.check:
             return 0
+        graph = DependencyGraph(pristine)
         # every run happens at the same path, so that the cached kernels of unchanged
         # files (same path, same mtime: copytree keeps it) stay valid for numba
         tree = work / "tree"
         warm = work / "warm-kernels"
-        warm.mkdir()
         shutil.copytree(pristine, tree)
         args.cold = args.cold or args.no_baseline
         for subset in [] if args.no_baseline else sorted({m.tests for m in mutants}):
@@ -412,36 +692,38 @@ def main(argv=None):
             print(f"unmutated {subset:<11} {outcome} ({secs:.0f} s)", flush=True)
             if outcome != "pass":
                 raise SystemExit(f"the unmutated suite is not green ({subset}):\n{tail}")
-        for d in kernel_caches(tree):
-            shutil.copytree(d, warm / d.name)
+        dirs = kernel_caches(tree)
+        if dirs:
+            shutil.copytree(dirs[0], warm)
+        else:
+            warm.mkdir()
+        disagree = []
         for i, m in enumerate(mutants, 1):
-            shutil.rmtree(tree)
-            shutil.copytree(pristine, tree)
-            f = tree / m.path
-            f.write_text(f.read_text().replace(m.snippet, m.replacement, 1))
-            cache = Path(tempfile.mkdtemp(prefix="numba-cache-", dir=work))
-            if not args.cold:
-                for d in warm.iterdir():
-                    shutil.copytree(d, tree / "drake_snake" / "__pycache__" / d.name)
-            kernel = is_kernel_source(tree, m.path)
-            a = pytest_args(tree, m.tests)
-            if a is None:
-                outcome, secs, tail = "no tests", 0.0, ""
-            else:
-                outcome, secs, tail = run_tests(tree, a, args.timeout, cache)
-            shutil.rmtree(cache, ignore_errors=True)
-            killed = outcome in ("fail", "timeout")
-            verdict = "KILLED" if killed else "SURVIVED"
-            if outcome.startswith("error") or outcome == "no tests":
-                verdict = "ERROR"
+            outcome, secs, tail, compiled, reused, seen = run_mutant(
+                m, pristine, tree, warm, graph, args.timeout, args.cold
+            )
+            verdict = verdict_of(outcome)
+            note = f"{len(compiled)} kernels compiled, {reused} reused"
+            if seen is False:
+                note += "; THE MUTATED KERNEL WAS NOT COMPILED"
+            confirm = verdict == "SURVIVED" and reused and not args.no_confirm
+            if confirm or (args.compare_cold and not args.cold):
+                c_outcome, c_secs, c_tail, c_compiled, _, c_seen = run_mutant(
+                    m, pristine, tree, warm, graph, args.timeout, True
+                )
+                c_verdict = verdict_of(c_outcome)
+                note += f"; from an empty cache: {c_verdict} in {c_secs:.0f} s"
+                if c_verdict != verdict:
+                    disagree.append(m.name)
+                    note += " (DISAGREES: reported as from the empty cache)"
+                    verdict, outcome, tail = c_verdict, c_outcome, c_tail
+                secs += c_secs
             results.append((m, verdict, outcome))
-            kernels = "recompiled" if (args.cold or kernel) else "reused"
             print(
-                f"[{i:2d}/{len(mutants)}] {verdict:<8} {m.name:<36} {secs:5.0f} s "
-                f"(kernels {kernels})",
+                f"[{i:2d}/{len(mutants)}] {verdict:<8} {m.name:<36} {secs:5.0f} s ({note})",
                 flush=True,
             )
-            if args.verbose and killed:
+            if args.verbose and verdict == "KILLED":
                 failed = [ln for ln in tail.splitlines() if ln.startswith(("FAILED", "ERROR"))]
                 for ln in failed[:3]:
                     print(f"          {ln[:150]}")
@@ -458,13 +740,16 @@ def main(argv=None):
     ratio = len(killed) / counted if counted else 0.0
     print()
     print(f"killed {len(killed)} of {counted} ({100.0 * ratio:.1f} %)", end="")
-    print(f"; {len(equivalent)} equivalent not counted" if equivalent else "")
+    print(f"; {len(equivalent)} equivalent not counted" if equivalent else "", end="")
+    print(f"; {time.monotonic() - t_start:.0f} s in all")
     for m in survived:
         note = f" (equivalent: {m.equivalent})" if m.equivalent else ""
         print(f"  survived: {m.name} [{m.path}]{note}")
     for m in errors:
         print(f"  error: {m.name} [{m.path}]")
-    return 1 if errors else 0
+    if disagree:
+        print(f"  reused kernels and an empty cache disagree on: {', '.join(disagree)}")
+    return 1 if errors or disagree else 0
 
 
 if __name__ == "__main__":
