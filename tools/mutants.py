@@ -81,6 +81,7 @@ SUBSETS = {
         "tests/test_limited_arms.py",
         "tests/test_solvers.py",
         "tests/test_oracles.py",
+        "tests/test_attempt_search.py",
         _NO_IMPORT_TEST,
     ],
     "env": [
@@ -88,6 +89,7 @@ SUBSETS = {
         "tests/test_oracles.py",
         "tests/test_tracking.py",
         "tests/test_tracking_bends.py",
+        "tests/test_attempt_search.py",
     ],
     "baselines": [
         "tests/test_limited_arms.py",
@@ -565,9 +567,13 @@ def compiled_in_run(cache_dir, copied):
     )
 
 
-def run_tests(tree, args, timeout, cache):
-    """(outcome, seconds, tail of output): outcome 'pass', 'fail' or 'timeout'."""
+def run_tests(tree, args, timeout, cache, opt=None):
+    """(outcome, seconds, tail of output): outcome 'pass', 'fail' or 'timeout'. opt:
+    numba's LLVM optimisation level for what compiles (None: numba's default)."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), PYTHONPATH=str(tree))
+    env.pop("NUMBA_OPT", None)
+    if opt is not None:
+        env["NUMBA_OPT"] = str(opt)
     env["PYTHONDONTWRITEBYTECODE"] = "1"
     env.pop("PYTEST_ADDOPTS", None)
     cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *args]
@@ -593,7 +599,7 @@ def apply(tree, m):
     f.write_text(f.read_text().replace(m.snippet, m.replacement, 1))
 
 
-def run_mutant(m, pristine, tree, warm, graph, timeout, cold):
+def run_mutant(m, pristine, tree, warm, graph, timeout, cold, opt=None):
     """Run one mutant in a fresh copy of pristine at tree. Returns (outcome, seconds,
     tail of output, kernels compiled, kernels reused, whether the mutated kernel, if
     the mutation lies in one, was among those compiled)."""
@@ -608,7 +614,7 @@ def run_mutant(m, pristine, tree, warm, graph, timeout, cold):
     a = pytest_args(tree, m.tests)
     if a is None:
         return "no tests", 0.0, "", [], 0, None
-    outcome, secs, tail = run_tests(tree, a, timeout, cache)
+    outcome, secs, tail = run_tests(tree, a, timeout, cache, None if cold else opt)
     shutil.rmtree(cache, ignore_errors=True)
     if cache_dir is None:
         dirs = kernel_caches(tree)
@@ -639,6 +645,12 @@ def main(argv=None):
     ap.add_argument("--timeout", type=float, default=1200.0, help="seconds per mutant")
     ap.add_argument("--cold", action="store_true", help="every mutant from an empty cache")
     ap.add_argument(
+        "--opt",
+        default="1",
+        help="NUMBA_OPT for the kernels a mutant recompiles on reused ones ('default': "
+        "numba's, 3); the baseline and the runs from an empty cache use numba's default",
+    )
+    ap.add_argument(
         "--no-confirm",
         action="store_true",
         help="report a survivor on reused kernels without rerunning it from an empty cache",
@@ -655,6 +667,7 @@ def main(argv=None):
     )
     ap.add_argument("-v", "--verbose", action="store_true", help="print each failing test")
     args = ap.parse_args(argv)
+    opt = None if args.opt == "default" else int(args.opt)
 
     mutants = MUTANTS
     if args.only:
@@ -700,7 +713,7 @@ def main(argv=None):
         disagree = []
         for i, m in enumerate(mutants, 1):
             outcome, secs, tail, compiled, reused, seen = run_mutant(
-                m, pristine, tree, warm, graph, args.timeout, args.cold
+                m, pristine, tree, warm, graph, args.timeout, args.cold, opt
             )
             verdict = verdict_of(outcome)
             note = f"{len(compiled)} kernels compiled, {reused} reused"

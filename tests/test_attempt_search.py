@@ -1,0 +1,61 @@
+"""Alg. 3's attempts in an environment: an attempt that meets the task only by cutting
+the clearance margin does not end the search; a later attempt's clear configuration is
+returned (and the status is CONVERGED), measured here by an independent FK and a dense
+sampling of the links against the pipe's centerline.
+
+The cases are warm starts along certified gauntlet paths (§5.3): from the certified
+least-variance configuration of one waypoint to the next waypoint, in a helix and an
+S-bend, where the local refinement alone reaches the next target only through the
+margin (its result is OBSTRUCTED), while the certified set says a clear configuration
+exists.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from test_oracles import chain, sampled_pipe_clearance, task_errors
+
+from drake_snake import SnakeArm, Status, solve
+from drake_snake.gauntlet import load_certified
+
+PIPES = ("003_helix", "041_s_bend")
+TOL_P, TOL_O = 1e-5, math.radians(0.01)  # solve()'s default tolerances
+
+
+@pytest.fixture(scope="module")
+def warm_steps():
+    """(pipe, X_BT, q0) for every step between consecutive certified pose waypoints."""
+    certified = load_certified()
+    steps = []
+    for i, gp in enumerate(certified["pipes"]):
+        if gp.name not in PIPES:
+            continue
+        pipe = gp.pipe()
+        X = gp.targets(pipe)
+        idx = np.flatnonzero(certified["pose"]["feasible"][i])
+        q_min = certified["pose"]["q_minvar"][i]
+        steps += [(pipe, X[b], q_min[a]) for a, b in zip(idx[:-1], idx[1:], strict=True)]
+    return certified["margin"], steps
+
+
+def test_an_attempt_through_the_margin_does_not_end_the_search(warm_steps):
+    margin, steps = warm_steps
+    arm = SnakeArm.paper()
+    cut = 0
+    for pipe, X, q0 in steps:
+        kw = dict(mode="pose", q0=q0, pipe=pipe, clearance_margin=margin)
+        local = solve(arm, X, local_only=True, **kw)
+        if local.status is not Status.OBSTRUCTED:
+            continue
+        cut += 1
+        res = solve(arm, X, **kw)
+        assert res.status is Status.CONVERGED and res.success
+        e_p, e_o = task_errors(arm, res.q, X, "pose")
+        assert e_p <= TOL_P and e_o <= TOL_O
+        P, _ = chain(arm, res.q)
+        per_link, step = sampled_pipe_clearance(P, arm.link_radii, pipe.vertices, pipe.radius)
+        assert per_link.min() >= margin - 1e-9
+        assert res.clearance == pytest.approx(per_link.min(), abs=step)
+    # the local refinement alone is OBSTRUCTED on three of these steps (measured)
+    assert cut >= 2
