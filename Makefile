@@ -24,10 +24,13 @@ browser: $(STAMP)
 	$(BIN)/python -m pytest -q tests/test_browser.py
 
 # Mutation testing (tools/mutants.py): each curated mutation of the core run against
-# its tests with a fresh numba cache; prints the kill ratio and the survivors. Slow
-# (every mutant recompiles the kernels), so not part of `make test`.
+# its tests, recompiling only the kernels it can reach; prints the kill ratio and the
+# survivors. Slow (minutes per kernel mutant), so not part of `make test`. Extra
+# arguments: `make mutants MUTANTS_ARGS=--check` (seconds: every snippet still applies),
+# `MUTANTS_ARGS="--only NAME..."`.
+MUTANTS_ARGS ?=
 mutants: $(STAMP)
-	$(BIN)/python tools/mutants.py
+	nice -n 5 $(BIN)/python tools/mutants.py $(MUTANTS_ARGS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

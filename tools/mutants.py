@@ -1,28 +1,32 @@
 """A small mutation-testing harness: curated semantic mutations, each run against its tests.
 
 Every entry of :data:`MUTANTS` names a file, an exact snippet that must occur exactly
-once in it, and the replacement (the "bug"). For each mutant the harness copies the
-project into a temporary directory, applies the one edit, points ``NUMBA_CACHE_DIR``
-at a fresh directory of its own and runs the mutant's test subset there with
-``pytest -x``. A failing (or timed-out) run kills the mutant; a green one lets it
-survive. The kill ratio and the survivors are printed at the end.
+once in it, and the replacement (the "bug"). The harness copies the project into a
+temporary directory, runs every test subset the mutants use on the unmutated copy (it
+must be green; this also compiles the kernels they call), then for each mutant makes a
+fresh copy, applies the one edit and runs the mutant's subset there with ``pytest -x``.
+A failing (or timed-out) run kills the mutant; a green one lets it survive. The kill
+ratio and the survivors are printed at the end.
 
-The numba cache: numba alone keys a cached kernel on its own file, so a kernel that
-inlined a mutated callee would be loaded stale. The package keys its kernel cache
-(``drake_snake/__pycache__/kernels-<hash>``, see drake_snake/_jit.py) on a digest of
-every kernel source, so a mutant of any kernel source recompiles every kernel, while
-a mutant of plain Python reuses the unmutated run's kernels, which it cannot affect.
-Each mutant also gets a fresh, empty ``NUMBA_CACHE_DIR``. ``--cold`` starts every
-mutant without the unmutated run's kernels (slower: every kernel recompiles).
+The numba kernels: recompiling all of them costs minutes per mutant, so each mutant
+starts from the unmutated run's compiled kernels minus those the mutation can reach
+(see "kernel cache reuse" below: the mutated top-level definition and every definition
+that names it, transitively and across files, since numba tracks neither a callee it
+inlined nor a global it froze), and what recompiles is compiled at ``NUMBA_OPT=1``
+(``--opt``; no fast-math either way, so the arithmetic is the same). Each line says
+how many kernels were compiled and reused, and warns if a mutated kernel was not
+compiled in its run. A survivor that ran on reused kernels is rerun from an empty cache
+with numba's defaults before it is reported; ``--compare-cold`` does that for every
+mutant, to check that both ways agree. ``--cold`` runs every mutant from an empty cache.
 
-    python tools/mutants.py            # every mutant (``make mutants``)
-    python tools/mutants.py --check    # only verify that every snippet is found once
-    python tools/mutants.py --only fk-yaw-sign,finish-tol-x10
-    python tools/mutants.py --ref HEAD~3   # mutate a committed tree instead
+    python tools/mutants.py                  # every mutant (``make mutants``)
+    python tools/mutants.py --check          # apply every snippet, compile nothing (seconds)
+    python tools/mutants.py --only fk-yaw-sign finish-unreachable-2x
+    python tools/mutants.py --ref HEAD~3     # mutate a committed tree instead
 
-Not part of ``make test``: each mutant recompiles the numba kernels it touches.
-A mutant known to be equivalent (no test can tell it apart) carries the reason in
-``equivalent``; it is reported but not counted against the suite.
+Not part of ``make test`` (minutes per kernel mutant). A mutant known to be equivalent
+(no test can tell it apart) carries the reason in ``equivalent``; it is reported but not
+counted against the suite.
 """
 
 from __future__ import annotations
