@@ -105,7 +105,11 @@ SUBSETS = {
     ],
     "pipe": ["tests/test_pipe.py", "tests/test_oracles.py"],
     "tracking": ["tests/test_tracking_bends.py", "tests/test_tracking.py"],
-    "controller": ["tests/test_status_boundaries.py", "tests/test_controller.py"],
+    "controller": [
+        "tests/test_status_boundaries.py",
+        "tests/test_controller.py",
+        "tests/test_controller_faults.py",
+    ],
     # the bench's arithmetic, not the quick run (minutes of solving)
     "bench": ["tests/test_bench.py", "-k", "not quick_run"],
 }
@@ -148,6 +152,11 @@ MUTANTS = [
            "return np.min(seg, axis=1) - radii", "return np.min(seg, axis=1)", "env"),
     Mutant("obstacle-segment-max", S + "types.py",
            "seg = np.minimum(h[:-1], h[1:])", "seg = np.maximum(h[:-1], h[1:])", "env"),
+    Mutant("max-iterations-zero-accepted", S + "solver.py",
+           "or max_iterations < 1\n", "or max_iterations < 0\n", "solve"),
+    Mutant("success-counts-obstructed", S + "types.py",
+           "return self.status is Status.CONVERGED",
+           "return self.status in (Status.CONVERGED, Status.OBSTRUCTED)", "solve"),
     # ------------------------------------------------------------------ reaching passes
     Mutant("forward-yaw-pitch-limits-swapped", S + "reaching.py",
            "lo[2 * k + 2], hi[2 * k + 2], lo[2 * k + 3], hi[2 * k + 3]",
@@ -259,6 +268,15 @@ MUTANTS = [
            "tracking"),
     Mutant("score-prefers-failure", "drake_snake/tracking.py",
            "return (not res.success, ", "return (res.success, ", "tracking"),
+    Mutant("track-step-unbounded", "drake_snake/tracking.py",
+           "if res.success and _joint_step(q_a, res.q) <= MAX_JOINT_STEP:",
+           "if res.success:", "tracking"),
+    Mutant("track-joint-move-skips-clearance", "drake_snake/tracking.py",
+           "        if clearance(q) < margin:\n            return None",
+           "        if False:\n            return None", "tracking"),
+    Mutant("track-held-reports-converged", "drake_snake/tracking.py",
+           "status=Status.OBSTRUCTED if met else Status.MAX_ITERATIONS,",
+           "status=Status.CONVERGED if met else Status.MAX_ITERATIONS,", "tracking"),
     # ------------------------------------------------------------------ controller
     Mutant("controller-always-converged", "drake_snake/controller.py",
            'status[STATUS_INDEX["converged"]] = 1.0 if (on_target and res.success) else 0.0',
@@ -272,6 +290,12 @@ MUTANTS = [
            'self._environment(context)\n        status = _initial_status()\n'
            '        status[STATUS_INDEX["min_clearance"]] = wall',
            "controller"),
+    Mutant("rate-limit-doubled", "drake_snake/controller.py",
+           "    if m <= max_step:\n        return q_to.copy(), True",
+           "    if m <= 2.0 * max_step:\n        return q_to.copy(), True", "controller"),
+    Mutant("rate-step-ignores-clearance", "drake_snake/controller.py",
+           "if configuration_clearance(arm, q, pipe, obstacles) >= need - 1e-12:",
+           "if True:", "controller"),
     # ------------------------------------------------------------------ bench
     Mutant("bench-median-is-mean", "drake_snake/bench/stats.py",
            "return float(np.median(v)) if v.size else None",
@@ -284,6 +308,13 @@ MUTANTS = [
     Mutant("bench-variance-ddof1", "drake_snake/bench/stats.py",
            "np.var(np.degrees(np.asarray(q, dtype=float)))",
            "np.var(np.degrees(np.asarray(q, dtype=float)), ddof=1)", "bench"),
+    Mutant("bench-success-over-successes", "drake_snake/bench/stats.py",
+           "success=fraction(r.success for r in results),",
+           "success=fraction(r.success for r in ok),", "bench"),
+    Mutant("bench-shape-over-all", "drake_snake/bench/stats.py",
+           "ok = [r for r in results if r.success]", "ok = list(results)", "bench"),
+    Mutant("bench-signed-max-no-abs", "drake_snake/bench/stats.py",
+           "d[int(np.argmax(np.abs(d)))]", "d[int(np.argmax(d))]", "bench"),
 ]  # fmt: skip
 
 
