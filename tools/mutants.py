@@ -104,7 +104,11 @@ SUBSETS = {
         "not drake_ik",
     ],
     "pipe": ["tests/test_pipe.py", "tests/test_oracles.py"],
-    "tracking": ["tests/test_tracking_bends.py", "tests/test_tracking.py"],
+    "tracking": [
+        "tests/test_tracking_bends.py",
+        "tests/test_tracking.py",
+        "tests/test_tracking_events.py",
+    ],
     "controller": [
         "tests/test_status_boundaries.py",
         "tests/test_controller.py",
