@@ -278,9 +278,12 @@ MUTANTS = [
     Mutant("track-joint-move-skips-clearance", "drake_snake/tracking.py",
            "        if clearance(q) < margin:\n            return None",
            "        if False:\n            return None", "tracking"),
-    Mutant("track-held-reports-converged", "drake_snake/tracking.py",
-           "status=Status.OBSTRUCTED if met else Status.MAX_ITERATIONS,",
-           "status=Status.CONVERGED if met else Status.MAX_ITERATIONS,", "tracking"),
+    # (not "a held waypoint that meets its target reported CONVERGED": equivalent through
+    # track(), whose last q is always clear, so one that meets the next target is a
+    # bounded step, never held)
+    Mutant("track-held-reports-solver-q", "drake_snake/tracking.py",
+           "held = _held(solver, X_b, q_a, clearance(q_a))",
+           "held = _held(solver, X_b, res.q, clearance(res.q))", "tracking"),
     # ------------------------------------------------------------------ controller
     Mutant("controller-always-converged", "drake_snake/controller.py",
            'status[STATUS_INDEX["converged"]] = 1.0 if (on_target and res.success) else 0.0',
