@@ -113,6 +113,7 @@ SUBSETS = {
         "tests/test_status_boundaries.py",
         "tests/test_controller.py",
         "tests/test_controller_faults.py",
+        "tests/test_rate_limit.py",
     ],
     # the bench's arithmetic, not the quick run (minutes of solving)
     "bench": ["tests/test_bench.py", "-k", "not quick_run"],
