@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import math
 import multiprocessing
+import os
 import sys
 import time
 
@@ -46,11 +47,13 @@ from drake_snake.tracking import interpolate_pose
 
 MARGIN = 0.005
 #: the bore constraint is posed this much tighter than the margin (sampling slack)
-EXTRA = 0.0015
-SAMPLES_PER_LINK = 5
+EXTRA = 0.0005
+SAMPLES_PER_LINK = 9
 TOL_POSITION = 1e-5
 TOL_ORIENTATION = math.radians(0.01)
-RESTARTS = 1
+RESTARTS = 2
+FEASIBILITY_ITERATIONS = 1000
+POLISH_ITERATIONS = 300
 PERTURBATION = 0.15  # rad, of the random restarts
 #: the continuation's step (m, rad) when feeding the arm in towards a waypoint
 FEED_STEP = 0.03
@@ -77,9 +80,16 @@ class Certifier:
         self.p_L = [np.vstack([a * t, 0 * t, 0 * t]) for a in arm.link_lengths]
         self.radii = np.repeat(arm.link_radii, SAMPLES_PER_LINK)
         self.solver = SnoptSolver()
+        sid = self.solver.solver_id()
+        # feasibility: constraints only, iterations enough to converge; the polish
+        # (Eq. 6 cost) starts feasible
         self.options = SolverOptions()
-        self.options.SetOption(self.solver.solver_id(), "Major step limit", 0.2)
-        self.options.SetOption(self.solver.solver_id(), "Major iterations limit", 60)
+        self.options.SetOption(sid, "Major step limit", 0.2)
+        self.options.SetOption(sid, "Major iterations limit", FEASIBILITY_ITERATIONS)
+        self.polish_options = SolverOptions()
+        self.polish_options.SetOption(sid, "Major step limit", 0.2)
+        self.polish_options.SetOption(sid, "Major iterations limit", POLISH_ITERATIONS)
+        self.solves, self.infos = 0, {}
         n = arm.nq
         self.Q_var = 2.0 * (np.eye(n) - np.ones((n, n)) / n) / n
 
@@ -101,7 +111,7 @@ class Certifier:
             Jv = self.plant.CalcJacobianTranslationalVelocity(
                 self.ctx, JacobianWrtVariable.kQDot, F, p, world, world
             )
-            J.append(Jv.reshape(3, p.shape[1], -1).transpose(1, 0, 2))
+            J.append(Jv.reshape(p.shape[1], 3, -1))
         return np.vstack(P), np.concatenate(J)
 
     def bore_constraint(self, pipe, free):
@@ -110,6 +120,9 @@ class Certifier:
         a, ab = V[:-1], np.diff(V, axis=0)
         L2 = np.sum(ab * ab, axis=1)
         e, nrm = pipe.entry_point, pipe.entry_normal
+
+        S = SAMPLES_PER_LINK
+        first, last = np.arange(0, len(self.radii), S), np.arange(S - 1, len(self.radii), S)
 
         def values(q_plant):
             P, J = self._points(q_plant)
@@ -127,7 +140,23 @@ class Certifier:
             use_h = h < g_bore
             g = np.where(use_h, h, g_bore)
             dg = np.where(use_h[:, None], dh, dbore)
-            return g, dg
+            # where a link crosses the entry plane, the crossing point within the bore
+            # (the samples either side of the plane do not bound it)
+            gc, dgc = -1.0, np.zeros(J.shape[2])
+            for i0, i1 in zip(first, last, strict=True):
+                hA, hB = h[i0], h[i1]
+                if not (hA < 0.0 <= hB or hB < 0.0 <= hA):
+                    continue
+                t = hA / (hA - hB)
+                A, B = P[i0], P[i1]
+                x = A + t * (B - A) - e
+                r = max(float(np.linalg.norm(x)), 1e-12)
+                if r - free <= gc:
+                    continue
+                dt = (-dh[i0] * hB + hA * dh[i1]) / (hA - hB) ** 2
+                dx = J[i0] + t * (J[i1] - J[i0]) + np.outer(B - A, dt)
+                gc, dgc = r - free, (x / r) @ dx
+            return np.append(g, gc), np.vstack([dg, dgc])
 
         def fn(x):
             if x.dtype == object:
@@ -138,26 +167,14 @@ class Certifier:
 
         return fn
 
-    def solve(self, pipe, X, mode, q_guess, margin):
-        """A cost phase (target as costs, the bore as constraints) then a constraint
-        phase from its answer; q (SnakeArm order) or None."""
-        q = self._solve(pipe, X, mode, q_guess, margin, phase="cost")
-        if q is None:
-            q = q_guess
-        return self._solve(pipe, X, mode, q, margin, phase="constraint")
-
-    def _solve(self, pipe, X, mode, q_guess, margin, phase):
+    def _solve(self, pipe, X, mode, q_guess, margin, cost=False):
+        """One SNOPT solve from q_guess: the target (position within 2e-6 m, the
+        orientation or pointing within a fraction of the tolerance) and the bore as
+        constraints; with ``cost`` also the Eq. 6 variance as its cost. q (SnakeArm
+        order), clipped to the joint limits, or None."""
         ik = InverseKinematics(self.plant, self.plant.CreateDefaultContext(), True)
         world = self.plant.world_frame()
         p = X[:3, 3]
-        if phase == "cost":
-            ik.AddPositionCost(world, p, self.tool, np.zeros(3), 1e3 * np.eye(3))
-            if mode == "pose":
-                ik.AddOrientationCost(world, RotationMatrix(X[:3, :3]), self.tool,
-                                      RotationMatrix(), 10.0)  # fmt: skip
-            else:
-                ik.AddAngleBetweenVectorsCost(world, X[:3, 0], self.tool, [1.0, 0.0, 0.0], 10.0)
-            return self._finish(ik, pipe, q_guess, margin)
         ik.AddPositionConstraint(self.tool, np.zeros(3), world, p - 2e-6, p + 2e-6)
         # the orientation as positions of tool-fixed points seen from the target frame
         # (a trace bound on the rotation is ill-conditioned at a tight tolerance)
@@ -169,23 +186,37 @@ class Certifier:
         if mode == "pose":
             ik.AddPositionConstraint(self.tool, [0.0, d, 0.0], world, X_WA,
                                      [-2.0 * d, -2.0 * d, -w], [2.0 * d, 2.0 * d, w])  # fmt: skip
-        return self._finish(ik, pipe, q_guess, margin)
-
-    def _finish(self, ik, pipe, q_guess, margin):
         prog = ik.prog()
         qv = ik.q()
         free = pipe.radius - float(np.max(self.arm.link_radii)) - margin - EXTRA
-        m = len(self.radii)
+        m = len(self.radii) + 1
         prog.AddConstraint(self.bore_constraint(pipe, free), np.full(m, -np.inf),
                            np.zeros(m), qv)  # fmt: skip
-        prog.AddQuadraticCost(self.Q_var, np.zeros(len(qv)), qv, is_convex=True)
+        if cost:
+            prog.AddQuadraticCost(self.Q_var, np.zeros(len(qv)), qv, is_convex=True)
         prog.SetInitialGuess(qv, self.to_plant(q_guess))
-        res = self.solver.Solve(prog, None, self.options)
-        self.last = res
+        res = self.solver.Solve(prog, None, self.polish_options if cost else self.options)
+        self.solves += 1
+        self.infos[res.get_solver_details().info] = (
+            self.infos.get(res.get_solver_details().info, 0) + 1
+        )
         q = self.to_arm(res.GetSolution(qv))
         if not np.all(np.isfinite(q)):
             return None
         return np.clip(q, self.arm.q_lower, self.arm.q_upper)
+
+    def feasible(self, pipe, X, mode, q_guess, margin):
+        """The feasibility solve (constraints only) from q_guess: a q that passes
+        :meth:`check`, or None. A start that passes already is returned as it is."""
+        if self.check(pipe, X, mode, q_guess, margin):
+            return np.array(q_guess, float)
+        q = self._solve(pipe, X, mode, q_guess, margin)
+        return q if q is not None and self.check(pipe, X, mode, q, margin) else None
+
+    def polish(self, pipe, X, mode, q_start, margin):
+        """The Eq. 6 least-variance answer from a start: a checked q, or None."""
+        q = self._solve(pipe, X, mode, q_start, margin, cost=True)
+        return q if q is not None and self.check(pipe, X, mode, q, margin) else None
 
     def check(self, pipe, X, mode, q, margin):
         """True when q meets X to the tracking tolerances and clears the bore."""
@@ -207,64 +238,96 @@ def feed_in(cert, pipe, X_goal, mode, margin, q_start):
     k = int(min(40, max(2, math.ceil(max(dist / FEED_STEP, ang / FEED_ANGLE)))))
     q = q_start
     for j in range(1, k):
-        qn = cert._solve(pipe, interpolate_pose(X0, X_goal, j / k), mode, q, margin, "constraint")
+        qn = cert._solve(pipe, interpolate_pose(X0, X_goal, j / k), mode, q, margin)
         if qn is not None:
             q = qn
     return q
 
 
+def _variance(q):
+    return float(np.var(q))
+
+
+def certify_mode(cert, pipe, X, mode, margin, laid, rng, seeds=None):
+    """Certify one path in one mode: (feasible (n,), q of least variance (n, nq)).
+
+    Seeds (the pose answers, for pointing) and the laid-along arm at every waypoint,
+    then continuation from every certified waypoint to its uncertified neighbours both
+    ways along the path until nothing changes, then harder cold starts (the arm fed in,
+    perturbations) where waypoints are still missing; each certified q is then polished
+    towards the Eq. 6 least variance (kept only when it checks and is lower)."""
+    arm = cert.arm
+    n = len(X)
+    Q = np.full((n, arm.nq), np.nan)
+    ok = np.zeros(n, bool)
+    tried = set()
+
+    def attempt(i, q0, key):
+        if ok[i] or (i, key) in tried:
+            return False
+        tried.add((i, key))
+        q = cert.feasible(pipe, X[i], mode, q0, margin)
+        if q is None:
+            return False
+        Q[i], ok[i] = q, True
+        return True
+
+    def continuation():
+        changed = True
+        while changed:
+            changed = False
+            for i in range(1, n):  # forward
+                if ok[i - 1] and not ok[i]:
+                    changed |= attempt(i, Q[i - 1], i - 1)
+            for i in range(n - 2, -1, -1):  # backward
+                if ok[i + 1] and not ok[i]:
+                    changed |= attempt(i, Q[i + 1], i + 1)
+
+    if seeds is not None:
+        for i in range(n):
+            if np.all(np.isfinite(seeds[i])):
+                attempt(i, seeds[i], "seed")
+    for i in range(n):
+        attempt(i, laid, "laid")
+    continuation()
+    for i in range(n):
+        if ok[i]:
+            continue
+        fed = feed_in(cert, pipe, X[i], mode, margin, laid)
+        starts = [fed] + [arm.clip(fed + rng.normal(0.0, PERTURBATION, arm.nq))
+                          for _ in range(RESTARTS)]  # fmt: skip
+        for k, q0 in enumerate(starts):
+            if attempt(i, q0, f"cold{k}"):
+                continuation()
+                break
+    # the polish: from the feasible q, and from the neighbours' polished answers
+    Qv = Q.copy()
+    for i in np.nonzero(ok)[0]:
+        for q0 in [Q[i]] + [Qv[j] for j in (i - 1,) if j >= 0 and ok[j]]:
+            qp = cert.polish(pipe, X[i], mode, q0, margin)
+            if qp is not None and _variance(qp) < _variance(Qv[i]):
+                Qv[i] = qp
+    return ok, Qv
+
+
 def certify_pipe(args):
+    """(index, {mode: (feasible, q_minvar)}, seconds, SNOPT solves) of one pipe."""
     index, count, seed, margin = args
+    t0 = time.perf_counter()
     gp = generate(count, seed)[index]
     arm = SnakeArm.paper()
     cert = _certifier(arm)
+    cert.solves, cert.infos = 0, {}
     pipe = gp.pipe()
     X = gp.targets(pipe)
     rng = np.random.default_rng([seed, index])
     laid = laid_along(arm, pipe)
     out = {}
-    pose_q = None
-    for mode in ("pose", "pointing"):
-        n = len(X)
-        feas = np.zeros(n, bool)
-        Qv = np.full((n, arm.nq), np.nan)
-        prev = None
-        for i in range(n):
-            # the previous answer, this waypoint's pose answer (clear for pointing too),
-            # the arm fed in from the laid-along shape, then perturbations of that
-            starts = [q for q in (prev, None if pose_q is None else pose_q[i]) if q is not None]
-            starts = [q for q in starts if np.all(np.isfinite(q))]
-            found = False
-            for q0 in starts:
-                q = cert._solve(pipe, X[i], mode, q0, margin, "constraint")
-                if q is not None and cert.check(pipe, X[i], mode, q, margin):
-                    found = True
-                    break
-                # SNOPT hands back its last iterate: a start that already certifies
-                # (a pose answer for pointing) counts as it is
-                if cert.check(pipe, X[i], mode, q0, margin):
-                    q, found = q0, True
-                    break
-            if not found and mode == "pose" and prev is None:
-                q = cert._solve(pipe, X[i], mode, laid, margin, "constraint")
-                found = q is not None and cert.check(pipe, X[i], mode, q, margin)
-                fed = None if found else feed_in(cert, pipe, X[i], mode, margin, laid)
-                for q0 in (
-                    []
-                    if found
-                    else [fed]
-                    + [arm.clip(fed + rng.normal(0, PERTURBATION, arm.nq)) for _ in range(RESTARTS)]
-                ):
-                    q = cert.solve(pipe, X[i], mode, q0, margin)
-                    if q is not None and cert.check(pipe, X[i], mode, q, margin):
-                        found = True
-                        break
-            if found:
-                feas[i], Qv[i] = True, q
-                prev = q
-        out[mode] = (feas, Qv)
-        pose_q = Qv
-    return index, out
+    out["pose"] = certify_mode(cert, pipe, X, "pose", margin, laid, rng)
+    # a pose answer meets the pointing target too: it seeds pointing
+    out["pointing"] = certify_mode(cert, pipe, X, "pointing", margin, laid, rng,
+                                   seeds=out["pose"][1])  # fmt: skip
+    return index, out, time.perf_counter() - t0, cert.solves, dict(cert.infos)
 
 
 _CERT = {}
@@ -280,32 +343,65 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--count", type=int, default=DEFAULT_COUNT)
     ap.add_argument("--seed", type=int, default=DEFAULT_SEED)
-    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--margin", type=float, default=MARGIN)
     ap.add_argument("--out", default=str(CERTIFIED_PATH))
     ap.add_argument("--only", type=int, nargs="*", help="pipe indices (a dry run, not saved)")
+    ap.add_argument("--redo", action="store_true", help="recertify pipes already done")
     a = ap.parse_args(argv)
     pipes = generate(a.count, a.seed)
-    todo = a.only if a.only else range(a.count)
+    results = {} if a.redo or a.only else _resume(a, pipes)
+    todo = a.only if a.only else [i for i in range(a.count) if i not in results]
+    if results:
+        print(f"resuming: {len(results)} pipes done, {len(todo)} to go", flush=True)
     t0 = time.time()
     work = [(i, a.count, a.seed, a.margin) for i in todo]
-    results = {}
+    data = None
     with multiprocessing.get_context("fork").Pool(a.jobs) as pool:
-        for i, out in pool.imap_unordered(certify_pipe, work):
+        for i, out, sec, solves, infos in pool.imap_unordered(certify_pipe, work):
             results[i] = out
             f = out["pose"][0]
             g = out["pointing"][0]
             print(f"{pipes[i].name}: pose {f.sum()}/{len(f)}, pointing {g.sum()}/{len(g)}"
+                  f"  {sec:.1f} s, {solves} solves, SNOPT info {infos}"
                   f"  ({time.time() - t0:.0f} s)", flush=True)  # fmt: skip
             if not a.only:
                 data = _save(a, pipes, results)  # after every pipe: a run can be cut short
-    if a.only:
-        return 0
+    if data is None:
+        if a.only:
+            return 0
+        data = _save(a, pipes, results)
     for mode in ("pose", "pointing"):
         f = data[f"{mode}_feasible"]
         print(f"{mode}: {f.sum()}/{len(f)} waypoints certified")
     print(f"wrote {a.out} in {time.time() - t0:.0f} s")
     return 0
+
+
+def _resume(a, pipes):
+    """The pipes already certified in ``a.out`` with the same seed and margin (and the
+    same centerlines), as results; {} when there is nothing to resume."""
+    try:
+        with np.load(a.out, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+    except (OSError, ValueError):
+        return {}
+    if int(data["seed"]) != a.seed or float(data["margin"]) != a.margin:
+        return {}
+    done = data["done"].astype(bool)
+    results = {}
+    for i in range(min(int(data["count"]), a.count)):
+        c = data["centerlines"][data["c_offsets"][i] : data["c_offsets"][i + 1]]
+        if not done[i] or c.shape != pipes[i].centerline.shape:
+            continue
+        if not np.allclose(c, pipes[i].centerline, atol=1e-9):
+            continue
+        lo, hi = data["offsets"][i], data["offsets"][i + 1]
+        results[i] = {
+            mode: (data[f"{mode}_feasible"][lo:hi].astype(bool), data[f"{mode}_q_minvar"][lo:hi])
+            for mode in ("pose", "pointing")
+        }
+    return results
 
 
 def _save(a, pipes, results):
@@ -327,7 +423,9 @@ def _save(a, pipes, results):
         got = [results[i][mode] if i in results else empty[i] for i in range(a.count)]
         data[f"{mode}_feasible"] = np.concatenate([g[0] for g in got])
         data[f"{mode}_q_minvar"] = np.vstack([g[1] for g in got])
-    np.savez_compressed(a.out, **data)
+    tmp = f"{a.out}.tmp.npz"
+    np.savez_compressed(tmp, **data)
+    os.replace(tmp, a.out)
     return data
 
 

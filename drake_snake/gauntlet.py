@@ -18,6 +18,7 @@ import numpy as np
 
 from drake_snake.arm import SnakeArm
 from drake_snake.pipe import Pipe
+from drake_snake.rotation import rot_x, smallest_rotation
 
 __all__ = [
     "CERTIFIED_PATH",
@@ -122,7 +123,7 @@ def _one(index, family, rng, L, arm=None):
         bend = 0.0
     else:  # pragma: no cover - FAMILIES is closed
         raise ValueError(f"family must be one of {FAMILIES}, got {family!r}")
-    R = _frame_with_x(axis, rng) @ _rot_x(float(rng.uniform(-math.pi, math.pi)))
+    R = _frame_with_x(axis, rng) @ rot_x(float(rng.uniform(-math.pi, math.pi)))
     centerline = local @ R.T + d * u
     pipe = Pipe(centerline, radius, bend)
     # the roll: the arm laid along the centerline has a natural roll at its tip (a
@@ -252,11 +253,6 @@ def _rotate(v, k, angle):
     )
 
 
-def _rot_x(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
 def _normalise(v):
     return v / np.linalg.norm(v)
 
@@ -277,20 +273,10 @@ def _transported(pipe, s):
     tangent = x0
     for si in grid:
         t = pipe.point_at(si)[1]
-        frame = _smallest_rotation(tangent, t) @ frame
+        frame = smallest_rotation(tangent, t) @ frame
         tangent = t
         at[float(si)] = frame
     return np.array([at[float(si)] for si in ss])
-
-
-def _smallest_rotation(u, v):
-    w = np.cross(u, v)
-    sn = float(np.linalg.norm(w))
-    if sn < 1e-15:
-        return np.eye(3)
-    k = w / sn
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + sn * K + (1.0 - float(np.dot(u, v))) * (K @ K)
 
 
 # ---------------------------------------------------------------------- clearance
