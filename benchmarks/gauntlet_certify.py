@@ -1,18 +1,24 @@
 """Certify the pipe gauntlet independently of SCFABRIK: Drake InverseKinematics + SNOPT.
 
-    .venv/bin/python benchmarks/gauntlet_certify.py [--count 120] [--seed 20241] [--jobs 2]
+    .venv/bin/python benchmarks/gauntlet_certify.py [--count 100] [--jobs 1] [--redo]
 
 For every waypoint of every generated pipe (drake_snake.gauntlet.generate), in pose and
-pointing mode: the arm's MultibodyPlant (drake_snake.model.add_arm) is asked for a
-configuration that meets the target (position and orientation / pointing constraints),
-keeps every sampled link point past the entry plane within ``bore - link radius -
-margin`` of the centerline polyline, and minimises the Eq. 6 joint-angle variance (§5.3)
-as its cost. Restarts: the previous waypoint's answer, the arm laid along the
-centerline, and seeded perturbations of it. A waypoint is certified when an answer
-meets the target to the tracking tolerances (1e-5 m, 0.01 deg) and its clearance is
-at least the margin by both the pipe's exact measure and dense sampling
-(drake_snake.gauntlet.dense_clearance); otherwise it is dropped. The result is written
-to drake_snake/data/gauntlet.npz (the q of least variance among the certified answers).
+pointing mode, the arm's MultibodyPlant (drake_snake.model.add_arm) is asked for a
+configuration that meets the target (position and orientation / pointing constraints)
+and keeps every sampled link point past the entry plane, and every link's crossing of
+that plane, within ``bore - link radius - margin`` of the centerline polyline.
+Feasibility decides: a constraints-only solve from the arm laid along the centerline
+(and, for pointing, from the pose answer), then continuation from every certified
+waypoint to its uncertified neighbours both ways along the path until nothing
+changes, then the arm fed in and perturbed where waypoints are still missing. A
+waypoint is certified when an answer meets the target to the tracking tolerances
+(1e-5 m, 0.01 deg) and its clearance is at least the margin by both the pipe's exact
+measure and dense sampling (drake_snake.gauntlet.dense_clearance); otherwise it is
+dropped. Each certified answer is then polished with the Eq. 6 joint-angle variance
+(§5.3) as the cost, from itself and from the previous waypoint's polished answer; the
+polish is kept only when it checks and has lower variance. The result (the q of least
+variance) is written to drake_snake/data/gauntlet.npz after every pipe; a run cut
+short resumes from it (``--redo`` recertifies everything).
 """
 
 from __future__ import annotations

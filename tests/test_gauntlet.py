@@ -12,6 +12,7 @@ from drake_snake.gauntlet import (
     FAMILIES,
     dense_clearance,
     generate,
+    laid_along,
     load_certified,
 )
 from drake_snake.solvers import orientation_error
@@ -93,6 +94,90 @@ def test_certified_set_matches_generator_and_is_feasible(arm, certified):
                 assert dense_clearance(arm, pipe, Q[j]) >= margin
                 n_checked += 1
     assert n_checked > 10
+
+
+def test_generate_keeps_its_prefix_when_count_grows(certified):
+    """The pipes are drawn from one rng in sequence: the first ones do not depend on
+    ``count`` (so the certified set can be extended without changing its pipes)."""
+    few = generate(5, seed=certified["seed"])
+    more = generate(7, seed=certified["seed"])
+    for a, b, c in zip(few, more, certified["pipes"], strict=False):
+        for other in (b, c):
+            assert a.name == other.name and a.radius == other.radius
+            assert np.array_equal(a.centerline, other.centerline)
+            assert np.array_equal(a.s, other.s) and np.array_equal(a.roll, other.roll)
+
+
+def test_certified_set_is_complete_and_every_q_rechecks(arm, certified):
+    """At least 100 pipes with certified waypoints in each mode, and every certified
+    configuration meets its target (arm FK) clear of the bore by dense sampling."""
+    margin = certified["margin"]
+    assert certified["done"].all()
+    for mode in ("pose", "pointing"):
+        feas = certified[mode]["feasible"]
+        assert sum(f.any() for f in feas) >= 100, mode
+        bad = []
+        for i, g in enumerate(certified["pipes"]):
+            if not feas[i].any():
+                continue
+            pipe = g.pipe()
+            X = g.targets(pipe)
+            Q = certified[mode]["q_minvar"][i]
+            assert np.all(np.isnan(Q[~feas[i]])) and np.all(np.isfinite(Q[feas[i]]))
+            for j in np.nonzero(feas[i])[0]:
+                T = arm.fk(Q[j])
+                if not (
+                    np.linalg.norm(T[:3, 3] - X[j, :3, 3]) <= TOL_P
+                    and orientation_error(mode, T[:3, :3], X[j, :3, :3]) <= TOL_R
+                    and np.all(Q[j] >= arm.q_lower) and np.all(Q[j] <= arm.q_upper)
+                    and dense_clearance(arm, pipe, Q[j], samples=16) >= margin
+                ):  # fmt: skip
+                    bad.append((g.name, mode, int(j)))
+        assert not bad
+
+
+def _certifier_module():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "gauntlet_certify.py"
+    spec = importlib.util.spec_from_file_location("gauntlet_certify", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_certifier_bore_constraint_gradient_and_one_waypoint(arm):
+    """The certifier's bore constraint (sampled link points and the entry-plane
+    crossing) has the gradient of its values (central differences), and its
+    feasibility solve certifies a waypoint that the independent measures confirm."""
+    from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
+
+    gc = _certifier_module()
+    cert = gc.Certifier(arm)
+    g = generate(3)[2]
+    pipe = g.pipe()
+    laid = laid_along(arm, pipe)
+    fn = cert.bore_constraint(pipe, 0.05)
+    rng = np.random.default_rng(3)
+    crossed = 0
+    for _ in range(3):
+        q = cert.to_plant(laid) + rng.normal(0.0, 0.02, arm.nq)
+        G = ExtractGradient(fn(InitializeAutoDiff(q)))
+        eps = 1e-7
+        E = np.eye(arm.nq)
+        Gn = np.column_stack([(fn(q + eps * E[k]) - fn(q - eps * E[k])) / (2 * eps)
+                              for k in range(arm.nq)])  # fmt: skip
+        assert np.allclose(G, Gn, atol=1e-6)
+        crossed += fn(q)[-1] > -1.0  # a link crosses the entry plane
+    assert crossed == 3
+    X = g.targets(pipe)[0]
+    q = cert.feasible(pipe, X, "pose", laid, gc.MARGIN)
+    assert q is not None
+    T = arm.fk(q)
+    assert np.linalg.norm(T[:3, 3] - X[:3, 3]) <= TOL_P
+    assert orientation_error("pose", T[:3, :3], X[:3, :3]) <= TOL_R
+    assert dense_clearance(arm, pipe, q, samples=400) >= gc.MARGIN
 
 
 def test_certified_data_mismatch_is_a_value_error(tmp_path, certified):
