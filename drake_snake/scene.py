@@ -626,12 +626,11 @@ class EnvironmentQuery:
             X = query_object.GetPoseInWorld(self._env[j])
             self._env_R[j] = X.rotation().matrix()
             self._env_p[j] = X.translation()
-        A = np.empty((len(self._arm), 3))
-        B = np.empty((len(self._arm), 3))
-        for i, g in enumerate(self._arm):
-            X = query_object.GetPoseInWorld(g).GetAsMatrix34()
-            A[i] = X[:, 3] - self._arm_half[i] * X[:, 2]
-            B[i] = X[:, 3] + self._arm_half[i] * X[:, 2]
+        # each core segment: the frame's origin -+ half its length along the frame's z
+        X = np.array([query_object.GetPoseInWorld(g).GetAsMatrix34() for g in self._arm])
+        half_z = self._arm_half[:, None] * X[:, :, 2]
+        A = X[:, :, 3] - half_z
+        B = X[:, :, 3] + half_z
         near = self._near
         _near_pairs(
             A,
