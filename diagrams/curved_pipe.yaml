@@ -59,5 +59,7 @@ plant_config:                        # Drake's MultibodyPlantConfig
 simulator_config:                    # Drake's SimulatorConfig
   target_realtime_rate: 0.0          # as fast as it goes; 1.0 for wall-clock speed
 visualization:                       # Drake's VisualizationConfig (ApplyVisualizationConfig)
-  publish_period: 0.03125            # 32 Hz, the replay's frame rate
+  # 25 Hz, the replay's frame rate (one frame per publish): smooth for this slow arm
+  # (<= 1 rad/s per joint), and the Meshcat publishers cost a fifth less than at 32 Hz
+  publish_period: 0.04
   publish_proximity: true            # the collision capsules and wall boxes, toggled in Meshcat

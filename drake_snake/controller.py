@@ -95,6 +95,10 @@ MOTION_CODES = ("on_target", "moving", "held")
 ON_TARGET, MOVING, HELD = range(3)
 #: How often a blocked straight step is retried towards a nearer intermediate target.
 PATH_BISECTIONS = 3
+#: A target whose entries (position in m, rotation matrix entries) all lie within this
+#: of the last solved target's is that target: a trajectory held after a knot differs
+#: from its value at the knot by round-off only, and is not solved again.
+SAME_TARGET_TOLERANCE = 1e-12
 
 
 def status_as_dict(status):
@@ -263,7 +267,8 @@ class ScfabrikController(LeafSystem):
     retried towards intermediate targets between the commanded tool pose and the
     target (up to :data:`PATH_BISECTIONS` halvings); when no clear step is found the
     command is held. A target equal to the last one that the command already meets is
-    not solved again while no obstacle constrains the arm.
+    not solved again while no obstacle constrains the arm (the same target: every entry
+    within :data:`SAME_TARGET_TOLERANCE` of the last solved one).
 
     Discrete state: q (group 0), the status (group 1), the base-frame target of the
     last update (group 2) and the commanded joint velocity (group 3), all written by
@@ -614,7 +619,7 @@ class ScfabrikController(LeafSystem):
             and q0 is q_cmd
             and last[STATUS_INDEX["converged"]] == 1.0
             and last[STATUS_INDEX["num_obstacle_constraints"]] == 0.0
-            and np.array_equal(X_last, X_BT[:3].reshape(-1))
+            and float(np.max(np.abs(X_last - X_BT[:3].reshape(-1)))) <= SAME_TARGET_TOLERANCE
         )
         if unchanged:
             # the command already meets this very target: nothing to solve or move

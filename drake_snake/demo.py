@@ -105,7 +105,8 @@ def run_scenario(
     context = simulator.get_mutable_context()
     recording = html_path is not None
     if recording:
-        start_recording(meshcat)
+        # one replay frame per visualizer publish (the scenario's visualization.publish_period)
+        start_recording(meshcat, fps=1.0 / scenario.visualization.publish_period)
     simulator.Initialize()
 
     n_wp = source.waypoints.shape[0]

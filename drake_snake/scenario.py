@@ -279,7 +279,7 @@ def _default_plant_config() -> MultibodyPlantConfig:
 
 
 def _default_visualization() -> VisualizationConfig:
-    # 32 Hz: the frame rate of the recorded replay (visualization.RECORDING_FPS)
+    # 32 Hz (visualization.RECORDING_FPS); the recorded replay has one frame per publish
     return VisualizationConfig(publish_period=1.0 / 32.0)
 
 

@@ -622,7 +622,10 @@ def MakeSnakeStation(
         if pipe is not None:
             seen.append(pipe.vertices @ arm.X_WB[:3, :3].T + arm.X_WB[:3, 3])
         set_camera(meshcat, np.vstack(seen))
-        triad = builder.AddNamedSystem("target_triad", TargetTriadPublisher(meshcat))
+        triad = builder.AddNamedSystem(
+            "target_triad",
+            TargetTriadPublisher(meshcat, period=scenario.visualization.publish_period),
+        )
         if source is not None:
             builder.Connect(source.GetOutputPort("X_WT"), triad.get_input_port())
         elif not insertion:

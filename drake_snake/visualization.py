@@ -39,7 +39,8 @@ __all__ = [
 PIPE_PATH = "/drake_snake/pipe"
 PATH_PATH = "/drake_snake/target_path"
 TARGET_PATH = "/drake_snake/target"
-#: Frame rate of the recorded animation and of the target triad's publisher (Hz).
+#: Default frame rate of the recorded animation and of the target triad's publisher (Hz);
+#: a run records at its scenario's ``visualization.publish_period``.
 RECORDING_FPS = 32.0
 
 

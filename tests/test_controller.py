@@ -15,6 +15,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 from drake_snake import Obstacles, SnakeArm, solve
 from drake_snake.controller import (
     MOTION_CODES,
+    SAME_TARGET_TOLERANCE,
     STATUS_FIELDS,
     STATUS_INDEX,
     STATUS_SIZE,
@@ -201,6 +202,37 @@ def test_an_unchanged_target_already_met_is_not_solved_again(unlimited, arm):
     again = status_as_dict(values.get_vector(1).get_value())
     assert again["iterations"] == 0.0 and again["converged"] == 1.0
     assert again["position_error"] == first["position_error"]
+
+
+def test_a_target_off_by_round_off_is_the_same_target_a_larger_change_is_solved(unlimited, arm):
+    ctx = unlimited.CreateDefaultContext()
+    q1 = _q_reachable(arm)
+    X_WT = arm.X_WB @ arm.fk(q1 + 0.01)
+    port = unlimited.get_X_WT_desired_input_port()
+    port.FixValue(ctx, RigidTransform(X_WT))
+    unlimited.SetPositions(ctx, q1)
+    ctx.SetDiscreteState(unlimited.EvalUniquePeriodicDiscreteUpdate(ctx))
+    assert unlimited.GetStatus(ctx)["converged"] == 1.0
+    # the same pose up to round-off (a held trajectory after its knot): not solved again
+    nudged = X_WT.copy()
+    nudged[:3, 3] += 0.25 * SAME_TARGET_TOLERANCE
+    port.FixValue(ctx, RigidTransform(nudged))
+    values = unlimited.EvalUniquePeriodicDiscreteUpdate(ctx)
+    again = status_as_dict(values.get_vector(1).get_value())
+    assert again["iterations"] == 0.0 and again["converged"] == 1.0
+    np.testing.assert_array_equal(values.get_vector(0).get_value(), unlimited.GetPositions(ctx))
+    # a change beyond the tolerance is a new target: solved, and its error measured
+    moved = X_WT.copy()
+    moved[0, 3] += 1e-6
+    port.FixValue(ctx, RigidTransform(moved))
+    values = unlimited.EvalUniquePeriodicDiscreteUpdate(ctx)
+    solved = status_as_dict(values.get_vector(1).get_value())
+    assert solved["iterations"] > 0.0 and solved["converged"] == 1.0
+    X = arm.fk(values.get_vector(0).get_value())
+    target_B = np.linalg.inv(arm.X_WB) @ moved
+    assert solved["position_error"] == pytest.approx(
+        np.linalg.norm(X[:3, 3] - target_B[:3, 3]), abs=1e-12
+    )
 
 
 def test_outputs_come_from_state(controller, arm):
