@@ -75,6 +75,9 @@ def run_scenario(
     ``scenario.simulator_config`` (e.g. ``target_realtime_rate`` 1.0 paces the run
     at wall-clock speed, to watch it live in Meshcat).
     ``station_options`` are passed on to :func:`MakeSnakeStation` (PD bandwidth...).
+    While recording, the Meshcat shows the run live only when it is paced
+    (``target_realtime_rate`` > 0); an unpaced run is recorded only, and the replay is
+    published to the Meshcat (under Animations) when the run ends.
 
     Measurements, taken every controller period: the plant's q, SceneGraph's minimum
     signed distance from the arm to the pipe wall and to the obstacles. With the
@@ -105,8 +108,14 @@ def run_scenario(
     context = simulator.get_mutable_context()
     recording = html_path is not None
     if recording:
-        # one replay frame per visualizer publish (the scenario's visualization.publish_period)
-        start_recording(meshcat, fps=1.0 / scenario.visualization.publish_period)
+        # one replay frame per visualizer publish (the scenario's visualization.publish_period);
+        # the open Meshcat follows the run live only when it is paced to be watched (every
+        # live transform is a message to the server thread: a tenth of an unpaced run)
+        start_recording(
+            meshcat,
+            fps=1.0 / scenario.visualization.publish_period,
+            live=simulator.get_target_realtime_rate() > 0.0,
+        )
     simulator.Initialize()
 
     n_wp = source.waypoints.shape[0]

@@ -147,9 +147,10 @@ class TargetTriadPublisher(LeafSystem):
             self._meshcat.SetTransform(self._path, X, context.get_time())
 
 
-def start_recording(meshcat: Meshcat, fps: float = RECORDING_FPS) -> None:
-    """Record every later SetTransform/SetProperty that carries a time (MeshcatVisualizer's do)."""
-    meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=True)
+def start_recording(meshcat: Meshcat, fps: float = RECORDING_FPS, live: bool = True) -> None:
+    """Record every later SetTransform/SetProperty that carries a time (MeshcatVisualizer's do);
+    with ``live`` they are also sent to the open Meshcat as they come, else only recorded."""
+    meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=live)
 
 
 def stop_recording(meshcat: Meshcat) -> None:
