@@ -63,3 +63,6 @@ visualization:                       # Drake's VisualizationConfig (ApplyVisuali
   # (<= 1 rad/s per joint), and the Meshcat publishers cost a fifth less than at 32 Hz
   publish_period: 0.04
   publish_proximity: true            # the collision capsules and wall boxes, toggled in Meshcat
+  # no inertia layer: the arm is a kinematic model whose nominal link masses mean nothing
+  # to look at (station.py), and its publisher would cost as much as the triad's
+  publish_inertia: false
