@@ -219,7 +219,77 @@ def _check_params(params):
             raise ValueError(f"params.{name} must be a bool, got {getattr(params, name)!r}")
 
 
-class ScfabrikController(LeafSystem):
+class _CommandSystem(LeafSystem):
+    """What both controllers share: the discrete state (the command, the status, one
+    group of the controller's own, the command's velocity), the outputs computed from
+    it (``q_commanded``, ``desired_state`` and ``status``) and the two update events
+    (``_initialize``, ``_update`` every ``_time_step``)."""
+
+    def _declare_command(self, x_initial, own):
+        """Declare the state groups 0 (the command ``x_initial``), 1 (the status), 2
+        (``own``), 3 (the velocity), the three outputs and the events; returns the four
+        group indices."""
+        n = len(x_initial)
+        self._command_index = self.DeclareDiscreteState(BasicVector(x_initial))
+        status_index = self.DeclareDiscreteState(BasicVector(_initial_status()))
+        own_index = self.DeclareDiscreteState(BasicVector(own))
+        self._velocity_index = self.DeclareDiscreteState(BasicVector(np.zeros(n)))
+        self._x_buffer = np.zeros(2 * n)
+        self._q_out = self.DeclareStateOutputPort("q_commanded", self._command_index)
+        # [x; v] depends on the discrete state only, declared through its tickets so it
+        # is no feedthrough
+        self._x_out = self.DeclareVectorOutputPort(
+            "desired_state",
+            2 * n,
+            self._calc_desired_state,
+            prerequisites_of_calc={
+                self.time_ticket(),
+                self.discrete_state_ticket(self._command_index),
+                self.discrete_state_ticket(self._velocity_index),
+            },
+        )
+        self._status_out = self.DeclareStateOutputPort("status", status_index)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
+        return self._command_index, status_index, own_index, self._velocity_index
+
+    @staticmethod
+    def _check_against_plant(arm, plant, model_instance):
+        """ValueError naming what differs between ``arm`` and the arm the plant's model
+        instance holds (positions: nq, and the feed first for an arm on a base feed)."""
+        from drake_snake.model import arm_differences
+
+        n_plant = plant.num_positions(model_instance)
+        n_arm = arm.nq + (1 if arm.has_feed else 0)
+        if n_plant != n_arm:
+            what = "the arm with its feed has nq + 1" if arm.has_feed else "the arm has nq"
+            raise ValueError(
+                f"the plant's model instance has {n_plant} positions, {what} = {n_arm}"
+            )
+        try:
+            plant_arm = SnakeArm.from_plant(plant, model_instance, link_radius=arm.link_radii)
+        except ValueError as exc:
+            raise ValueError(f"arm: cannot read the arm from the plant: {exc}") from None
+        diffs = arm_differences(arm, plant_arm)
+        if diffs:
+            raise ValueError("arm differs from the plant's: " + "; ".join(diffs))
+
+    def _calc_desired_state(self, context, output):
+        # evaluated at every plant step: [x - v (dt - since the last update); v]
+        x = context.get_discrete_state(self._command_index).get_value()
+        v = context.get_discrete_state(self._velocity_index).get_value()
+        dt = self._time_step
+        t = context.get_time()
+        since = min(max(t - math.floor(t / dt + 1e-9) * dt, 0.0), dt)
+        out = self._x_buffer
+        n = x.shape[0]
+        np.multiply(v, since - dt, out=out[:n])
+        out[:n] += x
+        out[n:] = v
+        output.SetFromVector(out)
+
+
+class ScfabrikController(_CommandSystem):
     """Solves the arm's IK for a tool target every ``time_step`` seconds (paper Alg. 4)
     and moves the commanded q towards the solution at a bounded joint speed.
 
@@ -358,45 +428,10 @@ class ScfabrikController(LeafSystem):
         self._query_port = self.DeclareAbstractInputPort(
             "geometry_query", AbstractValue.Make(QueryObject())
         )
-        self._q_index = self.DeclareDiscreteState(BasicVector(q_initial))
-        self._status_index = self.DeclareDiscreteState(BasicVector(_initial_status()))
-        # the base-frame target of the last solved update
-        self._target_index = self.DeclareDiscreteState(BasicVector(np.eye(4)[:3].reshape(-1)))
-        self._v_index = self.DeclareDiscreteState(BasicVector(np.zeros(nq)))
-        self._x_buffer = np.zeros(2 * nq)
-        self._q_out = self.DeclareStateOutputPort("q_commanded", self._q_index)
-        # [q; v] depends on the discrete state only, declared through its tickets so it
-        # is no feedthrough
-        self._x_out = self.DeclareVectorOutputPort(
-            "desired_state",
-            2 * nq,
-            self._calc_desired_state,
-            prerequisites_of_calc={
-                self.time_ticket(),
-                self.discrete_state_ticket(self._q_index),
-                self.discrete_state_ticket(self._v_index),
-            },
+        # group 2: the base-frame target of the last solved update
+        self._q_index, self._status_index, self._target_index, self._v_index = (
+            self._declare_command(q_initial, np.eye(4)[:3].reshape(-1))
         )
-        self._status_out = self.DeclareStateOutputPort("status", self._status_index)
-        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
-
-    @staticmethod
-    def _check_against_plant(arm, plant, model_instance):
-        from drake_snake.model import arm_differences
-
-        n_plant = plant.num_positions(model_instance)
-        if n_plant != arm.nq:
-            raise ValueError(
-                f"the plant's model instance has {n_plant} positions, the arm has nq = {arm.nq}"
-            )
-        try:
-            plant_arm = SnakeArm.from_plant(plant, model_instance, link_radius=arm.link_radii)
-        except ValueError as exc:
-            raise ValueError(f"arm: cannot read the arm from the plant: {exc}") from None
-        diffs = arm_differences(arm, plant_arm)
-        if diffs:
-            raise ValueError("arm differs from the plant's: " + "; ".join(diffs))
 
     # ------------------------------------------------------------------ accessors
     @property
@@ -475,20 +510,6 @@ class ScfabrikController(LeafSystem):
         t = context.get_time()
         since = t - math.floor(t / dt + 1e-9) * dt  # time since the last update
         return q - v * (dt - min(max(since, 0.0), dt))
-
-    def _calc_desired_state(self, context, output):
-        # evaluated at every plant step: desired_positions() inlined
-        q = context.get_discrete_state(self._q_index).get_value()
-        v = context.get_discrete_state(self._v_index).get_value()
-        dt = self._time_step
-        t = context.get_time()
-        since = min(max(t - math.floor(t / dt + 1e-9) * dt, 0.0), dt)
-        x = self._x_buffer
-        n = q.shape[0]
-        np.multiply(v, since - dt, out=x[:n])
-        x[:n] += q
-        x[n:] = v
-        output.SetFromVector(x)
 
     def _measured_q(self, context):
         """(q or None, valid): the measured q from ``q_measured`` or ``state``."""
@@ -669,7 +690,7 @@ class ScfabrikController(LeafSystem):
 DEPTH_BISECTIONS = 6
 
 
-class InsertionController(LeafSystem):
+class InsertionController(_CommandSystem):
     """Follow-the-leader insertion (:func:`drake_snake.insert`) as a discrete-update
     Drake LeafSystem: drives an arm with a base feed to the tip depths it is given.
 
@@ -793,44 +814,11 @@ class InsertionController(LeafSystem):
         self._query_port = self.DeclareAbstractInputPort(
             "geometry_query", AbstractValue.Make(QueryObject())
         )
-        self._x_index = self.DeclareDiscreteState(BasicVector(self._x_initial))
-        self._status_index = self.DeclareDiscreteState(BasicVector(_initial_status()))
-        self._d_index = self.DeclareDiscreteState(BasicVector([d0]))
-        self._v_index = self.DeclareDiscreteState(BasicVector(np.zeros(nx)))
-        self._x_buffer = np.zeros(2 * nx)
-        self._q_out = self.DeclareStateOutputPort("q_commanded", self._x_index)
-        self._x_out = self.DeclareVectorOutputPort(
-            "desired_state",
-            2 * nx,
-            self._calc_desired_state,
-            prerequisites_of_calc={
-                self.time_ticket(),
-                self.discrete_state_ticket(self._x_index),
-                self.discrete_state_ticket(self._v_index),
-            },
+        # group 2: the depth the command is planned for
+        self._x_index, self._status_index, self._d_index, self._v_index = self._declare_command(
+            self._x_initial, [d0]
         )
-        self._status_out = self.DeclareStateOutputPort("status", self._status_index)
         self._d_out = self.DeclareStateOutputPort("depth_commanded", self._d_index)
-        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
-
-    @staticmethod
-    def _check_against_plant(arm, plant, model_instance):
-        from drake_snake.model import arm_differences
-
-        n_plant = plant.num_positions(model_instance)
-        if n_plant != arm.nq + 1:
-            raise ValueError(
-                f"the plant's model instance has {n_plant} positions, the arm with its feed "
-                f"has nq + 1 = {arm.nq + 1}"
-            )
-        try:
-            plant_arm = SnakeArm.from_plant(plant, model_instance, link_radius=arm.link_radii)
-        except ValueError as exc:
-            raise ValueError(f"arm: cannot read the arm from the plant: {exc}") from None
-        diffs = arm_differences(arm, plant_arm)
-        if diffs:
-            raise ValueError("arm differs from the plant's: " + "; ".join(diffs))
 
     # ------------------------------------------------------------------ accessors
     @property
@@ -958,19 +946,6 @@ class InsertionController(LeafSystem):
         return x_from.copy(), HELD
 
     # ------------------------------------------------------------------ events
-    def _calc_desired_state(self, context, output):
-        x = context.get_discrete_state(self._x_index).get_value()
-        v = context.get_discrete_state(self._v_index).get_value()
-        dt = self._time_step
-        t = context.get_time()
-        since = min(max(t - math.floor(t / dt + 1e-9) * dt, 0.0), dt)
-        out = self._x_buffer
-        n = x.shape[0]
-        np.multiply(v, since - dt, out=out[:n])
-        out[:n] += x
-        out[n:] = v
-        output.SetFromVector(out)
-
     def _measured_x(self, context):
         if not self._state_port.HasValue(context):
             return None, True
