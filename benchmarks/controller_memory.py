@@ -1,9 +1,10 @@
 """Memory of ScfabrikController over many updates: RSS before and after (should be flat).
 
-The controller closes a loop through SceneGraph on its own command (its geometry
-posed by MultibodyPositionToGeometryPose, the arm in a straight pipe with the wall's
-pieces queried every update) and tracks a target that moves every update, so every
-update solves, steps at the rate limit or holds, and queries SceneGraph.
+The controller closes a loop through SceneGraph on its own command
+(``drake_snake.station.add_kinematic_loop``, as in the fault tests: the arm in a
+straight pipe with the wall's pieces queried every update) and tracks a target that
+moves every update, so every update solves, steps at the rate limit or holds, and
+queries SceneGraph.
 
     .venv/bin/python benchmarks/controller_memory.py [--updates 100000]
 
@@ -20,17 +21,13 @@ import time
 import numpy as np
 import psutil
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import SceneGraph
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from drake_snake import SnakeArm
-from drake_snake.controller import ScfabrikController
 from drake_snake.pipe import Pipe
-from drake_snake.scene import add_scene
+from drake_snake.station import add_kinematic_loop
 
 DT = 0.01
 
@@ -61,27 +58,7 @@ def build():
     arm = SnakeArm.paper()
     pipe = Pipe([[0.3, 0.0, 0.0], [2.6, 0.0, 0.0]], 0.14)
     builder = DiagramBuilder()
-    scene_graph = builder.AddSystem(SceneGraph())
-    plant = MultibodyPlant(0.0)
-    plant.RegisterAsSourceForSceneGraph(scene_graph)
-    record = add_scene(plant, arm, pipe)
-    plant.Finalize()
-    to_pose = builder.AddSystem(MultibodyPositionToGeometryPose(plant))
-    c = builder.AddSystem(
-        ScfabrikController(
-            arm,
-            DT,
-            plant=plant,
-            model_instance=record.arm_instance,
-            pipe=pipe,
-            pipe_geometry_ids=record.pipe_geometry_ids,
-        )
-    )
-    builder.Connect(c.get_q_commanded_output_port(), to_pose.get_input_port())
-    builder.Connect(
-        to_pose.get_output_port(), scene_graph.get_source_pose_port(plant.get_source_id())
-    )
-    builder.Connect(scene_graph.get_query_output_port(), c.get_geometry_query_input_port())
+    c, plant, _ = add_kinematic_loop(builder, arm, pipe, DT)
     target = builder.AddSystem(MovingTarget(arm))
     builder.Connect(target.get_output_port(), c.get_X_WT_desired_input_port())
     return builder.Build(), plant

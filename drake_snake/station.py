@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -53,11 +54,13 @@ __all__ = [
     "DWELL_FRACTION",
     "FEED_STOP_MARGIN",
     "InsertionSource",
+    "KinematicLoop",
     "PD_BANDWIDTH",
     "PD_DAMPING",
     "MakeSnakeStation",
     "SnakeStation",
     "TargetSource",
+    "add_kinematic_loop",
     "pd_gains",
 ]
 
@@ -252,6 +255,48 @@ class InsertionSource(LeafSystem):
 
     def _calc_pose(self, context, output):
         output.set_value(self.pose(context.get_time()))
+
+
+class KinematicLoop(NamedTuple):
+    """What :func:`add_kinematic_loop` added to a builder."""
+
+    controller: ScfabrikController
+    plant: MultibodyPlant  # continuous, never stepped: it only poses the arm's geometry
+    scene_graph: SceneGraph
+
+
+def add_kinematic_loop(builder, arm, pipe, time_step, params=None, q_initial=None):
+    """Add a ScfabrikController that closes its loop through SceneGraph on its own
+    command: the arm, its pipe wall pieces (:func:`drake_snake.scene.add_scene`) in a
+    plant that is never stepped, posed from ``q_commanded`` by
+    ``MultibodyPositionToGeometryPose``, and SceneGraph's query port on the controller's
+    ``geometry_query``. So every update queries the geometry where it was commanded,
+    with no dynamics in between. ``X_WT_desired`` (and ``state``) are left for the
+    caller to connect. Returns a :class:`KinematicLoop`."""
+    scene_graph = builder.AddSystem(SceneGraph())
+    plant = MultibodyPlant(0.0)
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    record = add_scene(plant, arm, pipe)
+    plant.Finalize()
+    to_pose = builder.AddSystem(MultibodyPositionToGeometryPose(plant))
+    controller = builder.AddSystem(
+        ScfabrikController(
+            arm,
+            time_step,
+            params,
+            plant=plant,
+            model_instance=record.arm_instance,
+            pipe=pipe,
+            pipe_geometry_ids=record.pipe_geometry_ids,
+            q_initial=q_initial,
+        )
+    )
+    builder.Connect(controller.get_q_commanded_output_port(), to_pose.get_input_port())
+    builder.Connect(
+        to_pose.get_output_port(), scene_graph.get_source_pose_port(plant.get_source_id())
+    )
+    builder.Connect(scene_graph.get_query_output_port(), controller.get_geometry_query_input_port())
+    return KinematicLoop(controller, plant, scene_graph)
 
 
 def pd_gains(plant, plant_context, model_instance, bandwidth=PD_BANDWIDTH, damping=PD_DAMPING):

@@ -18,11 +18,9 @@ import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import GeometryInstance, ProximityProperties, SceneGraph, Sphere
 from pydrake.math import RigidTransform, RollPitchYaw
-from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
-from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from drake_snake import SnakeArm
 from drake_snake.controller import (
@@ -34,9 +32,8 @@ from drake_snake.controller import (
 )
 from drake_snake.pipe import Pipe
 from drake_snake.scenario import load_scenario
-from drake_snake.scene import add_scene
 from drake_snake.solvers import Status
-from drake_snake.station import MakeSnakeStation
+from drake_snake.station import MakeSnakeStation, add_kinematic_loop
 
 DT = 0.01
 PARAMS = ControllerParams()
@@ -105,29 +102,7 @@ def _kinematic_run(script, duration, params=PARAMS, state_script=None, events=()
     """The controller closing a loop through SceneGraph on its own command; returns the
     logs (t, q_commanded, desired_state, status) and what the events left behind."""
     builder = DiagramBuilder()
-    scene_graph = builder.AddSystem(SceneGraph())
-    plant = MultibodyPlant(0.0)
-    plant.RegisterAsSourceForSceneGraph(scene_graph)
-    record = add_scene(plant, ARM, PIPE)
-    plant.Finalize()
-    to_pose = builder.AddSystem(MultibodyPositionToGeometryPose(plant))
-    c = builder.AddSystem(
-        ScfabrikController(
-            ARM,
-            DT,
-            params,
-            plant=plant,
-            model_instance=record.arm_instance,
-            pipe=PIPE,
-            pipe_geometry_ids=record.pipe_geometry_ids,
-            q_initial=Q_A,
-        )
-    )
-    builder.Connect(c.get_q_commanded_output_port(), to_pose.get_input_port())
-    builder.Connect(
-        to_pose.get_output_port(), scene_graph.get_source_pose_port(plant.get_source_id())
-    )
-    builder.Connect(scene_graph.get_query_output_port(), c.get_geometry_query_input_port())
+    c, plant, scene_graph = add_kinematic_loop(builder, ARM, PIPE, DT, params, q_initial=Q_A)
     src = builder.AddSystem(ScriptedPose(script))
     builder.Connect(src.get_output_port(), c.get_X_WT_desired_input_port())
     if state_script is not None:
