@@ -56,6 +56,10 @@ plant_config:                        # Drake's MultibodyPlantConfig
   # (the demo's tracking) at a quarter of the plant steps; 10 ms needs stiffer gains
   # to settle within each hold, and those stall SAP once the arm is at rest
   time_step: 0.004
+  # live output ports (Drake's "output port sampling"): the step stores no reaction
+  # forces and contact results for ports nothing reads (a tenth of the step); Meshcat's
+  # contact layer computes the contact results when it publishes. The dynamics are the same.
+  use_sampled_output_ports: false
 simulator_config:                    # Drake's SimulatorConfig
   target_realtime_rate: 0.0          # as fast as it goes; 1.0 for wall-clock speed
 visualization:                       # Drake's VisualizationConfig (ApplyVisualizationConfig)
