@@ -60,6 +60,9 @@ plant_config:                        # Drake's MultibodyPlantConfig
   # forces and contact results for ports nothing reads (a tenth of the step); Meshcat's
   # contact layer computes the contact results when it publishes. The dynamics are the same.
   use_sampled_output_ports: false
+  # no geometry here has hydroelastic properties, so the default
+  # hydroelastic_with_fallback computes point contact for every pair anyway
+  contact_model: point
 simulator_config:                    # Drake's SimulatorConfig
   target_realtime_rate: 0.0          # as fast as it goes; 1.0 for wall-clock speed
 visualization:                       # Drake's VisualizationConfig (ApplyVisualizationConfig)

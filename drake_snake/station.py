@@ -20,6 +20,7 @@ the IK and the loop, not a gravity sag that a feed-forward term would have to ca
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import math
 from typing import NamedTuple
@@ -91,7 +92,8 @@ class TargetSource(LeafSystem):
     ``segment_duration`` s moves to the next waypoint during its first ``1 -
     dwell_fraction`` and holds it for the rest, so waypoint i is held until
     :meth:`waypoint_time` ``(i) = settle_time + i * segment_duration`` (when the
-    station measures the tracking); after the last one the target stays there.
+    station measures the tracking); after the last one the target stays there. During
+    a hold the output is the waypoint itself (not the trajectory's round-off of it).
 
     .. pydrake_system::
 
@@ -129,6 +131,14 @@ class TargetSource(LeafSystem):
             times.append(self._settle + 1.0)
             poses.append(poses[0])
         self._trajectory = PiecewisePose.MakeLinear(times, poses)
+        # the holds [start, end], where the target is the waypoint itself (the
+        # trajectory there is the waypoint up to round-off)
+        n = W.shape[0]
+        self._held = [RigidTransform(W[i]) for i in range(n)]
+        self._hold_start = [-math.inf] + [
+            self._settle + (i - 1) * self._segment + move for i in range(1, n)
+        ]
+        self._hold_end = [self._settle + i * self._segment for i in range(n - 1)] + [math.inf]
         self.DeclareAbstractOutputPort(
             "X_WT",
             lambda: AbstractValue.Make(RigidTransform()),
@@ -150,11 +160,18 @@ class TargetSource(LeafSystem):
         return self._settle + self._segment * i
 
     def pose(self, t):
-        """The target X_WT (RigidTransform) at time t (clamped to the trajectory's span)."""
+        """The target X_WT (RigidTransform) at time t (clamped to the trajectory's span);
+        during a hold the waypoint itself."""
+        return RigidTransform(self._pose(t))
+
+    def _pose(self, t):
+        i = bisect.bisect_right(self._hold_start, t) - 1
+        if i >= 0 and t <= self._hold_end[i]:
+            return self._held[i]
         return self._trajectory.GetPose(t)
 
     def _calc(self, context, output):
-        output.set_value(self._trajectory.GetPose(context.get_time()))
+        output.set_value(self._pose(context.get_time()))
 
 
 class InsertionSource(LeafSystem):

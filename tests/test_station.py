@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 from pydrake.geometry import Role
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.analysis import Simulator
 
 from drake_snake.controller import STATUS_SIZE
@@ -85,6 +85,24 @@ def test_target_source_plays_the_waypoints():
         TargetSource(W, 0.5, 0.2, dwell_fraction=1.0)
     with pytest.raises(ValueError, match="waypoints"):
         TargetSource(np.eye(4), 0.5, 0.2)
+
+
+def test_target_source_holds_each_waypoint_exactly():
+    rng = np.random.default_rng(3)
+    W = np.array([RigidTransform(RollPitchYaw(rng.uniform(-1, 1, 3)), rng.uniform(-1, 1, 3))
+                  .GetAsMatrix4() for _ in range(4)])  # fmt: skip
+    src = TargetSource(W, settle_time=0.5, segment_duration=0.2, dwell_fraction=0.5)
+    ctx = src.CreateDefaultContext()
+    # the holds: the first waypoint until 0.5 s, waypoint i from 0.5 + 0.2 (i - 1) + 0.1 s
+    # to 0.5 + 0.2 i s, the last one ever after; bit for bit the waypoint there
+    for i, t in ((0, 0.0), (0, 0.5), (1, 0.6), (1, 0.65), (1, 0.7), (2, 0.8), (3, 1.0), (3, 9.0)):
+        ctx.SetTime(t)
+        np.testing.assert_array_equal(src.get_output_port().Eval(ctx).GetAsMatrix4(), W[i])
+        np.testing.assert_array_equal(src.pose(t).GetAsMatrix4(), W[i])
+    # in between, the trajectory: half way from waypoint 1 to 2 in position
+    X = src.pose(0.75).GetAsMatrix4()
+    np.testing.assert_allclose(X[:3, 3], 0.5 * (W[1, :3, 3] + W[2, :3, 3]), atol=1e-12)
+    assert not np.allclose(X[:3, :3], W[1, :3, :3]) and not np.allclose(X[:3, :3], W[2, :3, :3])
 
 
 def test_station_without_target_source_exports_the_target_input():
