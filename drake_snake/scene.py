@@ -474,24 +474,42 @@ def _point_box_distance(x, y, z, hx, hy, hz):
 
 
 @jit
-def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, out):
-    """out[i, j]: a lower bound of the distance between capsule i (segment A[i] B[i],
-    radius r_arm[i]) and the shape inside box j (pose R[j], p[j], half sizes h[j])
-    when it is within max_distance + CANDIDATE_SLACK, else +inf: the segment's
+def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, rows, cols, bounds):
+    """The pairs (capsule i: segment A[i] B[i], radius r_arm[i]; the shape inside box
+    j: pose R[j], p[j], half sizes h[j]) that may lie within max_distance +
+    CANDIDATE_SLACK, in row-major order: returns their count n and writes rows[:n],
+    cols[:n] and bounds[:n], a lower bound of each pair's distance: the segment's
     distance to the box (a convex function along the segment, minimised by golden
     section) less the radius, less CANDIDATE_SLACK; a segment that may enter the
     box gets minus the two shapes' widths along the box's thinnest axis (the deepest
     the capsule can then penetrate), less CANDIDATE_SLACK. Unbounded shapes (inf
-    sizes) get -inf (always asked)."""
+    sizes) get -inf (always asked). A pair whose bounding spheres (the segment's
+    middle and half length plus the radius; the box's centre and half diagonal) are
+    farther apart than that is left out first."""
     g = 0.5 * (math.sqrt(5.0) - 1.0)
+    n = 0
     for i in range(A.shape[0]):
+        mx = 0.5 * (A[i, 0] + B[i, 0])
+        my = 0.5 * (A[i, 1] + B[i, 1])
+        mz = 0.5 * (A[i, 2] + B[i, 2])
+        half = 0.5 * math.sqrt(
+            (B[i, 0] - A[i, 0]) ** 2 + (B[i, 1] - A[i, 1]) ** 2 + (B[i, 2] - A[i, 2]) ** 2
+        )
         for j in range(p.shape[0]):
-            out[i, j] = math.inf
             if not allowed[i, j]:
                 continue
             hx, hy, hz = h[j, 0], h[j, 1], h[j, 2]
             if not (math.isfinite(hx + hy + hz) and math.isfinite(r_arm[i])):
-                out[i, j] = -math.inf
+                rows[n], cols[n], bounds[n] = i, j, -math.inf
+                n += 1
+                continue
+            # bounding spheres: their gap bounds the distance from below
+            far = (
+                max_distance + r_arm[i] + CANDIDATE_SLACK + half
+                + math.sqrt(hx * hx + hy * hy + hz * hz)
+            )  # fmt: skip
+            dx, dy, dz = mx - p[j, 0], my - p[j, 1], mz - p[j, 2]
+            if dx * dx + dy * dy + dz * dz > far * far:
                 continue
             # the end points in the box's frame
             ax = ay = az = bx = by = bz = 0.0
@@ -536,8 +554,9 @@ def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, out):
             d = _point_box_distance(
                 ax + t * (bx - ax), ay + t * (by - ay), az + t * (bz - az), hx, hy, hz
             )
-            if d <= reach:
-                out[i, j] = d - r_arm[i] - CANDIDATE_SLACK
+            if d > reach:
+                continue
+            bound = d - r_arm[i] - CANDIDATE_SLACK
             if d <= 0.5 * CANDIDATE_SLACK:
                 # the core segment may enter the box: the penetration depth is at most
                 # the two shapes' widths along the box's thinnest axis
@@ -547,7 +566,10 @@ def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, out):
                     width = 2.0 * hy + abs(by - ay)
                 else:
                     width = 2.0 * hz + abs(bz - az)
-                out[i, j] = -width - 2.0 * r_arm[i] - CANDIDATE_SLACK
+                bound = -width - 2.0 * r_arm[i] - CANDIDATE_SLACK
+            rows[n], cols[n], bounds[n] = i, j, bound
+            n += 1
+    return n
 
 
 class EnvironmentQuery:
@@ -612,7 +634,9 @@ class EnvironmentQuery:
                 if g not in self._query_only and inspector.CollisionFiltered(a, g):
                     allowed[i, j] = False
         self._allowed = allowed
-        self._near = np.full(allowed.shape, np.inf)
+        self._rows = np.zeros(allowed.size, dtype=np.int64)
+        self._cols = np.zeros(allowed.size, dtype=np.int64)
+        self._bounds = np.zeros(allowed.size)
         self._version = version
         self._count = count
 
@@ -631,8 +655,7 @@ class EnvironmentQuery:
         half_z = self._arm_half[:, None] * X[:, :, 2]
         A = X[:, :, 3] - half_z
         B = X[:, :, 3] + half_z
-        near = self._near
-        _near_pairs(
+        n = _near_pairs(
             A,
             B,
             self._arm_r,
@@ -641,11 +664,19 @@ class EnvironmentQuery:
             self._env_h,
             self._allowed,
             float(max_distance),
-            near,
+            self._rows,
+            self._cols,
+            self._bounds,
         )
-        rows, cols = np.nonzero(near < np.inf)
+        arm, env = self._arm, self._env
         return [
-            (self._arm[i], self._env[j], float(near[i, j])) for i, j in zip(rows, cols, strict=True)
+            (arm[i], env[j], b)
+            for i, j, b in zip(
+                self._rows[:n].tolist(),
+                self._cols[:n].tolist(),
+                self._bounds[:n].tolist(),
+                strict=True,
+            )
         ]
 
     def pairs(self, query_object, max_distance, distance_only=frozenset(), nearest_only=False):
