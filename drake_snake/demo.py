@@ -188,8 +188,9 @@ def run_scenario(
                     float(status[STATUS_INDEX["orientation_error"]]),
                 )
             )
-        rtf = t / max(time.perf_counter() - wall_start, 1e-9)
-        bar.update(float(t), f"t = {t:6.2f} s  real-time x{rtf:4.1f}")
+        if bar.active:
+            rtf = t / max(time.perf_counter() - wall_start, 1e-9)
+            bar.update(float(t), f"t = {t:6.2f} s  real-time x{rtf:4.1f}")
     wall = time.perf_counter() - wall_start
     cpu = time.process_time() - cpu_start
     bar.finish()
