@@ -639,13 +639,24 @@ class EnvironmentQuery:
         self._bounds = np.zeros(allowed.size)
         self._version = version
         self._count = count
+        self._member_set = None
 
     def candidates(self, query_object, max_distance):
         """(arm_id, other_id, lower bound of their distance) for the pairs that may lie
         within ``max_distance``."""
+        rows, cols, bounds = self._candidate_arrays(query_object, max_distance)
+        arm, env = self._arm, self._env
+        return [
+            (arm[i], env[j], b)
+            for i, j, b in zip(rows.tolist(), cols.tolist(), bounds.tolist(), strict=True)
+        ]
+
+    def _candidate_arrays(self, query_object, max_distance):
+        """The candidate pairs as (rows, cols, bounds): indices into the arm's and the
+        environment's geometries (in id order) and the lower bounds of their distances."""
         self._index(query_object)
         if not self._arm or not self._env:
-            return []
+            return self._rows[:0], self._cols[:0], self._bounds[:0]
         for j in self._env_dynamic:
             X = query_object.GetPoseInWorld(self._env[j])
             self._env_R[j] = X.rotation().matrix()
@@ -668,16 +679,15 @@ class EnvironmentQuery:
             self._cols,
             self._bounds,
         )
-        arm, env = self._arm, self._env
-        return [
-            (arm[i], env[j], b)
-            for i, j, b in zip(
-                self._rows[:n].tolist(),
-                self._cols[:n].tolist(),
-                self._bounds[:n].tolist(),
-                strict=True,
-            )
-        ]
+        return self._rows[:n], self._cols[:n], self._bounds[:n]
+
+    def _members(self, ids):
+        """Whether each environment geometry (in id order) is in ``ids`` (kept for the
+        last set asked about, until the geometry index is rebuilt)."""
+        if self._member_set is not ids:
+            self._member_set = ids
+            self._member_mask = np.array([g in ids for g in self._env], dtype=bool)
+        return self._member_mask
 
     def pairs(self, query_object, max_distance, distance_only=frozenset(), nearest_only=False):
         """:class:`EnvironmentPair` list as :func:`environment_pairs` returns it.
@@ -689,17 +699,26 @@ class EnvironmentQuery:
         if not math.isfinite(max_distance) or max_distance < 0.0:
             raise ValueError(f"max_distance must be finite and >= 0, got {max_distance!r}")
         out = []
-        later = []
-        for arm, other, bound in self.candidates(query_object, max_distance):
-            if nearest_only and other in distance_only:
-                later.append((bound, arm, other))
-                continue
-            self._ask(query_object, arm, other, max_distance, distance_only, out)
+        rows, cols, bounds = self._candidate_arrays(query_object, max_distance)
+        if not rows.size:
+            return out
+        arm, env = self._arm, self._env
+        if nearest_only:
+            later = self._members(distance_only)[cols]
+            now = np.flatnonzero(~later)
+            later = np.flatnonzero(later)
+        else:
+            now, later = np.arange(rows.size), rows[:0]
+        for k in now.tolist():
+            self._ask(query_object, arm[rows[k]], env[cols[k]], max_distance, distance_only, out)
         best = math.inf
-        for bound, arm, other in sorted(later, key=lambda e: e[0]):
-            if bound > best:
+        # in the order of their bounds (ties in candidate order)
+        for k in later[np.argsort(bounds[later], kind="stable")].tolist():
+            if bounds[k] > best:
                 break
-            e = self._ask(query_object, arm, other, max_distance, distance_only, out)
+            e = self._ask(
+                query_object, arm[rows[k]], env[cols[k]], max_distance, distance_only, out
+            )
             if e is not None:
                 best = min(best, e.distance)
         return out
