@@ -128,6 +128,27 @@ def _initial_status():
     return s
 
 
+_INITIAL_STATUS = _initial_status()
+#: The fields an update that solves nothing carries over from the last one.
+_CARRIED = np.array(
+    [
+        STATUS_INDEX[name]
+        for name in (
+            "converged",
+            "iterations",
+            "position_error",
+            "orientation_error",
+            "solver_clearance",
+            "target_valid",
+            "status_code",
+            "motion",
+            "solution_position_error",
+            "solution_orientation_error",
+        )
+    ]
+)
+
+
 def half_spaces(pairs, X_BW, link_of, skip=frozenset()):
     """SceneGraph pairs (:class:`drake_snake.scene.EnvironmentPair`) as base-frame
     :class:`Obstacles` rows, each binding the link it was measured for; pairs with a
@@ -612,7 +633,7 @@ class ScfabrikController(_CommandSystem):
             )
         X_WT = self._X_port.Eval(context).GetAsMatrix4()
         obstacles, (wall, other) = self._environment(context)
-        status = _initial_status()
+        status = _INITIAL_STATUS.copy()
         status[STATUS_INDEX["min_clearance"]] = min(wall, other)
         status[STATUS_INDEX["min_wall_clearance"]] = wall
         status[STATUS_INDEX["min_obstacle_clearance"]] = other
@@ -644,16 +665,7 @@ class ScfabrikController(_CommandSystem):
         )
         if unchanged:
             # the command already meets this very target: nothing to solve or move
-            status[list(range(4))] = last[list(range(4))]
-            for name in (
-                "solver_clearance",
-                "target_valid",
-                "status_code",
-                "motion",
-                "solution_position_error",
-                "solution_orientation_error",
-            ):
-                status[STATUS_INDEX[name]] = last[STATUS_INDEX[name]]
+            status[_CARRIED] = last[_CARRIED]
             status[STATUS_INDEX["iterations"]] = 0.0
             status[STATUS_INDEX["max_joint_step"]] = 0.0
             out_q.SetFromVector(q_cmd)
