@@ -56,8 +56,20 @@ plant_config:                        # Drake's MultibodyPlantConfig
   # (the demo's tracking) at a quarter of the plant steps; 10 ms needs stiffer gains
   # to settle within each hold, and those stall SAP once the arm is at rest
   time_step: 0.004
+  # live output ports (Drake's "output port sampling"): the step stores no reaction
+  # forces and contact results for ports nothing reads (a tenth of the step); Meshcat's
+  # contact layer computes the contact results when it publishes. The dynamics are the same.
+  use_sampled_output_ports: false
+  # no geometry here has hydroelastic properties, so the default
+  # hydroelastic_with_fallback computes point contact for every pair anyway
+  contact_model: point
 simulator_config:                    # Drake's SimulatorConfig
   target_realtime_rate: 0.0          # as fast as it goes; 1.0 for wall-clock speed
 visualization:                       # Drake's VisualizationConfig (ApplyVisualizationConfig)
-  publish_period: 0.03125            # 32 Hz, the replay's frame rate
+  # 25 Hz, the replay's frame rate (one frame per publish): smooth for this slow arm
+  # (<= 1 rad/s per joint), and the Meshcat publishers cost a fifth less than at 32 Hz
+  publish_period: 0.04
   publish_proximity: true            # the collision capsules and wall boxes, toggled in Meshcat
+  # no inertia layer: the arm is a kinematic model whose nominal link masses mean nothing
+  # to look at (station.py), and its publisher would cost as much as the triad's
+  publish_inertia: false
