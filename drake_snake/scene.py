@@ -474,24 +474,42 @@ def _point_box_distance(x, y, z, hx, hy, hz):
 
 
 @jit
-def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, out):
-    """out[i, j]: a lower bound of the distance between capsule i (segment A[i] B[i],
-    radius r_arm[i]) and the shape inside box j (pose R[j], p[j], half sizes h[j])
-    when it is within max_distance + CANDIDATE_SLACK, else +inf: the segment's
+def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, rows, cols, bounds):
+    """The pairs (capsule i: segment A[i] B[i], radius r_arm[i]; the shape inside box
+    j: pose R[j], p[j], half sizes h[j]) that may lie within max_distance +
+    CANDIDATE_SLACK, in row-major order: returns their count n and writes rows[:n],
+    cols[:n] and bounds[:n], a lower bound of each pair's distance: the segment's
     distance to the box (a convex function along the segment, minimised by golden
     section) less the radius, less CANDIDATE_SLACK; a segment that may enter the
     box gets minus the two shapes' widths along the box's thinnest axis (the deepest
     the capsule can then penetrate), less CANDIDATE_SLACK. Unbounded shapes (inf
-    sizes) get -inf (always asked)."""
+    sizes) get -inf (always asked). A pair whose bounding spheres (the segment's
+    middle and half length plus the radius; the box's centre and half diagonal) are
+    farther apart than that is left out first."""
     g = 0.5 * (math.sqrt(5.0) - 1.0)
+    n = 0
     for i in range(A.shape[0]):
+        mx = 0.5 * (A[i, 0] + B[i, 0])
+        my = 0.5 * (A[i, 1] + B[i, 1])
+        mz = 0.5 * (A[i, 2] + B[i, 2])
+        half = 0.5 * math.sqrt(
+            (B[i, 0] - A[i, 0]) ** 2 + (B[i, 1] - A[i, 1]) ** 2 + (B[i, 2] - A[i, 2]) ** 2
+        )
         for j in range(p.shape[0]):
-            out[i, j] = math.inf
             if not allowed[i, j]:
                 continue
             hx, hy, hz = h[j, 0], h[j, 1], h[j, 2]
             if not (math.isfinite(hx + hy + hz) and math.isfinite(r_arm[i])):
-                out[i, j] = -math.inf
+                rows[n], cols[n], bounds[n] = i, j, -math.inf
+                n += 1
+                continue
+            # bounding spheres: their gap bounds the distance from below
+            far = (
+                max_distance + r_arm[i] + CANDIDATE_SLACK + half
+                + math.sqrt(hx * hx + hy * hy + hz * hz)
+            )  # fmt: skip
+            dx, dy, dz = mx - p[j, 0], my - p[j, 1], mz - p[j, 2]
+            if dx * dx + dy * dy + dz * dz > far * far:
                 continue
             # the end points in the box's frame
             ax = ay = az = bx = by = bz = 0.0
@@ -536,8 +554,9 @@ def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, out):
             d = _point_box_distance(
                 ax + t * (bx - ax), ay + t * (by - ay), az + t * (bz - az), hx, hy, hz
             )
-            if d <= reach:
-                out[i, j] = d - r_arm[i] - CANDIDATE_SLACK
+            if d > reach:
+                continue
+            bound = d - r_arm[i] - CANDIDATE_SLACK
             if d <= 0.5 * CANDIDATE_SLACK:
                 # the core segment may enter the box: the penetration depth is at most
                 # the two shapes' widths along the box's thinnest axis
@@ -547,7 +566,10 @@ def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, out):
                     width = 2.0 * hy + abs(by - ay)
                 else:
                     width = 2.0 * hz + abs(bz - az)
-                out[i, j] = -width - 2.0 * r_arm[i] - CANDIDATE_SLACK
+                bound = -width - 2.0 * r_arm[i] - CANDIDATE_SLACK
+            rows[n], cols[n], bounds[n] = i, j, bound
+            n += 1
+    return n
 
 
 class EnvironmentQuery:
@@ -612,28 +634,39 @@ class EnvironmentQuery:
                 if g not in self._query_only and inspector.CollisionFiltered(a, g):
                     allowed[i, j] = False
         self._allowed = allowed
-        self._near = np.full(allowed.shape, np.inf)
+        self._rows = np.zeros(allowed.size, dtype=np.int64)
+        self._cols = np.zeros(allowed.size, dtype=np.int64)
+        self._bounds = np.zeros(allowed.size)
         self._version = version
         self._count = count
+        self._member_set = None
 
     def candidates(self, query_object, max_distance):
         """(arm_id, other_id, lower bound of their distance) for the pairs that may lie
         within ``max_distance``."""
+        rows, cols, bounds = self._candidate_arrays(query_object, max_distance)
+        arm, env = self._arm, self._env
+        return [
+            (arm[i], env[j], b)
+            for i, j, b in zip(rows.tolist(), cols.tolist(), bounds.tolist(), strict=True)
+        ]
+
+    def _candidate_arrays(self, query_object, max_distance):
+        """The candidate pairs as (rows, cols, bounds): indices into the arm's and the
+        environment's geometries (in id order) and the lower bounds of their distances."""
         self._index(query_object)
         if not self._arm or not self._env:
-            return []
+            return self._rows[:0], self._cols[:0], self._bounds[:0]
         for j in self._env_dynamic:
             X = query_object.GetPoseInWorld(self._env[j])
             self._env_R[j] = X.rotation().matrix()
             self._env_p[j] = X.translation()
-        A = np.empty((len(self._arm), 3))
-        B = np.empty((len(self._arm), 3))
-        for i, g in enumerate(self._arm):
-            X = query_object.GetPoseInWorld(g).GetAsMatrix34()
-            A[i] = X[:, 3] - self._arm_half[i] * X[:, 2]
-            B[i] = X[:, 3] + self._arm_half[i] * X[:, 2]
-        near = self._near
-        _near_pairs(
+        # each core segment: the frame's origin -+ half its length along the frame's z
+        X = np.array([query_object.GetPoseInWorld(g).GetAsMatrix34() for g in self._arm])
+        half_z = self._arm_half[:, None] * X[:, :, 2]
+        A = X[:, :, 3] - half_z
+        B = X[:, :, 3] + half_z
+        n = _near_pairs(
             A,
             B,
             self._arm_r,
@@ -642,12 +675,19 @@ class EnvironmentQuery:
             self._env_h,
             self._allowed,
             float(max_distance),
-            near,
+            self._rows,
+            self._cols,
+            self._bounds,
         )
-        rows, cols = np.nonzero(near < np.inf)
-        return [
-            (self._arm[i], self._env[j], float(near[i, j])) for i, j in zip(rows, cols, strict=True)
-        ]
+        return self._rows[:n], self._cols[:n], self._bounds[:n]
+
+    def _members(self, ids):
+        """Whether each environment geometry (in id order) is in ``ids`` (kept for the
+        last set asked about, until the geometry index is rebuilt)."""
+        if self._member_set is not ids:
+            self._member_set = ids
+            self._member_mask = np.array([g in ids for g in self._env], dtype=bool)
+        return self._member_mask
 
     def pairs(self, query_object, max_distance, distance_only=frozenset(), nearest_only=False):
         """:class:`EnvironmentPair` list as :func:`environment_pairs` returns it.
@@ -659,17 +699,26 @@ class EnvironmentQuery:
         if not math.isfinite(max_distance) or max_distance < 0.0:
             raise ValueError(f"max_distance must be finite and >= 0, got {max_distance!r}")
         out = []
-        later = []
-        for arm, other, bound in self.candidates(query_object, max_distance):
-            if nearest_only and other in distance_only:
-                later.append((bound, arm, other))
-                continue
-            self._ask(query_object, arm, other, max_distance, distance_only, out)
+        rows, cols, bounds = self._candidate_arrays(query_object, max_distance)
+        if not rows.size:
+            return out
+        arm, env = self._arm, self._env
+        if nearest_only:
+            later = self._members(distance_only)[cols]
+            now = np.flatnonzero(~later)
+            later = np.flatnonzero(later)
+        else:
+            now, later = np.arange(rows.size), rows[:0]
+        for k in now.tolist():
+            self._ask(query_object, arm[rows[k]], env[cols[k]], max_distance, distance_only, out)
         best = math.inf
-        for bound, arm, other in sorted(later, key=lambda e: e[0]):
-            if bound > best:
+        # in the order of their bounds (ties in candidate order)
+        for k in later[np.argsort(bounds[later], kind="stable")].tolist():
+            if bounds[k] > best:
                 break
-            e = self._ask(query_object, arm, other, max_distance, distance_only, out)
+            e = self._ask(
+                query_object, arm[rows[k]], env[cols[k]], max_distance, distance_only, out
+            )
             if e is not None:
                 best = min(best, e.distance)
         return out

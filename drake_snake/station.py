@@ -20,8 +20,10 @@ the IK and the loop, not a gravity sag that a feed-forward term would have to ca
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import math
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -53,11 +55,13 @@ __all__ = [
     "DWELL_FRACTION",
     "FEED_STOP_MARGIN",
     "InsertionSource",
+    "KinematicLoop",
     "PD_BANDWIDTH",
     "PD_DAMPING",
     "MakeSnakeStation",
     "SnakeStation",
     "TargetSource",
+    "add_kinematic_loop",
     "pd_gains",
 ]
 
@@ -88,7 +92,8 @@ class TargetSource(LeafSystem):
     ``segment_duration`` s moves to the next waypoint during its first ``1 -
     dwell_fraction`` and holds it for the rest, so waypoint i is held until
     :meth:`waypoint_time` ``(i) = settle_time + i * segment_duration`` (when the
-    station measures the tracking); after the last one the target stays there.
+    station measures the tracking); after the last one the target stays there. During
+    a hold the output is the waypoint itself (not the trajectory's round-off of it).
 
     .. pydrake_system::
 
@@ -126,6 +131,14 @@ class TargetSource(LeafSystem):
             times.append(self._settle + 1.0)
             poses.append(poses[0])
         self._trajectory = PiecewisePose.MakeLinear(times, poses)
+        # the holds [start, end], where the target is the waypoint itself (the
+        # trajectory there is the waypoint up to round-off)
+        n = W.shape[0]
+        self._held = [RigidTransform(W[i]) for i in range(n)]
+        self._hold_start = [-math.inf] + [
+            self._settle + (i - 1) * self._segment + move for i in range(1, n)
+        ]
+        self._hold_end = [self._settle + i * self._segment for i in range(n - 1)] + [math.inf]
         self.DeclareAbstractOutputPort(
             "X_WT",
             lambda: AbstractValue.Make(RigidTransform()),
@@ -147,11 +160,18 @@ class TargetSource(LeafSystem):
         return self._settle + self._segment * i
 
     def pose(self, t):
-        """The target X_WT (RigidTransform) at time t (clamped to the trajectory's span)."""
+        """The target X_WT (RigidTransform) at time t (clamped to the trajectory's span);
+        during a hold the waypoint itself."""
+        return RigidTransform(self._pose(t))
+
+    def _pose(self, t):
+        i = bisect.bisect_right(self._hold_start, t) - 1
+        if i >= 0 and t <= self._hold_end[i]:
+            return self._held[i]
         return self._trajectory.GetPose(t)
 
     def _calc(self, context, output):
-        output.set_value(self._trajectory.GetPose(context.get_time()))
+        output.set_value(self._pose(context.get_time()))
 
 
 class InsertionSource(LeafSystem):
@@ -252,6 +272,48 @@ class InsertionSource(LeafSystem):
 
     def _calc_pose(self, context, output):
         output.set_value(self.pose(context.get_time()))
+
+
+class KinematicLoop(NamedTuple):
+    """What :func:`add_kinematic_loop` added to a builder."""
+
+    controller: ScfabrikController
+    plant: MultibodyPlant  # continuous, never stepped: it only poses the arm's geometry
+    scene_graph: SceneGraph
+
+
+def add_kinematic_loop(builder, arm, pipe, time_step, params=None, q_initial=None):
+    """Add a ScfabrikController that closes its loop through SceneGraph on its own
+    command: the arm, its pipe wall pieces (:func:`drake_snake.scene.add_scene`) in a
+    plant that is never stepped, posed from ``q_commanded`` by
+    ``MultibodyPositionToGeometryPose``, and SceneGraph's query port on the controller's
+    ``geometry_query``. So every update queries the geometry where it was commanded,
+    with no dynamics in between. ``X_WT_desired`` (and ``state``) are left for the
+    caller to connect. Returns a :class:`KinematicLoop`."""
+    scene_graph = builder.AddSystem(SceneGraph())
+    plant = MultibodyPlant(0.0)
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    record = add_scene(plant, arm, pipe)
+    plant.Finalize()
+    to_pose = builder.AddSystem(MultibodyPositionToGeometryPose(plant))
+    controller = builder.AddSystem(
+        ScfabrikController(
+            arm,
+            time_step,
+            params,
+            plant=plant,
+            model_instance=record.arm_instance,
+            pipe=pipe,
+            pipe_geometry_ids=record.pipe_geometry_ids,
+            q_initial=q_initial,
+        )
+    )
+    builder.Connect(controller.get_q_commanded_output_port(), to_pose.get_input_port())
+    builder.Connect(
+        to_pose.get_output_port(), scene_graph.get_source_pose_port(plant.get_source_id())
+    )
+    builder.Connect(scene_graph.get_query_output_port(), controller.get_geometry_query_input_port())
+    return KinematicLoop(controller, plant, scene_graph)
 
 
 def pd_gains(plant, plant_context, model_instance, bandwidth=PD_BANDWIDTH, damping=PD_DAMPING):
@@ -622,7 +684,10 @@ def MakeSnakeStation(
         if pipe is not None:
             seen.append(pipe.vertices @ arm.X_WB[:3, :3].T + arm.X_WB[:3, 3])
         set_camera(meshcat, np.vstack(seen))
-        triad = builder.AddNamedSystem("target_triad", TargetTriadPublisher(meshcat))
+        triad = builder.AddNamedSystem(
+            "target_triad",
+            TargetTriadPublisher(meshcat, period=scenario.visualization.publish_period),
+        )
         if source is not None:
             builder.Connect(source.GetOutputPort("X_WT"), triad.get_input_port())
         elif not insertion:
