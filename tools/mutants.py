@@ -293,10 +293,12 @@ MUTANTS = [
            'status[STATUS_INDEX["status_code"]] = STATUS_CODES.index(res.status)',
            'status[STATUS_INDEX["status_code"]] = 0', "controller"),
     Mutant("controller-min-clearance-wall-only", "drake_snake/controller.py",
-           'self._environment(context)\n        status = _initial_status()\n'
-           '        status[STATUS_INDEX["min_clearance"]] = min(wall, other)',
-           'self._environment(context)\n        status = _initial_status()\n'
-           '        status[STATUS_INDEX["min_clearance"]] = wall',
+           '= min(wall, other)\n        status[STATUS_INDEX["min_wall_clearance"]] = wall\n'
+           '        status[STATUS_INDEX["min_obstacle_clearance"]] = other\n'
+           '        status[STATUS_INDEX["num_obstacle_constraints"]] = (',
+           '= wall\n        status[STATUS_INDEX["min_wall_clearance"]] = wall\n'
+           '        status[STATUS_INDEX["min_obstacle_clearance"]] = other\n'
+           '        status[STATUS_INDEX["num_obstacle_constraints"]] = (',
            "controller"),
     Mutant("rate-limit-doubled", "drake_snake/controller.py",
            "    if m <= max_step:\n        return q_to.copy(), True",
