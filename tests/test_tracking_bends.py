@@ -179,14 +179,14 @@ def test_a_cold_start_in_a_pipe_keeps_the_straightest_shape():
 
 
 def test_one_tracking_step_splits_a_long_move(monkeypatch):
-    """tracking_step (Alg. 4's step, the controller's too) on its own: a 15 cm move along
+    """tracking_step (Alg. 4's step, the controller's too) on its own: a 20 cm move along
     the bend fails as one local solve, and the move split into sub-steps succeeds; the
     extra solves it reports are the ones it made."""
     from drake_snake.tracking import tracking_step
 
     sc = load_scenario("curved_pipe")
     arm, pipe = sc.make_arm(), sc.make_pipe()
-    X_prev, X = centerline_poses(pipe, [1.6, 1.45])
+    X_prev, X = centerline_poses(pipe, [1.6, 1.4])
     q0 = solve(arm, X_prev, pipe=pipe, clearance_margin=MARGIN).q
     local = solve(arm, X, q0=q0, pipe=pipe, clearance_margin=MARGIN, local_only=True)
     assert not local.success  # one local step is not enough

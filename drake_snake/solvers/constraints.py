@@ -19,7 +19,13 @@ from drake_snake._jit import jit
 from drake_snake.pipe_clearance import closest_on_polyline, segment_max_distances
 from drake_snake.solvers.kinematics import as_c, chain_from_q
 
-__all__ = ["constraint_depth", "exact_clearance", "pack_constraints", "project_joint_point"]
+__all__ = [
+    "constraint_depth",
+    "exact_clearance",
+    "pack_constraints",
+    "project_joint_point",
+    "signed_depth",
+]
 
 
 def pack_constraints(arm, pipe=None, obstacles=None, margin=0.0):
@@ -82,6 +88,36 @@ def row_binds_point(link, k):
 
 
 @jit
+def signed_depth(p, which, lim, off, cons, push):
+    """The free-space predicate, signed: how deep point p is in constraint ``which`` (0:
+    the pipe bore, free radius ``lim``; 1 + j: obstacle half-space j, kept ``off``
+    away): > 0 inside the wall by that much, <= 0 free by that much (-inf before the
+    pipe's entry plane, or without a pipe). Writes into push the unit direction that
+    takes p away from the wall (towards the centerline, or along the plane normal).
+    """
+    verts, dirs, lens, entry, normal, free_r, bore, hs_p, hs_n, hs_off, hs_link, link_r = cons
+    if which == 0:
+        if verts.shape[0] < 2:
+            return -np.inf
+        h = (p[0] - entry[0]) * normal[0] + (p[1] - entry[1]) * normal[1]
+        h += (p[2] - entry[2]) * normal[2]
+        if h <= 0.0:
+            return -np.inf
+        d = closest_on_polyline(verts, dirs, lens, p, push)
+        if d < 1e-12:
+            return -lim
+        for i in range(3):
+            push[i] = (push[i] - p[i]) / d
+        return d - lim
+    j = which - 1
+    g = (p[0] - hs_p[j, 0]) * hs_n[j, 0] + (p[1] - hs_p[j, 1]) * hs_n[j, 1]
+    g += (p[2] - hs_p[j, 2]) * hs_n[j, 2]
+    for i in range(3):
+        push[i] = hs_n[j, i]
+    return off - g
+
+
+@jit
 def constraint_depth(p, which, lim, off, cons, push):
     """The free-space predicate: how deep point p violates constraint ``which`` (0: the
     pipe bore, free radius ``lim``; 1 + j: obstacle half-space j, kept ``off`` away).
@@ -90,28 +126,8 @@ def constraint_depth(p, which, lim, off, cons, push):
     direction that takes p back (towards the centerline, or along the plane normal).
     A point before the pipe's entry plane is outside the pipe (free).
     """
-    verts, dirs, lens, entry, normal, free_r, bore, hs_p, hs_n, hs_off, hs_link, link_r = cons
-    if which == 0:
-        if verts.shape[0] < 2:
-            return 0.0
-        h = (p[0] - entry[0]) * normal[0] + (p[1] - entry[1]) * normal[1]
-        h += (p[2] - entry[2]) * normal[2]
-        if h <= 0.0:
-            return 0.0
-        d = closest_on_polyline(verts, dirs, lens, p, push)
-        if d <= lim or d < 1e-12:
-            return 0.0
-        for i in range(3):
-            push[i] = (push[i] - p[i]) / d
-        return d - lim
-    j = which - 1
-    g = (p[0] - hs_p[j, 0]) * hs_n[j, 0] + (p[1] - hs_p[j, 1]) * hs_n[j, 1]
-    g += (p[2] - hs_p[j, 2]) * hs_n[j, 2]
-    if g >= off:
-        return 0.0
-    for i in range(3):
-        push[i] = hs_n[j, i]
-    return off - g
+    depth = signed_depth(p, which, lim, off, cons, push)
+    return depth if depth > 0.0 else 0.0
 
 
 @jit
@@ -135,14 +151,28 @@ def project_joint_point(p, k, cons, push):
 
 
 @jit
-def check_point(P, k, free_r, hs_off, m):
-    """Check point k into m (odd k: the midpoint of link k // 2; even k: joint point
-    k // 2), with its free bore radius, its obstacle offset, and how many modules move
-    it. Returns (free radius, offset, moving modules)."""
+def check_point(P, k, cons, m):
+    """Check point k into m (odd k: the midpoint of link k // 2, or, for a link that
+    crosses the pipe's entry plane, the point just past the plane, where the link's
+    part in the pipe comes nearest the wall; even k: joint point k // 2), with its free
+    bore radius, its obstacle offset, and how many modules move it. Returns (free
+    radius, offset, moving modules)."""
+    verts, entry, normal, free_r, hs_off = cons[0], cons[3], cons[4], cons[5], cons[9]
     i = k // 2
     if k % 2 == 1:
+        t = 0.5
+        if verts.shape[0] >= 2:
+            ha = 0.0
+            hb = 0.0
+            for j in range(3):
+                ha += (P[i, j] - entry[j]) * normal[j]
+                hb += (P[i + 1, j] - entry[j]) * normal[j]
+            if ha <= 0.0 < hb:
+                t = min(1.0, ha / (ha - hb) + 1e-7)
+            elif hb <= 0.0 < ha:
+                t = max(0.0, ha / (ha - hb) - 1e-7)
         for j in range(3):
-            m[j] = 0.5 * (P[i, j] + P[i + 1, j])
+            m[j] = (1.0 - t) * P[i, j] + t * P[i + 1, j]
         return min(free_r[i], free_r[i + 1]), max(hs_off[i], hs_off[i + 1]), i + 1
     for j in range(3):
         m[j] = P[i, j]
@@ -165,17 +195,17 @@ VIOLATION_TOL = 1e-9
 
 @jit
 def violation(P, cons):
-    """Total depth (m) by which the joint points and link midpoints leave the free space;
-    0 when all are clear."""
+    """Total depth (m) by which the check points (:func:`check_point`) leave the free
+    space; 0 when all are clear."""
     if not has_environment(cons):
         return 0.0
-    free_r, hs_off, hs_link = cons[5], cons[9], cons[10]
+    hs_link = cons[10]
     n = P.shape[0] - 1
     total = 0.0
     push = np.empty(3)
     m = np.empty(3)
     for k in range(1, 2 * n + 1):
-        lim, off, _ = check_point(P, k, free_r, hs_off, m)
+        lim, off, _ = check_point(P, k, cons, m)
         for which in range(1 + hs_link.shape[0]):
             if which > 0 and not check_point_binds(hs_link[which - 1], k):
                 continue

@@ -19,6 +19,8 @@ from drake_snake.solvers.constraints import (
     check_point,
     check_point_binds,
     constraint_depth,
+    has_environment,
+    signed_depth,
     violation,
 )
 from drake_snake.solvers.kinematics import advance_frame, chain_from_q, task_errors
@@ -75,14 +77,14 @@ def _env_rows(P, W, cons, Jx, ex, max_rows):
     """Rows asking violated check points back into the free space: for each joint point
     and link midpoint that is too deep in the wall or an obstacle by depth d along the
     inward unit n, the row n . dp/dq with target d. Returns the number of rows."""
-    free_r, hs_off, hs_link = cons[5], cons[9], cons[10]
+    hs_link = cons[10]
     n = P.shape[0] - 1
     nq = 2 * n
     rows = 0
     push = np.empty(3)
     m = np.empty(3)
     for k in range(1, 2 * n + 1):
-        lim, off, moving = check_point(P, k, free_r, hs_off, m)
+        lim, off, moving = check_point(P, k, cons, m)
         for which in range(1 + hs_link.shape[0]):
             if which > 0 and not check_point_binds(hs_link[which - 1], k):
                 continue
@@ -104,6 +106,50 @@ def _env_rows(P, W, cons, Jx, ex, max_rows):
             ex[rows] = depth
             rows += 1
     return rows
+
+
+#: free check points within this distance (m) of the wall are watched by a step
+NEAR_WALL = 0.05
+
+
+@jit
+def _predicted_rows(P, W, cons, q, qn, Ja, ea, m, max_rows):
+    """Rows for the check points that are free at P (the chain at q) but that the
+    linearised step q -> qn would take into the wall: n . dp/dq dq = depth (<= 0), so
+    that the step slides such a point along the wall instead of into it (the wall as
+    an active inequality, as the joint limits are). Appended to Ja, ea from row m;
+    returns the new row count."""
+    hs_link = cons[10]
+    n = P.shape[0] - 1
+    nq = 2 * n
+    push = np.empty(3)
+    mp = np.empty(3)
+    for k in range(1, 2 * n + 1):
+        lim, off, moving = check_point(P, k, cons, mp)
+        for which in range(1 + hs_link.shape[0]):
+            if which > 0 and not check_point_binds(hs_link[which - 1], k):
+                continue
+            depth = signed_depth(mp, which, lim, off, cons, push)
+            if depth > 0.0 or depth < -NEAR_WALL:
+                continue  # violated (a row already) or far from the wall
+            if m >= max_rows:
+                return m
+            pred = depth
+            for j in range(nq):
+                v = 0.0
+                if j // 2 < moving:
+                    o = j // 2
+                    r0, r1, r2 = mp[0] - P[o, 0], mp[1] - P[o, 1], mp[2] - P[o, 2]
+                    v0 = W[j, 1] * r2 - W[j, 2] * r1
+                    v1 = W[j, 2] * r0 - W[j, 0] * r2
+                    v2 = W[j, 0] * r1 - W[j, 1] * r0
+                    v = push[0] * v0 + push[1] * v1 + push[2] * v2
+                Ja[m, j] = v
+                pred -= v * (qn[j] - q[j])
+            if pred > 0.0:
+                ea[m] = depth
+                m += 1
+    return m
 
 
 @jit
@@ -187,14 +233,53 @@ MAX_ENV_ROWS = 24
 
 
 @jit
+def _limited_step(Ja, ea, m, q, lo, hi, lam2, free, qn):
+    """qn = q + Ja^T (Ja Ja^T + lam2 I)^-1 ea over the first m rows, within the joint
+    limits: joints pushed past a limit are frozen there (``free`` False) and the step
+    redone."""
+    nq = q.shape[0]
+    for _pass in range(4):
+        A = np.zeros((m, m))
+        for r in range(m):
+            for c in range(r + 1):
+                s = 0.0
+                for j in range(nq):
+                    if free[j]:
+                        s += Ja[r, j] * Ja[c, j]
+                A[r, c] = s
+                A[c, r] = s
+            A[r, r] += lam2
+        y = _solve_spd(A, ea[:m].copy())
+        hit = False
+        for j in range(nq):
+            if free[j]:
+                s = 0.0
+                for r in range(m):
+                    s += Ja[r, j] * y[r]
+                qn[j] = q[j] + s
+                if qn[j] < lo[j] or qn[j] > hi[j]:
+                    free[j] = False
+                    hit = True
+                    qn[j] = min(hi[j], max(lo[j], qn[j]))
+            else:
+                qn[j] = min(hi[j], max(lo[j], q[j]))
+        if not hit:
+            break
+    for j in range(nq):
+        qn[j] = min(hi[j], max(lo[j], qn[j]))
+
+
+@jit
 def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
     """Damped minimum-norm Gauss-Newton on q (in place) within the joint limits; points
     that leave the free space add rows that push them back (the merit counts their
-    depth).
+    depth), and a step that would take free points into the wall is redone with rows
+    that hold them on it (:func:`_predicted_rows`).
     Returns (iterations, position error, orientation error) of the final q."""
     n = a.shape[0]
     nq = 2 * n
     P = np.empty((n + 1, 3))
+    Pq = np.empty((n + 1, 3))
     R = np.empty((3, 3))
     J = np.empty((6, nq))
     W = np.empty((nq, 3))
@@ -205,7 +290,10 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
     chain_from_q(q, a, P, R)
     e_p, e_o = task_errors(P, R, target, R_t, orient)
     viol = violation(P, cons)
+    env = has_environment(cons)
     m_task = 3 if orient == 0 else 6
+    Ja = np.empty((m_task + 2 * MAX_ENV_ROWS, nq))
+    ea = np.empty(m_task + 2 * MAX_ENV_ROWS)
     lam2 = 1e-4
     qn = q.copy()
     free = np.ones(nq, dtype=np.bool_)
@@ -216,51 +304,31 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
         _error(P, R, target, R_t, orient, e)
         n_env = _env_rows(P, W, cons, Jx, ex, MAX_ENV_ROWS) if viol > 0.0 else 0
         m = m_task + n_env
-        Ja = np.empty((m, nq))
-        ea = np.empty(m)
         for r in range(m_task):
             Ja[r, :] = J[r, :]
             ea[r] = e[r]
         for r in range(n_env):
             Ja[m_task + r, :] = Jx[r, :]
             ea[m_task + r] = ex[r]
+        Pq[:, :] = P
         for j in range(nq):
             free[j] = True
+        watched = not env
         accepted = False
         for _attempt in range(8):
-            # active set: joints pushed past a limit are frozen there and the step redone
-            for _pass in range(4):
-                A = np.zeros((m, m))
-                for r in range(m):
-                    for c in range(r + 1):
-                        s = 0.0
-                        for j in range(nq):
-                            if free[j]:
-                                s += Ja[r, j] * Ja[c, j]
-                        A[r, c] = s
-                        A[c, r] = s
-                    A[r, r] += lam2
-                y = _solve_spd(A, ea.copy())
-                hit = False
-                for j in range(nq):
-                    if free[j]:
-                        s = 0.0
-                        for r in range(m):
-                            s += Ja[r, j] * y[r]
-                        qn[j] = q[j] + s
-                        if qn[j] < lo[j] or qn[j] > hi[j]:
-                            free[j] = False
-                            hit = True
-                            qn[j] = min(hi[j], max(lo[j], qn[j]))
-                    else:
-                        qn[j] = min(hi[j], max(lo[j], q[j]))
-                if not hit:
-                    break
-            for j in range(nq):
-                qn[j] = min(hi[j], max(lo[j], qn[j]))
+            _limited_step(Ja, ea, m, q, lo, hi, lam2, free, qn)
             chain_from_q(qn, a, P, R)
-            np_, no_ = task_errors(P, R, target, R_t, orient)
             vn = violation(P, cons)
+            if not watched and vn > viol + VIOLATION_TOL:
+                # the step runs free points into the wall: hold them on it and redo it
+                watched = True
+                m_new = _predicted_rows(Pq, W, cons, q, qn, Ja, ea, m, Ja.shape[0])
+                if m_new > m:
+                    m = m_new
+                    _limited_step(Ja, ea, m, q, lo, hi, lam2, free, qn)
+                    chain_from_q(qn, a, P, R)
+                    vn = violation(P, cons)
+            np_, no_ = task_errors(P, R, target, R_t, orient)
             if np_ * np_ + L2 * no_ * no_ + vn * vn < e_p * e_p + L2 * e_o * e_o + viol * viol:
                 q[:] = qn
                 e_p, e_o, viol = np_, no_, vn
