@@ -160,6 +160,46 @@ def measure(q, a, target, R_t, orient):
     return task_errors(P, R, target, R_t, orient)
 
 
+#: a converged configuration whose links cut the margin by less than this (m) between
+#: the check points is refined again with the check points held off the wall
+NEAR_MISS = 0.003
+#: ... by the shortfall and this much more (m)
+HOLD_OFF = 2e-4
+
+
+@jit
+def off_the_wall(q, a, lo, hi, target, R_t, orient, cons, clearance, margin, budget, tol_p, tol_o):
+    """A converged q whose links come nearer the wall than its check points tell (a
+    link's part between them, on the inside of a bend): refined again, up to twice, with
+    the check points' free radius and obstacle offsets reduced by the shortfall, kept
+    when it converges. q is updated in place. Returns (iterations, position error,
+    orientation error, exact clearance) of the final q."""
+    used = 0
+    e_p, e_o = measure(q, a, target, R_t, orient)
+    c = clearance
+    qt = q.copy()
+    for _ in range(2):
+        if c >= margin - CLEARANCE_SLACK or used >= budget:
+            break
+        short = margin - c + HOLD_OFF
+        tight = (
+            cons[0], cons[1], cons[2], cons[3], cons[4], cons[5] - short, cons[6], cons[7],
+            cons[8], cons[9] + short, cons[10], cons[11],
+        )  # fmt: skip
+        qt[:] = q
+        n_ref = min(budget - used, REFINE_ITERATIONS)
+        it, tp, to = refine(qt, a, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, tight)
+        used += it
+        if tp > tol_p or to > tol_o:
+            break
+        ct = clearance_of(qt, a, cons)
+        if ct <= c:
+            break
+        q[:] = qt
+        e_p, e_o, c = tp, to, ct
+    return used, e_p, e_o, c
+
+
 @jit
 def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
     """Alg. 3 in one call: the attempts in turn until one converges (and, with an
@@ -201,6 +241,7 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
     # with an environment, the best configuration that stays clear wins over any that
     # does not (a clear start counts): an obstructed target still gets a clear q
     q_clear = np.empty(nq)
+    c_clear = np.inf
     q_any = start.copy()
     s_clear = np.inf
     s_any = np.inf
@@ -243,8 +284,17 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
         # the task error decides convergence; the exact clearance decides "clear"
         score = max(e_p / tol_p, e_o / tol_o)
         clear = True
+        c = np.inf
         if constrained:
-            clear = clearance_of(q, a, cons) >= margin - CLEARANCE_SLACK
+            c = clearance_of(q, a, cons)
+            if score <= 1.0 and margin - NEAR_MISS < c < margin - CLEARANCE_SLACK:
+                it, e_p, e_o, c = off_the_wall(
+                    q, a, lo, hi, target, R_t, orient, cons, c, margin, budget - used, tol_p,
+                    tol_o,
+                )  # fmt: skip
+                used += it
+                score = max(e_p / tol_p, e_o / tol_o)
+            clear = c >= margin - CLEARANCE_SLACK
         if continuity and score <= 1.0:
             # among converged answers, the one that moves the joints least wins
             dev = 0.0
@@ -258,6 +308,7 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
             score = 1e-3 * (1.0 + qq)
         if clear and score < s_clear:
             q_clear[:] = q
+            c_clear = c
             s_clear = score
             have_clear = True
         elif not clear and score < s_any:
@@ -268,7 +319,8 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
     method_status = UNREACHABLE if unreachable else NO_STATUS
     if not have_clear and constrained:
         # no attempt stayed clear: fall back on the start if it is clear
-        if clearance_of(q0, a, cons) >= margin - CLEARANCE_SLACK:
+        c_clear = clearance_of(q0, a, cons)
+        if c_clear >= margin - CLEARANCE_SLACK:
             q_clear[:] = q0
             have_clear = True
     if have_clear:
@@ -277,10 +329,16 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
             method_status = OBSTRUCTED  # met only by configurations that cut the wall
     else:
         q_out[:] = q_any
+    same = have_clear
     for k in range(nq):
-        q_out[k] = min(hi[k], max(lo[k], q_out[k]))
+        v = min(hi[k], max(lo[k], q_out[k]))
+        same = same and v == q_out[k]
+        q_out[k] = v
     e_p, e_o = measure(q_out, a, target, R_t, orient)
-    clearance = clearance_of(q_out, a, cons) if constrained else np.inf
+    clearance = np.inf
+    if constrained:
+        # the clear answer's exact clearance is known already (unless the clip moved it)
+        clearance = c_clear if same else clearance_of(q_out, a, cons)
     status = decide_status(e_p, e_o, clearance, tol_p, tol_o, margin, method_status, unreachable)
     return max(used, 1), e_p, e_o, clearance, status
 
