@@ -33,8 +33,12 @@ MAX_SUBDIVISIONS = 3
 #: the largest change of any joint (rad) between consecutive configurations of the
 #: dense path that track() returns
 MAX_JOINT_STEP = float(np.radians(3.0))
-#: how often a move whose joint step exceeds MAX_JOINT_STEP is split (2 ... 16 pieces)
+#: how often a sub-step of a move may be halved (down to 1/16 of the move)
 MAX_STEP_SUBDIVISIONS = 4
+#: a reshaping sub-step moves the joints this fraction of MAX_JOINT_STEP towards its goal
+RESHAPE_STEP = 0.8
+#: the most local solves one waypoint's sub-steps may take
+MAX_CONTINUATION_SOLVES = 2 * 2**MAX_STEP_SUBDIVISIONS
 
 #: per-waypoint outcomes in TrackResult.events
 EVENT_STEP = "step"  # one bounded step to a clear, converged q
@@ -173,13 +177,12 @@ def track(
     for X in targets:
         t0 = time.perf_counter()
         # until a start succeeds every waypoint is a cold start (no continuity to keep)
-        res, used = solver_step(solver, X, q_prev, X_prev if started else None, obstacles)
-        extra += used
         if not started:
+            res = solver.solve(X, q0=q_prev, obstacles=obstacles)
             event, seq = EVENT_COLD, [res.q]
             started = res.success
         else:
-            res, event, seq, used = _bounded_step(solver, X_prev, X, q_prev, res, obstacles)
+            res, event, seq, used = _bounded_step(solver, X_prev, X, q_prev, obstacles)
             extra += used
         times.append(time.perf_counter() - t0)
         results.append(res)
@@ -189,7 +192,8 @@ def track(
         # never warm-start from a configuration that cuts the wall
         if res.success or res.status is not Status.OBSTRUCTED:
             q_prev = res.q
-        X_prev = X
+        # the next move starts from where the tool is (short of X when it failed)
+        X_prev = X if res.success else arm.fk(q_prev)
     q_all = np.array([q0 if q0 is not None else results[0].q] + [r.q for r in results], float)
     step = float(np.max(np.abs(np.diff(q_all, axis=0)))) if len(q_all) > 1 else 0.0
     return TrackResult(
@@ -208,44 +212,129 @@ def _joint_step(q_a, q_b):
     return float(np.max(np.abs(np.asarray(q_b) - np.asarray(q_a))))
 
 
-def _bounded_step(solver, X_a, X_b, q_a, res, obstacles):
-    """Alg. 4's continuity guarantee for one waypoint: (result, event, dense q's, solves).
+def _bounded_step(solver, X_a, X_b, q_a, obstacles):
+    """Alg. 4's continuity guarantee for one waypoint: (result, event, dense q's, solves
+    beyond the first).
 
-    A converged clear result within MAX_JOINT_STEP of q_a is one step. Otherwise the
-    tool move X_a -> X_b is split into 2 ... 2**MAX_STEP_SUBDIVISIONS sub-steps, each
-    solved from the last; it counts when every sub-step converges clear within the
-    bound. Failing that, a converged clear result far away is reached by a joint-space
-    move in bounded increments if every increment is clear (the tool leaves the path:
-    "off_path"); otherwise q_a is held and the waypoint reported as failed ("held")."""
-    if res.success and _joint_step(q_a, res.q) <= MAX_JOINT_STEP:
-        return res, EVENT_STEP, [res.q], 0
-    used = 0
+    The local step from q_a first: converged, clear and within MAX_JOINT_STEP of q_a it
+    is one step. Otherwise the tool move X_a -> X_b is continued in local sub-steps
+    (:func:`_continued`: halved where a sub-step fails or moves a joint too far, down to
+    1 / 2**MAX_STEP_SUBDIVISIONS of the move); it counts when every sub-step converges
+    clear within the bound. Where the sub-steps stop short, the global attempts from
+    the last of them (the converged answer nearest it): within the bound of it, the
+    waypoint is reached along the path; farther, it is reached by a joint-space move in
+    bounded increments if every increment is clear (the tool leaves the path:
+    "off_path"); otherwise the last q is held and the waypoint reported as failed
+    ("held")."""
     opts = cast(ScfabrikOptions, solver.options)  # the one method with a local step
     sub = solver.with_options(opts.local_step()) if opts.has_local_step else solver
-    for level in range(1, MAX_STEP_SUBDIVISIONS + 1):
-        pieces = 2**level
-        q, seq, last = q_a, [], None
-        for i in range(1, pieces + 1):
-            last = sub.solve(interpolate_pose(X_a, X_b, i / pieces), q0=q, obstacles=obstacles)
-            used += 1
-            if not last.success or _joint_step(q, last.q) > MAX_JOINT_STEP:
-                last = None
-                break
-            seq.append(last.q)
-            q = last.q
-        if last is not None:
-            return last, EVENT_SUBDIVIDED, seq, used
+    first = sub.solve(X_b, q0=q_a, obstacles=obstacles)
+    if first.success and _joint_step(q_a, first.q) <= MAX_JOINT_STEP:
+        return first, EVENT_STEP, [first.q], 0
+    last, seq, used = _continued(sub, X_a, X_b, q_a, obstacles)
+    if last is not None:
+        return last, EVENT_SUBDIVIDED, seq, used
+    q_far = seq[-1] if seq else q_a
+    if not opts.has_local_step:
+        return _fallback(solver, X_b, [(q_a, [], first)], first, obstacles, used)
+    retry_of = solver.with_options(opts.continuity_step())
+    retry = retry_of.solve(X_b, q0=q_far, obstacles=obstacles)
+    used += 1
+    if retry.success and _joint_step(q_far, retry.q) <= MAX_JOINT_STEP:
+        return retry, EVENT_SUBDIVIDED if seq else EVENT_STEP, [*seq, retry.q], used
+    moves = [(q_far, seq, retry)]
+    if seq:
+        # the answer nearest where the waypoint began, reached from there
+        moves.append((q_a, [], retry_of.solve(X_b, q0=q_a, obstacles=obstacles)))
+        used += 1
+    for start, prefix, goal in moves:
+        if goal.success:
+            # the body reshaped towards that answer while the tool follows the path
+            last, path, n = _reshaped(sub, X_a, X_b, start, goal.q, obstacles)
+            used += n
+            if last is not None:
+                return last, EVENT_SUBDIVIDED, [*prefix, *path], used
+    best = min([first, *(m[2] for m in moves)], key=_score)
+    return _fallback(solver, X_b, moves, best, obstacles, used)
+
+
+def _continued(local, X_a, X_b, q_a, obstacles):
+    """The tool move X_a -> X_b in local sub-steps from q_a: each sub-step a converged,
+    clear q within MAX_JOINT_STEP of the one before; a sub-step that is not is halved
+    (down to 1 / 2**MAX_STEP_SUBDIVISIONS of the move), one that is lets the next be
+    twice as long. Returns (the result at X_b or None, the sub-steps' q, solves)."""
+    shortest = 0.5**MAX_STEP_SUBDIVISIONS
+    s, h, q = 0.0, 0.5, q_a
+    seq: list[np.ndarray] = []
+    used = 0
+    while used < MAX_CONTINUATION_SOLVES:
+        t = min(1.0, s + h)
+        res = local.solve(interpolate_pose(X_a, X_b, t), q0=q, obstacles=obstacles)
+        used += 1
+        if res.success and _joint_step(q, res.q) <= MAX_JOINT_STEP:
+            seq.append(res.q)
+            if t >= 1.0:
+                return res, seq, used
+            s, q, h = t, res.q, min(2.0 * h, 0.5)
+        elif h <= shortest:
+            break
+        else:
+            h *= 0.5
+    return None, seq, used
+
+
+def _reshaped(local, X_a, X_b, q_a, q_goal, obstacles):
+    """Reshape towards q_goal (a converged answer at X_b) while the tool follows the
+    path: each local solve starts from the last q moved straight towards q_goal by a
+    fraction of MAX_JOINT_STEP (RESHAPE_STEP at most, halved where a sub-step fails
+    down to an eighth of it), its target the pose as far along X_a -> X_b as the shape
+    is towards q_goal; the refinement puts the tool back on the path and keeps the links
+    off the wall, the straightening keeps what it can of the move. Each q is a converged,
+    clear sub-step within MAX_JOINT_STEP of the one before. Returns (the result at X_b
+    or None, the sub-steps' q, solves)."""
+    gap0 = _joint_step(q_a, q_goal)
+    q, seq, used = q_a, [], 0
+    step = 0.5 * RESHAPE_STEP * MAX_JOINT_STEP
+    while used < MAX_CONTINUATION_SOLVES:
+        gap = _joint_step(q, q_goal)
+        seed = q + min(1.0, step / gap) * (q_goal - q) if gap > 0.0 else q_goal
+        t = 1.0 - _joint_step(seed, q_goal) / gap0 if gap0 > 0.0 else 1.0
+        res = local.solve(interpolate_pose(X_a, X_b, t), q0=seed, obstacles=obstacles)
+        used += 1
+        ok = res.success and _joint_step(q, res.q) <= MAX_JOINT_STEP
+        if ok and t >= 1.0:
+            seq.append(res.q)
+            return res, seq, used
+        if ok and _joint_step(res.q, q_goal) < gap - 0.1 * step:
+            seq.append(res.q)
+            q = res.q
+            step = min(2.0 * step, RESHAPE_STEP * MAX_JOINT_STEP)
+        elif step > RESHAPE_STEP * MAX_JOINT_STEP / 8.0:
+            step *= 0.5
+        else:
+            break  # no way through here
+    return None, seq, used
+
+
+def _fallback(solver, X_b, moves, best, obstacles, used):
+    """A waypoint the sub-steps did not reach. ``moves``: (start q, the dense path to
+    it, a result) in order of preference; the first converged result reachable from its
+    start by a bounded clear joint-space move is taken ("off_path"); else ``best`` when
+    it is within the bound of the last q reached and clear ("failed"); else that q held
+    ("held")."""
     clearance = _clearance_measure(solver, obstacles)
     margin = solver.clearance_margin - CLEARANCE_SLACK
-    if res.success:
-        seq = _joint_space_move(q_a, res.q, clearance, margin)
-        if seq is not None:
-            return res, EVENT_OFF_PATH, seq, used
-    if _joint_step(q_a, res.q) <= MAX_JOINT_STEP and clearance(res.q) >= margin:
-        return res, EVENT_FAILED, [res.q], used
+    for start, prefix, res in moves:
+        if res.success:
+            move = _joint_space_move(start, res.q, clearance, margin)
+            if move is not None:
+                return res, EVENT_OFF_PATH, [*prefix, *move], used
+    q_far, seq = moves[0][0], moves[0][1]
+    if _joint_step(q_far, best.q) <= MAX_JOINT_STEP and clearance(best.q) >= margin:
+        return best, EVENT_FAILED, [*seq, best.q], used
     # hold: the waypoint measured at the last configuration, honestly not converged
-    held = _held(solver, X_b, q_a, clearance(q_a))
-    return held, EVENT_HELD, [held.q], used
+    held = _held(solver, X_b, q_far, clearance(q_far))
+    return held, EVENT_HELD, [*seq, held.q], used
 
 
 #: a clearance this far below the margin still counts as clear (round-off)

@@ -15,7 +15,7 @@ from test_oracles import chain, sampled_pipe_clearance, task_errors
 
 from drake_snake import Solver, solve
 from drake_snake.scenario import load_scenario, transported_frames
-from drake_snake.tracking import track
+from drake_snake.tracking import MAX_JOINT_STEP, track
 
 MARGIN = 0.005
 TOL_P, TOL_O = 1e-5, math.radians(0.01)
@@ -71,8 +71,9 @@ def test_long_steps_are_split_and_every_target_is_met(case, monkeypatch):
     # more than the one global retry per step: the moves were subdivided
     assert run.substeps > 2 * (len(targets) - 1), run.substeps
     assert run.success and run.converged_fraction == 1.0
-    # every intermediate target lies on the straight line between two waypoints, at a
-    # fraction i / 2^k of the way; the last solve of each step is the waypoint itself
+    # every intermediate target lies on the straight line between two waypoints (a
+    # fraction i / 2^k of the way, or, for a reshaping sub-step, as far as the shape has
+    # gone); the last solve of each step is the waypoint itself
     p = targets[:, :3, 3]
     inner = 0
     for X in calls.targets:
@@ -82,8 +83,6 @@ def test_long_steps_are_split_and_every_target_is_met(case, monkeypatch):
         for a, b in zip(p[:-1], p[1:], strict=True):
             s = float(np.dot(X[:3, 3] - a, b - a) / np.dot(b - a, b - a))
             if np.allclose(X[:3, 3], a + s * (b - a), atol=1e-12) and 0 < s < 1:
-                frac = s * 16.0
-                assert abs(frac - round(frac)) < 1e-9, s  # halves, quarters ... sixteenths
                 break
         else:
             raise AssertionError(f"sub-step target {X[:3, 3]} is off every segment")
@@ -113,8 +112,14 @@ def test_reported_figures_equal_recomputed_ones(case):
     assert run.min_clearance == min(r.clearance for r in run.results)
     assert min(sampled) - step - 1e-12 <= run.min_clearance <= min(sampled) + 1e-12
     # the sub-steps keep the joints moving gently: a step that jumped to the end in one
-    # solve moved a joint by 74 deg in the curved pipe; with them it is under 45 deg
-    assert 0.0 < run.max_joint_step < math.radians(45.0)
+    # solve moved a joint by 74 deg in the curved pipe; the dense path the arm takes
+    # moves no joint by more than MAX_JOINT_STEP at a time, and only a waypoint reached
+    # off the tool path moves the joints far between waypoints
+    assert 0.0 < run.max_joint_step
+    assert np.max(np.abs(np.diff(run.path, axis=0))) <= MAX_JOINT_STEP + 1e-12
+    for i, event in enumerate(run.events[1:], start=1):
+        if event != "off_path":
+            assert np.max(np.abs(Q[i] - Q[i - 1])) < math.radians(45.0), (i, event)
 
 
 def test_max_joint_step_counts_the_move_from_q0(case):
