@@ -24,6 +24,7 @@ from drake_snake.arm import SnakeArm, check_finite_array, finite_scalar
 from drake_snake.pipe import Pipe
 from drake_snake.pipe_clearance import closest_points_on_polyline
 from drake_snake.solvers import IkResult, Status, orientation_error, solve
+from drake_snake.solvers.scfabrik import NO_STATUS, STATUS_OF_CODE, decide_status
 
 __all__ = [
     "InsertionResult",
@@ -322,15 +323,10 @@ def _measure(arm, q, feed, pipe, X_target, mode, margin, iterations, method):
     ori_err = orientation_error(mode, X[:3, :3], X_target[:3, :3])
     clearance = float(pipe.clearance_of_points(arm.joint_points(q, feed), arm.link_radii)[1])
     tol_o = np.radians(0.01)
-    if pos_err <= TOL_POSITION and ori_err <= tol_o and clearance >= margin - 1e-9:
-        status = Status.CONVERGED
-    elif pos_err <= TOL_POSITION and ori_err <= tol_o:
-        status = Status.OBSTRUCTED
-    else:
-        status = Status.MAX_ITERATIONS
+    code = decide_status(pos_err, ori_err, clearance, TOL_POSITION, tol_o, margin, NO_STATUS, False)
     return IkResult(
         q=q,
-        status=status,
+        status=STATUS_OF_CODE[code],
         position_error=pos_err,
         orientation_error=ori_err,
         iterations=iterations,

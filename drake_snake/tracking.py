@@ -16,7 +16,7 @@ from drake_snake.solvers import METHODS, IkResult, Obstacles, Solver, Status
 from drake_snake.solvers.constraints import pack_constraints
 from drake_snake.solvers.kinematics import as_c, orientation_error
 from drake_snake.solvers.options import ScfabrikOptions, options_for
-from drake_snake.solvers.scfabrik import clearance_of
+from drake_snake.solvers.scfabrik import NO_STATUS, STATUS_OF_CODE, clearance_of, decide_status
 from drake_snake.solvers.types import DEFAULT_TOL_ORIENTATION, DEFAULT_TOL_POSITION
 
 __all__ = [
@@ -352,15 +352,19 @@ def _clearance_measure(solver, obstacles):
 
 
 def _held(solver, X, q, clearance):
-    """The IkResult of keeping configuration q for target X: its FK-measured errors,
-    and a status that is never CONVERGED (the waypoint was not reached along the path)."""
+    """The IkResult of keeping configuration q for target X: its FK-measured errors
+    and the status :func:`decide_status` gives them (the event says it was held)."""
     T = solver.arm.fk(q)
     pos = float(np.linalg.norm(T[:3, 3] - X[:3, 3]))
     ori = orientation_error(solver.mode, T[:3, :3], X[:3, :3])
-    met = pos <= solver.tol_position and ori <= solver.tol_orientation
+    unreachable = float(np.linalg.norm(X[:3, 3])) > solver.arm.length
+    code = decide_status(
+        pos, ori, clearance, solver.tol_position, solver.tol_orientation,
+        solver.clearance_margin, NO_STATUS, unreachable,
+    )  # fmt: skip
     return IkResult(
         q=np.array(q, float),
-        status=Status.OBSTRUCTED if met else Status.MAX_ITERATIONS,
+        status=STATUS_OF_CODE[code],
         position_error=pos,
         orientation_error=ori,
         iterations=0,

@@ -204,3 +204,42 @@ def test_one_tracking_step_splits_a_long_move(monkeypatch):
     # the solves after the first are sub-steps on the way (fractions of the move)
     inner = [T for T in calls.targets[1:] if not np.allclose(T, X, atol=1e-12)]
     assert inner, "no sub-step target between the two waypoints"
+
+
+def test_a_wedged_move_is_tracked_by_reshaping_the_body():
+    """The curved pipe's fourth 6 cm move (1.42 -> 1.36 m along the bend): the arm rides
+    the wall, and local sub-steps along the tool path stop short (a sub-step of 1/16 of
+    the move still turns a joint by more than MAX_JOINT_STEP). The global answer
+    nearest the arm is 39 deg away and the straight joint-space move there leaves the
+    tool path. Reshaping towards it while the tool follows the path reaches the
+    waypoint: every q of the dense path is within MAX_JOINT_STEP of the one before,
+    clear of the wall by the margin (by dense sampling) and the tool on the straight
+    line between the two waypoints, to the solver's tolerance."""
+    from drake_snake import tracking
+
+    sc = load_scenario("curved_pipe")
+    arm, pipe = sc.make_arm(), sc.make_pipe()
+    targets = centerline_poses(pipe, CASES["curved_pipe"])
+    run = track(arm, targets, pipe=pipe, clearance_margin=MARGIN)
+    assert run.tracked == (True,) * len(targets), run.events
+    # the move in question: the sub-steps alone do not get there
+    solver = tracking._solver(arm, "pose", pipe, "scfabrik", MARGIN, {})
+    local = solver.with_options(solver.options.local_step())
+    q_a = run.results[2].q
+    last, _, _ = tracking._continued(local, targets[2], targets[3], q_a, None)
+    assert last is None
+    assert run.events[3] == "subdivided"
+    # its dense path: bounded, clear, the tool on the segment between the waypoints
+    rows = run.path[run.path_index[2] : run.path_index[3] + 1]
+    assert len(rows) > 2
+    assert np.max(np.abs(np.diff(rows, axis=0))) <= MAX_JOINT_STEP + 1e-12
+    a, b = targets[2][:3, 3], targets[3][:3, 3]
+    slack = TOL_P / np.linalg.norm(b - a)
+    for q in rows:
+        P, _ = chain(arm, q)
+        per_link, step = sampled_pipe_clearance(P, arm.link_radii, pipe.vertices, pipe.radius)
+        assert np.min(per_link) >= MARGIN - step - 1e-9
+        p = P[-1]
+        s = float(np.dot(p - a, b - a) / np.dot(b - a, b - a))
+        assert -slack <= s <= 1.0 + slack
+        assert np.linalg.norm(p - (a + s * (b - a))) <= TOL_P

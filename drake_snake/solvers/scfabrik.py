@@ -18,6 +18,7 @@ from drake_snake.solvers.kinematics import bend_straight, task_errors
 from drake_snake.solvers.pointing import POINT_FRAME, POINT_NONE, POINT_ROTATE
 from drake_snake.solvers.reaching import reach_loop
 from drake_snake.solvers.refine import refine, straighten
+from drake_snake.solvers.types import Status
 from drake_snake.solvers.virtual_arm import (
     WINDING_EVALS_MAX,
     WINDING_MAX,
@@ -67,6 +68,8 @@ ATTEMPTS = {
 
 #: the statuses as the kernels return them (Status in types.py)
 CONVERGED, MAX_ITERATIONS, UNREACHABLE, OBSTRUCTED, NO_STATUS = 0, 1, 2, 3, -1
+#: the Status of each code the kernels return, by index
+STATUS_OF_CODE = (Status.CONVERGED, Status.MAX_ITERATIONS, Status.UNREACHABLE, Status.OBSTRUCTED)
 #: a clearance this far below the margin still counts as clear (round-off)
 CLEARANCE_SLACK = 1e-9
 

@@ -47,7 +47,7 @@ METHODS = {
 }
 
 #: Status by the kernels' status code
-_STATUS = (Status.CONVERGED, Status.MAX_ITERATIONS, Status.UNREACHABLE, Status.OBSTRUCTED)
+_STATUS = _sc.STATUS_OF_CODE
 _LAST_ROW = (0.0, 0.0, 0.0, 1.0)
 _new = object.__new__
 #: tolerance of the target's orthonormality and last row
