@@ -245,3 +245,25 @@ def test_cold_starts_are_clear_wherever_the_certifier_found_one(arm, certified, 
         if not (r.success and dense_clearance(arm, pipe, r.q) >= 0.005 - 1e-6):
             bad.append((gp.name, r.status.value))
     assert not bad
+
+
+@pytest.mark.parametrize(("mode", "index"), [("pose", 1), ("pointing", 1), ("pointing", 19)])
+def test_pipes_where_the_arm_wedged_are_tracked(arm, certified, mode, index):
+    """Gauntlet pipes on which the arm used to ride the wall and stall (the refinement's
+    step into the wall refused, the link at the entry plane unchecked): an S-bend in
+    both modes (8 and 6 of 12 waypoints before) and the straight pipe with the roll
+    sweep in pointing mode (5 of 12). Every certified waypoint is now tracked along
+    the path, clear by dense sampling, with bounded steps on the dense path."""
+    g = certified["pipes"][index]
+    feas = certified[mode]["feasible"][index]
+    pipe = g.pipe()
+    X = g.targets(pipe)[feas]
+    res = track(arm, X, mode=mode, pipe=pipe, clearance_margin=certified["margin"])
+    assert all(res.tracked), res.events
+    assert np.max(np.abs(np.diff(res.path, axis=0))) <= MAX_JOINT_STEP + 1e-12
+    for q in res.path:
+        assert dense_clearance(arm, pipe, q) >= certified["margin"] - 1e-6
+    for r, x in zip(res.results, X, strict=True):
+        T = arm.fk(r.q)
+        assert np.linalg.norm(T[:3, 3] - x[:3, 3]) <= TOL_P
+        assert orientation_error(mode, T[:3, :3], x[:3, :3]) <= TOL_R
