@@ -37,6 +37,8 @@ MAX_JOINT_STEP = float(np.radians(3.0))
 MAX_STEP_SUBDIVISIONS = 4
 #: a reshaping sub-step moves the joints this fraction of MAX_JOINT_STEP towards its goal
 RESHAPE_STEP = 0.8
+#: warm local solves that settle a cold start's shape in a pipe at its target
+SETTLE_SOLVES = 8
 #: the most local solves one waypoint's sub-steps may take
 MAX_CONTINUATION_SOLVES = 2 * 2**MAX_STEP_SUBDIVISIONS
 
@@ -56,7 +58,8 @@ class TrackResult:
     ``max_joint_step`` is the largest change of any joint between consecutive
     results (rad, including from q0 to the first); ``min_clearance`` the smallest
     pipe/obstacle clearance over all steps (m, +inf without an environment);
-    ``substeps`` how many extra intermediate solves the Alg. 4 fallback needed;
+    ``substeps`` how many solves beyond one per target the Alg. 4 fallback and the
+    settling of a cold start in a pipe took;
     ``step_times`` the wall-clock seconds each target's step took.
 
     ``path`` (M, nq) is every configuration the arm passes through, in order, from
@@ -181,6 +184,9 @@ def track(
             res = solver.solve(X, q0=q_prev, obstacles=obstacles)
             event, seq = EVENT_COLD, [res.q]
             started = res.success
+            if started and solver.pipe is not None:
+                res, seq, used = _settled(solver, X, res, obstacles)
+                extra += used
         else:
             res, event, seq, used = _bounded_step(solver, X_prev, X, q_prev, obstacles)
             extra += used
@@ -206,6 +212,32 @@ def track(
         path_index=tuple(path_index),
         events=tuple(events),
     )
+
+
+def _settled(solver, X, res, obstacles):
+    """A cold start in a pipe settled at its target: up to SETTLE_SOLVES warm local
+    solves at X, each from the last q (whose straightening leans the shape towards less
+    Eq. 6 variance), kept while converged, clear, within MAX_JOINT_STEP of the one
+    before and of less variance. Returns (the last result, the q's the arm passes,
+    solves)."""
+    opts = cast(ScfabrikOptions, solver.options)
+    if not opts.has_local_step:
+        return res, [res.q], 0
+    local = solver.with_options(opts.local_step())
+    seq = [res.q]
+    used = 0
+    for _ in range(SETTLE_SOLVES):
+        nxt = local.solve(X, q0=res.q, obstacles=obstacles)
+        used += 1
+        if not (
+            nxt.success
+            and _joint_step(res.q, nxt.q) <= MAX_JOINT_STEP
+            and np.var(nxt.q) < (1.0 - 1e-3) * np.var(res.q)
+        ):
+            break
+        res = nxt
+        seq.append(res.q)
+    return res, seq, used
 
 
 def _joint_step(q_a, q_b):

@@ -36,15 +36,19 @@ def _centerline_points(pipe, spacing=0.002):
 
 
 def _clearance(arm, pipe, C, q, samples=129):
-    """Clearance of q's links: each link sampled at ``samples`` points against points
-    of the smooth centerline ``C`` 2 mm apart (not the polyline the bench uses); link
-    points before the entry plane do not count."""
+    """Clearance of q's links: each link sampled at ``samples`` points (and where it
+    crosses the entry plane) against points of the smooth centerline ``C`` 2 mm apart
+    (not the polyline the bench uses); link points before the entry plane do not
+    count."""
     P = arm.joint_points(q)
-    t = np.linspace(0.0, 1.0, samples)[:, None]
     worst = np.inf
     for k in range(len(P) - 1):
-        pts = P[k] + t * (P[k + 1] - P[k])
-        inside = (pts - pipe.entry_point) @ pipe.entry_normal >= 0.0
+        t = np.linspace(0.0, 1.0, samples)
+        ha, hb = (P[k : k + 2] - pipe.entry_point) @ pipe.entry_normal
+        if (ha < 0.0) != (hb < 0.0):
+            t = np.append(t, ha / (ha - hb))  # the link's first (or last) point inside
+        pts = P[k] + t[:, None] * (P[k + 1] - P[k])
+        inside = (pts - pipe.entry_point) @ pipe.entry_normal >= -1e-12
         if inside.any():
             d2 = np.min(np.sum((pts[inside][:, None, :] - C[None]) ** 2, axis=2), axis=1)
             worst = min(worst, pipe.radius - arm.link_radii[k] - float(np.sqrt(d2.max())))

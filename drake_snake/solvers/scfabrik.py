@@ -42,6 +42,12 @@ SHAPE_STEPS = 6
 #: fraction (a larger one made pipe-tracking shapes 1.3-2.2x the certified minimum
 #: Eq. 6 variance on the gauntlet, against 1.01)
 SHAPE_MIN_DROP = 1e-4
+#: in a pipe, a warm start's straightening reference is the start moved this fraction of
+#: the way towards the mean of its joints (the Eq. 6 variance drifts up along a path
+#: otherwise)
+SHAPE_LEAN = 0.3
+#: ... but by no more than this (rad) in any joint, so that the step stays short
+SHAPE_LEAN_MAX = float(np.radians(1.5))
 #: iterations the straightening may use per step (with its closing refinement's 4)
 STRAIGHTEN_STEP_COST = 5
 
@@ -233,6 +239,17 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
     continuity = ip[I_CONTINUITY] != 0 and warm
     best_shape = ip[I_BEST_SHAPE] != 0 and not warm
     qref = q0.copy() if warm else np.zeros(nq)
+    if warm and ip[I_BEST_SHAPE] != 0:
+        # in a pipe, a warm start's reference leans towards less Eq. 6 variance
+        mean = 0.0
+        for k in range(nq):
+            mean += q0[k] / nq
+        far = 0.0
+        for k in range(nq):
+            far = max(far, abs(mean - q0[k]))
+        lean = min(SHAPE_LEAN, SHAPE_LEAN_MAX / far) if far > 0.0 else 0.0
+        for k in range(nq):
+            qref[k] += lean * (mean - q0[k])
     start = bend_straight(q0, lo, hi)
     reach = math.sqrt(target[0] ** 2 + target[1] ** 2 + target[2] ** 2)
     unreachable = reach > np.sum(a)
