@@ -155,12 +155,15 @@ def track(
 ) -> TrackResult:
     """Solve a sequence of targets (N, 4, 4) in order, each from the previous solution.
 
-    Alg. 4 in this implementation: the solver's reaching passes already shape the
-    arm to the path and push it off the wall (the end pose's influence on the
-    shape); when a step still fails (not converged, or touching the wall), the
-    motion from the previous target is split into shorter sub-steps whose
-    solutions walk the earlier links over, up to MAX_SUBDIVISIONS halvings. The
-    returned result per target is the last sub-step's. ``solve_options``: the
+    Alg. 4 in this implementation: the first target is a cold start (in a pipe settled
+    towards less Eq. 6 variance by a few warm solves at it); each next one is first the
+    local step from the last q (the refinement slides the arm along the wall where the
+    task pushes it there); when that fails or moves a joint by more than
+    MAX_JOINT_STEP, the move is continued in adaptive local sub-steps along the tool
+    path; where they stop short (the arm wedged), the body is reshaped towards the
+    global answer while the tool follows the path; failing that the waypoint is reached
+    off the path by a bounded joint-space move, or the last q is held (see
+    :func:`_bounded_step` and ``TrackResult.events``). ``solve_options``: the
     tolerances, ``max_iterations`` and the method's options, as for
     :func:`drake_snake.solve`.
     """
