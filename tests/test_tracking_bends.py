@@ -15,7 +15,7 @@ from test_oracles import chain, sampled_pipe_clearance, task_errors
 
 from drake_snake import Solver, solve
 from drake_snake.scenario import load_scenario, transported_frames
-from drake_snake.tracking import track
+from drake_snake.tracking import MAX_JOINT_STEP, track
 
 MARGIN = 0.005
 TOL_P, TOL_O = 1e-5, math.radians(0.01)
@@ -71,8 +71,9 @@ def test_long_steps_are_split_and_every_target_is_met(case, monkeypatch):
     # more than the one global retry per step: the moves were subdivided
     assert run.substeps > 2 * (len(targets) - 1), run.substeps
     assert run.success and run.converged_fraction == 1.0
-    # every intermediate target lies on the straight line between two waypoints, at a
-    # fraction i / 2^k of the way; the last solve of each step is the waypoint itself
+    # every intermediate target lies on the straight line between two waypoints (a
+    # fraction i / 2^k of the way, or, for a reshaping sub-step, as far as the shape has
+    # gone); the last solve of each step is the waypoint itself
     p = targets[:, :3, 3]
     inner = 0
     for X in calls.targets:
@@ -82,8 +83,6 @@ def test_long_steps_are_split_and_every_target_is_met(case, monkeypatch):
         for a, b in zip(p[:-1], p[1:], strict=True):
             s = float(np.dot(X[:3, 3] - a, b - a) / np.dot(b - a, b - a))
             if np.allclose(X[:3, 3], a + s * (b - a), atol=1e-12) and 0 < s < 1:
-                frac = s * 16.0
-                assert abs(frac - round(frac)) < 1e-9, s  # halves, quarters ... sixteenths
                 break
         else:
             raise AssertionError(f"sub-step target {X[:3, 3]} is off every segment")
@@ -113,8 +112,14 @@ def test_reported_figures_equal_recomputed_ones(case):
     assert run.min_clearance == min(r.clearance for r in run.results)
     assert min(sampled) - step - 1e-12 <= run.min_clearance <= min(sampled) + 1e-12
     # the sub-steps keep the joints moving gently: a step that jumped to the end in one
-    # solve moved a joint by 74 deg in the curved pipe; with them it is under 45 deg
-    assert 0.0 < run.max_joint_step < math.radians(45.0)
+    # solve moved a joint by 74 deg in the curved pipe; the dense path the arm takes
+    # moves no joint by more than MAX_JOINT_STEP at a time, and only a waypoint reached
+    # off the tool path moves the joints far between waypoints
+    assert 0.0 < run.max_joint_step
+    assert np.max(np.abs(np.diff(run.path, axis=0))) <= MAX_JOINT_STEP + 1e-12
+    for i, event in enumerate(run.events[1:], start=1):
+        if event != "off_path":
+            assert np.max(np.abs(Q[i] - Q[i - 1])) < math.radians(45.0), (i, event)
 
 
 def test_max_joint_step_counts_the_move_from_q0(case):
@@ -179,14 +184,14 @@ def test_a_cold_start_in_a_pipe_keeps_the_straightest_shape():
 
 
 def test_one_tracking_step_splits_a_long_move(monkeypatch):
-    """tracking_step (Alg. 4's step, the controller's too) on its own: a 15 cm move along
+    """tracking_step (Alg. 4's step, the controller's too) on its own: a 20 cm move along
     the bend fails as one local solve, and the move split into sub-steps succeeds; the
     extra solves it reports are the ones it made."""
     from drake_snake.tracking import tracking_step
 
     sc = load_scenario("curved_pipe")
     arm, pipe = sc.make_arm(), sc.make_pipe()
-    X_prev, X = centerline_poses(pipe, [1.6, 1.45])
+    X_prev, X = centerline_poses(pipe, [1.6, 1.4])
     q0 = solve(arm, X_prev, pipe=pipe, clearance_margin=MARGIN).q
     local = solve(arm, X, q0=q0, pipe=pipe, clearance_margin=MARGIN, local_only=True)
     assert not local.success  # one local step is not enough
@@ -199,3 +204,42 @@ def test_one_tracking_step_splits_a_long_move(monkeypatch):
     # the solves after the first are sub-steps on the way (fractions of the move)
     inner = [T for T in calls.targets[1:] if not np.allclose(T, X, atol=1e-12)]
     assert inner, "no sub-step target between the two waypoints"
+
+
+def test_a_wedged_move_is_tracked_by_reshaping_the_body():
+    """The curved pipe's fourth 6 cm move (1.42 -> 1.36 m along the bend): the arm rides
+    the wall, and local sub-steps along the tool path stop short (a sub-step of 1/16 of
+    the move still turns a joint by more than MAX_JOINT_STEP). The global answer
+    nearest the arm is 39 deg away and the straight joint-space move there leaves the
+    tool path. Reshaping towards it while the tool follows the path reaches the
+    waypoint: every q of the dense path is within MAX_JOINT_STEP of the one before,
+    clear of the wall by the margin (by dense sampling) and the tool on the straight
+    line between the two waypoints, to the solver's tolerance."""
+    from drake_snake import tracking
+
+    sc = load_scenario("curved_pipe")
+    arm, pipe = sc.make_arm(), sc.make_pipe()
+    targets = centerline_poses(pipe, CASES["curved_pipe"])
+    run = track(arm, targets, pipe=pipe, clearance_margin=MARGIN)
+    assert run.tracked == (True,) * len(targets), run.events
+    # the move in question: the sub-steps alone do not get there
+    solver = tracking._solver(arm, "pose", pipe, "scfabrik", MARGIN, {})
+    local = solver.with_options(solver.options.local_step())
+    q_a = run.results[2].q
+    last, _, _ = tracking._continued(local, targets[2], targets[3], q_a, None)
+    assert last is None
+    assert run.events[3] == "subdivided"
+    # its dense path: bounded, clear, the tool on the segment between the waypoints
+    rows = run.path[run.path_index[2] : run.path_index[3] + 1]
+    assert len(rows) > 2
+    assert np.max(np.abs(np.diff(rows, axis=0))) <= MAX_JOINT_STEP + 1e-12
+    a, b = targets[2][:3, 3], targets[3][:3, 3]
+    slack = TOL_P / np.linalg.norm(b - a)
+    for q in rows:
+        P, _ = chain(arm, q)
+        per_link, step = sampled_pipe_clearance(P, arm.link_radii, pipe.vertices, pipe.radius)
+        assert np.min(per_link) >= MARGIN - step - 1e-9
+        p = P[-1]
+        s = float(np.dot(p - a, b - a) / np.dot(b - a, b - a))
+        assert -slack <= s <= 1.0 + slack
+        assert np.linalg.norm(p - (a + s * (b - a))) <= TOL_P
