@@ -38,13 +38,17 @@ def _centerline_points(pipe, spacing=0.002):
 def _clearance(arm, pipe, C, q, samples=129):
     """Clearance of q's links: each link sampled at ``samples`` points against points
     of the smooth centerline ``C`` 2 mm apart (not the polyline the bench uses); link
-    points before the entry plane do not count."""
+    points before the entry plane do not count, the point where a link crosses it does."""
     P = arm.joint_points(q)
     t = np.linspace(0.0, 1.0, samples)[:, None]
     worst = np.inf
     for k in range(len(P) - 1):
         pts = P[k] + t * (P[k + 1] - P[k])
-        inside = (pts - pipe.entry_point) @ pipe.entry_normal >= 0.0
+        h = (pts - pipe.entry_point) @ pipe.entry_normal
+        if (h[0] < 0.0) != (h[-1] < 0.0):
+            pts = np.vstack([pts, pts[0] + h[0] / (h[0] - h[-1]) * (pts[-1] - pts[0])])
+            h = np.append(h, 0.0)
+        inside = h >= 0.0
         if inside.any():
             d2 = np.min(np.sum((pts[inside][:, None, :] - C[None]) ** 2, axis=2), axis=1)
             worst = min(worst, pipe.radius - arm.link_radii[k] - float(np.sqrt(d2.max())))
