@@ -81,7 +81,9 @@ class GauntletPipe:
 
 # ---------------------------------------------------------------------- generator
 def generate(count=DEFAULT_COUNT, seed=DEFAULT_SEED, arm_length=2.0):
-    """``count`` pipes, the families in turn, from ``np.random.default_rng(seed)``."""
+    """``count`` pipes, the families in turn, from ``np.random.default_rng(seed)``; the
+    rng is drawn in sequence, so pipe i does not depend on ``count`` (a larger count
+    extends the set)."""
     if isinstance(count, bool) or int(count) != count or count < 1:
         raise ValueError(f"count must be a positive integer, got {count!r}")
     rng = np.random.default_rng(seed)
