@@ -306,13 +306,27 @@ def certify_mode(cert, pipe, X, mode, margin, laid, rng, seeds=None):
             if attempt(i, q0, f"cold{k}"):
                 continuation()
                 break
-    # the polish: from the feasible q, and from the neighbours' polished answers
+    # the polish: from each waypoint's feasible q and from the laid-along arm's (where
+    # that was not the feasible q: pointing seeded by the pose's polished answers),
+    # then from the neighbours' polished answers forward and backward
     Qv = Q.copy()
+
+    def improve(i, q0):
+        qp = cert.polish(pipe, X[i], mode, q0, margin)
+        if qp is not None and _variance(qp) < _variance(Qv[i]):
+            Qv[i] = qp
+
     for i in np.nonzero(ok)[0]:
-        for q0 in [Q[i]] + [Qv[j] for j in (i - 1,) if j >= 0 and ok[j]]:
-            qp = cert.polish(pipe, X[i], mode, q0, margin)
-            if qp is not None and _variance(qp) < _variance(Qv[i]):
-                Qv[i] = qp
+        improve(i, Q[i])
+        if (i, "laid") not in tried:  # never tried (pointing seeded by the pose)
+            q_laid = cert.feasible(pipe, X[i], mode, laid, margin)
+            if q_laid is not None:
+                improve(i, q_laid)
+        if i >= 1 and ok[i - 1]:
+            improve(i, Qv[i - 1])
+    for i in range(n - 2, -1, -1):
+        if ok[i] and ok[i + 1]:
+            improve(i, Qv[i + 1])
     return ok, Qv
 
 
