@@ -16,7 +16,7 @@ from drake_snake.solvers import METHODS, IkResult, Obstacles, Solver, Status
 from drake_snake.solvers.constraints import pack_constraints
 from drake_snake.solvers.kinematics import as_c, orientation_error
 from drake_snake.solvers.options import ScfabrikOptions, options_for
-from drake_snake.solvers.scfabrik import clearance_of
+from drake_snake.solvers.scfabrik import NO_STATUS, STATUS_OF_CODE, clearance_of, decide_status
 from drake_snake.solvers.types import DEFAULT_TOL_ORIENTATION, DEFAULT_TOL_POSITION
 
 __all__ = [
@@ -33,8 +33,14 @@ MAX_SUBDIVISIONS = 3
 #: the largest change of any joint (rad) between consecutive configurations of the
 #: dense path that track() returns
 MAX_JOINT_STEP = float(np.radians(3.0))
-#: how often a move whose joint step exceeds MAX_JOINT_STEP is split (2 ... 16 pieces)
+#: how often a sub-step of a move may be halved (down to 1/16 of the move)
 MAX_STEP_SUBDIVISIONS = 4
+#: a reshaping sub-step moves the joints this fraction of MAX_JOINT_STEP towards its goal
+RESHAPE_STEP = 0.8
+#: warm local solves that settle a cold start's shape in a pipe at its target
+SETTLE_SOLVES = 8
+#: the most local solves one waypoint's sub-steps may take
+MAX_CONTINUATION_SOLVES = 2 * 2**MAX_STEP_SUBDIVISIONS
 
 #: per-waypoint outcomes in TrackResult.events
 EVENT_STEP = "step"  # one bounded step to a clear, converged q
@@ -52,7 +58,8 @@ class TrackResult:
     ``max_joint_step`` is the largest change of any joint between consecutive
     results (rad, including from q0 to the first); ``min_clearance`` the smallest
     pipe/obstacle clearance over all steps (m, +inf without an environment);
-    ``substeps`` how many extra intermediate solves the Alg. 4 fallback needed;
+    ``substeps`` how many solves beyond one per target the Alg. 4 fallback and the
+    settling of a cold start in a pipe took;
     ``step_times`` the wall-clock seconds each target's step took.
 
     ``path`` (M, nq) is every configuration the arm passes through, in order, from
@@ -148,12 +155,15 @@ def track(
 ) -> TrackResult:
     """Solve a sequence of targets (N, 4, 4) in order, each from the previous solution.
 
-    Alg. 4 in this implementation: the solver's reaching passes already shape the
-    arm to the path and push it off the wall (the end pose's influence on the
-    shape); when a step still fails (not converged, or touching the wall), the
-    motion from the previous target is split into shorter sub-steps whose
-    solutions walk the earlier links over, up to MAX_SUBDIVISIONS halvings. The
-    returned result per target is the last sub-step's. ``solve_options``: the
+    Alg. 4 in this implementation: the first target is a cold start (in a pipe settled
+    towards less Eq. 6 variance by a few warm solves at it); each next one is first the
+    local step from the last q (the refinement slides the arm along the wall where the
+    task pushes it there); when that fails or moves a joint by more than
+    MAX_JOINT_STEP, the move is continued in adaptive local sub-steps along the tool
+    path; where they stop short (the arm wedged), the body is reshaped towards the
+    global answer while the tool follows the path; failing that the waypoint is reached
+    off the path by a bounded joint-space move, or the last q is held (see
+    :func:`_bounded_step` and ``TrackResult.events``). ``solve_options``: the
     tolerances, ``max_iterations`` and the method's options, as for
     :func:`drake_snake.solve`.
     """
@@ -173,13 +183,15 @@ def track(
     for X in targets:
         t0 = time.perf_counter()
         # until a start succeeds every waypoint is a cold start (no continuity to keep)
-        res, used = solver_step(solver, X, q_prev, X_prev if started else None, obstacles)
-        extra += used
         if not started:
+            res = solver.solve(X, q0=q_prev, obstacles=obstacles)
             event, seq = EVENT_COLD, [res.q]
             started = res.success
+            if started and solver.pipe is not None:
+                res, seq, used = _settled(solver, X, res, obstacles)
+                extra += used
         else:
-            res, event, seq, used = _bounded_step(solver, X_prev, X, q_prev, res, obstacles)
+            res, event, seq, used = _bounded_step(solver, X_prev, X, q_prev, obstacles)
             extra += used
         times.append(time.perf_counter() - t0)
         results.append(res)
@@ -189,7 +201,8 @@ def track(
         # never warm-start from a configuration that cuts the wall
         if res.success or res.status is not Status.OBSTRUCTED:
             q_prev = res.q
-        X_prev = X
+        # the next move starts from where the tool is (short of X when it failed)
+        X_prev = X if res.success else arm.fk(q_prev)
     q_all = np.array([q0 if q0 is not None else results[0].q] + [r.q for r in results], float)
     step = float(np.max(np.abs(np.diff(q_all, axis=0)))) if len(q_all) > 1 else 0.0
     return TrackResult(
@@ -204,48 +217,159 @@ def track(
     )
 
 
+def _settled(solver, X, res, obstacles):
+    """A cold start in a pipe settled at its target: up to SETTLE_SOLVES warm local
+    solves at X, each from the last q (whose straightening leans the shape towards less
+    Eq. 6 variance), kept while converged, clear, within MAX_JOINT_STEP of the one
+    before and of less variance. Returns (the last result, the q's the arm passes,
+    solves)."""
+    opts = cast(ScfabrikOptions, solver.options)
+    if not opts.has_local_step:
+        return res, [res.q], 0
+    local = solver.with_options(opts.local_step())
+    seq = [res.q]
+    used = 0
+    for _ in range(SETTLE_SOLVES):
+        nxt = local.solve(X, q0=res.q, obstacles=obstacles)
+        used += 1
+        if not (
+            nxt.success
+            and _joint_step(res.q, nxt.q) <= MAX_JOINT_STEP
+            and np.var(nxt.q) < (1.0 - 1e-3) * np.var(res.q)
+        ):
+            break
+        res = nxt
+        seq.append(res.q)
+    return res, seq, used
+
+
 def _joint_step(q_a, q_b):
     return float(np.max(np.abs(np.asarray(q_b) - np.asarray(q_a))))
 
 
-def _bounded_step(solver, X_a, X_b, q_a, res, obstacles):
-    """Alg. 4's continuity guarantee for one waypoint: (result, event, dense q's, solves).
+def _bounded_step(solver, X_a, X_b, q_a, obstacles):
+    """Alg. 4's continuity guarantee for one waypoint: (result, event, dense q's, solves
+    beyond the first).
 
-    A converged clear result within MAX_JOINT_STEP of q_a is one step. Otherwise the
-    tool move X_a -> X_b is split into 2 ... 2**MAX_STEP_SUBDIVISIONS sub-steps, each
-    solved from the last; it counts when every sub-step converges clear within the
-    bound. Failing that, a converged clear result far away is reached by a joint-space
-    move in bounded increments if every increment is clear (the tool leaves the path:
-    "off_path"); otherwise q_a is held and the waypoint reported as failed ("held")."""
-    if res.success and _joint_step(q_a, res.q) <= MAX_JOINT_STEP:
-        return res, EVENT_STEP, [res.q], 0
-    used = 0
+    The local step from q_a first: converged, clear and within MAX_JOINT_STEP of q_a it
+    is one step. Otherwise the tool move X_a -> X_b is continued in local sub-steps
+    (:func:`_continued`: halved where a sub-step fails or moves a joint too far, down to
+    1 / 2**MAX_STEP_SUBDIVISIONS of the move); it counts when every sub-step converges
+    clear within the bound. Where the sub-steps stop short, the global attempts from
+    the last of them (the converged answer nearest it): within the bound of it, the
+    waypoint is reached along the path; farther, it is reached by a joint-space move in
+    bounded increments if every increment is clear (the tool leaves the path:
+    "off_path"); otherwise the last q is held and the waypoint reported as failed
+    ("held")."""
     opts = cast(ScfabrikOptions, solver.options)  # the one method with a local step
     sub = solver.with_options(opts.local_step()) if opts.has_local_step else solver
-    for level in range(1, MAX_STEP_SUBDIVISIONS + 1):
-        pieces = 2**level
-        q, seq, last = q_a, [], None
-        for i in range(1, pieces + 1):
-            last = sub.solve(interpolate_pose(X_a, X_b, i / pieces), q0=q, obstacles=obstacles)
-            used += 1
-            if not last.success or _joint_step(q, last.q) > MAX_JOINT_STEP:
-                last = None
-                break
-            seq.append(last.q)
-            q = last.q
-        if last is not None:
-            return last, EVENT_SUBDIVIDED, seq, used
+    first = sub.solve(X_b, q0=q_a, obstacles=obstacles)
+    if first.success and _joint_step(q_a, first.q) <= MAX_JOINT_STEP:
+        return first, EVENT_STEP, [first.q], 0
+    last, seq, used = _continued(sub, X_a, X_b, q_a, obstacles)
+    if last is not None:
+        return last, EVENT_SUBDIVIDED, seq, used
+    q_far = seq[-1] if seq else q_a
+    if not opts.has_local_step:
+        return _fallback(solver, X_b, [(q_a, [], first)], first, obstacles, used)
+    retry_of = solver.with_options(opts.continuity_step())
+    retry = retry_of.solve(X_b, q0=q_far, obstacles=obstacles)
+    used += 1
+    if retry.success and _joint_step(q_far, retry.q) <= MAX_JOINT_STEP:
+        return retry, EVENT_SUBDIVIDED if seq else EVENT_STEP, [*seq, retry.q], used
+    moves = [(q_far, seq, retry)]
+    if seq:
+        # the answer nearest where the waypoint began, reached from there
+        moves.append((q_a, [], retry_of.solve(X_b, q0=q_a, obstacles=obstacles)))
+        used += 1
+    for start, prefix, goal in moves:
+        if goal.success:
+            # the body reshaped towards that answer while the tool follows the path
+            last, path, n = _reshaped(sub, X_a, X_b, start, goal.q, obstacles)
+            used += n
+            if last is not None:
+                return last, EVENT_SUBDIVIDED, [*prefix, *path], used
+    best = min([first, *(m[2] for m in moves)], key=_score)
+    return _fallback(solver, X_b, moves, best, obstacles, used)
+
+
+def _continued(local, X_a, X_b, q_a, obstacles):
+    """The tool move X_a -> X_b in local sub-steps from q_a: each sub-step a converged,
+    clear q within MAX_JOINT_STEP of the one before; a sub-step that is not is halved
+    (down to 1 / 2**MAX_STEP_SUBDIVISIONS of the move), one that is lets the next be
+    twice as long. Returns (the result at X_b or None, the sub-steps' q, solves)."""
+    shortest = 0.5**MAX_STEP_SUBDIVISIONS
+    s, h, q = 0.0, 0.5, q_a
+    seq: list[np.ndarray] = []
+    used = 0
+    while used < MAX_CONTINUATION_SOLVES:
+        t = min(1.0, s + h)
+        res = local.solve(interpolate_pose(X_a, X_b, t), q0=q, obstacles=obstacles)
+        used += 1
+        if res.success and _joint_step(q, res.q) <= MAX_JOINT_STEP:
+            seq.append(res.q)
+            if t >= 1.0:
+                return res, seq, used
+            s, q, h = t, res.q, min(2.0 * h, 0.5)
+        elif h <= shortest:
+            break
+        else:
+            h *= 0.5
+    return None, seq, used
+
+
+def _reshaped(local, X_a, X_b, q_a, q_goal, obstacles):
+    """Reshape towards q_goal (a converged answer at X_b) while the tool follows the
+    path: each local solve starts from the last q moved straight towards q_goal by a
+    fraction of MAX_JOINT_STEP (RESHAPE_STEP at most, halved where a sub-step fails
+    down to an eighth of it), its target the pose as far along X_a -> X_b as the shape
+    is towards q_goal; the refinement puts the tool back on the path and keeps the links
+    off the wall, the straightening keeps what it can of the move. Each q is a converged,
+    clear sub-step within MAX_JOINT_STEP of the one before. Returns (the result at X_b
+    or None, the sub-steps' q, solves)."""
+    gap0 = _joint_step(q_a, q_goal)
+    q, seq, used = q_a, [], 0
+    step = 0.5 * RESHAPE_STEP * MAX_JOINT_STEP
+    while used < MAX_CONTINUATION_SOLVES:
+        gap = _joint_step(q, q_goal)
+        seed = q + min(1.0, step / gap) * (q_goal - q) if gap > 0.0 else q_goal
+        t = 1.0 - _joint_step(seed, q_goal) / gap0 if gap0 > 0.0 else 1.0
+        res = local.solve(interpolate_pose(X_a, X_b, t), q0=seed, obstacles=obstacles)
+        used += 1
+        ok = res.success and _joint_step(q, res.q) <= MAX_JOINT_STEP
+        if ok and t >= 1.0:
+            seq.append(res.q)
+            return res, seq, used
+        if ok and _joint_step(res.q, q_goal) < gap - 0.1 * step:
+            seq.append(res.q)
+            q = res.q
+            step = min(2.0 * step, RESHAPE_STEP * MAX_JOINT_STEP)
+        elif step > RESHAPE_STEP * MAX_JOINT_STEP / 8.0:
+            step *= 0.5
+        else:
+            break  # no way through here
+    return None, seq, used
+
+
+def _fallback(solver, X_b, moves, best, obstacles, used):
+    """A waypoint the sub-steps did not reach. ``moves``: (start q, the dense path to
+    it, a result) in order of preference; the first converged result reachable from its
+    start by a bounded clear joint-space move is taken ("off_path"); else ``best`` when
+    it is within the bound of the last q reached and clear ("failed"); else that q held
+    ("held")."""
     clearance = _clearance_measure(solver, obstacles)
     margin = solver.clearance_margin - CLEARANCE_SLACK
-    if res.success:
-        seq = _joint_space_move(q_a, res.q, clearance, margin)
-        if seq is not None:
-            return res, EVENT_OFF_PATH, seq, used
-    if _joint_step(q_a, res.q) <= MAX_JOINT_STEP and clearance(res.q) >= margin:
-        return res, EVENT_FAILED, [res.q], used
+    for start, prefix, res in moves:
+        if res.success:
+            move = _joint_space_move(start, res.q, clearance, margin)
+            if move is not None:
+                return res, EVENT_OFF_PATH, [*prefix, *move], used
+    q_far, seq = moves[0][0], moves[0][1]
+    if _joint_step(q_far, best.q) <= MAX_JOINT_STEP and clearance(best.q) >= margin:
+        return best, EVENT_FAILED, [*seq, best.q], used
     # hold: the waypoint measured at the last configuration, honestly not converged
-    held = _held(solver, X_b, q_a, clearance(q_a))
-    return held, EVENT_HELD, [held.q], used
+    held = _held(solver, X_b, q_far, clearance(q_far))
+    return held, EVENT_HELD, [*seq, held.q], used
 
 
 #: a clearance this far below the margin still counts as clear (round-off)
@@ -263,15 +387,19 @@ def _clearance_measure(solver, obstacles):
 
 
 def _held(solver, X, q, clearance):
-    """The IkResult of keeping configuration q for target X: its FK-measured errors,
-    and a status that is never CONVERGED (the waypoint was not reached along the path)."""
+    """The IkResult of keeping configuration q for target X: its FK-measured errors
+    and the status :func:`decide_status` gives them (the event says it was held)."""
     T = solver.arm.fk(q)
     pos = float(np.linalg.norm(T[:3, 3] - X[:3, 3]))
     ori = orientation_error(solver.mode, T[:3, :3], X[:3, :3])
-    met = pos <= solver.tol_position and ori <= solver.tol_orientation
+    unreachable = float(np.linalg.norm(X[:3, 3])) > solver.arm.length
+    code = decide_status(
+        pos, ori, clearance, solver.tol_position, solver.tol_orientation,
+        solver.clearance_margin, NO_STATUS, unreachable,
+    )  # fmt: skip
     return IkResult(
         q=np.array(q, float),
-        status=Status.OBSTRUCTED if met else Status.MAX_ITERATIONS,
+        status=STATUS_OF_CODE[code],
         position_error=pos,
         orientation_error=ori,
         iterations=0,
