@@ -273,8 +273,8 @@ MUTANTS = [
     Mutant("score-prefers-failure", "drake_snake/tracking.py",
            "return (not res.success, ", "return (res.success, ", "tracking"),
     Mutant("track-step-unbounded", "drake_snake/tracking.py",
-           "if res.success and _joint_step(q_a, res.q) <= MAX_JOINT_STEP:",
-           "if res.success:", "tracking"),
+           "if first.success and _joint_step(q_a, first.q) <= MAX_JOINT_STEP:",
+           "if first.success:", "tracking"),
     Mutant("track-joint-move-skips-clearance", "drake_snake/tracking.py",
            "        if clearance(q) < margin:\n            return None",
            "        if False:\n            return None", "tracking"),
@@ -282,8 +282,8 @@ MUTANTS = [
     # track(), whose last q is always clear, so one that meets the next target is a
     # bounded step, never held)
     Mutant("track-held-reports-solver-q", "drake_snake/tracking.py",
-           "held = _held(solver, X_b, q_a, clearance(q_a))",
-           "held = _held(solver, X_b, res.q, clearance(res.q))", "tracking"),
+           "held = _held(solver, X_b, q_far, clearance(q_far))",
+           "held = _held(solver, X_b, best.q, clearance(best.q))", "tracking"),
     # ------------------------------------------------------------------ controller
     Mutant("controller-always-converged", "drake_snake/controller.py",
            'status[STATUS_INDEX["converged"]] = 1.0 if (on_target and res.success) else 0.0',
