@@ -4,11 +4,11 @@ returned (and the status is CONVERGED), measured here by an independent FK and a
 sampling of the links against the pipe's centerline.
 
 The cases are warm starts along certified gauntlet paths (§5.3): from the certified
-least-variance configuration of one waypoint to the next waypoint, in a helix and an
-S-bend: on the steps where the local refinement alone reaches the next target only
-through the margin (its result is OBSTRUCTED), the full solve goes on and, on most of
-them, finds a clear configuration (the certified set says one exists). Along a helix
-and a straight pipe with a roll sweep every such step is solved converged and clear.
+least-variance configuration of one waypoint to the next waypoint. On the steps where
+the local refinement alone reaches the next target only through the margin (its result
+is OBSTRUCTED), the full solve goes on and, on some of them, finds a clear
+configuration (the certified set says one exists). Along a helix and a straight pipe
+with a roll sweep every step is solved converged and clear.
 """
 
 import math
@@ -20,8 +20,7 @@ from test_oracles import chain, sampled_pipe_clearance, task_errors
 from drake_snake import SnakeArm, Status, solve
 from drake_snake.gauntlet import load_certified
 
-#: the rescue test's pipes, and pipes whose every certified step is solved clear (measured)
-PIPES = ("003_helix", "041_s_bend")
+#: pipes whose every certified step is solved clear (measured)
 SOLVED = ("003_helix", "004_straight_roll")
 TOL_P, TOL_O = 1e-5, math.radians(0.01)  # solve()'s default tolerances
 
@@ -29,12 +28,10 @@ TOL_P, TOL_O = 1e-5, math.radians(0.01)  # solve()'s default tolerances
 @pytest.fixture(scope="module")
 def warm_steps():
     """(pipe name, pipe, X_BT, q0) for every step between consecutive certified pose
-    waypoints of the pipes named in PIPES and SOLVED."""
+    waypoints of every certified pipe."""
     certified = load_certified()
     steps = []
     for i, gp in enumerate(certified["pipes"]):
-        if gp.name not in PIPES + SOLVED:
-            continue
         pipe = gp.pipe()
         X = gp.targets(pipe)
         idx = np.flatnonzero(certified["pose"]["feasible"][i])
@@ -58,9 +55,7 @@ def test_an_attempt_through_the_margin_does_not_end_the_search(warm_steps):
     margin, steps = warm_steps
     arm = SnakeArm.paper()
     rescued = 0
-    for name, pipe, X, q0 in steps:
-        if name not in PIPES:
-            continue
+    for _, pipe, X, q0 in steps:
         kw = dict(mode="pose", q0=q0, pipe=pipe, clearance_margin=margin)
         local = solve(arm, X, local_only=True, **kw)
         if local.status is not Status.OBSTRUCTED:
@@ -71,8 +66,8 @@ def test_an_attempt_through_the_margin_does_not_end_the_search(warm_steps):
             continue  # no attempt found the certified clear configuration from q0
         rescued += 1
         _check_converged_and_clear(arm, pipe, X, res, margin)
-    # a later attempt turns the local refinement's OBSTRUCTED into CONVERGED on seven
-    # of these steps (measured)
+    # a later attempt turns the local refinement's OBSTRUCTED into CONVERGED on eight
+    # steps of the first 50 pipes (measured)
     assert rescued >= 2
 
 
