@@ -81,6 +81,7 @@ class _KernelLocator(_CacheLocator):
     """Every kernel of the package in CACHE_DIR, stamped with KERNEL_HASH."""
 
     def __init__(self, py_func, py_file):
+        self._py_file = py_file  # numba's own messages (e.g. "cannot cache") name it
         rel = Path(py_file).resolve().relative_to(_PACKAGE).with_suffix("")
         self._prefix = rel.as_posix().replace("/", ".")
         self._lineno = py_func.__code__.co_firstlineno

@@ -101,3 +101,29 @@ def test_read_only_install_caches_in_the_user_dir_and_any_kernel_change_recompil
     (_, cache_dir_3, hits, *_), err = run()
     assert cache_dir_3 != cache_dir and int(hits) == 0
     assert err.count("compiling the probe kernels") == 1, err
+
+
+def test_a_kernel_numba_cannot_cache_warns_and_runs():
+    """numba's "cannot cache" warning (a kernel calling through a ctypes pointer uses
+    dynamic globals) names the kernel's file: it is a warning, not an AttributeError
+    from the package's cache locator, and the kernel still runs."""
+    import ctypes
+    import ctypes.util
+    import warnings
+
+    from drake_snake import _jit
+
+    libc = ctypes.CDLL(ctypes.util.find_library("c"))
+    c_abs = libc.abs
+    c_abs.argtypes, c_abs.restype = [ctypes.c_int], ctypes.c_int
+    ns = {"c_abs": c_abs}
+    probe_file = PACKAGE / "_uncachable_probe.py"  # never written: only the code's name
+    exec(compile("def probe(x):\n    return c_abs(x)\n", str(probe_file), "exec"), ns)
+    kernel = _jit.jit(ns["probe"])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert kernel(-3) == 3
+    messages = [str(w.message) for w in caught]
+    if _jit.CACHE_DIR is not None:
+        assert any("Cannot cache" in m and "probe" in m for m in messages), messages
+        assert any(w.filename == str(probe_file) for w in caught)
