@@ -13,7 +13,12 @@ import numpy as np
 
 from drake_snake._jit import jit
 
-__all__ = ["closest_on_polyline", "closest_points_on_polyline", "segment_max_distances"]
+__all__ = [
+    "closest_on_polyline",
+    "closest_points_on_polyline",
+    "min_segment_clearance",
+    "segment_max_distances",
+]
 
 #: interval halvings before a node is solved by all pairs regardless
 _MAX_DEPTH = 40
@@ -226,7 +231,7 @@ def _leaf2(a, e, t1, t2, best, ub2, verts, dirs, lens, Q, Iv, S, ns):
 
 
 @jit
-def _max_min_dist2(a, e, tlo, thi, verts, dirs, lens, Q, Iv, sets, counts, st1, st2, std):
+def _max_min_dist2(a, e, tlo, thi, floor, verts, dirs, lens, Q, Iv, sets, counts, st1, st2, std):
     """max over t in [tlo, thi] of f(t)^2, f(t) = min_j dist(a + t e, piece j); exact.
 
     Each d_j^2 is convex and piecewise quadratic in t (see _piece_quadratics), f is
@@ -239,8 +244,13 @@ def _max_min_dist2(a, e, tlo, thi, verts, dirs, lens, Q, Iv, sets, counts, st1, 
     An interval with one piece left is decided by its ends; one with few pieces (or
     at the depth / node budget) by all its pieces' crossings (_leaf2). The root's
     candidate pieces are sets[0, :counts[0]] (see _candidate_pieces).
+
+    ``floor`` (squared) is a value already known to be reached elsewhere: intervals
+    that cannot exceed it are cut, and the result is ``floor`` itself when nothing on
+    [tlo, thi] exceeds it (pass -1 for the plain maximum). Any larger result is the
+    same exact maximum as without a floor.
     """
-    best = -1.0
+    best = floor
     st1[0], st2[0], std[0] = tlo, thi, 1
     top = 1
     nodes = 0
@@ -293,6 +303,82 @@ def _max_min_dist2(a, e, tlo, thi, verts, dirs, lens, Q, Iv, sets, counts, st1, 
     return best
 
 
+#: pieces per bounding sphere of the clearance's pruning
+_GROUP = 8
+
+
+@jit
+def _piece_groups(verts, gc, gr):
+    """Bounding spheres (centres gc, radii gr) of the runs of _GROUP consecutive pieces,
+    the radii padded against round-off; the number of groups."""
+    m = verts.shape[0] - 1
+    ng = (m + _GROUP - 1) // _GROUP
+    for g in range(ng):
+        j0 = g * _GROUP
+        j1 = min(m, j0 + _GROUP)
+        for c in range(3):
+            gc[g, c] = 0.5 * (verts[j0, c] + verts[j1, c])
+        r2 = 0.0
+        for j in range(j0, j1 + 1):
+            dx = verts[j, 0] - gc[g, 0]
+            dy = verts[j, 1] - gc[g, 1]
+            dz = verts[j, 2] - gc[g, 2]
+            r2 = max(r2, dx * dx + dy * dy + dz * dz)
+        gr[g] = math.sqrt(r2) * (1.0 + 1e-9) + 1e-12
+    return ng
+
+
+@jit
+def _group_lb2(px, py, pz, gc, gr, g):
+    """A lower bound of the squared distance of a point to every piece of group g."""
+    dx = px - gc[g, 0]
+    dy = py - gc[g, 1]
+    dz = pz - gc[g, 2]
+    d = math.sqrt(dx * dx + dy * dy + dz * dz) - gr[g]
+    return d * d if d > 0.0 else 0.0
+
+
+@jit
+def _segment_bounds2(a, e, tlo, thi, verts, dirs, lens, gc, gr, ng, L):
+    """(lb2, ub2): bounds of max f^2 on [tlo, thi], the values f1, f2, fm and ub2 being
+    those of one pass over every piece.
+
+    lb2 = the largest of f^2 at tlo, thi and the midpoint (values f takes);
+    ub2 = min_j max(d_j(tlo), d_j(thi))^2 (each d_j is convex, f <= d_j). A group of
+    pieces (:func:`_piece_groups`) whose bounding sphere shows that none of its pieces
+    can lower any of the four minima is skipped (the nearest group to the midpoint
+    first, so the minima start low). L (ng, 3) is scratch.
+    """
+    p1x, p1y, p1z = a[0] + tlo * e[0], a[1] + tlo * e[1], a[2] + tlo * e[2]
+    p2x, p2y, p2z = a[0] + thi * e[0], a[1] + thi * e[1], a[2] + thi * e[2]
+    tm = 0.5 * (tlo + thi)
+    pmx, pmy, pmz = a[0] + tm * e[0], a[1] + tm * e[1], a[2] + tm * e[2]
+    g0 = 0
+    for g in range(ng):
+        L[g, 0] = _group_lb2(p1x, p1y, p1z, gc, gr, g)
+        L[g, 1] = _group_lb2(p2x, p2y, p2z, gc, gr, g)
+        L[g, 2] = _group_lb2(pmx, pmy, pmz, gc, gr, g)
+        if L[g, 2] < L[g0, 2]:
+            g0 = g
+    f1 = np.inf
+    f2 = np.inf
+    fm = np.inf
+    ub2 = np.inf
+    m = lens.shape[0]
+    for k in range(ng):
+        g = g0 if k == 0 else (k - 1 if k <= g0 else k)
+        if L[g, 0] > f1 and L[g, 1] > f2 and L[g, 2] > fm and max(L[g, 0], L[g, 1]) > ub2:
+            continue
+        for j in range(g * _GROUP, min(m, (g + 1) * _GROUP)):
+            d1 = _piece_d2(p1x, p1y, p1z, verts, dirs, lens, j)
+            d2 = _piece_d2(p2x, p2y, p2z, verts, dirs, lens, j)
+            f1 = min(f1, d1)
+            f2 = min(f2, d2)
+            fm = min(fm, _piece_d2(pmx, pmy, pmz, verts, dirs, lens, j))
+            ub2 = min(ub2, max(d1, d2))
+    return max(f1, f2, fm), ub2
+
+
 @jit
 def _candidate_pieces(a, e, tlo, thi, verts, dirs, lens, S):
     """The pieces that can be the nearest to some point of the clipped segment, into S.
@@ -310,12 +396,45 @@ def _candidate_pieces(a, e, tlo, thi, verts, dirs, lens, S):
         d1 = _piece_d2(p1x, p1y, p1z, verts, dirs, lens, j)
         d2 = _piece_d2(p2x, p2y, p2z, verts, dirs, lens, j)
         ub2 = min(ub2, max(d1, d2))
+    return _pieces_within(a, e, ub2, verts, dirs, lens, S)
+
+
+@jit
+def _pieces_within(a, e, ub2, verts, dirs, lens, S):
+    """The pieces (into S) whose distance to the segment a -> a + e can be at most
+    sqrt(ub2), by the bound |midpoint - midpoint| - both half lengths; their number."""
+    return _grouped_pieces_within(a, e, ub2, verts, dirs, lens, S, verts, lens, 0)
+
+
+@jit
+def _grouped_pieces_within(a, e, ub2, verts, dirs, lens, S, gc, gr, ng):
+    """:func:`_pieces_within`, the same pieces in the same order, skipping the groups
+    of pieces (:func:`_piece_groups`, ng of them; ng = 0: no groups) whose bounding
+    sphere fails the same bound."""
+    m = lens.shape[0]
     # round-off slack: keeping a piece too many costs time, dropping one is wrong
     ub = math.sqrt(ub2) * (1.0 + 1e-9) + 1e-12
     cx, cy, cz = a[0] + 0.5 * e[0], a[1] + 0.5 * e[1], a[2] + 0.5 * e[2]
     half = 0.5 * math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
     ns = 0
-    for j in range(m):
+    for g in range(max(ng, 1)):
+        j0, j1 = 0, m
+        if ng > 0:
+            dx = gc[g, 0] - cx
+            dy = gc[g, 1] - cy
+            dz = gc[g, 2] - cz
+            if math.sqrt(dx * dx + dy * dy + dz * dz) - half - gr[g] > ub:
+                continue
+            j0, j1 = g * _GROUP, min(m, (g + 1) * _GROUP)
+        ns = _pieces_in(cx, cy, cz, half, ub, j0, j1, verts, dirs, lens, S, ns)
+    return ns
+
+
+@jit
+def _pieces_in(cx, cy, cz, half, ub, j0, j1, verts, dirs, lens, S, ns):
+    """The pieces j0 <= j < j1 within the bound of :func:`_pieces_within` appended to
+    S[ns:]; the new count."""
+    for j in range(j0, j1):
         h = 0.5 * lens[j]
         dx = verts[j, 0] + h * dirs[j, 0] - cx
         dy = verts[j, 1] + h * dirs[j, 1] - cy
@@ -343,25 +462,109 @@ def segment_max_distances(A, B, entry, normal, verts, dirs, lens):
     std = np.empty(size, dtype=np.int64)
     e = np.empty(3)
     for i in range(n):
-        ha = 0.0
-        hb = 0.0
-        for c in range(3):
-            ha += (A[i, c] - entry[c]) * normal[c]
-            hb += (B[i, c] - entry[c]) * normal[c]
-            e[c] = B[i, c] - A[i, c]
-        if ha < 0.0 and hb < 0.0:
+        past, tlo, thi = _past_entry(A[i], B[i], entry, normal, e)
+        if not past:
             out[i] = -np.inf
             continue
-        tlo, thi = 0.0, 1.0
-        if ha < 0.0:
-            tlo = min(1.0, ha / (ha - hb))
-        elif hb < 0.0:
-            thi = max(0.0, ha / (ha - hb))
         ns = _candidate_pieces(A[i], e, tlo, thi, verts, dirs, lens, sets[0])
         counts[0] = ns
         _piece_quadratics(A[i], e, verts, dirs, lens, Q, Iv, sets[0], ns)
         best = _max_min_dist2(
-            A[i], e, tlo, thi, verts, dirs, lens, Q, Iv, sets, counts, st1, st2, std
+            A[i], e, tlo, thi, -1.0, verts, dirs, lens, Q, Iv, sets, counts, st1, st2, std
         )
         out[i] = math.sqrt(max(best, 0.0))
     return out
+
+
+@jit
+def _past_entry(a, b, entry, normal, e):
+    """The part of segment a -> b past the entry plane: (any part past it, tlo, thi) in
+    the segment parameter; writes b - a into e."""
+    ha = 0.0
+    hb = 0.0
+    for c in range(3):
+        ha += (a[c] - entry[c]) * normal[c]
+        hb += (b[c] - entry[c]) * normal[c]
+        e[c] = b[c] - a[c]
+    if ha < 0.0 and hb < 0.0:
+        return False, 0.0, 1.0
+    tlo, thi = 0.0, 1.0
+    if ha < 0.0:
+        tlo = min(1.0, ha / (ha - hb))
+    elif hb < 0.0:
+        thi = max(0.0, ha / (ha - hb))
+    return True, tlo, thi
+
+
+#: relative slack below a link's known excess at which the other links are bounded
+_FLOOR_SLACK = 1e-9
+
+
+@jit
+def min_segment_clearance(A, B, bore, entry, normal, verts, dirs, lens):
+    """min over the segments A[k] -> B[k] with a part past the entry plane of
+    bore[k] - (that part's exact largest distance to the polyline); +inf if none.
+
+    The same value as the minimum of bore - :func:`segment_max_distances`, found with
+    less work: every segment's distance is first bounded from its ends and midpoint
+    (one pass over the pieces), the segments are then solved from the likeliest
+    minimum on, and each one only as far as it could still lower the minimum (a
+    segment whose upper bound cannot is skipped; the branch and bound of one that can
+    cuts every interval that cannot). The minimum found is always a segment's own
+    exact value, computed exactly as by :func:`segment_max_distances`.
+    """
+    n = A.shape[0]
+    m = lens.shape[0]
+    past = np.zeros(n, dtype=np.bool_)
+    lo_t = np.empty(n)
+    hi_t = np.empty(n)
+    lb = np.empty(n)
+    ub2s = np.empty(n)
+    E = np.empty((n, 3))
+    gc = np.empty(((m + _GROUP - 1) // _GROUP, 3))
+    gr = np.empty(gc.shape[0])
+    ng = _piece_groups(verts, gc, gr)
+    L = np.empty((ng, 3))
+    g = -np.inf  # a lower bound of max_k (dist_k - bore_k), reached by some segment
+    for i in range(n):
+        ok, tlo, thi = _past_entry(A[i], B[i], entry, normal, E[i])
+        past[i], lo_t[i], hi_t[i] = ok, tlo, thi
+        lb[i] = -np.inf
+        if ok:
+            lb2, ub2s[i] = _segment_bounds2(A[i], E[i], tlo, thi, verts, dirs, lens, gc, gr, ng, L)
+            lb[i] = math.sqrt(lb2) - bore[i]
+            g = max(g, lb[i])
+    if g == -np.inf:
+        return np.inf
+    order = np.argsort(-lb)
+    Q = np.empty((m, 3, 3))
+    Iv = np.empty((m, 3, 2))
+    sets = np.empty((_MAX_DEPTH + 1, m), dtype=np.int64)
+    counts = np.zeros(_MAX_DEPTH + 1, dtype=np.int64)
+    size = 2 * _MAX_DEPTH + 4
+    st1 = np.empty(size)
+    st2 = np.empty(size)
+    std = np.empty(size, dtype=np.int64)
+    c = np.inf
+    for i in order:
+        if not past[i]:
+            continue
+        # segment i matters only where its distance exceeds bore[i] + g; the floor
+        # sits a little below that, so that the segment that reaches g is solved
+        r = bore[i] + g
+        floor = r * r * (1.0 - _FLOOR_SLACK) if r > 0.0 else -1.0
+        if ub2s[i] <= floor:
+            continue
+        a, e = A[i], E[i]
+        ns = _grouped_pieces_within(a, e, ub2s[i], verts, dirs, lens, sets[0], gc, gr, ng)
+        counts[0] = ns
+        _piece_quadratics(a, e, verts, dirs, lens, Q, Iv, sets[0], ns)
+        best = _max_min_dist2(
+            a, e, lo_t[i], hi_t[i], floor, verts, dirs, lens, Q, Iv, sets, counts, st1, st2,
+            std,
+        )  # fmt: skip
+        if best > floor:
+            ci = bore[i] - math.sqrt(max(best, 0.0))
+            c = min(c, ci)
+            g = max(g, -ci)
+    return c

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from drake_snake._jit import jit
-from drake_snake.pipe_clearance import closest_on_polyline, segment_max_distances
+from drake_snake.pipe_clearance import closest_on_polyline, min_segment_clearance
 from drake_snake.solvers.kinematics import as_c, chain_from_q
 
 __all__ = [
@@ -230,9 +230,7 @@ def exact_clearance(P, cons):
     n = P.shape[0] - 1
     c = math.inf
     if verts.shape[0] >= 2:
-        dist = segment_max_distances(P[:-1], P[1:], entry, normal, verts, dirs, lens)
-        for k in range(n):
-            c = min(c, bore[k] - dist[k])
+        c = min_segment_clearance(P[:-1], P[1:], bore, entry, normal, verts, dirs, lens)
     for j in range(hs_p.shape[0]):
         for k in range(n):
             if hs_link[j] >= 0 and hs_link[j] != k:
