@@ -20,6 +20,9 @@ import numpy as np
 from drake_snake.arm import SnakeArm
 from drake_snake.bench.paper_sections import PIPE_BLIND
 from drake_snake.gauntlet import dense_clearance, load_certified
+from drake_snake.solvers.constraints import pack_constraints
+from drake_snake.solvers.kinematics import as_c
+from drake_snake.solvers.scfabrik import NO_STATUS, clearance_of, decide_status
 from drake_snake.tracking import track
 
 __all__ = [
@@ -31,6 +34,7 @@ __all__ = [
     "pipe_figures",
     "section_gauntlet",
     "summarise_pipes",
+    "warm_fallbacks",
 ]
 
 #: the clearance margin of the gauntlet's figures (m)
@@ -143,6 +147,18 @@ def summarise_pipes(rows):
     }
 
 
+def warm_fallbacks(arm, pipe, margin):
+    """Compile (or load) the kernels that track() calls from Python only on its
+    fallbacks (a joint-space move's clearance, a held waypoint's status and FK), which
+    a short warm-up track may never reach, so that no timed step compiles them."""
+    cons = pack_constraints(arm, pipe, None, margin)
+    q = as_c(np.zeros(arm.nq))
+    c = float(clearance_of(q, as_c(arm.link_lengths), cons))
+    arm.fk(q)
+    decide_status(0.0, 0.0, c, 1e-4, 1e-3, margin, NO_STATUS, False)
+    return c
+
+
 def _worst_key(row):
     # fewest waypoints tracked and clear, then the largest step, then the least clearance
     return (row["ok"] - row["n"], -row["max_step"], row["min_clearance"])
@@ -169,6 +185,9 @@ def section_gauntlet(bench, quick, certified=None, margin=GAUNTLET_MARGIN, metho
             bench.guarded(
                 f"gauntlet warm-up {method} pipe", track, arm, gp.targets(pipe)[:2], pipe=pipe, **kw
             )
+    if first:
+        gp = cert["pipes"][first[0]]
+        bench.guarded("gauntlet warm-up fallbacks", warm_fallbacks, arm, gp.pipe(), margin)
     store = bench.plots.setdefault("gauntlet", {"tracks": {}, "worst": None, "margin": margin})
     for method in methods:
         blind = method in PIPE_BLIND
