@@ -340,11 +340,13 @@ def _group_lb2(px, py, pz, gc, gr, g):
 
 @jit
 def _segment_bounds2(a, e, tlo, thi, verts, dirs, lens, gc, gr, ng, L):
-    """(lb2, ub2): bounds of max f^2 on [tlo, thi], the values f1, f2, fm and ub2 being
-    those of one pass over every piece.
+    """(lb2, ub2, ub2_halves): bounds of max f^2 on [tlo, thi], the values being those
+    of one pass over every piece.
 
     lb2 = the largest of f^2 at tlo, thi and the midpoint (values f takes);
-    ub2 = min_j max(d_j(tlo), d_j(thi))^2 (each d_j is convex, f <= d_j). A group of
+    ub2 = min_j max(d_j(tlo), d_j(thi))^2 (each d_j is convex, f <= d_j);
+    ub2_halves = the same bound taken on each half, the larger of the two (or ub2 if
+    that is smaller). A group of
     pieces (:func:`_piece_groups`) whose bounding sphere shows that none of its pieces
     can lower any of the four minima is skipped (the nearest group to the midpoint
     first, so the minima start low). L (ng, 3) is scratch.
@@ -364,19 +366,28 @@ def _segment_bounds2(a, e, tlo, thi, verts, dirs, lens, gc, gr, ng, L):
     f2 = np.inf
     fm = np.inf
     ub2 = np.inf
+    ub_lo = np.inf
+    ub_hi = np.inf
     m = lens.shape[0]
     for k in range(ng):
         g = g0 if k == 0 else (k - 1 if k <= g0 else k)
-        if L[g, 0] > f1 and L[g, 1] > f2 and L[g, 2] > fm and max(L[g, 0], L[g, 1]) > ub2:
+        l1, l2, lm = L[g, 0], L[g, 1], L[g, 2]
+        if (
+            l1 > f1 and l2 > f2 and lm > fm and max(l1, l2) > ub2
+            and max(l1, lm) > ub_lo and max(lm, l2) > ub_hi
+        ):  # fmt: skip
             continue
         for j in range(g * _GROUP, min(m, (g + 1) * _GROUP)):
             d1 = _piece_d2(p1x, p1y, p1z, verts, dirs, lens, j)
             d2 = _piece_d2(p2x, p2y, p2z, verts, dirs, lens, j)
+            dm = _piece_d2(pmx, pmy, pmz, verts, dirs, lens, j)
             f1 = min(f1, d1)
             f2 = min(f2, d2)
-            fm = min(fm, _piece_d2(pmx, pmy, pmz, verts, dirs, lens, j))
+            fm = min(fm, dm)
             ub2 = min(ub2, max(d1, d2))
-    return max(f1, f2, fm), ub2
+            ub_lo = min(ub_lo, max(d1, dm))
+            ub_hi = min(ub_hi, max(dm, d2))
+    return max(f1, f2, fm), ub2, min(ub2, max(ub_lo, ub_hi))
 
 
 @jit
@@ -520,6 +531,7 @@ def min_segment_clearance(A, B, bore, entry, normal, verts, dirs, lens):
     hi_t = np.empty(n)
     lb = np.empty(n)
     ub2s = np.empty(n)
+    tight = np.empty(n)
     E = np.empty((n, 3))
     gc = np.empty(((m + _GROUP - 1) // _GROUP, 3))
     gr = np.empty(gc.shape[0])
@@ -531,7 +543,9 @@ def min_segment_clearance(A, B, bore, entry, normal, verts, dirs, lens):
         past[i], lo_t[i], hi_t[i] = ok, tlo, thi
         lb[i] = -np.inf
         if ok:
-            lb2, ub2s[i] = _segment_bounds2(A[i], E[i], tlo, thi, verts, dirs, lens, gc, gr, ng, L)
+            lb2, ub2s[i], tight[i] = _segment_bounds2(
+                A[i], E[i], tlo, thi, verts, dirs, lens, gc, gr, ng, L
+            )
             lb[i] = math.sqrt(lb2) - bore[i]
             g = max(g, lb[i])
     if g == -np.inf:
@@ -549,11 +563,13 @@ def min_segment_clearance(A, B, bore, entry, normal, verts, dirs, lens):
     for i in order:
         if not past[i]:
             continue
-        # segment i matters only where its distance exceeds bore[i] + g; the floor
-        # sits a little below that, so that the segment that reaches g is solved
+        # segment i matters only where its distance exceeds bore[i] + g (a segment
+        # that cannot is skipped: its clearance is at least -g, which some segment
+        # reaches); the floor sits a little below that, so that the segment that
+        # reaches g is solved
         r = bore[i] + g
         floor = r * r * (1.0 - _FLOOR_SLACK) if r > 0.0 else -1.0
-        if ub2s[i] <= floor:
+        if tight[i] <= floor:
             continue
         a, e = A[i], E[i]
         ns = _grouped_pieces_within(a, e, ub2s[i], verts, dirs, lens, sets[0], gc, gr, ng)
