@@ -94,6 +94,7 @@ SUBSETS = {
         "not drake_ik",
     ],
     "pipe": ["tests/test_pipe.py", "tests/test_oracles.py"],
+    "pipe_fast": ["tests/test_pipe_clearance_fast.py"],
     "tracking": ["tests/test_tracking_bends.py", "tests/test_tracking.py"],
     "controller": ["tests/test_status_boundaries.py", "tests/test_controller.py"],
     # the bench's arithmetic, not the quick run (minutes of solving)
@@ -232,6 +233,13 @@ MUTANTS = [
            "math.sqrt(dx * dx + dy * dy + dz * dz) - half <= ub", "pipe"),
     Mutant("pipe-entry-not-clipped", "drake_snake/pipe_clearance.py",
            "tlo = min(1.0, ha / (ha - hb))", "tlo = 0.0", "pipe"),
+    Mutant("pipe-clearance-floor-above", "drake_snake/pipe_clearance.py",
+           "_FLOOR_SLACK = 1e-9", "_FLOOR_SLACK = -1e-4", "pipe_fast"),
+    Mutant("pipe-group-radius-short", "drake_snake/pipe_clearance.py",
+           "gr[g] = math.sqrt(r2) * (1.0 + 1e-9) + 1e-12", "gr[g] = 0.7 * math.sqrt(r2)",
+           "pipe_fast"),
+    Mutant("pipe-link-skip-by-lower-bound", "drake_snake/pipe_clearance.py",
+           "if tight[i] <= floor:", "if lb[i] + bore[i] <= r:", "pipe_fast"),
     # ------------------------------------------------------------------ tracking (Alg. 4)
     Mutant("track-never-substeps", "drake_snake/tracking.py",
            "MAX_SUBDIVISIONS = 3", "MAX_SUBDIVISIONS = 0", "tracking"),
