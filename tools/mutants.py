@@ -94,6 +94,7 @@ SUBSETS = {
         "tests/test_tracking.py",
         "tests/test_tracking_bends.py",
         "tests/test_attempt_search.py",
+        "tests/test_straighten.py",
     ],
     "baselines": [
         "tests/test_limited_arms.py",
