@@ -217,6 +217,8 @@ MUTANTS = [
            "lam2 = max(1e-12, lam2 * 0.1)", "lam2 = max(1e-12, lam2 * 10.0)", "scfabrik"),
     Mutant("refine-pose-error-sign", S + "refine.py",
            "w0 = 0.5 * (M[2, 1] - M[1, 2])", "w0 = 0.5 * (M[1, 2] - M[2, 1])", "scfabrik"),
+    # the solve's later passes hide a kept step's micrometre cut into an obstacle plane,
+    # so tests/test_straighten.py calls the straightening kernel itself
     Mutant("straighten-ignores-violation", S + "refine.py",
            "            or violation(P, cons) > viol0 + 1e-12\n", "", "env"),
     # ------------------------------------------------------------------ constraints (§4.2)
