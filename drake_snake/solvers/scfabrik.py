@@ -17,7 +17,7 @@ from drake_snake.solvers.constraints import VIOLATION_TOL, config_violation, exa
 from drake_snake.solvers.kinematics import bend_straight, task_errors
 from drake_snake.solvers.pointing import POINT_FRAME, POINT_NONE, POINT_ROTATE
 from drake_snake.solvers.reaching import reach_loop
-from drake_snake.solvers.refine import refine, straighten
+from drake_snake.solvers.refine import level, refine, straighten
 from drake_snake.solvers.types import Status
 from drake_snake.solvers.virtual_arm import (
     WINDING_EVALS_MAX,
@@ -48,6 +48,16 @@ SHAPE_MIN_DROP = 1e-4
 SHAPE_LEAN = 0.3
 #: ... but by no more than this (rad) in any joint, so that the step stays short
 SHAPE_LEAN_MAX = float(np.radians(1.5))
+#: in a pipe, the answer's Eq. 6 variance then descended in the null space of the task
+#: (refine.level): at most this many steps when warm-started (each joint kept within
+#: LEVEL_BOX of the start, so that a tracking step stays short) ...
+LEVEL_STEPS_WARM = 4
+LEVEL_BOX = float(np.radians(2.5))
+#: ... and this many for a cold start (within the joint limits alone)
+LEVEL_STEPS_COLD = 12
+#: the descent's gain and the least relative drop of the variance a step must make
+LEVEL_GAIN = 0.8
+LEVEL_MIN_DROP = 1e-3
 #: iterations the straightening may use per step (with its closing refinement's 4)
 STRAIGHTEN_STEP_COST = 5
 
@@ -336,6 +346,16 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
             s_any = score
         if score <= 1.0 and clear and not (continuity or best_shape):
             break
+    if have_clear and s_clear <= 1.0 and constrained and ip[I_BEST_SHAPE] != 0 and not continuity:
+        # shape where it matters (§5.3): the converged, clear answer levelled by Eq. 6
+        steps = LEVEL_STEPS_WARM if warm else LEVEL_STEPS_COLD
+        steps = min(steps, (budget - used) // STRAIGHTEN_STEP_COST)
+        if steps > 0:
+            it, c_clear = level(
+                q_clear, q0, LEVEL_BOX if warm else 0.0, a, lo, hi, target, R_t, orient, steps,
+                LEVEL_GAIN, LEVEL_MIN_DROP, tol_p, tol_o, cons, margin,
+            )  # fmt: skip
+            used += it
     method_status = UNREACHABLE if unreachable else NO_STATUS
     if not have_clear and constrained:
         # no attempt stayed clear: fall back on the start if it is clear
