@@ -429,21 +429,18 @@ def _spread(q):
 
 
 @jit
-def level(q, q0, box, a, lo, hi, target, R_t, orient, steps, gain, min_drop, tol_p, tol_o, cons,
-          margin):  # fmt: skip
+def level(q, q0, box, clearance, a, lo, hi, target, R_t, orient, steps, gain, min_drop, tol_p,
+          tol_o, cons, margin):  # fmt: skip
     """Shape control by Eq. 6 (§5.3): null-space descent of the joint-angle variance of
-    a converged q, each step towards the mean of its joints (recomputed per step) and
-    re-converged by :func:`refine`, within the joint limits and, for box > 0, within box
-    (rad) of q0 in every joint. A step is kept only if the task stays within tolerance,
-    the check points' violation does not grow, the exact clearance stays at least
-    min(margin, that of q) and the variance drops by at least the fraction min_drop.
-    q is updated in place. Returns (iterations used, the exact clearance of q)."""
+    a converged q (of exact clearance ``clearance``), each step towards the mean of its
+    joints (recomputed per step) and re-converged by :func:`refine`, within the joint
+    limits and, for box > 0, within box (rad) of q0 in every joint. A step is kept only
+    if the task stays within tolerance, the check points' violation does not grow and
+    the variance drops by at least the fraction min_drop; the levelled q is kept only if
+    its exact clearance is at least min(margin, clearance). q is updated in place.
+    Returns (iterations used, the exact clearance of q)."""
     nq = q.shape[0]
     n = a.shape[0]
-    P = np.empty((n + 1, 3))
-    R = np.empty((3, 3))
-    chain_from_q(q, a, P, R)
-    c0 = exact_clearance(P, cons)
     lo2 = lo.copy()
     hi2 = hi.copy()
     if box > 0.0:
@@ -451,20 +448,24 @@ def level(q, q0, box, a, lo, hi, target, R_t, orient, steps, gain, min_drop, tol
             lo2[j] = max(lo[j], q0[j] - box)
             hi2[j] = min(hi[j], q0[j] + box)
             if q[j] < lo2[j] or q[j] > hi2[j]:
-                return 0, c0  # already farther from q0 than the box
-    floor = min(margin, c0)
+                return 0, clearance  # already farther from q0 than the box
+    P = np.empty((n + 1, 3))
+    R = np.empty((3, 3))
+    chain_from_q(q, a, P, R)
     viol0 = violation(P, cons)
     var0 = _spread(q)
     qn = q.copy()
+    qk = q.copy()
     qref = np.empty(nq)
     used = 0
+    kept = 0
     for _ in range(steps):
         mean = 0.0
         for j in range(nq):
-            mean += q[j] / nq
+            mean += qk[j] / nq
         for j in range(nq):
             qref[j] = mean
-        _nullspace_step(q, qref, a, lo2, hi2, target, R_t, orient, gain, qn)
+        _nullspace_step(qk, qref, a, lo2, hi2, target, R_t, orient, gain, qn)
         it, e_p, e_o = refine(qn, a, lo2, hi2, target, R_t, orient, 4, tol_p, tol_o, cons)
         used += it + 1
         if e_p > tol_p or e_o > tol_o:
@@ -475,10 +476,14 @@ def level(q, q0, box, a, lo, hi, target, R_t, orient, steps, gain, min_drop, tol
         chain_from_q(qn, a, P, R)
         if violation(P, cons) > viol0 + 1e-12:
             break
-        c1 = exact_clearance(P, cons)
-        if c1 < floor:
-            break
-        q[:] = qn
+        qk[:] = qn
         var0 = var1
-        c0 = c1
-    return used, c0
+        kept += 1
+    if kept == 0:
+        return used, clearance
+    chain_from_q(qk, a, P, R)
+    c1 = exact_clearance(P, cons)
+    if c1 < min(margin, clearance):
+        return used, clearance
+    q[:] = qk
+    return used, c1

@@ -352,7 +352,7 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
         steps = min(steps, (budget - used) // STRAIGHTEN_STEP_COST)
         if steps > 0:
             it, c_clear = level(
-                q_clear, q0, LEVEL_BOX if warm else 0.0, a, lo, hi, target, R_t, orient, steps,
+                q_clear, q0, LEVEL_BOX if warm else 0.0, c_clear, a, lo, hi, target, R_t, orient, steps,
                 LEVEL_GAIN, LEVEL_MIN_DROP, tol_p, tol_o, cons, margin,
             )  # fmt: skip
             used += it
