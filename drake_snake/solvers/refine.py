@@ -430,15 +430,17 @@ def _spread(q):
 
 @jit
 def level(q, q0, box, clearance, a, lo, hi, target, R_t, orient, steps, gain, min_drop, tol_p,
-          tol_o, cons, margin):  # fmt: skip
+          tol_o, cons, margin, hold_off):  # fmt: skip
     """Shape control by Eq. 6 (§5.3): null-space descent of the joint-angle variance of
     a converged q (of exact clearance ``clearance``), each step towards the mean of its
     joints (recomputed per step) and re-converged by :func:`refine`, within the joint
-    limits and, for box > 0, within box (rad) of q0 in every joint. A step is kept only
-    if the task stays within tolerance, the check points' violation does not grow and
-    the variance drops by at least the fraction min_drop; the levelled q is kept only if
-    its exact clearance is at least min(margin, clearance). q is updated in place.
-    Returns (iterations used, the exact clearance of q)."""
+    limits and, for box > 0, within box (rad) of q0 in every joint. A step is kept if
+    the task stays within tolerance, the check points, held hold_off (m) inside the
+    margin, stay clear (or no deeper than in q) and the variance drops by at least the
+    fraction min_drop; otherwise it is retried at half the gain (the descent ends after
+    three halvings or ``steps`` trials). The last kept q whose exact clearance is at
+    least min(margin, clearance) is the answer. q is updated in place. Returns
+    (iterations used, the exact clearance of q)."""
     nq = q.shape[0]
     n = a.shape[0]
     lo2 = lo.copy()
@@ -449,41 +451,54 @@ def level(q, q0, box, clearance, a, lo, hi, target, R_t, orient, steps, gain, mi
             hi2[j] = min(hi[j], q0[j] + box)
             if q[j] < lo2[j] or q[j] > hi2[j]:
                 return 0, clearance  # already farther from q0 than the box
+    # the check points held hold_off nearer the centerline (and obstacles) than the
+    # margin asks, so that the links between them keep the margin
+    tight = (
+        cons[0], cons[1], cons[2], cons[3], cons[4], cons[5] - hold_off, cons[6], cons[7],
+        cons[8], cons[9] + hold_off, cons[10], cons[11],
+    )  # fmt: skip
     P = np.empty((n + 1, 3))
     R = np.empty((3, 3))
     chain_from_q(q, a, P, R)
-    viol0 = violation(P, cons)
+    viol_max = max(violation(P, tight), VIOLATION_TOL)
     var0 = _spread(q)
+    kept = np.empty((steps + 1, nq))
+    kept[0] = q
+    n_kept = 1
     qn = q.copy()
-    qk = q.copy()
     qref = np.empty(nq)
     used = 0
-    kept = 0
+    g = gain
+    halvings = 0
     for _ in range(steps):
+        qk = kept[n_kept - 1]
         mean = 0.0
         for j in range(nq):
             mean += qk[j] / nq
         for j in range(nq):
             qref[j] = mean
-        _nullspace_step(qk, qref, a, lo2, hi2, target, R_t, orient, gain, qn)
-        it, e_p, e_o = refine(qn, a, lo2, hi2, target, R_t, orient, 4, tol_p, tol_o, cons)
+        _nullspace_step(qk, qref, a, lo2, hi2, target, R_t, orient, g, qn)
+        it, e_p, e_o = refine(qn, a, lo2, hi2, target, R_t, orient, 4, tol_p, tol_o, tight)
         used += it + 1
-        if e_p > tol_p or e_o > tol_o:
-            break
         var1 = _spread(qn)
-        if var1 >= var0 * (1.0 - min_drop):
-            break
-        chain_from_q(qn, a, P, R)
-        if violation(P, cons) > viol0 + 1e-12:
-            break
-        qk[:] = qn
-        var0 = var1
-        kept += 1
-    if kept == 0:
-        return used, clearance
-    chain_from_q(qk, a, P, R)
-    c1 = exact_clearance(P, cons)
-    if c1 < min(margin, clearance):
-        return used, clearance
-    q[:] = qk
-    return used, c1
+        ok = e_p <= tol_p and e_o <= tol_o and var1 < var0 * (1.0 - min_drop)
+        if ok:
+            chain_from_q(qn, a, P, R)
+            ok = violation(P, tight) <= viol_max
+        if ok:
+            kept[n_kept] = qn
+            n_kept += 1
+            var0 = var1
+        else:
+            halvings += 1
+            if halvings > 3:
+                break
+            g *= 0.5
+    floor = min(margin, clearance)
+    for k in range(n_kept - 1, 0, -1):
+        chain_from_q(kept[k], a, P, R)
+        c1 = exact_clearance(P, cons)
+        if c1 >= floor:
+            q[:] = kept[k]
+            return used, c1
+    return used, clearance

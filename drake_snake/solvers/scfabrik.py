@@ -51,13 +51,16 @@ SHAPE_LEAN_MAX = float(np.radians(1.5))
 #: in a pipe, the answer's Eq. 6 variance then descended in the null space of the task
 #: (refine.level): at most this many steps when warm-started (each joint kept within
 #: LEVEL_BOX of the start, so that a tracking step stays short) ...
-LEVEL_STEPS_WARM = 4
+LEVEL_STEPS_WARM = 0
 LEVEL_BOX = float(np.radians(2.5))
 #: ... and this many for a cold start (within the joint limits alone)
-LEVEL_STEPS_COLD = 12
+LEVEL_STEPS_COLD = 60
 #: the descent's gain and the least relative drop of the variance a step must make
-LEVEL_GAIN = 0.8
+LEVEL_GAIN = 0.4
 LEVEL_MIN_DROP = 1e-3
+#: ... and how far (m) it holds the check points inside the margin (the links between
+#: them come nearer the wall)
+LEVEL_HOLD_OFF = 1e-3
 #: iterations the straightening may use per step (with its closing refinement's 4)
 STRAIGHTEN_STEP_COST = 5
 
@@ -92,7 +95,17 @@ CLEARANCE_SLACK = 1e-9
 #: the per-call scalars of :func:`scfabrik`, by index into its float vector
 F_TOL_P, F_TOL_O, F_MARGIN, F_RADIUS, F_SHAPE_GAIN, F_SHAPE_DROP = 0, 1, 2, 3, 4, 5
 #: ... and into its integer vector
-I_BUDGET, I_ORIENT, I_CONSTRAINED, I_CONTINUITY, I_BEST_SHAPE, I_SHAPE_STEPS, I_GEO = range(7)
+(
+    I_BUDGET,
+    I_ORIENT,
+    I_CONSTRAINED,
+    I_CONTINUITY,
+    I_BEST_SHAPE,
+    I_SHAPE_STEPS,
+    I_GEO,
+    I_LEVEL_WARM,
+    I_LEVEL_COLD,
+) = range(9)
 
 
 def attempt_list(mode, warm, in_pipe, local_only, winding=True):
@@ -348,12 +361,13 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
             break
     if have_clear and s_clear <= 1.0 and constrained and ip[I_BEST_SHAPE] != 0 and not continuity:
         # shape where it matters (§5.3): the converged, clear answer levelled by Eq. 6
-        steps = LEVEL_STEPS_WARM if warm else LEVEL_STEPS_COLD
+        steps = ip[I_LEVEL_WARM] if warm else ip[I_LEVEL_COLD]
         steps = min(steps, (budget - used) // STRAIGHTEN_STEP_COST)
         if steps > 0:
+            box = LEVEL_BOX if warm else 0.0
             it, c_clear = level(
-                q_clear, q0, LEVEL_BOX if warm else 0.0, c_clear, a, lo, hi, target, R_t, orient, steps,
-                LEVEL_GAIN, LEVEL_MIN_DROP, tol_p, tol_o, cons, margin,
+                q_clear, q0, box, c_clear, a, lo, hi, target, R_t, orient, steps, LEVEL_GAIN,
+                LEVEL_MIN_DROP, tol_p, tol_o, cons, margin, LEVEL_HOLD_OFF,
             )  # fmt: skip
             used += it
     method_status = UNREACHABLE if unreachable else NO_STATUS

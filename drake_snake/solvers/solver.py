@@ -235,8 +235,10 @@ class Solver:
             fp[_sc.F_RADIUS] = winding_radius(arm, pipe, self._margin)
             fp[_sc.F_SHAPE_GAIN], fp[_sc.F_SHAPE_DROP] = _sc.SHAPE_GAIN, _sc.SHAPE_MIN_DROP
             self._fp = fp
-            ip = np.zeros(7, dtype=np.int64)
+            ip = np.zeros(9, dtype=np.int64)
             ip[_sc.I_SHAPE_STEPS] = _sc.SHAPE_STEPS
+            ip[_sc.I_LEVEL_WARM] = _sc.LEVEL_STEPS_WARM
+            ip[_sc.I_LEVEL_COLD] = _sc.LEVEL_STEPS_COLD
             ip[_sc.I_GEO] = _sc.GEOMETRIC_ITERATIONS[self._orient]
             ip[_sc.I_BUDGET] = self._max_iterations
             ip[_sc.I_ORIENT] = self._orient
