@@ -50,7 +50,9 @@ SHAPE_LEAN = 0.3
 SHAPE_LEAN_MAX = float(np.radians(1.5))
 #: in a pipe, the answer's Eq. 6 variance then descended in the null space of the task
 #: (refine.level): at most this many steps when warm-started (each joint kept within
-#: LEVEL_BOX of the start, so that a tracking step stays short) ...
+#: LEVEL_BOX of the start, so that a tracking step stays short; none by default: on the
+#: gauntlet one step a waypoint took 0.3 ms for 0.02 of the ratio to the certified
+#: minimum, the levelled cold start carrying its shape along the path) ...
 LEVEL_STEPS_WARM = 0
 LEVEL_BOX = float(np.radians(2.5))
 #: ... and this many for a cold start (within the joint limits alone)
