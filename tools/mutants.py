@@ -95,6 +95,7 @@ SUBSETS = {
     ],
     "pipe": ["tests/test_pipe.py", "tests/test_oracles.py"],
     "tracking": ["tests/test_tracking_bends.py", "tests/test_tracking.py"],
+    "shape": ["tests/test_level.py"],
     "controller": ["tests/test_status_boundaries.py", "tests/test_controller.py"],
     # the bench's arithmetic, not the quick run (minutes of solving)
     "bench": ["tests/test_bench.py", "-k", "not quick_run"],
@@ -194,6 +195,10 @@ MUTANTS = [
            "w0 = 0.5 * (M[2, 1] - M[1, 2])", "w0 = 0.5 * (M[1, 2] - M[2, 1])", "scfabrik"),
     Mutant("straighten-ignores-violation", S + "refine.py",
            "            or violation(P, cons) > viol0 + 1e-12\n", "", "env"),
+    Mutant("no-cold-levelling", S + "scfabrik.py", "LEVEL_STEPS_COLD = 60",
+           "LEVEL_STEPS_COLD = 0", "shape"),
+    Mutant("level-ignores-box", S + "refine.py",
+           "hi2[j] = min(hi[j], q0[j] + box)", "hi2[j] = hi[j]", "shape"),
     # ------------------------------------------------------------------ constraints (§4.2)
     Mutant("kernels-ignore-margin", S + "constraints.py",
            "free_r = as_c(pipe.radius - r_pt - margin)", "free_r = as_c(pipe.radius - r_pt)",
