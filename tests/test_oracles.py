@@ -297,5 +297,6 @@ def test_alternating_link_radii_wind_clear_of_the_wall(depth, roll_deg):
     P, _ = chain(arm, res.q)
     per_link, step = sampled_pipe_clearance(P, radii, np.array(pipe.vertices), pipe.radius)
     assert np.min(per_link) >= 0.002 - 1e-9
-    # the case is tight: some joint sits at the thick links' limit
-    assert np.max(np.hypot(P[:, 1], P[:, 2])) > 0.14 - 0.06 - 0.002 - 1e-3
+    # the case is tight: some joint sits at the thick links' limit (or the 1 mm inside
+    # it where the Eq. 6 descent holds the check points)
+    assert np.max(np.hypot(P[:, 1], P[:, 2])) > 0.14 - 0.06 - 0.002 - 1e-3 - 1e-6
