@@ -111,6 +111,7 @@ SUBSETS = {
         "tests/test_tracking.py",
         "tests/test_tracking_events.py",
     ],
+    "shape": ["tests/test_level.py"],
     "controller": [
         "tests/test_status_boundaries.py",
         "tests/test_controller.py",
@@ -222,6 +223,10 @@ MUTANTS = [
     # so tests/test_straighten.py calls the straightening kernel itself
     Mutant("straighten-ignores-violation", S + "refine.py",
            "            or violation(P, cons) > viol0 + 1e-12\n", "", "env"),
+    Mutant("no-cold-levelling", S + "scfabrik.py", "LEVEL_STEPS_COLD = 60",
+           "LEVEL_STEPS_COLD = 0", "shape"),
+    Mutant("level-ignores-box", S + "refine.py",
+           "hi2[j] = min(hi[j], q0[j] + box)", "hi2[j] = hi[j]", "shape"),
     # ------------------------------------------------------------------ constraints (§4.2)
     Mutant("kernels-ignore-margin", S + "constraints.py",
            "free_r = as_c(pipe.radius - r_pt - margin)", "free_r = as_c(pipe.radius - r_pt)",
