@@ -200,6 +200,11 @@ MUTANTS = [
            "scfabrik"),
     Mutant("continuity-ignored", S + "scfabrik.py",
            "score = 1e-3 * (1.0 + dev)", "score = 1e-3", "tracking"),
+    # Survives on the current tree (also from an empty cache): the cold start's Eq. 6
+    # descent (refine.level) now levels whichever converged clear attempt is kept, so
+    # keeping the first one instead of the one of least |q|^2 no longer shows on the
+    # tests' targets. Not equivalent (the kept attempt differs on some targets); it
+    # wants a test that compares the kept answer with each attempt's own.
     Mutant("best-shape-ignored", S + "scfabrik.py",
            "score = 1e-3 * (1.0 + qq)", "score = 1e-3", "env"),
     # ------------------------------------------------------------------ winding (§3.2)
