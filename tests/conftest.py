@@ -78,3 +78,13 @@ def rng():
 def sample_arms():
     """The dict of :func:`make_test_arms`."""
     return make_test_arms()
+
+
+@pytest.fixture(scope="module")
+def certified():
+    """The certified pipe gauntlet (drake_snake.gauntlet.load_certified)."""
+    from drake_snake.gauntlet import CERTIFIED_PATH, load_certified
+
+    if not CERTIFIED_PATH.exists():
+        pytest.skip("certified gauntlet data not generated")
+    return load_certified()

@@ -26,13 +26,6 @@ def arm():
     return SnakeArm.paper()
 
 
-@pytest.fixture(scope="module")
-def certified():
-    if not CERTIFIED_PATH.exists():
-        pytest.skip("certified gauntlet data not generated")
-    return load_certified()
-
-
 def test_generator_is_deterministic_and_in_range():
     a, b = generate(10, seed=7), generate(10, seed=7)
     c = generate(10, seed=8)

@@ -9,7 +9,7 @@ import pytest
 from test_oracles import task_errors
 
 from drake_snake import SnakeArm, Solver
-from drake_snake.gauntlet import CERTIFIED_PATH, dense_clearance, load_certified
+from drake_snake.gauntlet import dense_clearance
 from drake_snake.solvers import scfabrik as sc
 from drake_snake.solvers.constraints import pack_constraints
 from drake_snake.solvers.kinematics import ORIENT, as_c
@@ -24,13 +24,6 @@ PIPES = range(0, 10)
 @pytest.fixture(scope="module")
 def arm():
     return SnakeArm.paper()
-
-
-@pytest.fixture(scope="module")
-def certified():
-    if not CERTIFIED_PATH.exists():
-        pytest.skip("certified gauntlet data not generated")
-    return load_certified()
 
 
 def _cold(arm, pipe, X, mode, monkeypatch=None, steps=None):
