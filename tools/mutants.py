@@ -111,7 +111,7 @@ SUBSETS = {
         "tests/test_tracking.py",
         "tests/test_tracking_events.py",
     ],
-    "shape": ["tests/test_level.py"],
+    "shape": ["tests/test_level.py", "tests/test_best_shape.py"],
     "controller": [
         "tests/test_status_boundaries.py",
         "tests/test_controller.py",
@@ -200,13 +200,11 @@ MUTANTS = [
            "scfabrik"),
     Mutant("continuity-ignored", S + "scfabrik.py",
            "score = 1e-3 * (1.0 + dev)", "score = 1e-3", "tracking"),
-    # Survives on the current tree (also from an empty cache): the cold start's Eq. 6
-    # descent (refine.level) now levels whichever converged clear attempt is kept, so
-    # keeping the first one instead of the one of least |q|^2 no longer shows on the
-    # tests' targets. Not equivalent (the kept attempt differs on some targets); it
-    # wants a test that compares the kept answer with each attempt's own.
+    # the cold start's Eq. 6 descent levels whichever attempt is kept, so
+    # tests/test_best_shape.py compares the kernel's choice (levelling off) with each
+    # attempt run alone
     Mutant("best-shape-ignored", S + "scfabrik.py",
-           "score = 1e-3 * (1.0 + qq)", "score = 1e-3", "env"),
+           "score = 1e-3 * (1.0 + qq)", "score = 1e-3", "shape"),
     # ------------------------------------------------------------------ winding (§3.2)
     Mutant("winding-ends-not-tapered", S + "virtual_arm.py",
            "rho[i] = radius if 0 < i < n - 1 else 0.0", "rho[i] = radius", "scfabrik"),
