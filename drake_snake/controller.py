@@ -246,13 +246,69 @@ class _CommandSystem(LeafSystem):
     it (``q_commanded``, ``desired_state`` and ``status``) and the two update events
     (``_initialize``, ``_update`` every ``_time_step``)."""
 
+    # ------------------------------------------------------------------ accessors
+    @property
+    def arm(self) -> SnakeArm:
+        return self._arm
+
+    @property
+    def pipe(self) -> Pipe | None:
+        return self._pipe
+
+    @property
+    def params(self) -> ControllerParams:
+        """A copy of the parameters (changing it changes nothing: build a new controller)."""
+        return copy.deepcopy(self._params)
+
+    @property
+    def time_step(self) -> float:
+        return self._time_step
+
+    @property
+    def max_joint_step(self) -> float:
+        """The largest joint change of the command per update: max_joint_speed *
+        time_step (rad)."""
+        return self._max_step
+
+    def get_state_input_port(self):
+        return self._state_port
+
+    def get_geometry_query_input_port(self):
+        return self._query_port
+
+    def get_q_commanded_output_port(self):
+        return self._q_out
+
+    def get_desired_state_output_port(self):
+        return self._x_out
+
+    def get_status_output_port(self):
+        return self._status_out
+
+    def GetPositions(self, context) -> np.ndarray:
+        """The command held in ``context``: q (ScfabrikController) or [feed, q]
+        (InsertionController)."""
+        return context.get_discrete_state(self._command_index).get_value().copy()
+
+    def GetVelocities(self, context) -> np.ndarray:
+        """The command's velocity held in ``context`` (the same layout as
+        :meth:`GetPositions`)."""
+        return context.get_discrete_state(self._velocity_index).get_value().copy()
+
+    def GetStatus(self, context) -> dict:
+        """The status held in ``context`` as a dict (see :data:`STATUS_FIELDS`)."""
+        return status_as_dict(context.get_discrete_state(self._status_index).get_value())
+
+    # ------------------------------------------------------------------ declarations
     def _declare_command(self, x_initial, own):
         """Declare the state groups 0 (the command ``x_initial``), 1 (the status), 2
         (``own``), 3 (the velocity), the three outputs and the events; returns the four
         group indices."""
         n = len(x_initial)
         self._command_index = self.DeclareDiscreteState(BasicVector(x_initial))
-        status_index = self.DeclareDiscreteState(BasicVector(_initial_status()))
+        self._status_index = status_index = self.DeclareDiscreteState(
+            BasicVector(_initial_status())
+        )
         own_index = self.DeclareDiscreteState(BasicVector(own))
         self._velocity_index = self.DeclareDiscreteState(BasicVector(np.zeros(n)))
         self._x_buffer = np.zeros(2 * n)
@@ -273,6 +329,20 @@ class _CommandSystem(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
         return self._command_index, status_index, own_index, self._velocity_index
+
+    @staticmethod
+    def _resolve_arm(arm, plant, model_instance, scene_graph):
+        """The SnakeArm given, or (for None) the one read from the plant's model
+        instance; ValueError for a half-given plant or anything else."""
+        if (plant is None) != (model_instance is None):
+            raise ValueError("plant and model_instance must be given together")
+        if arm is None:
+            if plant is None:
+                raise ValueError("arm must be a SnakeArm (or None together with plant)")
+            arm = SnakeArm.from_plant(plant, model_instance, scene_graph=scene_graph)
+        if not isinstance(arm, SnakeArm):
+            raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+        return arm
 
     @staticmethod
     def _check_against_plant(arm, plant, model_instance):
@@ -390,14 +460,7 @@ class ScfabrikController(_CommandSystem):
         scene_graph: SceneGraph | None = None,
     ) -> None:
         super().__init__()
-        if (plant is None) != (model_instance is None):
-            raise ValueError("plant and model_instance must be given together")
-        if arm is None:
-            if plant is None:
-                raise ValueError("arm must be a SnakeArm (or None together with plant)")
-            arm = SnakeArm.from_plant(plant, model_instance, scene_graph=scene_graph)
-        if not isinstance(arm, SnakeArm):
-            raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+        arm = self._resolve_arm(arm, plant, model_instance, scene_graph)
         if arm.has_feed:
             raise ValueError("arm has a base feed: drive it by depths with InsertionController")
         if params is None:
@@ -455,65 +518,16 @@ class ScfabrikController(_CommandSystem):
         )
 
     # ------------------------------------------------------------------ accessors
-    @property
-    def arm(self):
-        return self._arm
-
-    @property
-    def params(self):
-        """A copy of the parameters (changing it changes nothing: build a new controller)."""
-        return copy.deepcopy(self._params)
-
-    @property
-    def time_step(self):
-        return self._time_step
-
-    @property
-    def max_joint_step(self):
-        """The largest joint change of the command per update: max_joint_speed * time_step (rad)."""
-        return self._max_step
-
-    @property
-    def pipe(self):
-        return self._pipe
-
     def get_X_WT_desired_input_port(self):
         return self._X_port
 
     def get_q_measured_input_port(self):
         return self._q_measured_port
 
-    def get_state_input_port(self):
-        return self._state_port
-
-    def get_geometry_query_input_port(self):
-        return self._query_port
-
-    def get_q_commanded_output_port(self):
-        return self._q_out
-
-    def get_desired_state_output_port(self):
-        return self._x_out
-
-    def get_status_output_port(self):
-        return self._status_out
-
     def SetPositions(self, context, q):
         """Set the commanded q held in ``context`` (the warm start of the next update)."""
         q = self._checked_q("q", q)
         context.get_mutable_discrete_state(self._q_index).SetFromVector(q)
-
-    def GetPositions(self, context):
-        """The commanded q held in ``context``."""
-        return context.get_discrete_state(self._q_index).get_value().copy()
-
-    def GetVelocities(self, context):
-        """The commanded joint velocity held in ``context``."""
-        return context.get_discrete_state(self._v_index).get_value().copy()
-
-    def GetStatus(self, context):
-        """The status held in ``context`` as a dict (see :data:`STATUS_FIELDS`)."""
-        return status_as_dict(context.get_discrete_state(self._status_index).get_value())
 
     # ------------------------------------------------------------------ internals
     def _checked_q(self, name, q):
@@ -772,14 +786,7 @@ class InsertionController(_CommandSystem):
         from drake_snake.insertion import SweptPath
         from drake_snake.pipe import Pipe
 
-        if (plant is None) != (model_instance is None):
-            raise ValueError("plant and model_instance must be given together")
-        if arm is None:
-            if plant is None:
-                raise ValueError("arm must be a SnakeArm (or None together with plant)")
-            arm = SnakeArm.from_plant(plant, model_instance, scene_graph=scene_graph)
-        if not isinstance(arm, SnakeArm):
-            raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+        arm = self._resolve_arm(arm, plant, model_instance, scene_graph)
         if not arm.has_feed:
             raise ValueError("arm must have a base feed (feed_range); see ScfabrikController")
         if not isinstance(pipe, Pipe):
@@ -834,28 +841,6 @@ class InsertionController(_CommandSystem):
 
     # ------------------------------------------------------------------ accessors
     @property
-    def arm(self):
-        return self._arm
-
-    @property
-    def pipe(self):
-        return self._pipe
-
-    @property
-    def params(self):
-        """A copy of the parameters (changing it changes nothing: build a new controller)."""
-        return copy.deepcopy(self._params)
-
-    @property
-    def time_step(self):
-        return self._time_step
-
-    @property
-    def max_joint_step(self):
-        """The largest joint change of the command per update (rad)."""
-        return self._max_step
-
-    @property
     def max_feed_step(self):
         """The largest feed change of the command per update: max_feed_speed * time_step (m)."""
         return self._max_feed_step
@@ -868,39 +853,12 @@ class InsertionController(_CommandSystem):
     def get_depth_desired_input_port(self):
         return self._depth_port
 
-    def get_state_input_port(self):
-        return self._state_port
-
-    def get_geometry_query_input_port(self):
-        return self._query_port
-
-    def get_q_commanded_output_port(self):
-        return self._q_out
-
-    def get_desired_state_output_port(self):
-        return self._x_out
-
-    def get_status_output_port(self):
-        return self._status_out
-
     def get_depth_commanded_output_port(self):
         return self._d_out
-
-    def GetPositions(self, context):
-        """The commanded [feed, q] held in ``context``."""
-        return context.get_discrete_state(self._x_index).get_value().copy()
-
-    def GetVelocities(self, context):
-        """The commanded [feed, q] velocity held in ``context``."""
-        return context.get_discrete_state(self._v_index).get_value().copy()
 
     def GetDepth(self, context):
         """The depth (m) the command in ``context`` is planned for."""
         return float(context.get_discrete_state(self._d_index).get_value()[0])
-
-    def GetStatus(self, context):
-        """The status held in ``context`` as a dict (see :data:`STATUS_FIELDS`)."""
-        return status_as_dict(context.get_discrete_state(self._status_index).get_value())
 
     # ------------------------------------------------------------------ planning
     def _checked_depth(self, name, depth):
