@@ -103,8 +103,10 @@ def test_one_periodic_update_at_time_step(controller):
     assert attr.offset_sec() == 0.0
 
 
-def test_update_equals_the_function_api(controller, arm):
-    # one update = tracking_step from the commanded q, then rate_limited_step
+def _one_update_and_its_solve(controller, arm):
+    """One periodic update from a small warm bend towards a reachable target, and the
+    function API's solve of the same step: (the update's discrete values, X_BT, the
+    warm q, the tracking_step result)."""
     ctx = controller.CreateDefaultContext()
     X_WT = arm.X_WB @ arm.fk(_q_reachable(arm))
     controller.get_X_WT_desired_input_port().FixValue(ctx, RigidTransform(X_WT))
@@ -113,6 +115,12 @@ def test_update_equals_the_function_api(controller, arm):
     values = controller.EvalUniquePeriodicDiscreteUpdate(ctx)
     X_BT = np.linalg.inv(arm.X_WB) @ X_WT
     res = tracking_step(arm, X_BT, q_warm, arm.fk(q_warm), **_solve_kwargs(controller.params))[0]
+    return values, X_BT, q_warm, res
+
+
+def test_update_equals_the_function_api(controller, arm):
+    # one update = tracking_step from the commanded q, then rate_limited_step
+    values, X_BT, q_warm, res = _one_update_and_its_solve(controller, arm)
     q_next, motion = rate_limited_step(arm, q_warm, res.q, controller.max_joint_step)
     assert motion == MOTION_CODES.index("moving")
     q = values.get_vector(0).get_value()
@@ -134,14 +142,7 @@ def test_update_equals_the_function_api(controller, arm):
 
 
 def test_unlimited_update_equals_a_direct_solve_call(unlimited, arm):
-    ctx = unlimited.CreateDefaultContext()
-    X_WT = arm.X_WB @ arm.fk(_q_reachable(arm))
-    unlimited.get_X_WT_desired_input_port().FixValue(ctx, RigidTransform(X_WT))
-    q_warm = np.radians(np.tile([3.0, 2.0], arm.n_modules))
-    unlimited.SetPositions(ctx, q_warm)
-    values = unlimited.EvalUniquePeriodicDiscreteUpdate(ctx)
-    X_BT = np.linalg.inv(arm.X_WB) @ X_WT
-    res = tracking_step(arm, X_BT, q_warm, arm.fk(q_warm), **_solve_kwargs(unlimited.params))[0]
+    values, X_BT, q_warm, res = _one_update_and_its_solve(unlimited, arm)
     np.testing.assert_allclose(values.get_vector(0).get_value(), res.q, rtol=0, atol=1e-12)
     status = status_as_dict(values.get_vector(1).get_value())
     assert res.success
