@@ -9,7 +9,9 @@ distances between the arm's capsules and the wall pieces / obstacles.
 from __future__ import annotations
 
 import math
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import IO, Any
@@ -317,6 +319,11 @@ def format_summary(s: dict[str, Any]) -> str:
 
 def _wait_for_ctrl_c(meshcat: Any, out: IO[str]) -> None:
     """Keep the process (and so Meshcat) alive until Ctrl-C."""
+    if threading.current_thread() is threading.main_thread():
+        # Ctrl-C ends the wait even where SIGINT came in ignored (a process started in
+        # the background of a non-interactive shell inherits SIGINT ignored, and
+        # Python then never raises KeyboardInterrupt)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     print(f"Meshcat stays open at {meshcat.web_url()} (the replay is under Animations); "
           "press Ctrl-C to quit", file=out, flush=True)  # fmt: skip
     try:

@@ -74,11 +74,18 @@ def test_run_with_method_and_without_meshcat_writes_only_the_plot(tmp_path):
     assert "(2 of 61 waypoints)" in out.stdout
 
 
-def test_keep_open_keeps_meshcat_up_until_ctrl_c(tmp_path):
+def _start_ignoring_sigint():
+    # what a job started in the background of a non-interactive shell inherits
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.mark.parametrize("sigint", ["default", "inherited_ignored"])
+def test_keep_open_keeps_meshcat_up_until_ctrl_c(tmp_path, sigint):
     proc = subprocess.Popen(
         [sys.executable, "-m", "drake_snake.cli", "run", "obstacle", "--duration", "0.05",
          "--keep-open", "--realtime", "1.0", "--no-progress"],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=_start_ignoring_sigint if sigint == "inherited_ignored" else None,
     )  # fmt: skip
     try:
         lines = []
