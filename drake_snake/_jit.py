@@ -21,7 +21,7 @@ import numba
 from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
 from numba.misc.appdirs import AppDirs
 
-__all__ = ["CACHE_DIR", "KERNEL_HASH", "announce_compile", "jit"]
+__all__ = ["CACHE_DIR", "KERNEL_HASH", "announce_compile", "jit", "jit_leaf"]
 
 _PACKAGE = Path(__file__).resolve().parent
 #: the marker of a module whose functions are kernels (this file's own import)
@@ -117,6 +117,20 @@ _njit = numba.njit(cache=False, fastmath=False, nogil=True, error_model="numpy")
 def jit(fn):
     """numba.njit with the package's settings and its hashed on-disk cache."""
     disp = _njit(fn)
+    if CACHE_DIR is not None:
+        disp._cache = _KernelCache(disp.py_func)
+    return disp
+
+
+# a kernel that allocates nothing needs no reference counting: compiled without it,
+# its array arguments cost no atomic increments per call (a small helper called in
+# the inner loops of a solve ran about 10x faster so)
+_njit_leaf = numba.njit(cache=False, fastmath=False, nogil=True, error_model="numpy", _nrt=False)
+
+
+def jit_leaf(fn):
+    """:func:`jit` for a kernel that allocates no array (no reference counting)."""
+    disp = _njit_leaf(fn)
     if CACHE_DIR is not None:
         disp._cache = _KernelCache(disp.py_func)
     return disp

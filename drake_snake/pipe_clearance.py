@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from drake_snake._jit import jit
+from drake_snake._jit import jit, jit_leaf
 
 __all__ = [
     "closest_on_polyline",
@@ -28,7 +28,7 @@ _LEAF_PIECES = 3
 _NODE_BUDGET = 4096
 
 
-@jit
+@jit_leaf
 def piece_projection(px, py, pz, verts, dirs, lens, j):
     """(squared distance, arc parameter s in [0, lens[j]]) of the point (px, py, pz) to
     polyline piece j: the one point-to-polyline distance of the package."""
@@ -46,13 +46,13 @@ def piece_projection(px, py, pz, verts, dirs, lens, j):
     return rx * rx + ry * ry + rz * rz, s
 
 
-@jit
+@jit_leaf
 def _piece_d2(px, py, pz, verts, dirs, lens, j):
     """Squared distance of the point (px, py, pz) to polyline piece j."""
     return piece_projection(px, py, pz, verts, dirs, lens, j)[0]
 
 
-@jit
+@jit_leaf
 def closest_on_polyline(verts, dirs, lens, p, out):
     """Closest point of the polyline to p (written to out); returns the distance.
     A piece farther than best + its length from its first vertex cannot be closer."""
@@ -73,14 +73,14 @@ def closest_on_polyline(verts, dirs, lens, p, out):
     return best
 
 
-@jit
+@jit_leaf
 def closest_points_on_polyline(P, verts, dirs, lens, D, C):
     """:func:`closest_on_polyline` for every row of P: distances into D, points into C."""
     for i in range(P.shape[0]):
         D[i] = closest_on_polyline(verts, dirs, lens, P[i], C[i])
 
 
-@jit
+@jit_leaf
 def _envelope2(a, e, t, verts, dirs, lens, S, ns):
     """min over the pieces S[:ns] of the squared distance at the point a + t e."""
     px = a[0] + t * e[0]
@@ -94,7 +94,7 @@ def _envelope2(a, e, t, verts, dirs, lens, S, ns):
     return best
 
 
-@jit
+@jit_leaf
 def _piece_quadratics(a, e, verts, dirs, lens, Q, Iv, S, ns):
     """d_j^2(a + t e) = Q[j, r, 0] t^2 + Q[j, r, 1] t + Q[j, r, 2] for t in Iv[j, r].
 
@@ -143,7 +143,7 @@ def _piece_quadratics(a, e, verts, dirs, lens, Q, Iv, S, ns):
             Iv[j, r, 0], Iv[j, r, 1] = -np.inf, np.inf
 
 
-@jit
+@jit_leaf
 def _region_min(Q, Iv, j, r, t1, t2):
     """Smallest value of region r of piece j's quadratic on [t1, t2] (inf if disjoint)."""
     lo = max(Iv[j, r, 0], t1)
@@ -159,7 +159,7 @@ def _region_min(Q, Iv, j, r, t1, t2):
     return v
 
 
-@jit
+@jit_leaf
 def _quadratic_roots(qa, qb, qc):
     """Real roots of qa t^2 + qb t + qc (NaN where missing), cancellation-free.
 
@@ -179,7 +179,7 @@ def _quadratic_roots(qa, qb, qc):
     return r1, r2
 
 
-@jit
+@jit_leaf
 def _leaf2(a, e, t1, t2, best, ub2, verts, dirs, lens, Q, Iv, S, ns):
     """Exact max of the envelope of pieces S[:ns] on the open interval (t1, t2).
 
@@ -230,7 +230,7 @@ def _leaf2(a, e, t1, t2, best, ub2, verts, dirs, lens, Q, Iv, S, ns):
     return best
 
 
-@jit
+@jit_leaf
 def _max_min_dist2(a, e, tlo, thi, floor, verts, dirs, lens, Q, Iv, sets, counts, st1, st2, std):
     """max over t in [tlo, thi] of f(t)^2, f(t) = min_j dist(a + t e, piece j); exact.
 
@@ -307,7 +307,7 @@ def _max_min_dist2(a, e, tlo, thi, floor, verts, dirs, lens, Q, Iv, sets, counts
 _GROUP = 8
 
 
-@jit
+@jit_leaf
 def _piece_groups(verts, gc, gr):
     """Bounding spheres (centres gc, radii gr) of the runs of _GROUP consecutive pieces,
     the radii padded against round-off; the number of groups."""
@@ -328,7 +328,7 @@ def _piece_groups(verts, gc, gr):
     return ng
 
 
-@jit
+@jit_leaf
 def _group_lb2(px, py, pz, gc, gr, g):
     """A lower bound of the squared distance of a point to every piece of group g."""
     dx = px - gc[g, 0]
@@ -338,7 +338,7 @@ def _group_lb2(px, py, pz, gc, gr, g):
     return d * d if d > 0.0 else 0.0
 
 
-@jit
+@jit_leaf
 def _segment_bounds2(a, e, tlo, thi, verts, dirs, lens, gc, gr, ng, L):
     """(lb2, ub2, ub2_halves): bounds of max f^2 on [tlo, thi], the values being those
     of one pass over every piece.
@@ -390,7 +390,7 @@ def _segment_bounds2(a, e, tlo, thi, verts, dirs, lens, gc, gr, ng, L):
     return max(f1, f2, fm), ub2, min(ub2, max(ub_lo, ub_hi))
 
 
-@jit
+@jit_leaf
 def _candidate_pieces(a, e, tlo, thi, verts, dirs, lens, S):
     """The pieces that can be the nearest to some point of the clipped segment, into S.
 
@@ -410,14 +410,14 @@ def _candidate_pieces(a, e, tlo, thi, verts, dirs, lens, S):
     return _pieces_within(a, e, ub2, verts, dirs, lens, S)
 
 
-@jit
+@jit_leaf
 def _pieces_within(a, e, ub2, verts, dirs, lens, S):
     """The pieces (into S) whose distance to the segment a -> a + e can be at most
     sqrt(ub2), by the bound |midpoint - midpoint| - both half lengths; their number."""
     return _grouped_pieces_within(a, e, ub2, verts, dirs, lens, S, verts, lens, 0)
 
 
-@jit
+@jit_leaf
 def _grouped_pieces_within(a, e, ub2, verts, dirs, lens, S, gc, gr, ng):
     """:func:`_pieces_within`, the same pieces in the same order, skipping the groups
     of pieces (:func:`_piece_groups`, ng of them; ng = 0: no groups) whose bounding
@@ -441,7 +441,7 @@ def _grouped_pieces_within(a, e, ub2, verts, dirs, lens, S, gc, gr, ng):
     return ns
 
 
-@jit
+@jit_leaf
 def _pieces_in(cx, cy, cz, half, ub, j0, j1, verts, dirs, lens, S, ns):
     """The pieces j0 <= j < j1 within the bound of :func:`_pieces_within` appended to
     S[ns:]; the new count."""
@@ -487,7 +487,7 @@ def segment_max_distances(A, B, entry, normal, verts, dirs, lens):
     return out
 
 
-@jit
+@jit_leaf
 def _past_entry(a, b, entry, normal, e):
     """The part of segment a -> b past the entry plane: (any part past it, tlo, thi) in
     the segment parameter; writes b - a into e."""

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from drake_snake._jit import jit
+from drake_snake._jit import jit, jit_leaf
 from drake_snake.pipe_clearance import closest_on_polyline, min_segment_clearance
 from drake_snake.solvers.kinematics import as_c, chain_from_q
 
@@ -74,20 +74,20 @@ def pack_constraints(arm, pipe=None, obstacles=None, margin=0.0):
     return verts, dirs, lens, entry, normal, free_r, bore, hs_p, hs_n, hs_off, hs_link, as_c(r)
 
 
-@jit
+@jit_leaf
 def has_environment(cons):
     """A pipe or at least one obstacle half-space (else every point is free)."""
     return cons[0].shape[0] >= 2 or cons[10].shape[0] > 0
 
 
-@jit
+@jit_leaf
 def row_binds_point(link, k):
     """A half-space row for ``link`` (-1: all) binds joint point k, an end of links
     k-1 and k."""
     return link < 0 or link == k or link == k - 1
 
 
-@jit
+@jit_leaf
 def signed_depth(p, which, lim, off, cons, push):
     """The free-space predicate, signed: how deep point p is in constraint ``which`` (0:
     the pipe bore, free radius ``lim``; 1 + j: obstacle half-space j, kept ``off``
@@ -117,7 +117,7 @@ def signed_depth(p, which, lim, off, cons, push):
     return off - g
 
 
-@jit
+@jit_leaf
 def constraint_depth(p, which, lim, off, cons, push):
     """The free-space predicate: how deep point p violates constraint ``which`` (0: the
     pipe bore, free radius ``lim``; 1 + j: obstacle half-space j, kept ``off`` away).
@@ -130,7 +130,7 @@ def constraint_depth(p, which, lim, off, cons, push):
     return depth if depth > 0.0 else 0.0
 
 
-@jit
+@jit_leaf
 def project_joint_point(p, k, cons, push):
     """Move joint point p (index k) into the free space, in place; True if it moved.
 
@@ -150,7 +150,7 @@ def project_joint_point(p, k, cons, push):
     return moved
 
 
-@jit
+@jit_leaf
 def check_point(P, k, cons, m):
     """Check point k into m (odd k: the midpoint of link k // 2, or, for a link that
     crosses the pipe's entry plane, the point just past the plane, where the link's
@@ -179,7 +179,7 @@ def check_point(P, k, cons, m):
     return free_r[i], hs_off[i], i
 
 
-@jit
+@jit_leaf
 def check_point_binds(link, k):
     """A half-space row of ``link`` (-1: every link) binds check point k (odd: the
     midpoint of link k // 2; even: joint point k // 2)."""
