@@ -10,7 +10,7 @@ import pytest
 
 from drake_snake import SnakeArm
 from drake_snake.bench.command import build_parser, run_pipes
-from drake_snake.bench.gauntlet_section import GAUNTLET_MARGIN, QUICK_PIPES
+from drake_snake.bench.gauntlet_section import GAUNTLET_MARGIN, QUICK_PIPES, chosen_pipes
 from drake_snake.bench.machine import machine_info
 from drake_snake.bench.plots import draw_plots
 from drake_snake.bench.report import tables_text, write_outputs
@@ -58,6 +58,31 @@ def _clearance(arm, pipe, C, q, samples=129):
 def test_parser_has_the_pipes_flag():
     a = build_parser().parse_args(["--pipes", "--quick"])
     assert a.pipes and a.quick
+
+
+def test_parser_takes_a_subset_of_the_pipes():
+    a = build_parser().parse_args(["--pipes", "--only", "017_double_bend,helix", "--count", "4"])
+    assert a.only == "017_double_bend,helix" and a.count == 4
+
+
+def test_chosen_pipes_by_index_name_and_family():
+    cert = load_certified()
+    pipes = cert["pipes"]
+    certified = [
+        i for i in range(cert["count"]) if cert["done"][i] and cert["pose"]["feasible"][i].any()
+    ]
+    assert chosen_pipes(cert, "pose") == certified
+    assert chosen_pipes(cert, "pose", 5) == certified[:5]
+    helix = [i for i in certified if pipes[i].family == "helix"]
+    assert helix and chosen_pipes(cert, "pose", only=["helix"]) == helix
+    name = pipes[certified[7]].name
+    # an index (with or without leading zeros), a name and a family, in pipe order
+    got = chosen_pipes(cert, "pose", only=[name, "3", "helix", f"{certified[2]:03d}"])
+    assert got == sorted({certified[7], 3, certified[2], *helix} & set(certified))
+    assert chosen_pipes(cert, "pose", 2, only=["helix"]) == helix[:2]
+    for bad in (["no_such_pipe"], ["1000"], []):
+        with pytest.raises(ValueError, match="only"):
+            chosen_pipes(cert, "pose", only=bad)
 
 
 def test_every_method_and_mode_has_a_row_on_the_quick_pipes(run):

@@ -75,6 +75,20 @@ def build_parser():
         "method in pose and pointing mode, margin 5 mm (with --quick: the first "
         "few certified pipes, no Drake IK)",
     )
+    p.add_argument(
+        "--only",
+        metavar="P,Q",
+        default=None,
+        help="with --pipes: only these gauntlet pipes, comma-separated indices, names "
+        "(017_double_bend) or families (helix)",
+    )
+    p.add_argument(
+        "--count",
+        metavar="N",
+        type=int,
+        default=None,
+        help="with --pipes: only the first N certified pipes (of those --only names)",
+    )
     p.add_argument("--no-plots", action="store_true", help="write tables and data only, no PNGs")
     p.add_argument(
         "--no-progress",
@@ -109,14 +123,16 @@ def run(sizes, methods, progress):
     return bench
 
 
-def run_pipes(quick, methods, progress, certified=None):
-    """The gauntlet section alone; returns the :class:`Bench` with its rows."""
+def run_pipes(quick, methods, progress, certified=None, only=None, count=None):
+    """The gauntlet section alone (``only`` / ``count``: a subset of the pipes, see
+    :func:`drake_snake.bench.gauntlet_section.chosen_pipes`); returns the
+    :class:`Bench` with its rows."""
     import pydrake.common  # noqa: F401
 
     logging.getLogger("drake").setLevel(logging.ERROR)
     bench = Bench(sizes=sets.QUICK if quick else sets.FULL, methods=tuple(methods),
                   progress=progress)  # fmt: skip
-    section_gauntlet(bench, quick, certified=certified)
+    section_gauntlet(bench, quick, certified=certified, only=only, count=count)
     if not bench.rows.get("gauntlet"):
         bench.errors.append("gauntlet: no method produced a row")
     return bench
@@ -135,7 +151,10 @@ def main(argv=None):
     machine = machine_info()
     progress = Progress("bench", enabled=not args.no_progress)
     if args.pipes:
-        bench = run_pipes(args.quick, methods, progress)
+        only = None if args.only is None else args.only.split(",")
+        if args.count is not None and args.count < 1:
+            raise ValueError(f"--count must be a positive integer, got {args.count}")
+        bench = run_pipes(args.quick, methods, progress, only=only, count=args.count)
     else:
         bench = run(sizes, methods, progress)
     elapsed = time.perf_counter() - t0

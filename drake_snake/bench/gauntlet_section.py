@@ -31,6 +31,7 @@ __all__ = [
     "GAUNTLET_METHODS",
     "QUICK_PIPES",
     "certified_pipes",
+    "chosen_pipes",
     "pipe_figures",
     "section_gauntlet",
     "summarise_pipes",
@@ -60,6 +61,8 @@ GAUNTLET_COLUMNS = [
     ("t med ms", "t_med_ms", ".3g"),
     ("t p95 ms", "t_p95_ms", ".3g"),
     ("substeps", "substeps", "d"),
+    ("wall ms / wp", "wall_ms_per_wp", ".3g"),
+    ("CPU ms / wp", "cpu_ms_per_wp", ".3g"),
     ("var / certified min (Eq. 6)", "var_ratio_median", ".2f"),
     ("pipe-aware", "pipe_aware", ""),
 ]
@@ -74,6 +77,28 @@ def certified_pipes(certified, mode, count=None):
         if certified["done"][i] and np.any(certified[mode]["feasible"][i])
     ]
     return out if count is None else out[:count]
+
+
+def chosen_pipes(certified, mode, count=None, only=None):
+    """:func:`certified_pipes` of ``mode`` (the first ``count``), kept to those that
+    ``only`` names (None: all): each item a pipe index, a pipe name such as
+    "017_double_bend", or a family such as "helix". ValueError for an item that names
+    no gauntlet pipe."""
+    idx = certified_pipes(certified, mode)
+    if only is not None:
+        pipes = certified["pipes"]
+        keys = [str(k).strip() for k in only if str(k).strip()]
+
+        def names(i):
+            return {str(i), pipes[i].name, pipes[i].family}
+
+        known = set().union(*(names(i) for i in range(len(pipes))))
+        keys = [str(int(k)) if k.isdigit() else k for k in keys]
+        bad = [k for k in keys if k not in known]
+        if bad or not keys:
+            raise ValueError(f"only must name gauntlet pipes (index, name or family), got {bad}")
+        idx = [i for i in idx if names(i) & set(keys)]
+    return idx if count is None else idx[:count]
 
 
 def pipe_figures(arm, pipe, res, margin, q_minvar=None):
@@ -164,10 +189,13 @@ def _worst_key(row):
     return (row["ok"] - row["n"], -row["max_step"], row["min_clearance"])
 
 
-def section_gauntlet(bench, quick, certified=None, margin=GAUNTLET_MARGIN, methods=None):
+def section_gauntlet(
+    bench, quick, certified=None, margin=GAUNTLET_MARGIN, methods=None, only=None, count=None
+):
     """The gauntlet table (``bench.rows["gauntlet"]``), the TrackResults and the worst
     case of SCFABRIK for the plot (``bench.plots["gauntlet"]``). Quick: the first
-    :data:`QUICK_PIPES` certified pipes and no Drake IK."""
+    :data:`QUICK_PIPES` certified pipes and no Drake IK. ``only`` / ``count``: the
+    pipes chosen by :func:`chosen_pipes` (a subset for quick comparisons)."""
     cert = load_certified() if certified is None else certified
     arm = SnakeArm.paper()
     if methods is None:
@@ -192,15 +220,20 @@ def section_gauntlet(bench, quick, certified=None, margin=GAUNTLET_MARGIN, metho
     for method in methods:
         blind = method in PIPE_BLIND
         for mode in MODES:
-            idx = certified_pipes(cert, mode, QUICK_PIPES if quick else None)
+            n_pipes = QUICK_PIPES if quick else None
+            if count is not None:
+                n_pipes = count if n_pipes is None else min(n_pipes, count)
+            idx = chosen_pipes(cert, mode, n_pipes, only)
             bench.progress.start(f"gauntlet {method} {mode}", len(idx))
             rows, tracks = [], []
             t0 = time.perf_counter()
+            wall = cpu = 0.0
             for i in idx:
                 gp = cert["pipes"][i]
                 feas = cert[mode]["feasible"][i]
                 pipe = gp.pipe()
                 X = gp.targets(pipe)[feas]
+                w0, c0 = time.perf_counter(), time.process_time()
                 res = bench.timed(
                     f"gauntlet {method} {mode} {gp.name}",
                     track,
@@ -211,6 +244,8 @@ def section_gauntlet(bench, quick, certified=None, margin=GAUNTLET_MARGIN, metho
                     method=method,
                     clearance_margin=0.0 if blind else margin,
                 )
+                wall += time.perf_counter() - w0
+                cpu += time.process_time() - c0
                 bench.progress.step()
                 if res is None:
                     continue
@@ -228,6 +263,10 @@ def section_gauntlet(bench, quick, certified=None, margin=GAUNTLET_MARGIN, metho
                 margin_mm=1e3 * margin,
                 pipe_aware=not blind,
                 total_s=time.perf_counter() - t0,
+                # the whole track() calls (cold starts included) per waypoint: the
+                # process CPU beside the wall time shows how much the load took
+                wall_ms_per_wp=1e3 * wall / max(1, s["waypoints"]),
+                cpu_ms_per_wp=1e3 * cpu / max(1, s["waypoints"]),
                 per_pipe=[
                     {
                         k: v
