@@ -176,6 +176,8 @@ def track(
         raise ValueError("X_BT_targets must hold at least one pose")
     q_prev = np.zeros(arm.nq) if q0 is None else arm.clip(arm.check_q(q0, "q0"))
     solver = _solver(arm, mode, pipe, method, clearance_margin, solve_options)
+    # the local-step variant, built once for the run (not per waypoint)
+    local = _local_variant(solver)
     results, events, times, path, path_index = [], [], [], [], []
     extra = 0
     X_prev = None
@@ -188,10 +190,10 @@ def track(
             event, seq = EVENT_COLD, [res.q]
             started = res.success
             if started and solver.pipe is not None:
-                res, seq, used = _settled(solver, X, res, obstacles)
+                res, seq, used = _settled(solver, X, res, obstacles, local)
                 extra += used
         else:
-            res, event, seq, used = _bounded_step(solver, X_prev, X, q_prev, obstacles)
+            res, event, seq, used = _bounded_step(solver, X_prev, X, q_prev, obstacles, local)
             extra += used
         times.append(time.perf_counter() - t0)
         results.append(res)
@@ -217,16 +219,23 @@ def track(
     )
 
 
-def _settled(solver, X, res, obstacles):
+def _local_variant(solver):
+    """The solver's local-step variant (itself for a method without a local step)."""
+    opts = solver.options
+    if not opts.has_local_step:
+        return solver
+    return solver.with_options(cast(ScfabrikOptions, opts).local_step())
+
+
+def _settled(solver, X, res, obstacles, local=None):
     """A cold start in a pipe settled at its target: up to SETTLE_SOLVES warm local
     solves at X, each from the last q (whose straightening leans the shape towards less
     Eq. 6 variance), kept while converged, clear, within MAX_JOINT_STEP of the one
     before and of less variance. Returns (the last result, the q's the arm passes,
     solves)."""
-    opts = cast(ScfabrikOptions, solver.options)
-    if not opts.has_local_step:
+    if not solver.options.has_local_step:
         return res, [res.q], 0
-    local = solver.with_options(opts.local_step())
+    local = _local_variant(solver) if local is None else local
     seq = [res.q]
     used = 0
     for _ in range(SETTLE_SOLVES):
@@ -244,10 +253,12 @@ def _settled(solver, X, res, obstacles):
 
 
 def _joint_step(q_a, q_b):
-    return float(np.max(np.abs(np.asarray(q_b) - np.asarray(q_a))))
+    if type(q_a) is not np.ndarray or type(q_b) is not np.ndarray:
+        q_a, q_b = np.asarray(q_a), np.asarray(q_b)
+    return float(np.abs(q_b - q_a).max())
 
 
-def _bounded_step(solver, X_a, X_b, q_a, obstacles):
+def _bounded_step(solver, X_a, X_b, q_a, obstacles, sub=None):
     """Alg. 4's continuity guarantee for one waypoint: (result, event, dense q's, solves
     beyond the first).
 
@@ -260,9 +271,10 @@ def _bounded_step(solver, X_a, X_b, q_a, obstacles):
     waypoint is reached along the path; farther, it is reached by a joint-space move in
     bounded increments if every increment is clear (the tool leaves the path:
     "off_path"); otherwise the last q is held and the waypoint reported as failed
-    ("held")."""
+    ("held"). ``sub``: the solver's local variant, if built already."""
     opts = cast(ScfabrikOptions, solver.options)  # the one method with a local step
-    sub = solver.with_options(opts.local_step()) if opts.has_local_step else solver
+    if sub is None:
+        sub = _local_variant(solver)
     first = sub.solve(X_b, q0=q_a, obstacles=obstacles)
     if first.success and _joint_step(q_a, first.q) <= MAX_JOINT_STEP:
         return first, EVENT_STEP, [first.q], 0
