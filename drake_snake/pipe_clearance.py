@@ -457,12 +457,9 @@ def _pieces_in(cx, cy, cz, half, ub, j0, j1, verts, dirs, lens, S, ns):
 
 
 @jit
-def segment_max_distances(A, B, entry, normal, verts, dirs, lens):
-    """For each segment A[i] -> B[i]: the exact largest distance from its part past the
-    entry plane to the polyline (verts, dirs, lens); -inf if no part is past it."""
-    n = A.shape[0]
-    m = lens.shape[0]
-    out = np.empty(n)
+def _work_arrays(m):
+    """The scratch of :func:`_max_min_dist2` for a polyline of m pieces: (Q, Iv, sets,
+    counts, st1, st2, std), see :func:`_piece_quadratics` and the interval stack."""
     Q = np.empty((m, 3, 3))
     Iv = np.empty((m, 3, 2))
     sets = np.empty((_MAX_DEPTH + 1, m), dtype=np.int64)
@@ -471,6 +468,17 @@ def segment_max_distances(A, B, entry, normal, verts, dirs, lens):
     st1 = np.empty(size)
     st2 = np.empty(size)
     std = np.empty(size, dtype=np.int64)
+    return Q, Iv, sets, counts, st1, st2, std
+
+
+@jit
+def segment_max_distances(A, B, entry, normal, verts, dirs, lens):
+    """For each segment A[i] -> B[i]: the exact largest distance from its part past the
+    entry plane to the polyline (verts, dirs, lens); -inf if no part is past it."""
+    n = A.shape[0]
+    m = lens.shape[0]
+    out = np.empty(n)
+    Q, Iv, sets, counts, st1, st2, std = _work_arrays(m)
     e = np.empty(3)
     for i in range(n):
         past, tlo, thi = _past_entry(A[i], B[i], entry, normal, e)
@@ -551,14 +559,7 @@ def min_segment_clearance(A, B, bore, entry, normal, verts, dirs, lens):
     if g == -np.inf:
         return np.inf
     order = np.argsort(-lb)
-    Q = np.empty((m, 3, 3))
-    Iv = np.empty((m, 3, 2))
-    sets = np.empty((_MAX_DEPTH + 1, m), dtype=np.int64)
-    counts = np.zeros(_MAX_DEPTH + 1, dtype=np.int64)
-    size = 2 * _MAX_DEPTH + 4
-    st1 = np.empty(size)
-    st2 = np.empty(size)
-    std = np.empty(size, dtype=np.int64)
+    Q, Iv, sets, counts, st1, st2, std = _work_arrays(m)
     c = np.inf
     for i in order:
         if not past[i]:

@@ -20,6 +20,7 @@ from drake_snake.pipe_clearance import closest_on_polyline, min_segment_clearanc
 from drake_snake.solvers.kinematics import as_c, chain_from_q
 
 __all__ = [
+    "check_depth",
     "constraint_depth",
     "exact_clearance",
     "pack_constraints",
@@ -189,6 +190,16 @@ def check_point_binds(link, k):
     return row_binds_point(link, i)
 
 
+@jit_leaf
+def check_depth(m, k, which, lim, off, cons, push):
+    """:func:`signed_depth` of check point k (at m, with the free radius lim and the
+    offset off of :func:`check_point`) in constraint ``which``; -inf where that
+    constraint does not bind check point k (:func:`check_point_binds`)."""
+    if which > 0 and not check_point_binds(cons[10][which - 1], k):
+        return -np.inf
+    return signed_depth(m, which, lim, off, cons, push)
+
+
 #: check-point penetration (m) that counts as clear of the wall and obstacles
 VIOLATION_TOL = 1e-9
 
@@ -207,9 +218,9 @@ def violation(P, cons):
     for k in range(1, 2 * n + 1):
         lim, off, _ = check_point(P, k, cons, m)
         for which in range(1 + hs_link.shape[0]):
-            if which > 0 and not check_point_binds(hs_link[which - 1], k):
-                continue
-            total += constraint_depth(m, which, lim, off, cons, push)
+            depth = check_depth(m, k, which, lim, off, cons, push)
+            if depth > 0.0:
+                total += depth
     return total
 
 

@@ -13,15 +13,13 @@ import math
 
 import numpy as np
 
-from drake_snake._jit import jit
+from drake_snake._jit import jit, jit_leaf
 from drake_snake.solvers.constraints import (
     VIOLATION_TOL,
+    check_depth,
     check_point,
-    check_point_binds,
-    constraint_depth,
     exact_clearance,
     has_environment,
-    signed_depth,
     violation,
 )
 from drake_snake.solvers.kinematics import advance_frame, chain_from_q, task_errors
@@ -73,6 +71,23 @@ def _task_jacobian(q, a, P, R, J, W, orient):
             J[i, j] *= ORIENTATION_LENGTH
 
 
+@jit_leaf
+def _normal_row(P, W, mp, push, moving, Ja, row):
+    """Ja[row] = push . dmp/dq: how fast each joint moves the check point mp along the
+    unit push (0 for joints past the ``moving`` modules that carry it), from the joint
+    points P and axes W."""
+    for j in range(W.shape[0]):
+        v = 0.0
+        if j // 2 < moving:
+            o = j // 2
+            r0, r1, r2 = mp[0] - P[o, 0], mp[1] - P[o, 1], mp[2] - P[o, 2]
+            v0 = W[j, 1] * r2 - W[j, 2] * r1
+            v1 = W[j, 2] * r0 - W[j, 0] * r2
+            v2 = W[j, 0] * r1 - W[j, 1] * r0
+            v = push[0] * v0 + push[1] * v1 + push[2] * v2
+        Ja[row, j] = v
+
+
 @jit
 def _env_rows(P, W, cons, Jx, ex, max_rows):
     """Rows asking violated check points back into the free space: for each joint point
@@ -80,30 +95,18 @@ def _env_rows(P, W, cons, Jx, ex, max_rows):
     inward unit n, the row n . dp/dq with target d. Returns the number of rows."""
     hs_link = cons[10]
     n = P.shape[0] - 1
-    nq = 2 * n
     rows = 0
     push = np.empty(3)
     m = np.empty(3)
     for k in range(1, 2 * n + 1):
         lim, off, moving = check_point(P, k, cons, m)
         for which in range(1 + hs_link.shape[0]):
-            if which > 0 and not check_point_binds(hs_link[which - 1], k):
-                continue
-            depth = constraint_depth(m, which, lim, off, cons, push)
-            if depth <= 0.0:
+            depth = check_depth(m, k, which, lim, off, cons, push)
+            if not depth > 0.0:
                 continue
             if rows >= max_rows:
                 return rows
-            for j in range(nq):
-                if j // 2 < moving:
-                    o = j // 2
-                    r0, r1, r2 = m[0] - P[o, 0], m[1] - P[o, 1], m[2] - P[o, 2]
-                    v0 = W[j, 1] * r2 - W[j, 2] * r1
-                    v1 = W[j, 2] * r0 - W[j, 0] * r2
-                    v2 = W[j, 0] * r1 - W[j, 1] * r0
-                    Jx[rows, j] = push[0] * v0 + push[1] * v1 + push[2] * v2
-                else:
-                    Jx[rows, j] = 0.0
+            _normal_row(P, W, m, push, moving, Jx, rows)
             ex[rows] = depth
             rows += 1
     return rows
@@ -128,25 +131,15 @@ def _predicted_rows(P, W, cons, q, qn, Ja, ea, m, max_rows):
     for k in range(1, 2 * n + 1):
         lim, off, moving = check_point(P, k, cons, mp)
         for which in range(1 + hs_link.shape[0]):
-            if which > 0 and not check_point_binds(hs_link[which - 1], k):
-                continue
-            depth = signed_depth(mp, which, lim, off, cons, push)
+            depth = check_depth(mp, k, which, lim, off, cons, push)
             if depth > 0.0 or depth < -NEAR_WALL:
-                continue  # violated (a row already) or far from the wall
+                continue  # violated (a row already), far from the wall, or not bound
             if m >= max_rows:
                 return m
+            _normal_row(P, W, mp, push, moving, Ja, m)
             pred = depth
             for j in range(nq):
-                v = 0.0
-                if j // 2 < moving:
-                    o = j // 2
-                    r0, r1, r2 = mp[0] - P[o, 0], mp[1] - P[o, 1], mp[2] - P[o, 2]
-                    v0 = W[j, 1] * r2 - W[j, 2] * r1
-                    v1 = W[j, 2] * r0 - W[j, 0] * r2
-                    v2 = W[j, 0] * r1 - W[j, 1] * r0
-                    v = push[0] * v0 + push[1] * v1 + push[2] * v2
-                Ja[m, j] = v
-                pred -= v * (qn[j] - q[j])
+                pred -= Ja[m, j] * (qn[j] - q[j])
             if pred > 0.0:
                 ea[m] = depth
                 m += 1
