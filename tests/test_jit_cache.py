@@ -127,3 +127,33 @@ def test_a_kernel_numba_cannot_cache_warns_and_runs():
     if _jit.CACHE_DIR is not None:
         assert any("Cannot cache" in m and "probe" in m for m in messages), messages
         assert any(w.filename == str(probe_file) for w in caught)
+
+
+def test_a_leaf_kernel_is_cached_like_the_others_and_cannot_allocate():
+    """``jit_leaf`` (no reference counting) keeps the package's cache and settings; a
+    leaf that would allocate an array is refused when it compiles, not run unsafely."""
+    import numba
+    import numpy as np
+
+    from drake_snake import _jit
+
+    ns = {"np": np}
+    source = (
+        "def fill(x, out):\n"
+        "    for i in range(out.shape[0]):\n"
+        "        out[i] = x / (i - 1.0)\n"  # error_model="numpy": x / 0 is inf, no raise
+        "    return out[0]\n"
+        "def allocate(n):\n"
+        "    return np.zeros(n).sum()\n"
+    )
+    # named as a file of the package (never written), which the cache locator needs
+    exec(compile(source, str(PACKAGE / "_leaf_probe.py"), "exec"), ns)
+    fill, allocate = ns["fill"], ns["allocate"]
+    kernel = _jit.jit_leaf(fill)
+    if _jit.CACHE_DIR is not None:
+        assert isinstance(kernel._cache, _jit._KernelCache)
+    out = np.zeros(3)
+    assert kernel(2.0, out) == -2.0
+    assert out[1] == np.inf and out[2] == 2.0
+    with pytest.raises(numba.core.errors.TypingError):
+        _jit.jit_leaf(allocate)(3)
