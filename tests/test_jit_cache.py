@@ -129,31 +129,32 @@ def test_a_kernel_numba_cannot_cache_warns_and_runs():
         assert any(w.filename == str(probe_file) for w in caught)
 
 
-def test_a_leaf_kernel_is_cached_like_the_others_and_cannot_allocate():
-    """``jit_leaf`` (no reference counting) keeps the package's cache and settings; a
-    leaf that would allocate an array is refused when it compiles, not run unsafely."""
+def test_a_leaf_kernel_keeps_the_settings_and_the_cache_and_cannot_allocate():
+    """``jit_leaf`` (no reference counting) keeps the package's cache and numpy error
+    model; a leaf that would allocate an array is refused when it compiles."""
     import numba
     import numpy as np
 
     from drake_snake import _jit
+    from drake_snake.solvers.constraints import check_point_binds
 
-    ns = {"np": np}
-    source = (
-        "def fill(x, out):\n"
-        "    for i in range(out.shape[0]):\n"
-        "        out[i] = x / (i - 1.0)\n"  # error_model="numpy": x / 0 is inf, no raise
-        "    return out[0]\n"
-        "def allocate(n):\n"
-        "    return np.zeros(n).sum()\n"
-    )
-    # named as a file of the package (never written), which the cache locator needs
-    exec(compile(source, str(PACKAGE / "_leaf_probe.py"), "exec"), ns)
-    fill, allocate = ns["fill"], ns["allocate"]
-    kernel = _jit.jit_leaf(fill)
+    opts = check_point_binds.targetoptions
+    assert opts["_nrt"] is False and opts["error_model"] == "numpy" and opts["nogil"]
     if _jit.CACHE_DIR is not None:
-        assert isinstance(kernel._cache, _jit._KernelCache)
+        assert isinstance(check_point_binds._cache, _jit._KernelCache)
+    # odd check point 5: the midpoint of link 2, bound by rows of link 2 or of every link
+    assert check_point_binds(2, 5) and check_point_binds(-1, 5) and not check_point_binds(1, 5)
+
+    def fill(x, out):
+        for i in range(out.shape[0]):
+            out[i] = x / (i - 1.0)  # x / 0 is inf, no exception
+        return out[0]
+
+    def allocate(n):
+        return np.zeros(n).sum()
+
     out = np.zeros(3)
-    assert kernel(2.0, out) == -2.0
+    assert _jit._njit_leaf(fill)(2.0, out) == -2.0
     assert out[1] == np.inf and out[2] == 2.0
     with pytest.raises(numba.core.errors.TypingError):
-        _jit.jit_leaf(allocate)(3)
+        _jit._njit_leaf(allocate)(3)
