@@ -108,8 +108,17 @@ def pipe_figures(arm, pipe, res, margin, q_minvar=None):
     Q = np.array([r.q for r in res.results])
     path = Q if res.path is None or len(res.path) == 0 else np.asarray(res.path)
     steps = np.abs(np.diff(path, axis=0)) if len(path) > 1 else np.zeros((1, arm.nq))
-    clear = np.array([dense_clearance(arm, pipe, q) for q in Q])
     path_clear = np.array([dense_clearance(arm, pipe, q) for q in path])
+    # a result that is its row of the dense path has that row's clearance already
+    rows = res.path_index
+    clear = np.array(
+        [
+            path_clear[rows[i]]
+            if path is not Q and i < len(rows) and np.array_equal(path[rows[i]], q)
+            else dense_clearance(arm, pipe, q)
+            for i, q in enumerate(Q)
+        ]
+    )
     ok = np.array(res.tracked, dtype=bool) & (clear >= margin - 1e-9)
     times = np.asarray(res.step_times, float)
     ratio = np.zeros(0)
