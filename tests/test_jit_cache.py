@@ -127,3 +127,34 @@ def test_a_kernel_numba_cannot_cache_warns_and_runs():
     if _jit.CACHE_DIR is not None:
         assert any("Cannot cache" in m and "probe" in m for m in messages), messages
         assert any(w.filename == str(probe_file) for w in caught)
+
+
+def test_a_leaf_kernel_keeps_the_settings_and_the_cache_and_cannot_allocate():
+    """``jit_leaf`` (no reference counting) keeps the package's cache and numpy error
+    model; a leaf that would allocate an array is refused when it compiles."""
+    import numba
+    import numpy as np
+
+    from drake_snake import _jit
+    from drake_snake.solvers.constraints import check_point_binds
+
+    opts = check_point_binds.targetoptions
+    assert opts["_nrt"] is False and opts["error_model"] == "numpy" and opts["nogil"]
+    if _jit.CACHE_DIR is not None:
+        assert isinstance(check_point_binds._cache, _jit._KernelCache)
+    # odd check point 5: the midpoint of link 2, bound by rows of link 2 or of every link
+    assert check_point_binds(2, 5) and check_point_binds(-1, 5) and not check_point_binds(1, 5)
+
+    def fill(x, out):
+        for i in range(out.shape[0]):
+            out[i] = x / (i - 1.0)  # x / 0 is inf, no exception
+        return out[0]
+
+    def allocate(n):
+        return np.zeros(n).sum()
+
+    out = np.zeros(3)
+    assert _jit._njit_leaf(fill)(2.0, out) == -2.0
+    assert out[1] == np.inf and out[2] == 2.0
+    with pytest.raises(numba.core.errors.TypingError):
+        _jit._njit_leaf(allocate)(3)

@@ -15,11 +15,12 @@ import math
 
 import numpy as np
 
-from drake_snake._jit import jit
+from drake_snake._jit import jit, jit_leaf
 from drake_snake.pipe_clearance import closest_on_polyline, min_segment_clearance
 from drake_snake.solvers.kinematics import as_c, chain_from_q
 
 __all__ = [
+    "check_depth",
     "constraint_depth",
     "exact_clearance",
     "pack_constraints",
@@ -74,20 +75,20 @@ def pack_constraints(arm, pipe=None, obstacles=None, margin=0.0):
     return verts, dirs, lens, entry, normal, free_r, bore, hs_p, hs_n, hs_off, hs_link, as_c(r)
 
 
-@jit
+@jit_leaf
 def has_environment(cons):
     """A pipe or at least one obstacle half-space (else every point is free)."""
     return cons[0].shape[0] >= 2 or cons[10].shape[0] > 0
 
 
-@jit
+@jit_leaf
 def row_binds_point(link, k):
     """A half-space row for ``link`` (-1: all) binds joint point k, an end of links
     k-1 and k."""
     return link < 0 or link == k or link == k - 1
 
 
-@jit
+@jit_leaf
 def signed_depth(p, which, lim, off, cons, push):
     """The free-space predicate, signed: how deep point p is in constraint ``which`` (0:
     the pipe bore, free radius ``lim``; 1 + j: obstacle half-space j, kept ``off``
@@ -117,7 +118,7 @@ def signed_depth(p, which, lim, off, cons, push):
     return off - g
 
 
-@jit
+@jit_leaf
 def constraint_depth(p, which, lim, off, cons, push):
     """The free-space predicate: how deep point p violates constraint ``which`` (0: the
     pipe bore, free radius ``lim``; 1 + j: obstacle half-space j, kept ``off`` away).
@@ -130,7 +131,7 @@ def constraint_depth(p, which, lim, off, cons, push):
     return depth if depth > 0.0 else 0.0
 
 
-@jit
+@jit_leaf
 def project_joint_point(p, k, cons, push):
     """Move joint point p (index k) into the free space, in place; True if it moved.
 
@@ -150,7 +151,7 @@ def project_joint_point(p, k, cons, push):
     return moved
 
 
-@jit
+@jit_leaf
 def check_point(P, k, cons, m):
     """Check point k into m (odd k: the midpoint of link k // 2, or, for a link that
     crosses the pipe's entry plane, the point just past the plane, where the link's
@@ -179,7 +180,7 @@ def check_point(P, k, cons, m):
     return free_r[i], hs_off[i], i
 
 
-@jit
+@jit_leaf
 def check_point_binds(link, k):
     """A half-space row of ``link`` (-1: every link) binds check point k (odd: the
     midpoint of link k // 2; even: joint point k // 2)."""
@@ -187,6 +188,16 @@ def check_point_binds(link, k):
     if k % 2 == 1:
         return link < 0 or link == i
     return row_binds_point(link, i)
+
+
+@jit_leaf
+def check_depth(m, k, which, lim, off, cons, push):
+    """:func:`signed_depth` of check point k (at m, with the free radius lim and the
+    offset off of :func:`check_point`) in constraint ``which``; -inf where that
+    constraint does not bind check point k (:func:`check_point_binds`)."""
+    if which > 0 and not check_point_binds(cons[10][which - 1], k):
+        return -np.inf
+    return signed_depth(m, which, lim, off, cons, push)
 
 
 #: check-point penetration (m) that counts as clear of the wall and obstacles
@@ -207,9 +218,9 @@ def violation(P, cons):
     for k in range(1, 2 * n + 1):
         lim, off, _ = check_point(P, k, cons, m)
         for which in range(1 + hs_link.shape[0]):
-            if which > 0 and not check_point_binds(hs_link[which - 1], k):
-                continue
-            total += constraint_depth(m, which, lim, off, cons, push)
+            depth = check_depth(m, k, which, lim, off, cons, push)
+            if depth > 0.0:
+                total += depth
     return total
 
 
