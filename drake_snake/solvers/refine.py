@@ -24,7 +24,7 @@ from drake_snake.solvers.constraints import (
     signed_depth,
     violation,
 )
-from drake_snake.solvers.kinematics import advance_frame, chain_from_q, task_errors
+from drake_snake.solvers.kinematics import advance_frame_cs, chain_from_q, task_errors
 
 #: metres per radian when orientation and position errors share one step
 ORIENTATION_LENGTH = 0.2
@@ -38,10 +38,13 @@ def _jacobian(q, a, P, R, J, W):
     F = np.eye(3)
     tip = P[n]
     for k in range(n):
-        # yaw axis: z of the frame before module k; pitch axis: y after the yaw
+        # yaw axis: z of the frame before module k; pitch axis: y after the yaw (one
+        # cosine and sine per joint: the frame turns by the yaw, then by the pitch)
+        cy, sy = math.cos(q[2 * k]), math.sin(q[2 * k])
+        cp, sp = math.cos(q[2 * k + 1]), math.sin(q[2 * k + 1])
         for axis_col, jcol in ((2, 2 * k), (1, 2 * k + 1)):
             if jcol == 2 * k + 1:
-                advance_frame(F, q[2 * k], 0.0)
+                advance_frame_cs(F, cy, sy, 1.0, 0.0)
             w0, w1, w2 = F[0, axis_col], F[1, axis_col], F[2, axis_col]
             W[jcol, 0], W[jcol, 1], W[jcol, 2] = w0, w1, w2
             r0, r1, r2 = tip[0] - P[k, 0], tip[1] - P[k, 1], tip[2] - P[k, 2]
@@ -51,7 +54,7 @@ def _jacobian(q, a, P, R, J, W):
             J[3, jcol] = w0
             J[4, jcol] = w1
             J[5, jcol] = w2
-        advance_frame(F, 0.0, q[2 * k + 1])
+        advance_frame_cs(F, 1.0, 0.0, cp, sp)
 
 
 @jit
@@ -337,9 +340,9 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
                 accepted = True
                 break
             lam2 *= 10.0
-        chain_from_q(q, a, P, R)
         if not accepted:
             break
+        # P, R hold the chain of the accepted step, which is now q
     return it, e_p, e_o
 
 
@@ -361,11 +364,12 @@ def _nullspace_step(q, qref, a, lo, hi, target, R_t, orient, gain, qn):
     A = np.zeros((m, m))
     rhs = np.zeros(m)
     for r in range(m):
-        for c in range(m):
+        for c in range(r + 1):
             s = 0.0
             for j in range(nq):
                 s += J[r, j] * J[c, j]
             A[r, c] = s
+            A[c, r] = s
         A[r, r] += 1e-10
         s = 0.0
         for j in range(nq):
@@ -392,6 +396,7 @@ def straighten(q, qref, a, lo, hi, target, R_t, orient, steps, gain, min_drop, t
     R = np.empty((3, 3))
     chain_from_q(q, a, P, R)
     viol0 = violation(P, cons)
+    env = has_environment(cons)
     norm0 = 0.0
     for j in range(q.shape[0]):
         norm0 += (q[j] - qref[j]) ** 2
@@ -402,7 +407,8 @@ def straighten(q, qref, a, lo, hi, target, R_t, orient, steps, gain, min_drop, t
         norm1 = 0.0
         for j in range(q.shape[0]):
             norm1 += (qn[j] - qref[j]) ** 2
-        chain_from_q(qn, a, P, R)
+        if env:
+            chain_from_q(qn, a, P, R)  # (free space: nothing to violate)
         if (
             e_p > tol_p
             or e_o > tol_o
