@@ -283,38 +283,34 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
     n = a.shape[0]
     nq = 2 * n
     P = np.empty((n + 1, 3))
-    Pq = np.empty((n + 1, 3))
     R = np.empty((3, 3))
-    J = np.empty((6, nq))
     W = np.empty((nq, 3))
-    e = np.empty(6)
-    Jx = np.empty((MAX_ENV_ROWS, nq))
-    ex = np.empty(MAX_ENV_ROWS)
     L2 = ORIENTATION_LENGTH * ORIENTATION_LENGTH
     chain_from_q(q, a, P, R)
     e_p, e_o = task_errors(P, R, target, R_t, orient)
     viol = violation(P, cons)
     env = has_environment(cons)
+    # the chain before a step (for the predicted wall rows; free space has none)
+    Pq = np.empty((n + 1, 3)) if env else P
     m_task = 3 if orient == 0 else 6
-    Ja = np.empty((m_task + 2 * MAX_ENV_ROWS, nq))
-    ea = np.empty(m_task + 2 * MAX_ENV_ROWS)
+    # the rows of a step: the task's (the tool Jacobian and error are written here,
+    # rows 0..5), then the environment's from row m_task
+    Ja = np.empty((max(6, m_task + 2 * MAX_ENV_ROWS), nq))
+    ea = np.empty(Ja.shape[0])
     lam2 = 1e-4
     qn = q.copy()
     free = np.ones(nq, dtype=np.bool_)
     it = 0
     while it < max_iter and (e_p > tol_p or e_o > tol_o or viol > VIOLATION_TOL):
         it += 1
-        _task_jacobian(q, a, P, R, J, W, orient)
-        _error(P, R, target, R_t, orient, e)
-        n_env = _env_rows(P, W, cons, Jx, ex, MAX_ENV_ROWS) if viol > 0.0 else 0
+        _task_jacobian(q, a, P, R, Ja, W, orient)
+        _error(P, R, target, R_t, orient, ea)
+        n_env = 0
+        if viol > 0.0:
+            n_env = _env_rows(P, W, cons, Ja[m_task:], ea[m_task:], MAX_ENV_ROWS)
         m = m_task + n_env
-        for r in range(m_task):
-            Ja[r, :] = J[r, :]
-            ea[r] = e[r]
-        for r in range(n_env):
-            Ja[m_task + r, :] = Jx[r, :]
-            ea[m_task + r] = ex[r]
-        Pq[:, :] = P
+        if env:
+            Pq[:, :] = P
         for j in range(nq):
             free[j] = True
         watched = not env
@@ -363,18 +359,18 @@ def _nullspace_step(q, qref, a, lo, hi, target, R_t, orient, gain, qn):
     m = 3 if orient == 0 else 6
     A = np.zeros((m, m))
     rhs = np.zeros(m)
+    # J J^T (its lower triangle, all _solve_spd reads) and J (q - qref), summed joint
+    # by joint: each entry adds its terms in joint order
+    for j in range(nq):
+        d = q[j] - qref[j]
+        for r in range(m):
+            v = J[r, j]
+            rhs[r] += v * d
+            for c in range(r + 1):
+                A[r, c] += v * J[c, j]
     for r in range(m):
-        for c in range(r + 1):
-            s = 0.0
-            for j in range(nq):
-                s += J[r, j] * J[c, j]
-            A[r, c] = s
-            A[c, r] = s
         A[r, r] += 1e-10
-        s = 0.0
-        for j in range(nq):
-            s += J[r, j] * (q[j] - qref[j])
-        rhs[r] = gain * s + e[r]
+        rhs[r] = gain * rhs[r] + e[r]
     y = _solve_spd(A, rhs)
     for j in range(nq):
         s = 0.0
