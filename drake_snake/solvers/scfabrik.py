@@ -32,6 +32,11 @@ from drake_snake.solvers.virtual_arm import (
 #: refinement drags along the wall (measured on the gauntlet: a wall contact and a 32
 #: deg step in pointing mode with (2, 3, 6)); four keep the pipe shapes
 GEOMETRIC_ITERATIONS = (4, 4, 6)
+#: ... and in free space (no pipe, no obstacle), where the refinement and the
+#: straightening settle the same shape after fewer (measured on 1000 FK-random targets
+#: per mode: the same success and Eq. 6 variance as with the four; pose keeps six,
+#: fewer lose targets)
+FREE_GEOMETRIC_ITERATIONS = (2, 3, 6)
 #: refinement steps per attempt
 REFINE_ITERATIONS = 40
 #: null-space straightening after convergence: gain (the fraction of the first-order

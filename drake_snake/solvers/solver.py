@@ -245,6 +245,7 @@ class Solver:
             ip[_sc.I_CONTINUITY] = int(opts.prefer_continuity)
             ip[_sc.I_BEST_SHAPE] = int(pipe is not None)
             self._ip_free = ip.copy()
+            self._ip_free[_sc.I_GEO] = _sc.FREE_GEOMETRIC_ITERATIONS[self._orient]
             ip[_sc.I_CONSTRAINED] = 1
             self._ip_env = ip
             self._no_seeds = np.zeros((0, arm.nq))
