@@ -390,14 +390,24 @@ def straighten(q, qref, a, lo, hi, target, R_t, orient, steps, gain, min_drop, t
     used = 0
     P = np.empty((a.shape[0] + 1, 3))
     R = np.empty((3, 3))
-    chain_from_q(q, a, P, R)
-    viol0 = violation(P, cons)
     env = has_environment(cons)
+    if env:
+        chain_from_q(q, a, P, R)
+    viol0 = violation(P, cons)  # (0 in free space, where P is not read)
     norm0 = 0.0
     for j in range(q.shape[0]):
         norm0 += (q[j] - qref[j]) ** 2
     for _ in range(steps):
         _nullspace_step(q, qref, a, lo, hi, target, R_t, orient, gain, qn)
+        if not env:
+            # free space: a step that does not cut |q - qref|^2 by min_drop even to
+            # first order is not worth its refinement
+            pred = 0.0
+            for j in range(q.shape[0]):
+                pred += (qn[j] - qref[j]) ** 2
+            if pred >= norm0 * (1.0 - min_drop):
+                used += 1
+                break
         it, e_p, e_o = refine(qn, a, lo, hi, target, R_t, orient, 4, tol_p, tol_o, cons)
         used += it + 1
         norm1 = 0.0

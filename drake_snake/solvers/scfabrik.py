@@ -43,6 +43,9 @@ REFINE_ITERATIONS = 40
 #: null-space component of q - qref taken a step) and at most this many steps
 SHAPE_GAIN = 0.8
 SHAPE_STEPS = 6
+#: ... in free space the whole first-order component (on 1000 FK-random targets per
+#: mode: fewer steps for position and pointing, an Eq. 6 variance no larger)
+FREE_SHAPE_GAIN = 1.0
 #: the straightening stops after a step that cuts |q - qref|^2 by less than this
 #: fraction (a larger one made pipe-tracking shapes 1.3-2.2x the certified minimum
 #: Eq. 6 variance on the gauntlet, against 1.01)

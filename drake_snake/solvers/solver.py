@@ -235,6 +235,8 @@ class Solver:
             fp[_sc.F_RADIUS] = winding_radius(arm, pipe, self._margin)
             fp[_sc.F_SHAPE_GAIN], fp[_sc.F_SHAPE_DROP] = _sc.SHAPE_GAIN, _sc.SHAPE_MIN_DROP
             self._fp = fp
+            self._fp_free = fp.copy()
+            self._fp_free[_sc.F_SHAPE_GAIN] = _sc.FREE_SHAPE_GAIN
             ip = np.zeros(9, dtype=np.int64)
             ip[_sc.I_SHAPE_STEPS] = _sc.SHAPE_STEPS
             ip[_sc.I_LEVEL_WARM] = _sc.LEVEL_STEPS_WARM
@@ -358,7 +360,7 @@ class Solver:
             # free space: the kernel makes its own (empty) constraint arrays
             announce_compile(_sc.scfabrik_free, "SCFABRIK solver")
             used, e_p, e_o, clearance, status = _sc.scfabrik_free(
-                q, self._a, self._lo, self._hi, X, attempts, self._fp, ip, q_out
+                q, self._a, self._lo, self._hi, X, attempts, self._fp_free, ip, q_out
             )
         else:
             announce_compile(_sc.scfabrik, "SCFABRIK solver")
