@@ -7,7 +7,8 @@ start (the straight arm), per mode. Success = CONVERGED at 0.01 mm / 0.01 deg. T
 ratio is Drake IK's median over SCFABRIK's on the same first --drake-count targets.
 Shape: per target, the Eq. 6 variance of our q over Drake IK's (median over targets
 both solve). Also: a warm path step (pose, from the previous solution) and the pose
-median of a 100-module arm over a 10-module one.
+median of a 100-module arm over a 10-module one. Times per solve: the wall clock and,
+beside it, the process CPU time (which a loaded machine's preemption does not inflate).
 """
 
 from __future__ import annotations
@@ -27,12 +28,17 @@ def targets(arm, count, seed):
     return [arm.fk(q) for q in rng.uniform(arm.q_lower, arm.q_upper, size=(count, arm.nq))]
 
 
-def timed(solver, Xs, warm=False):
+def timed(solver, Xs, warm=False, cpu=None):
+    """Results and wall times (us) of one solve per target; ``cpu``, a list, receives
+    each solve's process CPU time (us)."""
     out, times, q = [], [], None
     for X in Xs:
+        c0 = time.process_time()
         t0 = time.perf_counter()
         r = solver.solve(X, q0=q if warm else None)
         times.append(time.perf_counter() - t0)
+        if cpu is not None:
+            cpu.append((time.process_time() - c0) * 1e6)
         out.append(r)
         if warm:
             q = r.q
@@ -56,26 +62,30 @@ def main(argv=None):
         Xs = targets(arm, args.count, 100 + k)
         ours = Solver(arm, mode)
         ours.solve(Xs[0])  # compile or cache load
-        res, t = timed(ours, Xs)
+        cpu = []
+        res, t = timed(ours, Xs, cpu=cpu)
         ok = np.mean([r.success for r in res])
         m = args.drake_count
         qmax = np.degrees(np.median([np.max(np.abs(r.q)) for r in res]))
         line = (
             f"{mode:9s} scfabrik: median {np.median(t):7.1f} us  p95 {np.percentile(t, 95):7.1f} us"
+            f"  (process CPU median {np.median(cpu):7.1f}, p95 {np.percentile(cpu, 95):7.1f})"
             f"  success {100 * ok:6.2f} %  median max|q| {qmax:.1f} deg"
         )
         print(line, flush=True)
         if m > 0:
             drake = Solver(arm, mode, method="drake_ik_snopt")
             drake.solve(Xs[0])
-            dres, dt = timed(drake, Xs[:m])
-            _, t_same = timed(ours, Xs[:m])
+            dcpu, cpu_same = [], []
+            dres, dt = timed(drake, Xs[:m], cpu=dcpu)
+            _, t_same = timed(ours, Xs[:m], cpu=cpu_same)
             both = [(a, b) for a, b in zip(res[:m], dres, strict=True) if a.success and b.success]
             var = [np.var(np.degrees(a.q)) / np.var(np.degrees(b.q)) for a, b in both]
             print(
                 f"{'':9s} drake_ik_snopt: median {np.median(dt):8.1f} us  success "
                 f"{100 * np.mean([r.success for r in dres]):6.2f} %  ratio (median/median, same "
-                f"{m} targets) {np.median(dt) / np.median(t_same):5.1f}x  shape var ratio median "
+                f"{m} targets) {np.median(dt) / np.median(t_same):5.1f}x (process CPU "
+                f"{np.median(dcpu) / np.median(cpu_same):5.1f}x)  shape var ratio median "
                 f"{np.median(var):.3f}",
                 flush=True,
             )
@@ -85,10 +95,12 @@ def main(argv=None):
     amp = 0.6 * arm.q_upper
     path = [arm.fk(amp * np.sin(freq * s + phase)) for s in np.linspace(0, 2 * np.pi, 300)]
     ours = Solver(arm, "pose")
-    res, t = timed(ours, path, warm=True)
+    cpu = []
+    res, t = timed(ours, path, warm=True, cpu=cpu)
     step = np.degrees(np.max(np.abs(np.diff([r.q for r in res], axis=0))))
     print(
-        f"warm path step (pose): median {np.median(t[1:]):.1f} us, success "
+        f"warm path step (pose): median {np.median(t[1:]):.1f} us (process CPU "
+        f"{np.median(cpu[1:]):.1f}), success "
         f"{100 * np.mean([r.success for r in res]):.1f} %, max joint step {step:.2f} deg"
     )
     med = {}

@@ -224,6 +224,9 @@ class Solver:
         self._hi = as_c(arm.q_upper)
         self._cons = pack_constraints(arm, pipe, None, self._margin)
         self._variants: dict[MethodOptions, Solver] = {}
+        #: the cold start, shared by every call (the kernels copy their start, never
+        #: write it; a read-only array would be a kernel signature of its own)
+        self._zeros = np.zeros(arm.nq)
         if method == "scfabrik":
             opts = cast(ScfabrikOptions, self._options)
             # the warm list; the kernel skips its leading LOCAL on a cold start
@@ -324,7 +327,7 @@ class Solver:
         X = self._target(X_BT, name)
         nq = self._arm.nq
         if q0 is None:
-            q = np.zeros(nq)
+            q = self._zeros
         else:
             q = q0
             if type(q) is not np.ndarray or q.dtype != np.float64:
@@ -383,6 +386,12 @@ class Solver:
         return r
 
     def _target(self, X_BT, name):
+        if type(X_BT) is np.ndarray and X_BT.dtype == np.float64 and X_BT.shape == (4, 4):
+            X = np.empty((4, 4))  # the common case first: a float 4x4 array
+            code = check_target(X_BT, self._orient, X)
+            if code:
+                raise ValueError(_TARGET_ERRORS[code].format(name))
+            return X
         if hasattr(X_BT, "GetAsMatrix4"):
             X_BT = X_BT.GetAsMatrix4()
         if type(X_BT) is not np.ndarray or X_BT.dtype != np.float64:
