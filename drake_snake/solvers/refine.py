@@ -22,7 +22,7 @@ from drake_snake.solvers.constraints import (
     has_environment,
     violation,
 )
-from drake_snake.solvers.kinematics import advance_frame, chain_from_q, task_errors
+from drake_snake.solvers.kinematics import advance_frame_cs, chain_from_q, task_errors
 
 #: metres per radian when orientation and position errors share one step
 ORIENTATION_LENGTH = 0.2
@@ -36,10 +36,13 @@ def _jacobian(q, a, P, R, J, W):
     F = np.eye(3)
     tip = P[n]
     for k in range(n):
-        # yaw axis: z of the frame before module k; pitch axis: y after the yaw
+        # yaw axis: z of the frame before module k; pitch axis: y after the yaw (one
+        # cosine and sine per joint: the frame turns by the yaw, then by the pitch)
+        cy, sy = math.cos(q[2 * k]), math.sin(q[2 * k])
+        cp, sp = math.cos(q[2 * k + 1]), math.sin(q[2 * k + 1])
         for axis_col, jcol in ((2, 2 * k), (1, 2 * k + 1)):
             if jcol == 2 * k + 1:
-                advance_frame(F, q[2 * k], 0.0)
+                advance_frame_cs(F, cy, sy, 1.0, 0.0)
             w0, w1, w2 = F[0, axis_col], F[1, axis_col], F[2, axis_col]
             W[jcol, 0], W[jcol, 1], W[jcol, 2] = w0, w1, w2
             r0, r1, r2 = tip[0] - P[k, 0], tip[1] - P[k, 1], tip[2] - P[k, 2]
@@ -49,7 +52,7 @@ def _jacobian(q, a, P, R, J, W):
             J[3, jcol] = w0
             J[4, jcol] = w1
             J[5, jcol] = w2
-        advance_frame(F, 0.0, q[2 * k + 1])
+        advance_frame_cs(F, 1.0, 0.0, cp, sp)
 
 
 @jit
@@ -273,38 +276,34 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
     n = a.shape[0]
     nq = 2 * n
     P = np.empty((n + 1, 3))
-    Pq = np.empty((n + 1, 3))
     R = np.empty((3, 3))
-    J = np.empty((6, nq))
     W = np.empty((nq, 3))
-    e = np.empty(6)
-    Jx = np.empty((MAX_ENV_ROWS, nq))
-    ex = np.empty(MAX_ENV_ROWS)
     L2 = ORIENTATION_LENGTH * ORIENTATION_LENGTH
     chain_from_q(q, a, P, R)
     e_p, e_o = task_errors(P, R, target, R_t, orient)
     viol = violation(P, cons)
     env = has_environment(cons)
+    # the chain before a step (for the predicted wall rows; free space has none)
+    Pq = np.empty((n + 1, 3)) if env else P
     m_task = 3 if orient == 0 else 6
-    Ja = np.empty((m_task + 2 * MAX_ENV_ROWS, nq))
-    ea = np.empty(m_task + 2 * MAX_ENV_ROWS)
+    # the rows of a step: the task's (the tool Jacobian and error are written here,
+    # rows 0..5), then the environment's from row m_task
+    Ja = np.empty((max(6, m_task + 2 * MAX_ENV_ROWS), nq))
+    ea = np.empty(Ja.shape[0])
     lam2 = 1e-4
     qn = q.copy()
     free = np.ones(nq, dtype=np.bool_)
     it = 0
     while it < max_iter and (e_p > tol_p or e_o > tol_o or viol > VIOLATION_TOL):
         it += 1
-        _task_jacobian(q, a, P, R, J, W, orient)
-        _error(P, R, target, R_t, orient, e)
-        n_env = _env_rows(P, W, cons, Jx, ex, MAX_ENV_ROWS) if viol > 0.0 else 0
+        _task_jacobian(q, a, P, R, Ja, W, orient)
+        _error(P, R, target, R_t, orient, ea)
+        n_env = 0
+        if viol > 0.0:
+            n_env = _env_rows(P, W, cons, Ja[m_task:], ea[m_task:], MAX_ENV_ROWS)
         m = m_task + n_env
-        for r in range(m_task):
-            Ja[r, :] = J[r, :]
-            ea[r] = e[r]
-        for r in range(n_env):
-            Ja[m_task + r, :] = Jx[r, :]
-            ea[m_task + r] = ex[r]
-        Pq[:, :] = P
+        if env:
+            Pq[:, :] = P
         for j in range(nq):
             free[j] = True
         watched = not env
@@ -330,9 +329,9 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
                 accepted = True
                 break
             lam2 *= 10.0
-        chain_from_q(q, a, P, R)
         if not accepted:
             break
+        # P, R hold the chain of the accepted step, which is now q
     return it, e_p, e_o
 
 
@@ -353,17 +352,18 @@ def _nullspace_step(q, qref, a, lo, hi, target, R_t, orient, gain, qn):
     m = 3 if orient == 0 else 6
     A = np.zeros((m, m))
     rhs = np.zeros(m)
+    # J J^T (its lower triangle, all _solve_spd reads) and J (q - qref), summed joint
+    # by joint: each entry adds its terms in joint order
+    for j in range(nq):
+        d = q[j] - qref[j]
+        for r in range(m):
+            v = J[r, j]
+            rhs[r] += v * d
+            for c in range(r + 1):
+                A[r, c] += v * J[c, j]
     for r in range(m):
-        for c in range(m):
-            s = 0.0
-            for j in range(nq):
-                s += J[r, j] * J[c, j]
-            A[r, c] = s
         A[r, r] += 1e-10
-        s = 0.0
-        for j in range(nq):
-            s += J[r, j] * (q[j] - qref[j])
-        rhs[r] = gain * s + e[r]
+        rhs[r] = gain * rhs[r] + e[r]
     y = _solve_spd(A, rhs)
     for j in range(nq):
         s = 0.0
@@ -383,19 +383,31 @@ def straighten(q, qref, a, lo, hi, target, R_t, orient, steps, gain, min_drop, t
     used = 0
     P = np.empty((a.shape[0] + 1, 3))
     R = np.empty((3, 3))
-    chain_from_q(q, a, P, R)
-    viol0 = violation(P, cons)
+    env = has_environment(cons)
+    if env:
+        chain_from_q(q, a, P, R)
+    viol0 = violation(P, cons)  # (0 in free space, where P is not read)
     norm0 = 0.0
     for j in range(q.shape[0]):
         norm0 += (q[j] - qref[j]) ** 2
     for _ in range(steps):
         _nullspace_step(q, qref, a, lo, hi, target, R_t, orient, gain, qn)
+        if not env:
+            # free space: a step that does not cut |q - qref|^2 by min_drop even to
+            # first order is not worth its refinement
+            pred = 0.0
+            for j in range(q.shape[0]):
+                pred += (qn[j] - qref[j]) ** 2
+            if pred >= norm0 * (1.0 - min_drop):
+                used += 1
+                break
         it, e_p, e_o = refine(qn, a, lo, hi, target, R_t, orient, 4, tol_p, tol_o, cons)
         used += it + 1
         norm1 = 0.0
         for j in range(q.shape[0]):
             norm1 += (qn[j] - qref[j]) ** 2
-        chain_from_q(qn, a, P, R)
+        if env:
+            chain_from_q(qn, a, P, R)  # (free space: nothing to violate)
         if (
             e_p > tol_p
             or e_o > tol_o

@@ -224,6 +224,9 @@ class Solver:
         self._hi = as_c(arm.q_upper)
         self._cons = pack_constraints(arm, pipe, None, self._margin)
         self._variants: dict[MethodOptions, Solver] = {}
+        #: the cold start, shared by every call (the kernels copy their start, never
+        #: write it; a read-only array would be a kernel signature of its own)
+        self._zeros = np.zeros(arm.nq)
         if method == "scfabrik":
             opts = cast(ScfabrikOptions, self._options)
             # the warm list; the kernel skips its leading LOCAL on a cold start
@@ -235,6 +238,8 @@ class Solver:
             fp[_sc.F_RADIUS] = winding_radius(arm, pipe, self._margin)
             fp[_sc.F_SHAPE_GAIN], fp[_sc.F_SHAPE_DROP] = _sc.SHAPE_GAIN, _sc.SHAPE_MIN_DROP
             self._fp = fp
+            self._fp_free = fp.copy()
+            self._fp_free[_sc.F_SHAPE_GAIN] = _sc.FREE_SHAPE_GAIN
             ip = np.zeros(9, dtype=np.int64)
             ip[_sc.I_SHAPE_STEPS] = _sc.SHAPE_STEPS
             ip[_sc.I_LEVEL_WARM] = _sc.LEVEL_STEPS_WARM
@@ -245,6 +250,7 @@ class Solver:
             ip[_sc.I_CONTINUITY] = int(opts.prefer_continuity)
             ip[_sc.I_BEST_SHAPE] = int(pipe is not None)
             self._ip_free = ip.copy()
+            self._ip_free[_sc.I_GEO] = _sc.FREE_GEOMETRIC_ITERATIONS[self._orient]
             ip[_sc.I_CONSTRAINED] = 1
             self._ip_env = ip
             self._no_seeds = np.zeros((0, arm.nq))
@@ -321,7 +327,7 @@ class Solver:
         X = self._target(X_BT, name)
         nq = self._arm.nq
         if q0 is None:
-            q = np.zeros(nq)
+            q = self._zeros
         else:
             q = q0
             if type(q) is not np.ndarray or q.dtype != np.float64:
@@ -357,7 +363,7 @@ class Solver:
             # free space: the kernel makes its own (empty) constraint arrays
             announce_compile(_sc.scfabrik_free, "SCFABRIK solver")
             used, e_p, e_o, clearance, status = _sc.scfabrik_free(
-                q, self._a, self._lo, self._hi, X, attempts, self._fp, ip, q_out
+                q, self._a, self._lo, self._hi, X, attempts, self._fp_free, ip, q_out
             )
         else:
             announce_compile(_sc.scfabrik, "SCFABRIK solver")
@@ -380,6 +386,12 @@ class Solver:
         return r
 
     def _target(self, X_BT, name):
+        if type(X_BT) is np.ndarray and X_BT.dtype == np.float64 and X_BT.shape == (4, 4):
+            X = np.empty((4, 4))  # the common case first: a float 4x4 array
+            code = check_target(X_BT, self._orient, X)
+            if code:
+                raise ValueError(_TARGET_ERRORS[code].format(name))
+            return X
         if hasattr(X_BT, "GetAsMatrix4"):
             X_BT = X_BT.GetAsMatrix4()
         if type(X_BT) is not np.ndarray or X_BT.dtype != np.float64:
