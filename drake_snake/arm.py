@@ -27,6 +27,12 @@ def check_finite_array(name: str, value: Any, shape: tuple | None = None) -> np.
         arr = value
     else:
         try:
+            is_complex = np.iscomplexobj(value)
+        except (TypeError, ValueError):
+            is_complex = False  # not array-like at all: the conversion below names it
+        if is_complex:
+            raise ValueError(f"{name} must be real, got complex values")
+        try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{name} must be numeric: {exc}") from None

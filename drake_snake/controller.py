@@ -177,6 +177,24 @@ def configuration_clearance(arm, q, pipe=None, obstacles=None):
     return c
 
 
+#: largest deviation of a target's rotation from orthonormal (and of its last row from
+#: [0, 0, 0, 1]) that the controller solves for; the solver's own check uses the same
+POSE_TOLERANCE = 1e-6
+
+
+def _is_rigid_transform(X):
+    """True when the 4x4 ``X`` is finite with an orthonormal, right-handed rotation and
+    last row [0, 0, 0, 1], each within POSE_TOLERANCE."""
+    if not np.all(np.isfinite(X)):
+        return False
+    R = X[:3, :3]
+    return bool(
+        np.max(np.abs(X[3] - (0.0, 0.0, 0.0, 1.0))) <= POSE_TOLERANCE
+        and np.max(np.abs(R.T @ R - np.eye(3))) <= POSE_TOLERANCE
+        and np.linalg.det(R) > 0.0
+    )
+
+
 def _step_towards(q_from, q_to, max_step):
     d = q_to - q_from
     m = float(np.max(np.abs(d))) if d.size else 0.0
@@ -440,7 +458,9 @@ class ScfabrikController(_CommandSystem):
     desired-state port: v is the command's velocity over the last update, and q(t)
     runs at that velocity from the command before it to the last one, which it
     reaches when the next update comes, see :meth:`desired_positions`) and
-    ``status`` (see :data:`STATUS_FIELDS`). A non-finite target holds the last q with v = 0 and sets
+    ``status`` (see :data:`STATUS_FIELDS`). A target that is not a rigid transform
+    (non-finite, or a rotation that is not orthonormal within :data:`POSE_TOLERANCE`, which
+    pydrake's RotationMatrix accepts unchecked) holds the last q with v = 0 and sets
     ``target_valid`` to 0.
 
     The parameters are validated and copied at construction (:attr:`params` returns a
@@ -662,13 +682,14 @@ class ScfabrikController(_CommandSystem):
         out_q = discrete_state.get_mutable_vector(self._q_index)
         out_v = discrete_state.get_mutable_vector(self._v_index)
         out_status = discrete_state.get_mutable_vector(self._status_index)
-        if not np.all(np.isfinite(X_WT)):
+        with np.errstate(over="ignore", invalid="ignore"):  # a huge target overflows in B
+            X_BT = self._X_BW @ X_WT
+        if not _is_rigid_transform(X_BT):
             # hold the last good q; status says why nothing moved
             out_q.SetFromVector(q_cmd)
             out_v.SetFromVector(np.zeros_like(q_cmd))
             out_status.SetFromVector(status)
             return EventStatus.Succeeded()
-        X_BT = self._X_BW @ X_WT
         X_last = state(self._target_index).get_value()
         unchanged = (
             obstacles is None

@@ -80,14 +80,23 @@ class GauntletPipe:
 
 
 # ---------------------------------------------------------------------- generator
-def generate(count=DEFAULT_COUNT, seed=DEFAULT_SEED, arm_length=2.0):
+def generate(count=DEFAULT_COUNT, seed=DEFAULT_SEED, arm_length=None, arm=None):
     """``count`` pipes, the families in turn, from ``np.random.default_rng(seed)``; the
     rng is drawn in sequence, so pipe i does not depend on ``count`` (a larger count
-    extends the set)."""
+    extends the set). The pipes and paths are made for ``arm`` (None: the paper's,
+    :meth:`SnakeArm.paper`): the path's depth is where that arm laid along the pipe
+    reaches, its roll that arm's natural roll there; ``arm_length`` (m, None: the
+    arm's length) sets how deep the bends lie. The bore radii (80-160 mm) do not scale
+    with the arm."""
     if isinstance(count, bool) or int(count) != count or count < 1:
         raise ValueError(f"count must be a positive integer, got {count!r}")
+    if arm is not None and not isinstance(arm, SnakeArm):
+        raise ValueError(f"arm must be a SnakeArm or None, got {type(arm).__name__}")
+    if arm_length is None:
+        arm_length = 2.0 if arm is None else arm.length  # the paper's arm: 10 x 0.2 m
     rng = np.random.default_rng(seed)
-    return [_one(i, FAMILIES[i % len(FAMILIES)], rng, float(arm_length)) for i in range(count)]
+    L = float(arm_length)
+    return [_one(i, FAMILIES[i % len(FAMILIES)], rng, L, arm) for i in range(count)]
 
 
 def _one(index, family, rng, L, arm=None):

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from drake_snake._jit import jit
-from drake_snake.arm import SnakeArm, check_finite_array, finite_scalar
+from drake_snake.arm import SnakeArm, as_pose_matrix, check_finite_array, finite_scalar
 from drake_snake.pipe import Pipe
 from drake_snake.pipe_clearance import closest_points_on_polyline
 from drake_snake.solvers import IkResult, Status, orientation_error, solve
@@ -379,6 +379,16 @@ def _check_depths(depths, pipe):
     return d.copy()
 
 
+def _check_modules(name, value, n):
+    """``value`` as an int in [1, n], else a ValueError naming ``name``."""
+    ok = isinstance(value, (int, np.integer)) or (
+        isinstance(value, (float, np.floating)) and math.isfinite(value) and int(value) == value
+    )
+    if isinstance(value, bool) or not ok or not 1 <= value <= n:
+        raise ValueError(f"{name} must be an integer in [1, {n}], got {value!r}")
+    return int(value)
+
+
 def _check_roll(roll, n, mode):
     if roll is None:
         return np.zeros(n)
@@ -433,6 +443,20 @@ def insert(
     pipe.check_arm(arm, margin)
     d = _check_depths(depths, pipe)
     rolls = _check_roll(roll, d.size, mode)
+    if inspection is not None:
+        # checked before planning, and named as insert() calls them
+        if inspection_mode not in ("pointing", "pose"):
+            raise ValueError(
+                f"inspection_mode must be 'pointing' or 'pose', got {inspection_mode!r}"
+            )
+        if inspection_mode == "pose":
+            inspection = as_pose_matrix("inspection", inspection)
+        else:
+            if hasattr(inspection, "GetAsMatrix4"):
+                inspection = inspection.GetAsMatrix4()
+            inspection = check_finite_array("inspection", inspection, (4, 4))
+        if inspection_modules is not None:
+            _check_modules("inspection_modules", inspection_modules, arm.n_modules)
     path = SweptPath(pipe, _back_length(arm, pipe))
     path.check_feed_axis()
     lo_f, hi_f = _feed_bounds(arm, path)
@@ -647,9 +671,7 @@ def inspect(
         m0 = min(DISTAL_MODULES[mode], n)
         counts = sorted({m0, min(n, m0 + 1), min(n, m0 + 2)})
     else:
-        if isinstance(n_distal, bool) or int(n_distal) != n_distal or not 1 <= n_distal <= n:
-            raise ValueError(f"n_distal must be an integer in [1, {n}], got {n_distal!r}")
-        counts = [int(n_distal)]
+        counts = [_check_modules("n_distal", n_distal, n)]
     cache = {}
     best = None
     for m in counts:

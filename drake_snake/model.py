@@ -439,8 +439,10 @@ def arm_differences(arm, plant_arm, tol=FROM_PLANT_TOL):
     if arm.nq != plant_arm.nq:
         return [f"nq: the arm has {arm.nq} joints, the plant {plant_arm.nq}"]
     dp = float(np.linalg.norm(arm.X_WB[:3, 3] - plant_arm.X_WB[:3, 3]))
-    R = arm.X_WB[:3, :3].T @ plant_arm.X_WB[:3, :3]
-    angle = math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(R) - 1.0))))
+    # the angle from the chord |Ra - Rb|_F = 2 sqrt(2) sin(angle / 2), well-conditioned
+    # near 0 (acos of the trace turns a round-off of 1e-16 into 2e-8 rad)
+    chord = float(np.linalg.norm(arm.X_WB[:3, :3] - plant_arm.X_WB[:3, :3]))
+    angle = 2.0 * math.asin(min(1.0, chord / (2.0 * math.sqrt(2.0))))
     if dp > tol or angle > tol:
         out.append(
             f"X_WB: the arm's base is {dp * 1e3:.4g} mm and {math.degrees(angle):.4g} deg "

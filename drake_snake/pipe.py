@@ -74,7 +74,10 @@ class Pipe:
         if pts.shape[0] < 2:
             raise ValueError(f"centerline needs at least 2 points, got {pts.shape[0]}")
         seg = np.diff(pts, axis=0)
-        seg_len = np.linalg.norm(seg, axis=1)
+        with np.errstate(over="ignore", invalid="ignore"):
+            seg_len = np.linalg.norm(seg, axis=1)
+        if not np.all(np.isfinite(seg_len)):
+            raise ValueError("centerline points are too far apart (segment length overflows)")
         short = np.nonzero(seg_len < MIN_POINT_SPACING)[0]
         if short.size:
             i = int(short[0])

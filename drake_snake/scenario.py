@@ -470,6 +470,7 @@ def load_scenario(path_or_name: "str | Path") -> Scenario:
     (named by their full path, e.g. ``arm.n_modulez``), mistyped values, and values
     that do not build (see :meth:`Scenario.validate`) are a ValueError.
     """
+    import yaml  # type: ignore[import-untyped]  # PyYAML: pydrake parses YAML with it
     from pydrake.common.yaml import yaml_load, yaml_load_typed
 
     text = str(path_or_name)
@@ -484,7 +485,7 @@ def load_scenario(path_or_name: "str | Path") -> Scenario:
     try:
         check_keys(yaml_load(filename=str(path)), Scenario)
         scenario = yaml_load_typed(schema=Scenario, filename=str(path), defaults=Scenario())
-    except (AssertionError, RuntimeError, TypeError, ValueError) as exc:
+    except (AssertionError, RuntimeError, TypeError, ValueError, yaml.YAMLError) as exc:
         raise ValueError(f"{path.name}: {exc}") from None
     if not scenario.name:
         scenario.name = path.stem
@@ -525,7 +526,8 @@ def check_keys(value: Any, schema: Any, path: str = "") -> None:
     untyped YAML data ``value`` that the schema has no field for.
 
     Walks dataclasses and Drake's config structs, lists, maps, Optionals and tagged
-    variants (``!Rpy``); values of other types are left to ``yaml_load_typed``.
+    variants (``!Rpy``); a string where a number is due is named too; values of other
+    types are left to ``yaml_load_typed``.
     """
     schema = _pick_variant(value, schema)
     if schema is None or value is None:
@@ -543,6 +545,12 @@ def check_keys(value: Any, schema: Any, path: str = "") -> None:
         return
     fields = _schema_fields(schema)
     if fields is None:
+        if schema in (int, float) and isinstance(value, str):
+            try:
+                schema(value)  # what yaml_load_typed will do with it ("1e-5" is a float)
+            except ValueError:
+                kind = "an integer" if schema is int else "a number"
+                raise ValueError(f"{path} must be {kind}, got {value!r}") from None
         return
     if not isinstance(value, dict):
         name = getattr(schema, "__name__", str(schema))

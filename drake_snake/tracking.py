@@ -198,8 +198,12 @@ def track(
         events.append(event)
         path.extend(seq)
         path_index.append(len(path) - 1)
-        # never warm-start from a configuration that cuts the wall
-        if res.success or res.status is not Status.OBSTRUCTED:
+        # never warm-start from a configuration that cuts the wall (a failed cold start's
+        # best q may, whatever its status)
+        if res.success or (
+            res.status is not Status.OBSTRUCTED
+            and res.clearance >= solver.clearance_margin - CLEARANCE_SLACK
+        ):
             q_prev = res.q
         # the next move starts from where the tool is (short of X when it failed)
         X_prev = X if res.success else arm.fk(q_prev)
