@@ -228,7 +228,7 @@ def rate_limited_step(arm, q_from, q_to, max_step, pipe=None, obstacles=None, ma
 def _check_params(params):
     if not isinstance(params, ControllerParams):
         raise ValueError(f"params must be a ControllerParams, got {type(params).__name__}")
-    if params.method not in METHODS:
+    if not isinstance(params.method, str) or params.method not in METHODS:
         raise ValueError(f"params.method must be one of {sorted(METHODS)}, got {params.method!r}")
     if params.mode not in MODES:
         raise ValueError(f"params.mode must be one of {MODES}, got {params.mode!r}")

@@ -34,12 +34,14 @@ from numpy.typing import ArrayLike
 from drake_snake.arm import check_finite_array, finite_scalar
 from drake_snake.pipe_clearance import closest_points_on_polyline, segment_max_distances
 
-__all__ = ["DEFAULT_CHORD_TOLERANCE", "MIN_POINT_SPACING", "Pipe"]
+__all__ = ["DEFAULT_CHORD_TOLERANCE", "MAX_ARC_SAMPLES", "MIN_POINT_SPACING", "Pipe"]
 
 #: Largest distance (m) between a blended arc and the polyline that samples it.
 DEFAULT_CHORD_TOLERANCE = 1e-4
 #: Consecutive centerline points closer than this (m) are "repeated" (a ValueError).
 MIN_POINT_SPACING = 1e-9
+#: the most samples a blended arc may take (a smaller chord_tolerance is a ValueError)
+MAX_ARC_SAMPLES = 10_000
 # turns sharper than this (rad from straight) fold the pipe back on itself
 _MAX_TURN = math.pi - 1e-6
 # turns flatter than this are straight: no arc is inserted
@@ -126,6 +128,8 @@ class Pipe:
         tangent = np.zeros(k)
         if blend > 0.0:
             tangent[1:-1] = np.where(turns > _MIN_TURN, blend * np.tan(0.5 * turns), 0.0)
+            # an arc shorter than a repeated point is a sharp corner
+            tangent[tangent < MIN_POINT_SPACING] = 0.0
         used = tangent[:-1] + tangent[1:]  # arc tangent lengths eating into each segment
         slack = 1e-12 * np.maximum(seg_len, 1.0)
         over = np.nonzero(used > seg_len + slack)[0]
@@ -182,6 +186,11 @@ class Pipe:
                 R = prim["radius"]
                 # chord error of an inscribed chord spanning angle a is R (1 - cos(a / 2))
                 max_step = 2.0 * math.acos(max(-1.0, 1.0 - tol / R)) if tol < 2.0 * R else math.pi
+                if max_step * MAX_ARC_SAMPLES < prim["angle"]:
+                    raise ValueError(
+                        f"chord_tolerance {tol!r} is too small for blend_radius {R!r}: an arc "
+                        f"would need more than {MAX_ARC_SAMPLES} samples"
+                    )
                 n = max(1, math.ceil(prim["angle"] / max_step))
                 for a in np.linspace(0.0, prim["angle"], n + 1)[1:]:
                     out.append(self._arc_point(prim, a)[0])

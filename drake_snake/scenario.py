@@ -252,7 +252,7 @@ class ControllerParams:
         """ValueError naming the first bad parameter."""
         from drake_snake.solvers import METHODS, MODES
 
-        if self.method not in METHODS:
+        if not isinstance(self.method, str) or self.method not in METHODS:
             raise ValueError(f"controller.method must be one of {sorted(METHODS)}")
         if self.mode not in MODES:
             raise ValueError(f"controller.mode must be one of {MODES}, got {self.mode!r}")

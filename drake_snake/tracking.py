@@ -127,7 +127,7 @@ _SOLVER_KEYS = ("tol_position", "tol_orientation", "max_iterations")
 def _solver(arm, mode, pipe, method, clearance_margin, kwargs):
     """One Solver for a whole run: the Solver's own keywords, the rest the method's options."""
     opts = {k: v for k, v in kwargs.items() if k not in _SOLVER_KEYS}
-    if method not in METHODS:
+    if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
     return Solver(
         arm,

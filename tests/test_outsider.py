@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 
 import numpy as np
 import pytest
@@ -255,6 +256,47 @@ def test_a_centerline_whose_lengths_overflow_is_a_value_error(centerline):
 
 
 # ---------------------------------------------------------------------- bad input
+@pytest.mark.parametrize("tol", [1e-300, 1e-30, 1e-16, 1e-12])
+def test_a_chord_tolerance_too_fine_to_sample_is_a_value_error(tol):
+    # 1e-16 used to sample the arc for minutes, 1e-30 to divide by zero
+    corner = [[0.3, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]]
+    with pytest.raises(ValueError, match="chord_tolerance"):
+        timed(Pipe, corner, 0.14, 0.3, chord_tolerance=tol)
+
+
+@pytest.mark.parametrize("blend", [1e-300, 1e-20, 1e-10])
+def test_a_blend_shorter_than_a_repeated_point_is_a_sharp_corner(blend):
+    corner = [[0.3, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no division by a zero-length arc
+        pipe = Pipe(corner, 0.14, blend)
+        sharp = Pipe(corner, 0.14)
+        np.testing.assert_array_equal(pipe.vertices, sharp.vertices)
+        for s in np.linspace(0.0, pipe.length, 9):
+            p, t = pipe.point_at(s)
+            assert np.all(np.isfinite(p)) and np.all(np.isfinite(t))
+            c, s_c, t_c = pipe.closest_point(p + [0.0, 0.0, 0.05])
+            assert np.all(np.isfinite(c)) and math.isfinite(s_c) and np.all(np.isfinite(t_c))
+
+
+@pytest.mark.parametrize("method", [[], {}, ["scfabrik"]], ids=repr)
+def test_an_unhashable_method_is_a_value_error_naming_it(method):
+    from drake_snake.controller import ScfabrikController
+    from drake_snake.scenario import ControllerParams
+
+    arm = SnakeArm.paper()
+    X = frame([1.6, 0.3, 0.2])
+    for call in (
+        lambda: solve(arm, X, method=method),
+        lambda: Solver(arm, method=method),
+        lambda: track(arm, [X], method=method),
+        lambda: ScfabrikController(arm, 0.01, ControllerParams(method=method)),
+        lambda: ControllerParams(method=method).validate(),
+    ):
+        with pytest.raises(ValueError, match="method must be one of"):
+            call()
+
+
 @pytest.mark.parametrize(
     "q0", [np.zeros(20, complex), [0.0] * 19 + [1j], np.full(20, 0.1 + 0.2j)], ids=str
 )

@@ -184,7 +184,7 @@ class Solver:
             raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
         if mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
-        if method not in METHODS:
+        if not isinstance(method, str) or method not in METHODS:
             raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
         self._options = options_for(method, options)
         tol_p = _positive("tol_position", tol_position)
@@ -489,7 +489,7 @@ def solve(
     """
     if not isinstance(arm, SnakeArm):
         raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
-    if method not in METHODS:
+    if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
     solver = Solver(
         arm,
