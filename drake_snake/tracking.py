@@ -65,7 +65,9 @@ class TrackResult:
     ``path`` (M, nq) is every configuration the arm passes through, in order, from
     the first result on: the waypoints' q and the intermediate q of sub-steps, each
     within :data:`MAX_JOINT_STEP` of the one before and, after the first, clear by the
-    margin (a waypoint that cannot be reached so holds the last q);
+    margin (a waypoint that cannot be reached so holds the last q); until a waypoint
+    converges each is a cold start of its own (event "cold"), and the path may jump
+    between those (``max_joint_step`` counts the jumps);
     ``path_index[i]`` is the row of waypoint i. ``events[i]`` says what happened at
     waypoint i (the EVENT_* names of this module); a waypoint counts as tracked
     (:attr:`tracked`) when its result converged and the tool got there along the path
@@ -170,7 +172,7 @@ def track(
     if not isinstance(arm, SnakeArm):
         raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
     targets = [
-        as_pose_matrix(f"X_BT_targets[{i}]", X) for i, X in enumerate(_as_list(X_BT_targets))
+        _target(f"X_BT_targets[{i}]", X, mode) for i, X in enumerate(_as_list(X_BT_targets, mode))
     ]
     if not targets:
         raise ValueError("X_BT_targets must hold at least one pose")
@@ -502,10 +504,30 @@ def _score(res):
     return (not res.success, res.position_error / 1e-5 + res.orientation_error / 1e-4)
 
 
-def _as_list(X_BT_targets):
+def _target(name, X, mode):
+    """A target as a validated 4x4 pose; in position mode a 3-vector is the point, as for
+    :meth:`drake_snake.Solver.solve`."""
+    if mode == "position" and not hasattr(X, "GetAsMatrix4") and _shape(X) == (3,):
+        X_BT = np.eye(4)
+        X_BT[:3, 3] = check_finite_array(name, X, (3,))
+        return X_BT
+    return as_pose_matrix(name, X)
+
+
+def _shape(X):
+    try:
+        return np.shape(X)
+    except ValueError:  # ragged: as_pose_matrix names it
+        return None
+
+
+def _as_list(X_BT_targets, mode):
     if isinstance(X_BT_targets, np.ndarray):
         arr = check_finite_array("X_BT_targets", X_BT_targets)
+        if mode == "position" and arr.ndim == 2 and arr.shape[1] == 3:
+            return list(arr)
         if arr.ndim != 3 or arr.shape[1:] != (4, 4):
-            raise ValueError(f"X_BT_targets must have shape (N, 4, 4), got {arr.shape}")
+            points = " or (N, 3) in position mode" if mode == "position" else ""
+            raise ValueError(f"X_BT_targets must have shape (N, 4, 4){points}, got {arr.shape}")
         return list(arr)
     return list(X_BT_targets)

@@ -165,6 +165,24 @@ def _check_track(arm, run, targets, mode, pipe, margin=0.0, q0=None):
         assert np.max(np.abs(np.diff(rows, axis=0)), initial=0.0) <= MAX_JOINT_STEP + 1e-12
 
 
+def test_track_in_position_mode_takes_points_as_solve_does():
+    arm = SnakeArm.paper()
+    points = [[1.5, 0.0, 0.1], [1.5, 0.01, 0.1], [1.5, 0.02, 0.1]]
+    poses = [frame(p) for p in points]
+    by_pose = track(arm, poses, mode="position")
+    for targets in (points, np.array(points), [np.array(p) for p in points]):
+        run = track(arm, targets, mode="position")
+        np.testing.assert_array_equal(run.q, by_pose.q)
+        assert run.events == by_pose.events
+    assert solve(arm, points[0], mode="position").success
+    with pytest.raises(ValueError, match=r"X_BT_targets\[0\] must have shape \(4, 4\)"):
+        track(arm, points, mode="pose")
+    with pytest.raises(ValueError, match=r"X_BT_targets\[1\] contains NaN"):
+        track(arm, [points[0], [np.nan, 0.0, 0.0]], mode="position")
+    with pytest.raises(ValueError, match=r"\(N, 4, 4\) or \(N, 3\) in position mode"):
+        track(arm, np.zeros((2, 2)), mode="position")
+
+
 # ---------------------------------------------------------------------- odd pipes
 def _kinked(rng, k):
     """A centerline of k points from a mouth near the base, turning by up to 170 deg."""
