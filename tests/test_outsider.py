@@ -364,17 +364,21 @@ def test_bad_inspection_arguments_of_insert_are_named_as_insert_calls_them(kwarg
         insert(arm, pipe, [0.8], **kw)
 
 
-def test_insert_with_an_inspection_answers_within_limits_and_measured():
+@pytest.mark.parametrize("modules", [None, 4])
+def test_insert_with_an_inspection_answers_within_limits_and_measured(modules):
     arm, pipe, X = _insertion()
-    out = timed(insert, arm, pipe, [0.4, 0.8], inspection=X, inspection_modules=4)
+    out = timed(insert, arm, pipe, [0.4, 0.8], inspection=X, inspection_modules=modules)
     ins = out.inspection
-    assert ins is not None and np.all(np.isfinite(ins.q))
     assert np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.feed))
-    if ins.success:
-        X_B0 = np.eye(4)
-        X_B0[0, 3] = out.feed[-1]  # the base at the deepest depth's feed
-        e_p, e_o = task_errors(arm, ins.q, np.linalg.inv(X_B0) @ X, "pose")
-        assert e_p <= DEFAULT_TOL_POSITION * (1 + 1e-6) and e_o <= DEFAULT_TOL_ORIENTATION * 1.01
+    assert ins is not None and np.all(np.isfinite(ins.q)) and arm.within_limits(ins.q)
+    # the reported errors are the oracle's, for the base at the deepest depth's feed
+    X_B0 = np.eye(4)
+    X_B0[0, 3] = out.feed[-1]
+    e_p, e_o = task_errors(arm, ins.q, np.linalg.inv(X_B0) @ X, "pose")
+    assert ins.position_error == pytest.approx(e_p, abs=1e-9)
+    assert ins.orientation_error == pytest.approx(e_o, abs=1e-9)
+    met = e_p <= DEFAULT_TOL_POSITION and e_o <= DEFAULT_TOL_ORIENTATION
+    assert not ins.success or met
 
 
 # ---------------------------------------------------------------------- other arms
