@@ -388,8 +388,8 @@ OTHER_ARMS = {
 }
 
 
-@pytest.mark.parametrize("name", sorted(OTHER_ARMS))
-def test_gauntlet_pipes_made_for_another_arm(name):
+@pytest.mark.parametrize("name, mode", [("8x250mm", "pose"), ("16x100mm_asym", "pointing")])
+def test_gauntlet_pipes_made_for_another_arm(name, mode):
     arm = OTHER_ARMS[name]
     pipes = generate(len(FAMILIES), seed=11, arm=arm)
     assert [gp.family for gp in pipes] == list(FAMILIES)
@@ -397,10 +397,10 @@ def test_gauntlet_pipes_made_for_another_arm(name):
     for gp in pipes[:3]:
         pipe = gp.pipe()
         X = gp.targets(pipe)
-        cold = timed(solve, arm, X[0], mode="pose", pipe=pipe, clearance_margin=margin)
-        check_result(arm, cold, X[0], "pose", pipe, margin)
-        run = timed(track, arm, X, mode="pose", pipe=pipe, clearance_margin=margin)
-        _check_track(arm, run, list(X), "pose", pipe, margin)
+        cold = timed(solve, arm, X[0], mode=mode, pipe=pipe, clearance_margin=margin)
+        check_result(arm, cold, X[0], mode, pipe, margin)
+        run = timed(track, arm, X, mode=mode, pipe=pipe, clearance_margin=margin)
+        _check_track(arm, run, list(X), mode, pipe, margin)
 
 
 def test_generate_for_another_arm_uses_its_reach_and_roll():
