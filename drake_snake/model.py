@@ -86,6 +86,13 @@ def _check_arm(arm):
         raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
 
 
+def _check_model_name(argument, name):
+    if not isinstance(name, str) or not name or any(c in name for c in "<>&\"'"):
+        raise ValueError(f"{argument} must be a non-empty XML-safe string, got {name!r}")
+    if "::" in name:
+        raise ValueError(f"{argument} must not contain '::' (Drake's scope delimiter), got {name!r}")
+
+
 def _inertia_block(mass, ixx, iyy, izz, com_x, indent):
     pad = " " * indent
     return [
@@ -148,8 +155,7 @@ def arm_sdf(arm, name=PAPER_MODEL_NAME):
     then the feed followed by q, and :func:`add_arm` welds ``rail`` at ``arm.X_WB``.
     """
     _check_arm(arm)
-    if not isinstance(name, str) or not name or any(c in name for c in "<>&\"'"):
-        raise ValueError(f"name must be a non-empty XML-safe string, got {name!r}")
+    _check_model_name("name", name)
     n = arm.n_modules
     a = arm.link_lengths
     r = arm.link_radii
@@ -247,6 +253,10 @@ def add_arm(
     if arm is None:
         arm = SnakeArm.paper()
     _check_arm(arm)
+    _check_model_name("model_name", model_name)
+    if plant.is_finalized():
+        # Drake aborts the process on adding a model to a finalized plant
+        raise ValueError("plant is finalized: add the arm before plant.Finalize()")
     sdf = arm_sdf(arm, model_name)
     parser = Parser(plant)
     if sdf == arm_sdf(SnakeArm.paper(), PAPER_MODEL_NAME):

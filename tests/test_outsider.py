@@ -527,6 +527,56 @@ def test_a_users_diagram_survives_bad_targets_and_a_state_beyond_the_limits():
     assert 0.0 in seen and seen[-1] == 1.0
 
 
+def test_add_arm_on_a_finalized_plant_is_a_value_error_not_an_abort():
+    import subprocess
+    import sys
+
+    # in a child process: before the check, Drake aborted the interpreter here
+    code = (
+        "from pydrake.multibody.plant import MultibodyPlant\n"
+        "from drake_snake.model import add_arm\n"
+        "plant = MultibodyPlant(0.0)\n"
+        "add_arm(plant)\n"
+        "plant.Finalize()\n"
+        "try:\n"
+        "    add_arm(plant, model_name='second')\n"
+        "except ValueError as exc:\n"
+        "    print('ValueError:', exc)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=HANG)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "ValueError: plant is finalized" in out.stdout
+
+
+@pytest.mark.parametrize("name", ["", "left::arm", "a<b"])
+def test_add_arm_with_a_bad_model_name_is_a_value_error_naming_it(name):
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from drake_snake.model import add_arm
+
+    with pytest.raises(ValueError, match="^model_name must"):
+        add_arm(MultibodyPlant(0.0), SnakeArm.paper(), model_name=name)
+
+
+def test_two_arms_in_one_plant_each_with_its_controller():
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from drake_snake.controller import ScfabrikController
+    from drake_snake.model import add_arm
+
+    left = SnakeArm.paper()
+    right = SnakeArm(6, 0.15, 0.02, -0.9, 0.9, X_WB=frame([0.0, 2.0, 0.0], (0.0, 1.0, 0.0)))
+    plant = MultibodyPlant(1e-3)
+    i_left = add_arm(plant, left, model_name="left")
+    i_right = add_arm(plant, right, model_name="right")
+    plant.Finalize()
+    for arm, instance in ((left, i_left), (right, i_right)):
+        block = ScfabrikController(arm, 0.01, plant=plant, model_instance=instance)
+        assert block.arm == arm
+    with pytest.raises(ValueError, match="12 positions, the arm has nq = 20"):
+        ScfabrikController(left, 0.01, plant=plant, model_instance=i_right)
+
+
 # ---------------------------------------------------------------------- scenario files
 @pytest.mark.parametrize(
     "text, match",
