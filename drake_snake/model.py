@@ -90,7 +90,7 @@ def _check_model_name(argument, name):
     if not isinstance(name, str) or not name or any(c in name for c in "<>&\"'"):
         raise ValueError(f"{argument} must be a non-empty XML-safe string, got {name!r}")
     if "::" in name:
-        raise ValueError(f"{argument} must not contain '::' (Drake's scope delimiter), got {name!r}")
+        raise ValueError(f"{argument} must not contain '::' (Drake's scope separator): {name!r}")
 
 
 def _inertia_block(mass, ixx, iyy, izz, com_x, indent):
