@@ -354,6 +354,10 @@ class _CommandSystem(LeafSystem):
         instance; ValueError for a half-given plant or anything else."""
         if (plant is None) != (model_instance is None):
             raise ValueError("plant and model_instance must be given together")
+        if plant is not None:
+            from drake_snake.model import check_plant_instance
+
+            check_plant_instance(plant, model_instance)
         if arm is None:
             if plant is None:
                 raise ValueError("arm must be a SnakeArm (or None together with plant)")

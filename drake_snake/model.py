@@ -35,6 +35,7 @@ __all__ = [
     "arm_differences",
     "arm_from_plant",
     "arm_sdf",
+    "check_plant_instance",
     "joint_names",
     "link_names",
     "paper_sdf_path",
@@ -294,6 +295,24 @@ def _link_radius_from_geometry(plant, body, scene_graph):
     return max(radii)
 
 
+def check_plant_instance(plant, model_instance):
+    """ValueError unless ``plant`` is a finalized MultibodyPlant and ``model_instance`` a
+    ModelInstanceIndex of it."""
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import ModelInstanceIndex
+
+    if not isinstance(plant, MultibodyPlant):
+        raise ValueError(f"plant must be a MultibodyPlant, got {type(plant).__name__}")
+    if not plant.is_finalized():
+        raise ValueError("plant must be finalized")
+    if not isinstance(model_instance, ModelInstanceIndex):
+        raise ValueError(
+            f"model_instance must be a ModelInstanceIndex, got {type(model_instance).__name__}"
+        )
+    if int(model_instance) >= plant.num_model_instances():
+        raise ValueError(f"model_instance {model_instance} is not in the plant")
+
+
 def arm_from_plant(plant, model_instance, link_radius=None, scene_graph=None, tool_frame="tool"):
     """The :class:`SnakeArm` of ``model_instance`` in a finalized MultibodyPlant.
 
@@ -317,8 +336,7 @@ def arm_from_plant(plant, model_instance, link_radius=None, scene_graph=None, to
     """
     from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
 
-    if not plant.is_finalized():
-        raise ValueError("plant must be finalized")
+    check_plant_instance(plant, model_instance)
     if not plant.HasModelInstanceNamed(plant.GetModelInstanceName(model_instance)):
         raise ValueError(f"model_instance {model_instance} is not in the plant")
     joints = []

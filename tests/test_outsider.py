@@ -577,6 +577,37 @@ def test_two_arms_in_one_plant_each_with_its_controller():
         ScfabrikController(left, 0.01, plant=plant, model_instance=i_right)
 
 
+def test_a_plant_or_model_instance_of_the_wrong_kind_is_a_value_error_naming_it():
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import ModelInstanceIndex
+
+    from drake_snake.controller import ScfabrikController
+    from drake_snake.model import add_arm
+
+    plant = MultibodyPlant(1e-3)
+    instance = add_arm(plant)
+    arm = SnakeArm.paper()
+    with pytest.raises(ValueError, match="plant must be finalized"):
+        ScfabrikController(arm, 0.01, plant=plant, model_instance=instance)
+    plant.Finalize()
+    cases = [
+        ("not a plant", instance, "plant must be a MultibodyPlant"),
+        (plant, int(instance), "model_instance must be a ModelInstanceIndex"),
+        (
+            plant,
+            ModelInstanceIndex(99),
+            "model_instance ModelInstanceIndex.99. is not in the plant",
+        ),
+    ]
+    for p, i, match in cases:
+        with pytest.raises(ValueError, match=match):
+            SnakeArm.from_plant(p, i)
+        with pytest.raises(ValueError, match=match):
+            ScfabrikController(arm, 0.01, plant=p, model_instance=i)
+        with pytest.raises(ValueError, match=match):
+            ScfabrikController(None, 0.01, plant=p, model_instance=i)
+
+
 # ---------------------------------------------------------------------- scenario files
 @pytest.mark.parametrize(
     "text, match",
