@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import math
+import numbers
 from collections.abc import Iterable
 
 import numpy as np
@@ -242,16 +243,16 @@ def _check_params(params):
         value = getattr(params, name)
         if (
             isinstance(value, bool)
-            or not isinstance(value, (int, float))
+            or not isinstance(value, numbers.Real)  # numpy scalars too
             or not math.isfinite(value)
             or value <= 0.0
         ):
             raise ValueError(f"params.{name} must be a positive finite number, got {value!r}")
     m = params.clearance_margin
-    if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m < 0.0:
+    if isinstance(m, bool) or not isinstance(m, numbers.Real) or not math.isfinite(m) or m < 0.0:
         raise ValueError(f"params.clearance_margin must be finite and >= 0, got {m!r}")
     it = params.max_iterations
-    if isinstance(it, bool) or not isinstance(it, int) or it < 1:
+    if isinstance(it, bool) or not isinstance(it, numbers.Integral) or it < 1:
         raise ValueError(f"params.max_iterations must be a positive integer, got {it!r}")
     for name in ("use_q_measured", "use_pipe"):
         if not isinstance(getattr(params, name), bool):

@@ -608,6 +608,25 @@ def test_a_plant_or_model_instance_of_the_wrong_kind_is_a_value_error_naming_it(
             ScfabrikController(None, 0.01, plant=p, model_instance=i)
 
 
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("tol_position", np.float32(1e-5)),
+        ("clearance_margin", np.float64(0.002)),
+        ("max_iterations", np.int64(100)),
+        ("max_joint_speed", 2),
+    ],
+)
+def test_controller_params_of_numpy_types_are_taken_as_validate_takes_them(field, value):
+    from drake_snake.controller import ScfabrikController
+    from drake_snake.scenario import ControllerParams
+
+    params = ControllerParams(**{field: value})
+    params.validate()
+    block = ScfabrikController(SnakeArm.paper(), 0.01, params)
+    assert getattr(block.params, field) == value
+
+
 # ---------------------------------------------------------------------- scenario files
 @pytest.mark.parametrize(
     "text, match",
