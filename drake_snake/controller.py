@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import math
+import numbers
 from collections.abc import Iterable
 
 import numpy as np
@@ -177,6 +178,24 @@ def configuration_clearance(arm, q, pipe=None, obstacles=None):
     return c
 
 
+#: largest deviation of a target's rotation from orthonormal (and of its last row from
+#: [0, 0, 0, 1]) that the controller solves for; the solver's own check uses the same
+POSE_TOLERANCE = 1e-6
+
+
+def _is_rigid_transform(X):
+    """True when the 4x4 ``X`` is finite with an orthonormal, right-handed rotation and
+    last row [0, 0, 0, 1], each within POSE_TOLERANCE."""
+    if not np.all(np.isfinite(X)):
+        return False
+    R = X[:3, :3]
+    return bool(
+        np.max(np.abs(X[3] - (0.0, 0.0, 0.0, 1.0))) <= POSE_TOLERANCE
+        and np.max(np.abs(R.T @ R - np.eye(3))) <= POSE_TOLERANCE
+        and np.linalg.det(R) > 0.0
+    )
+
+
 def _step_towards(q_from, q_to, max_step):
     d = q_to - q_from
     m = float(np.max(np.abs(d))) if d.size else 0.0
@@ -210,7 +229,7 @@ def rate_limited_step(arm, q_from, q_to, max_step, pipe=None, obstacles=None, ma
 def _check_params(params):
     if not isinstance(params, ControllerParams):
         raise ValueError(f"params must be a ControllerParams, got {type(params).__name__}")
-    if params.method not in METHODS:
+    if not isinstance(params.method, str) or params.method not in METHODS:
         raise ValueError(f"params.method must be one of {sorted(METHODS)}, got {params.method!r}")
     if params.mode not in MODES:
         raise ValueError(f"params.mode must be one of {MODES}, got {params.mode!r}")
@@ -224,16 +243,16 @@ def _check_params(params):
         value = getattr(params, name)
         if (
             isinstance(value, bool)
-            or not isinstance(value, (int, float))
+            or not isinstance(value, numbers.Real)  # numpy scalars too
             or not math.isfinite(value)
             or value <= 0.0
         ):
             raise ValueError(f"params.{name} must be a positive finite number, got {value!r}")
     m = params.clearance_margin
-    if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m < 0.0:
+    if isinstance(m, bool) or not isinstance(m, numbers.Real) or not math.isfinite(m) or m < 0.0:
         raise ValueError(f"params.clearance_margin must be finite and >= 0, got {m!r}")
     it = params.max_iterations
-    if isinstance(it, bool) or not isinstance(it, int) or it < 1:
+    if isinstance(it, bool) or not isinstance(it, numbers.Integral) or it < 1:
         raise ValueError(f"params.max_iterations must be a positive integer, got {it!r}")
     for name in ("use_q_measured", "use_pipe"):
         if not isinstance(getattr(params, name), bool):
@@ -336,6 +355,10 @@ class _CommandSystem(LeafSystem):
         instance; ValueError for a half-given plant or anything else."""
         if (plant is None) != (model_instance is None):
             raise ValueError("plant and model_instance must be given together")
+        if plant is not None:
+            from drake_snake.model import check_plant_instance
+
+            check_plant_instance(plant, model_instance)
         if arm is None:
             if plant is None:
                 raise ValueError("arm must be a SnakeArm (or None together with plant)")
@@ -440,7 +463,9 @@ class ScfabrikController(_CommandSystem):
     desired-state port: v is the command's velocity over the last update, and q(t)
     runs at that velocity from the command before it to the last one, which it
     reaches when the next update comes, see :meth:`desired_positions`) and
-    ``status`` (see :data:`STATUS_FIELDS`). A non-finite target holds the last q with v = 0 and sets
+    ``status`` (see :data:`STATUS_FIELDS`). A target that is not a rigid transform
+    (non-finite, or a rotation that is not orthonormal within :data:`POSE_TOLERANCE`, which
+    pydrake's RotationMatrix accepts unchecked) holds the last q with v = 0 and sets
     ``target_valid`` to 0.
 
     The parameters are validated and copied at construction (:attr:`params` returns a
@@ -662,13 +687,14 @@ class ScfabrikController(_CommandSystem):
         out_q = discrete_state.get_mutable_vector(self._q_index)
         out_v = discrete_state.get_mutable_vector(self._v_index)
         out_status = discrete_state.get_mutable_vector(self._status_index)
-        if not np.all(np.isfinite(X_WT)):
+        with np.errstate(over="ignore", invalid="ignore"):  # a huge target overflows in B
+            X_BT = self._X_BW @ X_WT
+        if not _is_rigid_transform(X_BT):
             # hold the last good q; status says why nothing moved
             out_q.SetFromVector(q_cmd)
             out_v.SetFromVector(np.zeros_like(q_cmd))
             out_status.SetFromVector(status)
             return EventStatus.Succeeded()
-        X_BT = self._X_BW @ X_WT
         X_last = state(self._target_index).get_value()
         unchanged = (
             obstacles is None

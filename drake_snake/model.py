@@ -35,6 +35,7 @@ __all__ = [
     "arm_differences",
     "arm_from_plant",
     "arm_sdf",
+    "check_plant_instance",
     "joint_names",
     "link_names",
     "paper_sdf_path",
@@ -84,6 +85,13 @@ def link_names(arm):
 def _check_arm(arm):
     if not isinstance(arm, SnakeArm):
         raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+
+
+def _check_model_name(argument, name):
+    if not isinstance(name, str) or not name or any(c in name for c in "<>&\"'"):
+        raise ValueError(f"{argument} must be a non-empty XML-safe string, got {name!r}")
+    if "::" in name:
+        raise ValueError(f"{argument} must not contain '::' (Drake's scope separator): {name!r}")
 
 
 def _inertia_block(mass, ixx, iyy, izz, com_x, indent):
@@ -148,8 +156,7 @@ def arm_sdf(arm, name=PAPER_MODEL_NAME):
     then the feed followed by q, and :func:`add_arm` welds ``rail`` at ``arm.X_WB``.
     """
     _check_arm(arm)
-    if not isinstance(name, str) or not name or any(c in name for c in "<>&\"'"):
-        raise ValueError(f"name must be a non-empty XML-safe string, got {name!r}")
+    _check_model_name("name", name)
     n = arm.n_modules
     a = arm.link_lengths
     r = arm.link_radii
@@ -247,6 +254,10 @@ def add_arm(
     if arm is None:
         arm = SnakeArm.paper()
     _check_arm(arm)
+    _check_model_name("model_name", model_name)
+    if plant.is_finalized():
+        # Drake aborts the process on adding a model to a finalized plant
+        raise ValueError("plant is finalized: add the arm before plant.Finalize()")
     sdf = arm_sdf(arm, model_name)
     parser = Parser(plant)
     if sdf == arm_sdf(SnakeArm.paper(), PAPER_MODEL_NAME):
@@ -284,6 +295,24 @@ def _link_radius_from_geometry(plant, body, scene_graph):
     return max(radii)
 
 
+def check_plant_instance(plant, model_instance):
+    """ValueError unless ``plant`` is a finalized MultibodyPlant and ``model_instance`` a
+    ModelInstanceIndex of it."""
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import ModelInstanceIndex
+
+    if not isinstance(plant, MultibodyPlant):
+        raise ValueError(f"plant must be a MultibodyPlant, got {type(plant).__name__}")
+    if not plant.is_finalized():
+        raise ValueError("plant must be finalized")
+    if not isinstance(model_instance, ModelInstanceIndex):
+        raise ValueError(
+            f"model_instance must be a ModelInstanceIndex, got {type(model_instance).__name__}"
+        )
+    if int(model_instance) >= plant.num_model_instances():
+        raise ValueError(f"model_instance {model_instance} is not in the plant")
+
+
 def arm_from_plant(plant, model_instance, link_radius=None, scene_graph=None, tool_frame="tool"):
     """The :class:`SnakeArm` of ``model_instance`` in a finalized MultibodyPlant.
 
@@ -307,8 +336,7 @@ def arm_from_plant(plant, model_instance, link_radius=None, scene_graph=None, to
     """
     from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
 
-    if not plant.is_finalized():
-        raise ValueError("plant must be finalized")
+    check_plant_instance(plant, model_instance)
     if not plant.HasModelInstanceNamed(plant.GetModelInstanceName(model_instance)):
         raise ValueError(f"model_instance {model_instance} is not in the plant")
     joints = []
@@ -439,8 +467,10 @@ def arm_differences(arm, plant_arm, tol=FROM_PLANT_TOL):
     if arm.nq != plant_arm.nq:
         return [f"nq: the arm has {arm.nq} joints, the plant {plant_arm.nq}"]
     dp = float(np.linalg.norm(arm.X_WB[:3, 3] - plant_arm.X_WB[:3, 3]))
-    R = arm.X_WB[:3, :3].T @ plant_arm.X_WB[:3, :3]
-    angle = math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(R) - 1.0))))
+    # the angle from the chord |Ra - Rb|_F = 2 sqrt(2) sin(angle / 2), well-conditioned
+    # near 0 (acos of the trace turns a round-off of 1e-16 into 2e-8 rad)
+    chord = float(np.linalg.norm(arm.X_WB[:3, :3] - plant_arm.X_WB[:3, :3]))
+    angle = 2.0 * math.asin(min(1.0, chord / (2.0 * math.sqrt(2.0))))
     if dp > tol or angle > tol:
         out.append(
             f"X_WB: the arm's base is {dp * 1e3:.4g} mm and {math.degrees(angle):.4g} deg "
