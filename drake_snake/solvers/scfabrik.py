@@ -289,8 +289,17 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
     # attempts is the warm list: a cold start skips its leading LOCAL
     first = 1 if attempts.shape[0] > 1 and attempts[0] == LOCAL and not warm else 0
     n_att = attempts.shape[0]
+    start_stretch = start
     if unreachable:
-        n_att = min(n_att, first + 1)  # beyond reach: the first attempt's stretch is the best
+        # beyond reach: the first shaping attempt's stretch is the best; a warm start
+        # also keeps its local refinement, its stretch starts from the straight arm (as
+        # a cold start's does: a curled start can stretch into a worse local optimum),
+        # and the nearer of the two wins
+        if attempts[first] == LOCAL:
+            n_att = min(n_att, first + 2)
+            start_stretch = bend_straight(np.zeros(nq), lo, hi)
+        else:
+            n_att = min(n_att, first + 1)
     # with an environment, the best configuration that stays clear wins over any that
     # does not (a clear start counts): an obstructed target still gets a clear q
     q_clear = np.empty(nq)
@@ -305,7 +314,7 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
         if used >= budget:
             break
         attempt = attempts[t]
-        q[:] = start
+        q[:] = start_stretch if attempt != LOCAL else start
         pointing = attempt
         geo = min(budget - used, ip[I_GEO])
         if attempt == LOCAL:
