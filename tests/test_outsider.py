@@ -15,7 +15,8 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from examples import examples
+from hypothesis import given
 from hypothesis import strategies as st
 from test_oracles import chain, sampled_pipe_clearance, task_errors
 
@@ -27,15 +28,6 @@ from drake_snake.tracking import EVENT_COLD, MAX_JOINT_STEP
 MODES = ("position", "pointing", "pose")
 #: a call taking longer than this (s) is a hang, not a slow solve
 HANG = 60.0
-
-
-def examples(count):
-    return settings(
-        max_examples=count,
-        deadline=None,
-        derandomize=True,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
-    )
 
 
 @pytest.fixture(autouse=True, scope="module")

@@ -12,8 +12,9 @@ import math
 
 import numpy as np
 import pytest
+from examples import examples
 from fk_oracle import errors, half_space_clearance
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from drake_snake import SnakeArm, Status, solve
@@ -23,21 +24,7 @@ METHODS = ("scfabrik", "improved", "fabrik", "two_layer", "dls")
 MODES = ("position", "pointing", "pose")
 
 
-def examples(count):
-    return settings(
-        max_examples=count,
-        deadline=None,
-        derandomize=True,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
-    )
-
-
-SETTINGS = settings(
-    max_examples=100,
-    deadline=None,
-    derandomize=True,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
-)
+SETTINGS = examples(100)
 
 
 def rotation(rv):
