@@ -25,6 +25,7 @@ bends in the base's x-y plane this is the frame a yaw-only arm would have.
 
 import collections.abc
 import dataclasses
+import re
 import types
 import typing
 from dataclasses import dataclass, field
@@ -521,6 +522,19 @@ def _pick_variant(value: Any, schema: Any) -> Any:
     return members[0] if len(members) == 1 or isinstance(value, dict) else None
 
 
+def _vector_size(schema: Any) -> int | None:
+    """N for a Drake schema field holding an N-vector (a Union with
+    ``DeterministicVector`` of size N, the type of ``translation`` and ``deg``), else
+    None."""
+    if typing.get_origin(schema) is not typing.Union:
+        return None
+    for m in typing.get_args(schema):
+        found = re.fullmatch(r"DeterministicVector\D(\d+)\D", getattr(m, "__name__", ""))
+        if found:
+            return int(found.group(1))
+    return None
+
+
 def check_keys(value: Any, schema: Any, path: str = "") -> None:
     """ValueError naming the full path (``arm.n_modulez``) of the first key in the
     untyped YAML data ``value`` that the schema has no field for.
@@ -529,6 +543,9 @@ def check_keys(value: Any, schema: Any, path: str = "") -> None:
     variants (``!Rpy``); a string where a number is due is named too; values of other
     types are left to ``yaml_load_typed``.
     """
+    size = _vector_size(schema)
+    if size is not None and isinstance(value, list) and len(value) != size:
+        raise ValueError(f"{path} must hold {size} numbers, got {len(value)}: {value!r}")
     schema = _pick_variant(value, schema)
     if schema is None or value is None:
         return

@@ -110,6 +110,20 @@ def test_unknown_key_is_named_by_its_full_path(tmp_path, yaml_text, path):
         load_scenario(_write(tmp_path, yaml_text))
 
 
+@pytest.mark.parametrize(
+    ("yaml_text", "path", "count"),
+    [
+        ("arm: {X_WB: {translation: [0, 0]}}\n", "arm.X_WB.translation", 2),
+        ("arm: {X_WB: {rotation: !Rpy {deg: [0, 0, 1, 2]}}}\n", "arm.X_WB.rotation.deg", 4),
+        ("targets: {kind: poses, poses: [{translation: [1, 0, 0, 0]}]}\n",
+         "targets.poses[0].translation", 4),
+    ],
+)  # fmt: skip
+def test_a_vector_of_the_wrong_length_is_named_by_its_full_path(tmp_path, yaml_text, path, count):
+    with pytest.raises(ValueError, match=rf"{re.escape(path)} must hold 3 numbers, got {count}"):
+        load_scenario(_write(tmp_path, yaml_text))
+
+
 def test_name_defaults_to_the_file_stem(tmp_path):
     text = (scenario_dir() / "curved_pipe.yaml").read_text(encoding="utf-8")
     unnamed = "\n".join(line for line in text.splitlines() if not line.startswith("name:"))
