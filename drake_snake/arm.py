@@ -57,7 +57,8 @@ def _det3(R):
 
 def finite_scalar(name: str, value: Any) -> float:
     """``value`` as a finite float, raising ValueError naming ``name`` otherwise."""
-    if isinstance(value, bool):
+    if isinstance(value, (bool, str, bytes)):
+        # float("0.14") would pass: a number given as text is a mistake upstream
         raise ValueError(f"{name} must be a number, got {value!r}")
     try:
         v = float(value)

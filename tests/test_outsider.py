@@ -669,3 +669,11 @@ def test_an_arm_welded_at_any_rotation_matches_its_plant():
     X = arm.X_WB @ np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
     turned = SnakeArm(4, 0.2, 0.02, -0.7, 0.7, X_WB=X)
     assert any("X_WB" in d for d in arm_differences(arm, turned))
+
+
+@pytest.mark.parametrize("text", ["0.14", b"0.14"])
+def test_a_number_given_as_text_is_a_value_error_naming_it(text):
+    with pytest.raises(ValueError, match="radius must be a number"):
+        Pipe([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], text)
+    with pytest.raises(ValueError, match="clearance_margin"):
+        Solver(SnakeArm.paper(), "pose", clearance_margin=text)
