@@ -75,7 +75,7 @@ def pack_constraints(arm, pipe=None, obstacles=None, margin=0.0):
     return verts, dirs, lens, entry, normal, free_r, bore, hs_p, hs_n, hs_off, hs_link, as_c(r)
 
 
-@jit_leaf
+@jit
 def has_environment(cons):
     """A pipe or at least one obstacle half-space (else every point is free)."""
     return cons[0].shape[0] >= 2 or cons[10].shape[0] > 0
