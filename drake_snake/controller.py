@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import copy
 import math
-import numbers
 from collections.abc import Iterable
 
 import numpy as np
@@ -27,7 +26,7 @@ from drake_snake.arm import SnakeArm
 from drake_snake.pipe import Pipe
 from drake_snake.scenario import ControllerParams
 from drake_snake.scene import EnvironmentQuery, arm_geometry_ids, arm_link_of_geometry
-from drake_snake.solvers import METHODS, MODES, Obstacles, Solver, Status, orientation_error
+from drake_snake.solvers import Obstacles, Solver, Status, orientation_error
 from drake_snake.tracking import interpolate_pose, solver_step
 
 __all__ = [
@@ -229,34 +228,7 @@ def rate_limited_step(arm, q_from, q_to, max_step, pipe=None, obstacles=None, ma
 def _check_params(params):
     if not isinstance(params, ControllerParams):
         raise ValueError(f"params must be a ControllerParams, got {type(params).__name__}")
-    if not isinstance(params.method, str) or params.method not in METHODS:
-        raise ValueError(f"params.method must be one of {sorted(METHODS)}, got {params.method!r}")
-    if params.mode not in MODES:
-        raise ValueError(f"params.mode must be one of {MODES}, got {params.mode!r}")
-    for name in (
-        "tol_position",
-        "tol_orientation",
-        "influence_distance",
-        "max_joint_speed",
-        "max_feed_speed",
-    ):
-        value = getattr(params, name)
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, numbers.Real)  # numpy scalars too
-            or not math.isfinite(value)
-            or value <= 0.0
-        ):
-            raise ValueError(f"params.{name} must be a positive finite number, got {value!r}")
-    m = params.clearance_margin
-    if isinstance(m, bool) or not isinstance(m, numbers.Real) or not math.isfinite(m) or m < 0.0:
-        raise ValueError(f"params.clearance_margin must be finite and >= 0, got {m!r}")
-    it = params.max_iterations
-    if isinstance(it, bool) or not isinstance(it, numbers.Integral) or it < 1:
-        raise ValueError(f"params.max_iterations must be a positive integer, got {it!r}")
-    for name in ("use_q_measured", "use_pipe"):
-        if not isinstance(getattr(params, name), bool):
-            raise ValueError(f"params.{name} must be a bool, got {getattr(params, name)!r}")
+    params.validate("params")
 
 
 class _CommandSystem(LeafSystem):

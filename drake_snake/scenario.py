@@ -25,6 +25,8 @@ bends in the base's x-y plane this is the frame a yaw-only arm would have.
 
 import collections.abc
 import dataclasses
+import math
+import numbers
 import re
 import types
 import typing
@@ -249,14 +251,18 @@ class ControllerParams:
     max_joint_speed: float = 1.0
     max_feed_speed: float = 0.1
 
-    def validate(self):
-        """ValueError naming the first bad parameter."""
+    def validate(self, prefix: str = "controller") -> None:
+        """ValueError naming the first bad parameter as ``prefix.name`` (the scenario's
+        ``controller.tol_position``; the controllers say ``params.tol_position``).
+        numpy scalars count as numbers."""
         from drake_snake.solvers import METHODS, MODES
 
         if not isinstance(self.method, str) or self.method not in METHODS:
-            raise ValueError(f"controller.method must be one of {sorted(METHODS)}")
-        if self.mode not in MODES:
-            raise ValueError(f"controller.mode must be one of {MODES}, got {self.mode!r}")
+            raise ValueError(
+                f"{prefix}.method must be one of {sorted(METHODS)}, got {self.method!r}"
+            )
+        if not isinstance(self.mode, str) or self.mode not in MODES:
+            raise ValueError(f"{prefix}.mode must be one of {MODES}, got {self.mode!r}")
         for name in (
             "tol_position",
             "tol_orientation",
@@ -264,15 +270,23 @@ class ControllerParams:
             "max_joint_speed",
             "max_feed_speed",
         ):
-            if not _number(f"controller.{name}", getattr(self, name)) > 0.0:
-                raise ValueError(f"controller.{name} must be positive")
-        if not _number("controller.clearance_margin", self.clearance_margin) >= 0.0:
-            raise ValueError("controller.clearance_margin must be >= 0")
-        if isinstance(self.max_iterations, bool) or int(self.max_iterations) < 1:
-            raise ValueError("controller.max_iterations must be a positive integer")
+            value = getattr(self, name)
+            if not _real(value) or not math.isfinite(value) or value <= 0.0:
+                raise ValueError(f"{prefix}.{name} must be a positive finite number, got {value!r}")
+        m = self.clearance_margin
+        if not _real(m) or not math.isfinite(m) or m < 0.0:
+            raise ValueError(f"{prefix}.clearance_margin must be finite and >= 0, got {m!r}")
+        it = self.max_iterations
+        if isinstance(it, bool) or not isinstance(it, numbers.Integral) or it < 1:
+            raise ValueError(f"{prefix}.max_iterations must be a positive integer, got {it!r}")
         for name in ("use_q_measured", "use_pipe"):
             if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"controller.{name} must be a bool, got {getattr(self, name)!r}")
+                raise ValueError(f"{prefix}.{name} must be a bool, got {getattr(self, name)!r}")
+
+
+def _real(value: Any) -> bool:
+    """A real number (numpy scalars too), not a bool or a string."""
+    return not isinstance(value, bool) and isinstance(value, numbers.Real)
 
 
 def _default_plant_config() -> MultibodyPlantConfig:
