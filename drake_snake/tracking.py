@@ -233,15 +233,14 @@ def _local_variant(solver):
     return solver.with_options(cast(ScfabrikOptions, opts).local_step())
 
 
-def _settled(solver, X, res, obstacles, local=None):
+def _settled(solver, X, res, obstacles, local):
     """A cold start in a pipe settled at its target: up to SETTLE_SOLVES warm local
     solves at X, each from the last q (whose straightening leans the shape towards less
     Eq. 6 variance), kept while converged, clear, within MAX_JOINT_STEP of the one
-    before and of less variance. Returns (the last result, the q's the arm passes,
-    solves)."""
+    before and of less variance (``local``: the solver's local variant). Returns (the
+    last result, the q's the arm passes, solves)."""
     if not solver.options.has_local_step:
         return res, [res.q], 0
-    local = _local_variant(solver) if local is None else local
     seq = [res.q]
     used = 0
     for _ in range(SETTLE_SOLVES):
@@ -264,7 +263,7 @@ def _joint_step(q_a, q_b):
     return float(np.abs(q_b - q_a).max())
 
 
-def _bounded_step(solver, X_a, X_b, q_a, obstacles, sub=None):
+def _bounded_step(solver, X_a, X_b, q_a, obstacles, sub):
     """Alg. 4's continuity guarantee for one waypoint: (result, event, dense q's, solves
     beyond the first).
 
@@ -277,10 +276,8 @@ def _bounded_step(solver, X_a, X_b, q_a, obstacles, sub=None):
     waypoint is reached along the path; farther, it is reached by a joint-space move in
     bounded increments if every increment is clear (the tool leaves the path:
     "off_path"); otherwise the last q is held and the waypoint reported as failed
-    ("held"). ``sub``: the solver's local variant, if built already."""
+    ("held"). ``sub``: the solver's local variant (:func:`_local_variant`)."""
     opts = cast(ScfabrikOptions, solver.options)  # the one method with a local step
-    if sub is None:
-        sub = _local_variant(solver)
     first = sub.solve(X_b, q0=q_a, obstacles=obstacles)
     if first.success and _joint_step(q_a, first.q) <= MAX_JOINT_STEP:
         return first, EVENT_STEP, [first.q], 0
