@@ -18,7 +18,6 @@ from test_oracles import chain, sampled_pipe_clearance, task_errors
 
 from drake_snake import SnakeArm, Solver
 from drake_snake.solvers import scfabrik as sc
-from drake_snake.solvers.virtual_arm import centerline_start
 
 #: an iteration budget no attempt of these solves comes near (so none is cut short)
 BUDGET = 1_000_000
@@ -29,12 +28,8 @@ PIPES = 12
 
 def _kernel_call(solver, X, attempts, ip):
     """SCFABRIK's kernel on X from the straight arm, with the solver's own arrays."""
-    arm, pipe, margin = solver.arm, solver.pipe, solver.clearance_margin
-    a, lo, hi = solver._a, solver._lo, solver._hi
-    cons = solver._cons
-    seeds = np.array(
-        [centerline_start(arm, pipe, margin, X[:3, 3], a, lo, hi, cons, s) for s in (1.0, -1.0)]
-    )
+    arm, a, lo, hi, cons = solver.arm, solver._a, solver._lo, solver._hi, solver._cons
+    seeds = solver._centerline_seeds(X[:3, 3], cons)
     q_out = np.empty(arm.nq)
     _, e_p, e_o, clearance, status = sc.scfabrik(
         np.zeros(arm.nq), a, lo, hi, X, cons, np.asarray(attempts, np.int64), seeds,

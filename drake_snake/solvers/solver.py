@@ -349,15 +349,7 @@ class Solver:
         attempts = self._attempts
         seeds = self._no_seeds
         if self._pipe is not None and not self._options.local_only:
-            p = X[:3, 3]
-            seeds = np.array(
-                [
-                    centerline_start(
-                        self._arm, self._pipe, self._margin, p, self._a, self._lo, self._hi, cons, s
-                    )
-                    for s in (1.0, -1.0)
-                ]
-            )
+            seeds = self._centerline_seeds(X[:3, 3], cons)
         q_out = np.empty(nq)
         if ip is self._ip_free:
             # free space: the kernel makes its own (empty) constraint arrays
@@ -384,6 +376,19 @@ class Solver:
             q_raw=q_out.copy(),  # the kernel's own answer (it clips nothing afterwards)
         )
         return r
+
+    def _centerline_seeds(self, p_BT, cons):
+        """The starts of the FOLLOW and FOLLOW_OTHER_WAY attempts for a tool at p_BT: the
+        arm wound along the centerline behind it, one way and the other (a (2, nq)
+        array for the kernel)."""
+        return np.array(
+            [
+                centerline_start(
+                    self._arm, self._pipe, self._margin, p_BT, self._a, self._lo, self._hi, cons, s
+                )
+                for s in (1.0, -1.0)
+            ]
+        )
 
     def _target(self, X_BT, name):
         if type(X_BT) is np.ndarray and X_BT.dtype == np.float64 and X_BT.shape == (4, 4):
