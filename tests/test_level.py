@@ -32,6 +32,16 @@ def _cold(arm, pipe, X, mode, monkeypatch=None, steps=None):
     return Solver(arm, mode, pipe=pipe, clearance_margin=MARGIN).solve(X)
 
 
+def _first_certified_waypoints(certified, mode):
+    """(pipe, X_BT) of the first certified waypoint of each pipe in PIPES that has one."""
+    for i in PIPES:
+        feas = certified[mode]["feasible"][i]
+        if certified["done"][i] and feas.any():
+            gp = certified["pipes"][i]
+            pipe = gp.pipe()
+            yield pipe, gp.targets(pipe)[feas][0]
+
+
 def _check(arm, pipe, X, mode, q):
     e_p, e_o = task_errors(arm, q, X, mode)
     assert e_p <= TOL_P * (1 + 1e-6) and e_o <= TOL_O * (1 + 1e-6)
@@ -45,13 +55,7 @@ def test_cold_starts_in_pipes_are_levelled(arm, certified, mode, monkeypatch):
     is never of more variance than the unlevelled one, and is of clearly less on some
     pipes."""
     drops = []
-    for i in PIPES:
-        feas = certified[mode]["feasible"][i]
-        if not certified["done"][i] or not feas.any():
-            continue
-        gp = certified["pipes"][i]
-        pipe = gp.pipe()
-        X = gp.targets(pipe)[feas][0]
+    for pipe, X in _first_certified_waypoints(certified, mode):
         with monkeypatch.context() as m:
             plain = _cold(arm, pipe, X, mode, m, 0)
         lev = _cold(arm, pipe, X, mode)
@@ -69,13 +73,7 @@ def test_level_keeps_its_box_the_task_and_the_margin(arm, certified):
     mode = "pointing"
     box = math.radians(1.0)
     moved = 0
-    for i in PIPES:
-        feas = certified[mode]["feasible"][i]
-        if not certified["done"][i] or not feas.any():
-            continue
-        gp = certified["pipes"][i]
-        pipe = gp.pipe()
-        X = gp.targets(pipe)[feas][0]
+    for pipe, X in _first_certified_waypoints(certified, mode):
         with pytest.MonkeyPatch.context() as m:
             r = _cold(arm, pipe, X, mode, m, 0)
         if not r.success:
