@@ -10,76 +10,12 @@ from numpy.typing import ArrayLike
 
 from drake_snake._jit import jit
 from drake_snake.rotation import rot_y, rot_z
+from drake_snake.validation import as_pose_matrix, check_finite_array, finite_scalar
 
 __all__ = ["SnakeArm", "as_pose_matrix", "check_finite_array", "finite_scalar"]
 
 #: Segment-length tolerance (m) accepted by :meth:`SnakeArm.angles_from_points`.
 POINTS_LENGTH_TOL = 1e-6
-
-
-_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
-_I3 = np.eye(3)
-
-
-def check_finite_array(name: str, value: Any, shape: tuple | None = None) -> np.ndarray:
-    """Return ``value`` as a float array, raising ValueError naming ``name`` on bad input."""
-    if type(value) is np.ndarray and value.dtype == np.float64:
-        arr = value
-    else:
-        try:
-            is_complex = np.iscomplexobj(value)
-        except (TypeError, ValueError):
-            is_complex = False  # not array-like at all: the conversion below names it
-        if is_complex:
-            raise ValueError(f"{name} must be real, got complex values")
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{name} must be numeric: {exc}") from None
-    if shape is not None:
-        if arr.ndim != len(shape) or any(
-            s is not None and a != s for a, s in zip(arr.shape, shape, strict=True)
-        ):
-            dims = ["N" if s is None else str(s) for s in shape]
-            want = "(" + ", ".join(dims) + ("," if len(dims) == 1 else "") + ")"
-            raise ValueError(f"{name} must have shape {want}, got {arr.shape}")
-    # a finite sum means every entry is finite (NaN and inf propagate); only when it is
-    # not is the exact, slower test needed (a sum can overflow on huge finite values)
-    if not math.isfinite(float(arr.sum())) and not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or inf")
-    return arr
-
-
-def _det3(R):
-    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
-    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-
-
-def finite_scalar(name: str, value: Any) -> float:
-    """``value`` as a finite float, raising ValueError naming ``name`` otherwise."""
-    if isinstance(value, (bool, str, bytes)):
-        # float("0.14") would pass: a number given as text is a mistake upstream
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
-
-
-def as_pose_matrix(name: str, X: Any, tol: float = 1e-6) -> np.ndarray:
-    """A 4x4 homogeneous matrix from a 4x4 array or a pydrake RigidTransform, validated."""
-    if hasattr(X, "GetAsMatrix4"):
-        X = X.GetAsMatrix4()
-    X = check_finite_array(name, X, (4, 4))
-    R = X[:3, :3]
-    if np.max(np.abs(X[3] - _LAST_ROW)) > tol:
-        raise ValueError(f"{name} last row must be [0, 0, 0, 1]")
-    if np.max(np.abs(R.T @ R - _I3)) > tol or _det3(R) < 0.0:
-        raise ValueError(f"{name} rotation is not orthonormal (tolerance {tol})")
-    return X.copy()
 
 
 @jit

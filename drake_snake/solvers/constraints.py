@@ -43,7 +43,8 @@ def pack_constraints(arm, pipe=None, obstacles=None, margin=0.0):
     points), or every link when -1. Without a pipe, verts is empty and the radii inf.
     """
     r = arm.link_radii
-    r_pt = np.empty(arm.n_modules + 1)
+    n_links = r.shape[0]
+    r_pt = np.empty(n_links + 1)
     r_pt[0] = r[0]
     r_pt[-1] = r[-1]
     r_pt[1:-1] = np.maximum(r[:-1], r[1:])
@@ -61,8 +62,8 @@ def pack_constraints(arm, pipe=None, obstacles=None, margin=0.0):
         lens = np.zeros(0)
         entry = np.zeros(3)
         normal = np.array([1.0, 0.0, 0.0])
-        free_r = np.full(arm.n_modules + 1, np.inf)
-        bore = np.full(arm.n_modules, np.inf)
+        free_r = np.full(n_links + 1, np.inf)
+        bore = np.full(n_links, np.inf)
     if obstacles is not None and len(obstacles):
         hs_p = as_c(obstacles.points)
         hs_n = as_c(obstacles.normals)

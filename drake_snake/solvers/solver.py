@@ -13,7 +13,9 @@ import numpy as np
 
 from drake_snake._jit import announce_compile, jit
 from drake_snake.arm import SnakeArm, check_finite_array
+from drake_snake.chain import SerialChain
 from drake_snake.pipe import Pipe
+from drake_snake.solvers import chain_ik as _chain
 from drake_snake.solvers import scfabrik as _sc
 from drake_snake.solvers.constraints import pack_constraints
 from drake_snake.solvers.kinematics import ORIENT, as_c
@@ -140,9 +142,22 @@ def _obstacles(arm, obstacles):
         except (TypeError, ValueError):
             raise ValueError("obstacles must be an Obstacles or a (points, normals) pair") from None
         obs = Obstacles(points, normals)
-    if obs is not None and len(obs) and np.max(obs.links) >= arm.n_modules:
-        raise ValueError(f"obstacles.links must name links 0..{arm.n_modules - 1} (or -1)")
+    n_links = len(arm.link_radii)
+    if obs is not None and len(obs) and np.max(obs.links) >= n_links:
+        raise ValueError(f"obstacles.links must name links 0..{n_links - 1} (or -1)")
     return obs
+
+
+def _check_arm(arm):
+    if not isinstance(arm, (SnakeArm, SerialChain)):
+        raise ValueError(f"arm must be a SnakeArm or a SerialChain, got {type(arm).__name__}")
+
+
+def _aligned(X, align):
+    """X @ align where X is finite (else X itself: check_target names the NaN)."""
+    if not np.all(np.isfinite(X)):
+        return X
+    return X @ align
 
 
 _LOADED: dict[str, Any] = {}
@@ -169,7 +184,7 @@ class Solver:
 
     def __init__(
         self,
-        arm: SnakeArm,
+        arm: SnakeArm | SerialChain,
         mode: str = "pose",
         method: str = "scfabrik",
         pipe: Pipe | None = None,
@@ -180,12 +195,17 @@ class Solver:
         clearance_margin: float = 0.0,
         max_iterations: int | None = None,
     ) -> None:
-        if not isinstance(arm, SnakeArm):
-            raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+        _check_arm(arm)
         if mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
         if not isinstance(method, str) or method not in METHODS:
             raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+        self._general = isinstance(arm, SerialChain)
+        if self._general and method != "scfabrik":
+            raise ValueError(
+                f"method {method!r} serves SnakeArm's Hooke modules only; a SerialChain is "
+                "solved by method 'scfabrik'"
+            )
         self._options = options_for(method, options)
         tol_p = _positive("tol_position", tol_position)
         tol_o = _positive("tol_orientation", tol_orientation)
@@ -219,7 +239,6 @@ class Solver:
         self._margin = float(clearance_margin)
         self._max_iterations = int(max_iterations)
         self._orient = ORIENT[mode]
-        self._a = as_c(arm.link_lengths)
         self._lo = as_c(arm.q_lower)
         self._hi = as_c(arm.q_upper)
         self._cons = pack_constraints(arm, pipe, None, self._margin)
@@ -227,6 +246,20 @@ class Solver:
         #: the cold start, shared by every call (the kernels copy their start, never
         #: write it; a read-only array would be a kernel signature of its own)
         self._zeros = np.zeros(arm.nq)
+        #: a SerialChain's tool turned so that its x axis is the pointing axis (None:
+        #: the tool's own x axis already is)
+        self._align: np.ndarray | None = None
+        if self._general:
+            chain = cast(SerialChain, arm)
+            self._kin = (
+                as_c(chain.joint_poses), as_c(chain.axes), as_c(chain.kernel_tool_pose)
+            )  # fmt: skip
+            self._seg = as_c(chain.segment_lengths)
+            if not np.array_equal(chain.tool_alignment, np.eye(3)):
+                self._align = np.eye(4)
+                self._align[:3, :3] = chain.tool_alignment
+            return
+        self._a = as_c(arm.link_lengths)
         if method == "scfabrik":
             opts = cast(ScfabrikOptions, self._options)
             # the warm list; the kernel skips its leading LOCAL on a cold start
@@ -257,7 +290,7 @@ class Solver:
 
     # ------------------------------------------------------------------ properties
     @property
-    def arm(self) -> SnakeArm:
+    def arm(self) -> SnakeArm | SerialChain:
         return self._arm
 
     @property
@@ -337,6 +370,8 @@ class Solver:
             if not math.isfinite(float(q.sum())) and not np.all(np.isfinite(q)):
                 raise ValueError("q0 contains NaN or inf")
         obs = _obstacles(self._arm, obstacles) if obstacles is not None else None
+        if self._general:
+            return self._solve_chain(X, q, q0 is not None, obs)
         if self._method != "scfabrik":
             return self._solve_baseline(X, np.clip(q, self._lo, self._hi), obs)
         cons = self._cons
@@ -377,6 +412,32 @@ class Solver:
         )
         return r
 
+    def _solve_chain(self, X, q, warm, obs):
+        """SCFABRIK on a SerialChain (:func:`drake_snake.solvers.chain_ik.solve_chain`)."""
+        cons = self._cons
+        if obs is not None:
+            cons = pack_constraints(self._arm, self._pipe, obs, self._margin)
+        q_out = np.empty(self._arm.nq)
+        announce_compile(_chain.solve_chain, "serial-chain SCFABRIK solver")
+        used, e_p, e_o, clearance, status = _chain.solve_chain(
+            q, warm, self._kin, self._lo, self._hi, self._seg, X, cons, self._orient,
+            self._max_iterations, self._tol_p, self._tol_o, self._margin, self._arm.length,
+            q_out,
+        )  # fmt: skip
+        r = _new(IkResult)
+        r.__dict__.update(
+            q=q_out,
+            status=_STATUS[status],
+            position_error=e_p,
+            orientation_error=e_o,
+            iterations=used,
+            mode=self._mode,
+            method="scfabrik",
+            clearance=clearance,
+            q_raw=q_out.copy(),
+        )
+        return r
+
     def _centerline_seeds(self, p_BT, cons):
         """The starts of the FOLLOW and FOLLOW_OTHER_WAY attempts for a tool at p_BT: the
         arm wound along the centerline behind it, one way and the other (a (2, nq)
@@ -393,6 +454,8 @@ class Solver:
     def _target(self, X_BT, name):
         if type(X_BT) is np.ndarray and X_BT.dtype == np.float64 and X_BT.shape == (4, 4):
             X = np.empty((4, 4))  # the common case first: a float 4x4 array
+            if self._align is not None:
+                X_BT = _aligned(X_BT, self._align)
             code = check_target(X_BT, self._orient, X)
             if code:
                 raise ValueError(_TARGET_ERRORS[code].format(name))
@@ -417,6 +480,8 @@ class Solver:
                 )
             raise ValueError(f"{name} must have shape (4, 4), got {X_BT.shape}")
         X = np.empty((4, 4))
+        if self._align is not None:
+            X_BT = _aligned(X_BT, self._align)
         code = check_target(X_BT, self._orient, X)
         if code:
             raise ValueError(_TARGET_ERRORS[code].format(name))
@@ -485,7 +550,7 @@ def finish(problem: Problem, out: MethodOutput, method: str) -> IkResult:
 
 
 def solve(
-    arm: SnakeArm,
+    arm: SnakeArm | SerialChain,
     X_BT_target: Any,
     mode: str = "pose",
     q0: np.ndarray | None = None,
@@ -504,8 +569,7 @@ def solve(
     many targets). ``**options`` are the fields of the method's options dataclass
     (e.g. ScfabrikOptions); an unknown one is a ValueError naming it.
     """
-    if not isinstance(arm, SnakeArm):
-        raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+    _check_arm(arm)
     if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
     solver = Solver(

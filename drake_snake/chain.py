@@ -1,0 +1,365 @@
+"""§2.1 generalised: a serial chain of revolute joints, each with its own axis and the
+fixed transform to the next, exactly as a MultibodyPlant holds them.
+
+The paper's arm (:class:`drake_snake.SnakeArm`) is the special case of two coincident
+orthogonal axes per module; this model also covers single-axis modules with links
+between them and any twist from one axis to the next, universal joints (two axes at
+one point), welded bodies between joints (folded into the fixed transforms), any axis
+order and sign, an odd joint count, unequal links and a tool anywhere on the last
+body. The kinematics (:func:`chain_fk_into`) are compiled; the class validates and
+packs.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from drake_snake._jit import jit
+from drake_snake.validation import as_pose_matrix, check_finite_array, finite_scalar
+
+__all__ = ["SerialChain", "chain_fk_into", "chain_frames_into"]
+
+#: a joint axis must have a norm within this of 1 (it is normalised exactly)
+AXIS_NORM_TOL = 1e-6
+
+
+@jit
+def _rotate_about(M, w, u, c, s):
+    """M <- M R(u, angle) in place, with w = M u and (c, s) the angle's cosine and sine:
+    M R = c M + s M [u]x + (1 - c) w u^T (Rodrigues, multiplied out)."""
+    t = 1.0 - c
+    for i in range(3):
+        m0, m1, m2 = M[i, 0], M[i, 1], M[i, 2]
+        # row i of M [u]x: (m1 u2 - m2 u1, m2 u0 - m0 u2, m0 u1 - m1 u0)
+        M[i, 0] = c * m0 + s * (m1 * u[2] - m2 * u[1]) + t * w[i] * u[0]
+        M[i, 1] = c * m1 + s * (m2 * u[0] - m0 * u[2]) + t * w[i] * u[1]
+        M[i, 2] = c * m2 + s * (m0 * u[1] - m1 * u[0]) + t * w[i] * u[2]
+
+
+@jit
+def _advance(M, p, X):
+    """(M, p) <- (M, p) X in place, for the rigid transform X (4x4)."""
+    for i in range(3):
+        p[i] += M[i, 0] * X[0, 3] + M[i, 1] * X[1, 3] + M[i, 2] * X[2, 3]
+    for i in range(3):
+        m0, m1, m2 = M[i, 0], M[i, 1], M[i, 2]
+        for j in range(3):
+            M[i, j] = m0 * X[0, j] + m1 * X[1, j] + m2 * X[2, j]
+
+
+@jit
+def chain_fk_into(q, X_PJ, axes, X_JT, P, W, R):
+    """Forward kinematics of the chain into preallocated arrays: P (n+1, 3) the joint
+    origins and the tool origin in B, W (n, 3) the joint axes in B, R (3, 3) the tool
+    rotation R_BT. X_PJ[j] is joint j's frame in the frame of joint j-1 after its
+    rotation (B for j = 0), axes[j] its unit axis in that frame, X_JT the tool in the
+    last joint's rotated frame."""
+    n = q.shape[0]
+    p = np.zeros(3)
+    w = np.empty(3)
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = 1.0 if i == j else 0.0
+    for k in range(n):
+        _advance(R, p, X_PJ[k])
+        u = axes[k]
+        for i in range(3):
+            P[k, i] = p[i]
+            w[i] = R[i, 0] * u[0] + R[i, 1] * u[1] + R[i, 2] * u[2]
+            W[k, i] = w[i]
+        _rotate_about(R, w, u, math.cos(q[k]), math.sin(q[k]))
+    _advance(R, p, X_JT)
+    for i in range(3):
+        P[n, i] = p[i]
+
+
+@jit
+def chain_frames_into(q, X_PJ, axes, X_JT, out):
+    """out[k] = X_BJ_k (4x4): joint k's frame after its rotation, for every joint; out[n]
+    is the tool X_BT."""
+    n = q.shape[0]
+    p = np.zeros(3)
+    R = np.eye(3)
+    w = np.empty(3)
+    for k in range(n + 1):
+        _advance(R, p, X_JT if k == n else X_PJ[k])
+        if k < n:
+            u = axes[k]
+            for i in range(3):
+                w[i] = R[i, 0] * u[0] + R[i, 1] * u[1] + R[i, 2] * u[2]
+            _rotate_about(R, w, u, math.cos(q[k]), math.sin(q[k]))
+        for i in range(3):
+            for j in range(3):
+                out[k, i, j] = R[i, j]
+            out[k, i, 3] = p[i]
+            out[k, 3, i] = 0.0
+        out[k, 3, 3] = 1.0
+
+
+def _per_joint(name, value, n, positive=False):
+    arr = check_finite_array(name, value)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must be a scalar or have shape ({n},), got {arr.shape}")
+    if positive and np.any(arr <= 0.0):
+        raise ValueError(f"{name} must be positive, got {arr.tolist()}")
+    return np.array(arr, dtype=np.float64, order="C")
+
+
+def _frozen(arr):
+    arr = np.array(arr, dtype=np.float64, order="C")
+    arr.setflags(write=False)
+    return arr
+
+
+class SerialChain:
+    """A serial chain of ``n`` revolute joints with a tool (paper §2.1, generalised).
+
+    Kinematics: starting in the base frame B, for each joint j apply the fixed
+    transform ``joint_poses[j]`` (joint j's frame J_j in the previous joint's rotated
+    frame; in B for j = 0), then rotate by ``q[j]`` about ``axes[j]`` (a unit vector
+    in J_j); after the last joint apply ``tool_pose`` to reach the tool frame T.
+    ``pointing_axis`` (a unit vector in T, default its x axis) is the tool direction
+    that pointing targets align: a target's ``R_BT @ pointing_axis``. The body is the
+    polyline through the joint origins and the tool origin; segment j (joint j's
+    origin to the next) has radius ``link_radius[j]``.
+
+    ``joint_lower`` / ``joint_upper`` (rad) are scalars or shape (n,);
+    ``feed_range=(lo, hi)`` (m) slides the base along B's x axis, as for SnakeArm;
+    ``joint_names`` (optional) name the joints in q order for messages.
+    """
+
+    def __init__(
+        self,
+        joint_poses: ArrayLike,
+        axes: ArrayLike,
+        tool_pose: Any,
+        link_radius: ArrayLike,
+        joint_lower: ArrayLike,
+        joint_upper: ArrayLike,
+        X_WB: Any = None,
+        feed_range: Any = None,
+        pointing_axis: ArrayLike = (1.0, 0.0, 0.0),
+        joint_names: Any = None,
+    ) -> None:
+        X_PJ = check_finite_array("joint_poses", joint_poses)
+        if X_PJ.ndim != 3 or X_PJ.shape[1:] != (4, 4) or X_PJ.shape[0] < 1:
+            raise ValueError(f"joint_poses must have shape (n, 4, 4) with n >= 1, got {X_PJ.shape}")
+        n = X_PJ.shape[0]
+        for j in range(n):
+            as_pose_matrix(f"joint_poses[{j}]", X_PJ[j])
+        u = check_finite_array("axes", axes, (n, 3))
+        norms = np.linalg.norm(u, axis=1)
+        if np.any(np.abs(norms - 1.0) > AXIS_NORM_TOL):
+            j = int(np.argmax(np.abs(norms - 1.0)))
+            raise ValueError(f"axes[{j}] must be a unit vector, got norm {norms[j]:.6g}")
+        self._n = n
+        self._X_PJ = _frozen(X_PJ)
+        self._axes = _frozen(u / norms[:, None])
+        self._X_JT = _frozen(as_pose_matrix("tool_pose", tool_pose))
+        self._r = _frozen(_per_joint("link_radius", link_radius, n, positive=True))
+        self._lo = _frozen(_per_joint("joint_lower", joint_lower, n))
+        self._hi = _frozen(_per_joint("joint_upper", joint_upper, n))
+        if np.any(self._lo > self._hi):
+            j = int(np.argmax(self._lo > self._hi))
+            raise ValueError(f"joint_lower[{j}] must not exceed joint_upper[{j}]")
+        self._X_WB = _frozen(np.eye(4) if X_WB is None else as_pose_matrix("X_WB", X_WB))
+        self._feed_range = None if feed_range is None else _check_feed_range(feed_range)
+        v = check_finite_array("pointing_axis", pointing_axis, (3,))
+        nv = float(np.linalg.norm(v))
+        if not nv > 1e-9:
+            raise ValueError("pointing_axis must be a non-zero 3-vector")
+        self._u = _frozen(v / nv)
+        if joint_names is None:
+            joint_names = [f"joint_{j}" for j in range(n)]
+        names = [str(s) for s in joint_names]
+        if len(names) != n:
+            raise ValueError(f"joint_names must name {n} joints, got {len(names)}")
+        self._names = tuple(names)
+        # the segment lengths are fixed: joint j's origin to the next one's
+        d = [np.linalg.norm(X_PJ[j + 1, :3, 3]) for j in range(n - 1)]
+        d.append(np.linalg.norm(self._X_JT[:3, 3]))
+        self._d = _frozen(d)
+        self._reach = float(np.linalg.norm(X_PJ[0, :3, 3]) + np.sum(self._d))
+        if not self._reach > 0.0:
+            raise ValueError("the chain has no length: every joint and the tool at one point")
+        # the kernels' tool frame has its x axis along the pointing axis
+        self._R_align = _frozen(_frame_with_x(self._u))
+        X_JTk = self._X_JT.copy()
+        X_JTk[:3, :3] = X_JTk[:3, :3] @ self._R_align
+        self._X_JTk = _frozen(X_JTk)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def n_joints(self) -> int:
+        return self._n
+
+    @property
+    def nq(self) -> int:
+        return self._n
+
+    @property
+    def joint_poses(self) -> np.ndarray:
+        """X_PJ (n, 4, 4): each joint's frame in the previous joint's rotated frame."""
+        return self._X_PJ
+
+    @property
+    def axes(self) -> np.ndarray:
+        """(n, 3): each joint's unit axis in its own frame."""
+        return self._axes
+
+    @property
+    def tool_pose(self) -> np.ndarray:
+        """X_JT: the tool in the last joint's rotated frame."""
+        return self._X_JT
+
+    @property
+    def pointing_axis(self) -> np.ndarray:
+        """The tool's pointing direction, a unit vector in T."""
+        return self._u
+
+    @property
+    def kernel_tool_pose(self) -> np.ndarray:
+        """X_JT with the tool rotated so that its x axis is the pointing axis (what the
+        compiled solver works with)."""
+        return self._X_JTk
+
+    @property
+    def tool_alignment(self) -> np.ndarray:
+        """R_TK: the kernels' tool frame K in T (its x axis is the pointing axis)."""
+        return self._R_align
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return self._names
+
+    @property
+    def segment_lengths(self) -> np.ndarray:
+        """(n,): the fixed distance from each joint's origin to the next (the last: to
+        the tool)."""
+        return self._d
+
+    @property
+    def link_radii(self) -> np.ndarray:
+        return self._r
+
+    @property
+    def q_lower(self) -> np.ndarray:
+        return self._lo
+
+    @property
+    def q_upper(self) -> np.ndarray:
+        return self._hi
+
+    @property
+    def length(self) -> float:
+        """An upper bound of the tool's distance from B's origin (m): the first joint's
+        offset plus every segment; a target farther than this is unreachable."""
+        return self._reach
+
+    @property
+    def X_WB(self) -> np.ndarray:
+        return self._X_WB
+
+    @property
+    def feed_range(self) -> tuple[float, float] | None:
+        return self._feed_range
+
+    @property
+    def has_feed(self) -> bool:
+        return self._feed_range is not None
+
+    def with_feed_range(self, feed_range: Any) -> SerialChain:
+        """This chain with the base feed ``feed_range`` ((lo, hi) in m; None: fixed)."""
+        return SerialChain(
+            self._X_PJ, self._axes, self._X_JT, self._r, self._lo, self._hi,
+            X_WB=self._X_WB, feed_range=feed_range, pointing_axis=self._u,
+            joint_names=self._names,
+        )  # fmt: skip
+
+    def __repr__(self) -> str:
+        feed = "" if self._feed_range is None else ", feed in [{:.4g}, {:.4g}] m".format(
+            *self._feed_range
+        )
+        return (
+            f"SerialChain(n_joints={self._n}, reach={self._reach:.4g} m, q in "
+            f"[{np.degrees(self._lo.min()):.4g}, {np.degrees(self._hi.max()):.4g}] deg{feed})"
+        )
+
+    def _key(self):
+        return (
+            self._n, self._feed_range, self._names, self._X_PJ.tobytes(), self._axes.tobytes(),
+            self._X_JT.tobytes(), self._r.tobytes(), self._lo.tobytes(), self._hi.tobytes(),
+            self._X_WB.tobytes(), self._u.tobytes(),
+        )  # fmt: skip
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, SerialChain):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    # ------------------------------------------------------------------ kinematics
+    def check_q(self, q: ArrayLike, name: str = "q") -> np.ndarray:
+        """q as a float array of shape (nq,); ValueError otherwise."""
+        return check_finite_array(name, q, (self._n,))
+
+    def check_feed(self, feed: float, name: str = "feed") -> float:
+        """The feed as a float; ValueError unless finite (and 0 for a fixed base)."""
+        f = finite_scalar(name, feed)
+        if self._feed_range is None and f != 0.0:
+            raise ValueError(f"{name} must be 0 for an arm without a feed, got {feed!r}")
+        return f
+
+    def joint_frames(self, q: ArrayLike, feed: float = 0.0) -> np.ndarray:
+        """X_BJ_k of every joint after its rotation and the tool X_BT last, (n + 1, 4, 4)."""
+        q = np.array(self.check_q(q), dtype=np.float64, order="C")
+        f = self.check_feed(feed)
+        out = np.empty((self._n + 1, 4, 4))
+        chain_frames_into(q, self._X_PJ, self._axes, self._X_JT, out)
+        if f != 0.0:
+            out[:, 0, 3] += f
+        return out
+
+    def fk(self, q: ArrayLike, feed: float = 0.0) -> np.ndarray:
+        """Tool pose X_BT (4x4) in the base frame (at zero feed)."""
+        return self.joint_frames(q, feed)[-1]
+
+    def joint_points(self, q: ArrayLike, feed: float = 0.0) -> np.ndarray:
+        """The body polyline in B, (n + 1, 3): the joint origins, then the tool origin."""
+        return self.joint_frames(q, feed)[:, :3, 3].copy()
+
+    def within_limits(self, q: ArrayLike, tol: float = 0.0) -> bool:
+        """True when every joint is within [q_lower - tol, q_upper + tol]."""
+        q = self.check_q(q)
+        return bool(np.all(q >= self._lo - tol) and np.all(q <= self._hi + tol))
+
+    def clip(self, q: ArrayLike) -> np.ndarray:
+        """q clipped into the joint limits."""
+        return np.clip(self.check_q(q), self._lo, self._hi)
+
+
+def _check_feed_range(value):
+    arr = check_finite_array("feed_range", value)
+    if arr.shape != (2,):
+        raise ValueError(f"feed_range must be a (lo, hi) pair or None, got shape {arr.shape}")
+    if arr[0] > arr[1]:
+        raise ValueError(f"feed_range lo must not exceed hi, got {tuple(arr.tolist())}")
+    return (float(arr[0]), float(arr[1]))
+
+
+def _frame_with_x(u):
+    """A rotation whose x column is the unit u (the identity when u is x)."""
+    if np.allclose(u, (1.0, 0.0, 0.0), atol=0.0, rtol=0.0):
+        return np.eye(3)
+    helper = np.array([0.0, 0.0, 1.0]) if abs(u[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    y = np.cross(helper, u)
+    y /= np.linalg.norm(y)
+    return np.column_stack([u, y, np.cross(u, y)])
