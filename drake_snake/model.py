@@ -504,3 +504,450 @@ def arm_differences(arm, plant_arm, tol=FROM_PLANT_TOL):
             f"rad, the plant [{plant_arm.q_lower[i]:.6g}, {plant_arm.q_upper[i]:.6g}] rad"
         )
     return out
+
+
+# ---------------------------------------------------------------------- any serial chain
+#: Tolerance (m, and rotation-matrix entries) of the check that a chain read from a plant
+#: reproduces the plant's forward kinematics (it is exact up to round-off: the chain
+#: holds the plant's own transforms)
+CHAIN_FK_TOL = 1e-10
+
+
+def _joint_kind(joint):
+    """'revolute', 'universal', 'prismatic', 'weld', or the joint's own type name."""
+    from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, UniversalJoint, WeldJoint
+
+    if isinstance(joint, RevoluteJoint):
+        return "revolute"
+    if isinstance(joint, UniversalJoint):
+        return "universal"
+    if isinstance(joint, PrismaticJoint):
+        return "prismatic"
+    if isinstance(joint, WeldJoint):
+        return "weld"
+    return joint.type_name()
+
+
+def _inboard_joints(plant, model_instance):
+    """body index -> the joint whose child it is, over every joint of the plant."""
+    from pydrake.multibody.tree import JointIndex
+
+    inboard = {}
+    for j in range(plant.num_joints()):
+        joint = plant.get_joint(JointIndex(j))
+        inboard[int(joint.child_body().index())] = joint
+    return inboard
+
+
+def _path_to_root(plant, model_instance, body):
+    """The joints from the root (a world weld, or a floating base) down to ``body``,
+    root first."""
+    inboard = _inboard_joints(plant, model_instance)
+    world = int(plant.world_body().index())
+    path = []
+    b = int(body.index())
+    while b != world and b in inboard:
+        joint = inboard[b]
+        path.append(joint)
+        b = int(joint.parent_body().index())
+    path.reverse()
+    return path
+
+
+def _tool_of(plant, model_instance, tool_frame, moving):
+    """The tool frame by name; without one, the body frame of the chain's tip body: the
+    child of the last moving joint, or the one body welded below it at the far end."""
+    if tool_frame is not None and plant.HasFrameNamed(tool_frame, model_instance):
+        return plant.GetFrameByName(tool_frame, model_instance)
+    if tool_frame is not None and tool_frame != "tool":
+        raise ValueError(
+            f"the model instance has no frame {tool_frame!r} (the tool); name one of its "
+            "frames with tool_frame=, or pass tool_frame=None for the chain's tip body"
+        )
+    from pydrake.multibody.tree import WeldJoint
+
+    # follow welds down from the last moving joint's child while they do not branch
+    body = moving[-1].child_body()
+    while True:
+        below = [
+            plant.get_joint(j)
+            for j in plant.GetJointIndices(model_instance)
+            if plant.get_joint(j).parent_body().index() == body.index()
+        ]
+        if len(below) != 1 or not isinstance(below[0], WeldJoint):
+            break
+        body = below[0].child_body()
+    return body.body_frame()
+
+
+def _check_no_loops(plant, model_instance):
+    """ValueError when a constraint of the plant closes a loop through this instance."""
+    bodies = {int(b) for b in plant.GetBodyIndices(model_instance)}
+    specs = []
+    for getter in ("get_ball_constraint_specs", "get_distance_constraint_specs",
+                   "get_weld_constraint_specs"):  # fmt: skip
+        fn = getattr(plant, getter, None)
+        if fn is not None:
+            try:
+                specs += list(fn())
+            except TypeError:
+                pass
+    for spec in specs:
+        ends = [getattr(spec, name, None) for name in ("body_A", "body_B")]
+        if any(e is not None and int(e) in bodies for e in ends):
+            raise ValueError(
+                "a constraint of the plant closes a kinematic loop through the model instance; "
+                "a snake arm is an open serial chain (remove the constraint)"
+            )
+    couplers = getattr(plant, "get_coupler_constraint_specs", None)
+    if couplers is not None:
+        try:
+            n_couplers = len(list(couplers()))
+        except TypeError:
+            n_couplers = 0
+        if n_couplers:
+            raise ValueError(
+                "the plant couples joints (a coupler constraint); each joint of a snake arm "
+                "moves on its own"
+            )
+
+
+def _collision_radius(plant, bodies, scene_graph):
+    """The largest radius of the capsule, cylinder or sphere collision shapes of the
+    bodies (a box: half its smallest side); None when they have none."""
+    from pydrake.geometry import Box, Capsule, Cylinder, Sphere
+
+    inspector = scene_graph.model_inspector()
+    radii = []
+    for body in bodies:
+        for gid in plant.GetCollisionGeometriesForBody(body):
+            shape = inspector.GetShape(gid)
+            if isinstance(shape, (Capsule, Cylinder, Sphere)):
+                radii.append(shape.radius())
+            elif isinstance(shape, Box):
+                radii.append(0.5 * min(shape.width(), shape.depth(), shape.height()))
+    return max(radii) if radii else None
+
+
+def chain_from_plant(
+    plant: MultibodyPlant,
+    model_instance: ModelInstanceIndex,
+    link_radius=None,
+    scene_graph=None,
+    tool_frame: str | None = "tool",
+    feed_joint: str = FEED_JOINT,
+    pointing_axis=None,
+    default_limits=None,
+):
+    """The :class:`drake_snake.SerialChain` of ``model_instance`` in a finalized plant.
+
+    The chain is the path of joints from the instance's root (welded to the world, or
+    floating: then its pose comes from the default context) down to the tool frame
+    ``tool_frame`` (default ``tool``; when the instance has no frame of that name and
+    the name is the default, or for None, the body frame of the chain's tip body: the
+    last moving joint's child, followed down through welds while they do not branch).
+    Revolute joints are one joint each, universal joints two (their two axes at one
+    point), welded bodies fold into the fixed transforms; a prismatic joint named
+    ``feed_joint`` above the first revolute joint is the base feed (the base frame B
+    then has its x axis along the feed). Every transform is the plant's own, read at
+    q = 0, so the chain's FK is the plant's to round-off (checked at random q).
+
+    ``pointing_axis``: the tool's pointing direction in its frame; None picks the
+    signed tool axis nearest the direction from the last joint's origin to the tool
+    (x when the tool sits on the last axis). Link radii: ``link_radius`` (scalar, or
+    one per segment), else the collision shapes of each segment's bodies through
+    ``scene_graph`` (a segment whose bodies have none takes its nearest neighbour's).
+    Joint limits are the plant's; ``default_limits=(lower, upper)`` (rad) serves the
+    joints that have none in the plant (Drake's SDFormat parser keeps none for a
+    universal joint).
+
+    A model this cannot serve is a ValueError naming the joint and the feature: a
+    branching tree, a prismatic joint inside the chain (or a base slide not named
+    ``feed_joint``), a ball or other multi-axis joint, a joint without finite position
+    limits, a closed loop, positions not in chain order.
+    """
+    from drake_snake.chain import SerialChain
+
+    check_plant_instance(plant, model_instance)
+    _check_no_loops(plant, model_instance)
+    all_moving = [
+        plant.get_joint(j)
+        for j in plant.GetJointIndices(model_instance)
+        if plant.get_joint(j).num_positions() > 0
+    ]
+    if not any(_joint_kind(j) in ("revolute", "universal") for j in all_moving):
+        raise ValueError("the model instance has no revolute or universal joint: no arm to read")
+    # the tip: the deepest revolute/universal joint's path must contain every other one
+    candidates = [j for j in all_moving if _joint_kind(j) in ("revolute", "universal")]
+    paths = {int(j.index()): _path_to_root(plant, model_instance, j.child_body())
+             for j in candidates}  # fmt: skip
+    tip = max(candidates, key=lambda j: len(paths[int(j.index())]))
+    provisional = [j for j in paths[int(tip.index())] if j.num_positions() > 0]
+    tool = _tool_of(plant, model_instance, tool_frame, provisional)
+    path = _path_to_root(plant, model_instance, tool.body())
+    on_path = {int(j.index()) for j in path}
+    for joint in all_moving:
+        if int(joint.index()) not in on_path:
+            raise ValueError(
+                f"joint {joint.name()!r} is not on the path from the base to the tool frame "
+                f"{tool.name()!r}: the model is a branching tree, and a snake arm is a serial "
+                "chain (weld or remove the branch, or name the right tool_frame)"
+            )
+    feed = None
+    chain = []
+    for joint in path:
+        kind = _joint_kind(joint)
+        if joint.num_positions() == 0:
+            continue
+        if joint.parent_body().index() == plant.world_body().index() and kind not in (
+            "revolute", "universal", "prismatic"
+        ):  # fmt: skip
+            continue  # a floating base: its pose comes from the default context
+        if kind == "prismatic":
+            if chain:
+                raise ValueError(
+                    f"joint {joint.name()!r} is a prismatic joint inside the chain; only a "
+                    "base feed (above the first revolute joint) may slide"
+                )
+            if joint.name() != feed_joint:
+                raise ValueError(
+                    f"joint {joint.name()!r} is a prismatic joint at the base; to use it as "
+                    f"the base feed pass feed_joint={joint.name()!r}"
+                )
+            if feed is not None:
+                raise ValueError(f"joint {joint.name()!r} is a second base slide")
+            feed = joint
+            continue
+        if kind not in ("revolute", "universal"):
+            raise ValueError(
+                f"joint {joint.name()!r} is a {joint.type_name()} joint; a snake arm's joints "
+                "are revolute or universal (split it into revolute joints)"
+            )
+        chain.append(joint)
+    limits = {}
+    if default_limits is not None:
+        from drake_snake.validation import check_finite_array
+
+        pair = check_finite_array("default_limits", default_limits, (2,))
+        if not pair[0] < pair[1]:
+            raise ValueError(
+                f"default_limits must be (lower, upper) with lower < upper, got {pair}"
+            )
+    for joint in chain + ([feed] if feed is not None else []):
+        lo = np.array(joint.position_lower_limits(), float)
+        hi = np.array(joint.position_upper_limits(), float)
+        missing = ~(np.isfinite(lo) & np.isfinite(hi))
+        if np.any(missing) and (default_limits is None or joint is feed):
+            fix = (
+                "give it <limit> lower and upper values in the model"
+                if joint is feed or _joint_kind(joint) != "universal"
+                else "Drake's SDFormat parser keeps no limits for a universal joint: pass "
+                "default_limits=(lower, upper) in rad, or set them with "
+                "joint.set_position_limits() before Finalize()"
+            )
+            raise ValueError(f"joint {joint.name()!r} has no finite position limits; {fix}")
+        lo[missing] = pair[0] if np.any(missing) else 0.0
+        hi[missing] = pair[1] if np.any(missing) else 0.0
+        limits[int(joint.index())] = (lo, hi)
+    # positions: the feed, then the chain's joints, in the plant's order
+    starts = [j.position_start() for j in ([feed] if feed is not None else []) + chain]
+    if starts != sorted(starts) or any(
+        b.position_start() != a.position_start() + a.num_positions()
+        for a, b in zip(chain[:-1], chain[1:], strict=True)
+    ):
+        raise ValueError(
+            "the plant's positions of the model instance are not in chain order (base to "
+            "tool); a controller writes them in that order"
+        )
+    return _chain_from_joints(
+        plant, model_instance, chain, feed, tool, link_radius, scene_graph, pointing_axis,
+        limits, SerialChain,
+    )  # fmt: skip
+
+
+def _chain_from_joints(plant, model_instance, chain, feed, tool, link_radius, scene_graph,
+                       pointing_axis, limits, SerialChain):  # fmt: skip
+    """The SerialChain of the joints ``chain`` (base to tool), read at q = 0."""
+    ctx = plant.CreateDefaultContext()
+    q_inst = plant.GetPositions(ctx, model_instance)
+    for joint in chain + ([feed] if feed is not None else []):
+        s = joint.position_start() - _instance_start(plant, model_instance)
+        q_inst[s : s + joint.num_positions()] = 0.0
+    plant.SetPositions(ctx, model_instance, q_inst)
+    world = plant.world_frame()
+
+    def pose(frame):
+        return plant.CalcRelativeTransform(ctx, world, frame).GetAsMatrix4()
+
+    # the DOFs: (frame on parent pose in W at q = 0, axis in that frame, name, lo, hi)
+    dofs = []
+    for joint in chain:
+        X_WF = pose(joint.frame_on_parent())
+        lo, hi = limits[int(joint.index())]
+        if _joint_kind(joint) == "revolute":
+            axis = np.asarray(joint.revolute_axis(), float)
+            dofs.append((X_WF, axis, joint.name(), lo[0], hi[0]))
+        else:
+            # Drake's UniversalJoint: about F's x, then about the new y, at one point
+            dofs.append((X_WF, np.array([1.0, 0.0, 0.0]), f"{joint.name()}[0]", lo[0], hi[0]))
+            dofs.append((X_WF, np.array([0.0, 1.0, 0.0]), f"{joint.name()}[1]", lo[1], hi[1]))
+    base_body = chain[0].parent_body()
+    X_WB = pose(base_body.body_frame())
+    feed_range = None
+    if feed is not None:
+        X_WFf = pose(feed.frame_on_parent())
+        axis_W = X_WFf[:3, :3] @ np.asarray(feed.translation_axis(), float)
+        R = _frame_with_first_axis(axis_W / np.linalg.norm(axis_W), X_WB[:3, :3])
+        X_WB = X_WB.copy()
+        X_WB[:3, :3] = R
+        feed_range = (
+            float(feed.position_lower_limits()[0]),
+            float(feed.position_upper_limits()[0]),
+        )
+    X_BW = np.linalg.inv(X_WB)
+    X_PJ = []
+    prev = X_BW
+    for X_WF, *_ in dofs:
+        X_PJ.append(_rigid(prev @ X_WF))
+        prev = np.linalg.inv(X_WF)
+    X_WT = pose(tool)
+    X_JT = _rigid(prev @ X_WT)
+    if pointing_axis is None:
+        t = X_JT[:3, 3]
+        if np.linalg.norm(t) < 1e-9:
+            pointing_axis = (1.0, 0.0, 0.0)
+        else:
+            t_T = X_JT[:3, :3].T @ (t / np.linalg.norm(t))
+            i = int(np.argmax(np.abs(t_T)))
+            pointing_axis = np.zeros(3)
+            pointing_axis[i] = np.sign(t_T[i])
+    radii = _segment_radii(plant, model_instance, chain, dofs, tool, link_radius, scene_graph)
+    try:
+        arm = SerialChain(
+            np.array(X_PJ), [d[1] for d in dofs], X_JT, radii, [d[3] for d in dofs],
+            [d[4] for d in dofs], X_WB=X_WB, feed_range=feed_range,
+            pointing_axis=pointing_axis, joint_names=[d[2] for d in dofs],
+        )  # fmt: skip
+    except ValueError as exc:
+        raise ValueError(f"the plant's chain does not make a SerialChain: {exc}") from None
+    _check_chain_fk(plant, model_instance, ctx, arm, chain, feed, tool)
+    return arm
+
+
+def _instance_start(plant, model_instance):
+    """The first plant position of the instance (its positions are contiguous)."""
+    starts = [
+        plant.get_joint(j).position_start()
+        for j in plant.GetJointIndices(model_instance)
+        if plant.get_joint(j).num_positions() > 0
+    ]
+    return min(starts)
+
+
+def _rigid(X):
+    """X with its rotation re-orthonormalised (SVD) against accumulated round-off."""
+    X = np.array(X, float)
+    U, _, Vt = np.linalg.svd(X[:3, :3])
+    X[:3, :3] = U @ Vt
+    X[3] = (0.0, 0.0, 0.0, 1.0)
+    return X
+
+
+def _frame_with_first_axis(x, R_hint):
+    """A rotation with x as its x axis, its y axis as near R_hint's y as x allows."""
+    y = R_hint[:, 1] - (R_hint[:, 1] @ x) * x
+    if np.linalg.norm(y) < 1e-9:
+        y = R_hint[:, 2] - (R_hint[:, 2] @ x) * x
+    y /= np.linalg.norm(y)
+    return np.column_stack([x, y, np.cross(x, y)])
+
+
+def _segment_radii(plant, model_instance, chain, dofs, tool, link_radius, scene_graph):
+    """One radius per segment (joint origin to the next): given, or read from the
+    collision shapes of the bodies each segment spans."""
+    n = len(dofs)
+    if link_radius is not None:
+        return link_radius
+    if scene_graph is None:
+        raise ValueError(
+            "the link radii are needed: pass link_radius (scalar or one per segment), or "
+            "scene_graph (the plant's SceneGraph) to read them from the collision shapes"
+        )
+    from pydrake.multibody.tree import WeldJoint
+
+    def welded_group(body):
+        """body and every body welded below it, not past the next moving joint."""
+        out = [body]
+        frontier = [body]
+        while frontier:
+            b = frontier.pop()
+            for j in plant.GetJointIndices(model_instance):
+                joint = plant.get_joint(j)
+                if joint.parent_body().index() == b.index() and isinstance(joint, WeldJoint):
+                    out.append(joint.child_body())
+                    frontier.append(joint.child_body())
+        return out
+
+    # the DOFs' joints in order (a universal joint's two DOFs share its child body)
+    owners = []
+    for joint in chain:
+        owners += [joint] * joint.num_positions()
+    radii = []
+    for k in range(n):
+        last_of_joint = k + 1 == n or owners[k + 1] is not owners[k]
+        if not last_of_joint:
+            radii.append(None)  # within a universal joint: no length
+            continue
+        bodies = welded_group(owners[k].child_body())
+        radii.append(_collision_radius(plant, bodies, scene_graph))
+    if all(r is None for r in radii):
+        raise ValueError(
+            "no collision geometry on the chain's bodies to read the link radii from; pass "
+            "link_radius"
+        )
+    # a segment without shapes takes its nearest neighbour's radius
+    known = [i for i, r in enumerate(radii) if r is not None]
+    return [radii[i] if radii[i] is not None else radii[min(known, key=lambda k: abs(k - i))]
+            for i in range(n)]  # fmt: skip
+
+
+def _check_chain_fk(plant, model_instance, ctx, arm, chain, feed, tool):
+    """ValueError unless the chain's FK is the plant's at q = 0 and at random q."""
+    world = plant.world_frame()
+    start = _instance_start(plant, model_instance)
+    rng = np.random.default_rng(0)
+    q_inst = plant.GetPositions(ctx, model_instance)
+    for trial in range(4):
+        q = np.zeros(arm.nq) if trial == 0 else rng.uniform(arm.q_lower, arm.q_upper)
+        f = 0.0 if (feed is None or trial == 0) else float(rng.uniform(*arm.feed_range))
+        i = 0
+        for joint in chain:
+            s = joint.position_start() - start
+            q_inst[s : s + joint.num_positions()] = q[i : i + joint.num_positions()]
+            i += joint.num_positions()
+        if feed is not None:
+            q_inst[feed.position_start() - start] = f
+        plant.SetPositions(ctx, model_instance, q_inst)
+        X_plant = plant.CalcRelativeTransform(ctx, world, tool).GetAsMatrix4()
+        X_arm = arm.X_WB @ arm.fk(q, feed=f)
+        dp = float(np.linalg.norm(X_plant[:3, 3] - X_arm[:3, 3]))
+        dR = float(np.max(np.abs(X_plant[:3, :3] - X_arm[:3, :3])))
+        if dp > CHAIN_FK_TOL * max(1.0, arm.length) or dR > CHAIN_FK_TOL * 10:
+            raise ValueError(
+                f"the chain read from the plant does not reproduce its tool pose (at q = "
+                f"{np.round(q, 4).tolist()}, feed {f:.4g} m: {dp:.3g} m, {dR:.3g}); a joint "
+                "type this reader does not know moves the tool"
+            )
+
+
+def read_arm(plant, model_instance, link_radius=None, scene_graph=None, tool_frame="tool",
+             feed_joint=FEED_JOINT, default_limits=None):  # fmt: skip
+    """The arm of a plant's model instance as the solvers take it: a :class:`SnakeArm`
+    when the plant's chain follows SnakeArm's kinematics exactly (the fast Hooke
+    kernels), else the :class:`drake_snake.SerialChain` of :func:`chain_from_plant`."""
+    if feed_joint == FEED_JOINT and tool_frame is not None:
+        try:
+            return arm_from_plant(plant, model_instance, link_radius, scene_graph, tool_frame)
+        except ValueError:
+            pass
+    return chain_from_plant(plant, model_instance, link_radius, scene_graph, tool_frame, feed_joint)

@@ -39,8 +39,12 @@ from drake_snake.solvers.refine import ORIENTATION_LENGTH, _error, _limited_step
 SWEEPS = (8, 8, 10)
 #: refinement steps per attempt
 REFINE_ITERATIONS = 60
-#: restarts from spread-out shapes after the straight start (deterministic)
-RESTARTS = 6
+#: at most this many restarts from spread-out shapes after the straight start
+#: (deterministic); the iteration budget usually ends them first
+RESTARTS = 200
+#: a refinement whose merit has not halved over this many steps has stalled (a local
+#: minimum short of the target): its attempt ends, leaving the budget to a restart
+STALL_STEPS = 12
 #: straightening: gain, steps, least relative drop of |q - qref|^2 per kept step
 SHAPE_GAIN = 0.8
 SHAPE_STEPS = 6
@@ -54,6 +58,11 @@ NEAR_WALL = 0.05
 HOLD_OFF = 2e-4
 #: a lever arm shorter than this (m) cannot place a point: the hinge looks further on
 LEVER_EPS = 1e-9
+#: the default iteration budget of a SerialChain solve, by mode: restarts are what a
+#: chain with few redundant joints needs on the hardest targets (on a 7-joint chain
+#: with unequal links and twisted axes, pose: 95.5 % of FK-random targets within 400,
+#: 99 % within 3000), and a solve that converges early uses none of the rest
+DEFAULT_MAX_ITERATIONS = {"position": 400, "pointing": 800, "pose": 3000}
 #: status codes (as in scfabrik.py)
 CONVERGED, MAX_ITERATIONS, UNREACHABLE, OBSTRUCTED = 0, 1, 2, 3
 CLEARANCE_SLACK = 1e-9
@@ -144,11 +153,12 @@ def _env_rows(P, W, cons, Jx, ex, max_rows, q, qn, predicted):
 
 
 @jit
-def refine(q, kin, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
+def refine(q, kin, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons, stall):
     """Damped minimum-norm Gauss-Newton on q (in place) within the joint limits, the
     environment as rows (violated check points pushed out, free ones held on the wall
     when a step would take them in). Returns (iterations, position error, orientation
-    error)."""
+    error). With ``stall``, a refinement whose merit has not halved in STALL_STEPS steps
+    ends there."""
     nq = q.shape[0]
     n = nq
     P = np.empty((n + 1, 3))
@@ -168,7 +178,13 @@ def refine(q, kin, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
     qn = q.copy()
     free = np.ones(nq, dtype=np.bool_)
     it = 0
+    merit_then = e_p * e_p + L2 * e_o * e_o + viol * viol
     while it < max_iter and (e_p > tol_p or e_o > tol_o or viol > VIOLATION_TOL):
+        if stall and it > 0 and it % STALL_STEPS == 0:
+            merit = e_p * e_p + L2 * e_o * e_o + viol * viol
+            if merit > 0.5 * merit_then:
+                break
+            merit_then = merit
         it += 1
         _task_jacobian(P, W, R, Ja, orient)
         _error(P, R, target, R_t, orient, ea)
@@ -188,9 +204,7 @@ def refine(q, kin, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
             vn = violation(P, cons)
             if not watched and vn > viol + VIOLATION_TOL:
                 watched = True
-                extra = _env_rows(
-                    Pq, Wq, cons, Ja[m:], ea[m:], Ja.shape[0] - m, q, qn, True
-                )
+                extra = _env_rows(Pq, Wq, cons, Ja[m:], ea[m:], Ja.shape[0] - m, q, qn, True)
                 if extra > 0:
                     m += extra
                     _limited_step(Ja, ea, m, q, lo, hi, lam2, free, qn)
@@ -262,7 +276,7 @@ def straighten(q, qref, kin, lo, hi, target, R_t, orient, tol_p, tol_o, cons):
     used = 0
     for _ in range(SHAPE_STEPS):
         _nullspace_step(q, qref, kin, lo, hi, target, R_t, orient, SHAPE_GAIN, qn)
-        it, e_p, e_o = refine(qn, kin, lo, hi, target, R_t, orient, 4, tol_p, tol_o, cons)
+        it, e_p, e_o = refine(qn, kin, lo, hi, target, R_t, orient, 4, tol_p, tol_o, cons, False)
         used += it + 1
         norm1 = 0.0
         for j in range(nq):
@@ -494,7 +508,7 @@ def _off_the_wall(q, kin, lo, hi, target, R_t, orient, cons, c, margin, budget, 
         qt[:] = q
         it, tp, to = refine(
             qt, kin, lo, hi, target, R_t, orient, min(budget - used, REFINE_ITERATIONS),
-            tol_p, tol_o, tight,
+            tol_p, tol_o, tight, False,
         )  # fmt: skip
         used += it
         if tp > tol_p or to > tol_o:
@@ -510,14 +524,16 @@ def _off_the_wall(q, kin, lo, hi, target, R_t, orient, cons, c, margin, budget, 
 @jit
 def _restart(q, lo, hi, k):
     """Restart k: a spread-out deterministic shape within the limits (a low-discrepancy
-    sequence per joint, scaled to 60 % of each joint's range about its middle)."""
+    sequence per joint, scaled to 30, 60 or 90 % of each joint's range about its middle
+    in turn)."""
     nq = q.shape[0]
+    scale = 0.3 * (1 + k % 3)
     for j in range(nq):
         # the golden-ratio sequence, offset per joint and per restart
         f = ((k + 1) * 0.6180339887498949 + j * 0.7548776662466927) % 1.0
         mid = 0.5 * (lo[j] + hi[j])
         half = 0.5 * (hi[j] - lo[j])
-        q[j] = mid + 0.6 * half * (2.0 * f - 1.0)
+        q[j] = mid + scale * half * (2.0 * f - 1.0)
 
 
 @jit
@@ -584,7 +600,7 @@ def solve_chain(q0, warm, kin, lo, hi, seg, X, cons, orient, budget, tol_p, tol_
         n_ref = min(budget - used, REFINE_ITERATIONS)
         if n_ref <= 0:
             break
-        it, tp, to = refine(q, kin, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, cons)
+        it, tp, to = refine(q, kin, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, cons, True)
         used += it
         met = tp <= tol_p and to <= tol_o
         c = clearance_of(q, kin, cons) if env else math.inf

@@ -210,7 +210,8 @@ class Solver:
         tol_p = _positive("tol_position", tol_position)
         tol_o = _positive("tol_orientation", tol_orientation)
         if max_iterations is None:
-            max_iterations = DEFAULT_MAX_ITERATIONS[mode]
+            budgets = _chain.DEFAULT_MAX_ITERATIONS if self._general else DEFAULT_MAX_ITERATIONS
+            max_iterations = budgets[mode]
         if (
             isinstance(max_iterations, bool)
             or not isinstance(max_iterations, (int, float, np.integer, np.floating))
