@@ -283,8 +283,10 @@ class SerialChain:
         )  # fmt: skip
 
     def __repr__(self) -> str:
-        feed = "" if self._feed_range is None else ", feed in [{:.4g}, {:.4g}] m".format(
-            *self._feed_range
+        feed = (
+            ""
+            if self._feed_range is None
+            else ", feed in [{:.4g}, {:.4g}] m".format(*self._feed_range)
         )
         return (
             f"SerialChain(n_joints={self._n}, reach={self._reach:.4g} m, q in "

@@ -950,4 +950,7 @@ def read_arm(plant, model_instance, link_radius=None, scene_graph=None, tool_fra
             return arm_from_plant(plant, model_instance, link_radius, scene_graph, tool_frame)
         except ValueError:
             pass
-    return chain_from_plant(plant, model_instance, link_radius, scene_graph, tool_frame, feed_joint)
+    return chain_from_plant(
+        plant, model_instance, link_radius, scene_graph, tool_frame, feed_joint,
+        default_limits=default_limits,
+    )  # fmt: skip
