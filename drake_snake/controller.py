@@ -23,6 +23,7 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_snake.arm import SnakeArm
+from drake_snake.chain import SerialChain
 from drake_snake.pipe import Pipe
 from drake_snake.scenario import ControllerParams
 from drake_snake.scene import EnvironmentQuery, arm_geometry_ids, arm_link_of_geometry
@@ -333,10 +334,14 @@ class _CommandSystem(LeafSystem):
             check_plant_instance(plant, model_instance)
         if arm is None:
             if plant is None:
-                raise ValueError("arm must be a SnakeArm (or None together with plant)")
-            arm = SnakeArm.from_plant(plant, model_instance, scene_graph=scene_graph)
-        if not isinstance(arm, SnakeArm):
-            raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+                raise ValueError(
+                    "arm must be a SnakeArm or a SerialChain (or None together with plant)"
+                )
+            from drake_snake.model import read_arm
+
+            arm = read_arm(plant, model_instance, scene_graph=scene_graph)
+        if not isinstance(arm, (SnakeArm, SerialChain)):
+            raise ValueError(f"arm must be a SnakeArm or a SerialChain, got {type(arm).__name__}")
         return arm
 
     @staticmethod
@@ -352,6 +357,13 @@ class _CommandSystem(LeafSystem):
             raise ValueError(
                 f"the plant's model instance has {n_plant} positions, {what} = {n_arm}"
             )
+        if isinstance(arm, SerialChain):
+            from drake_snake.model import chain_differences
+
+            diffs = chain_differences(arm, plant, model_instance)
+            if diffs:
+                raise ValueError("arm differs from the plant's: " + "; ".join(diffs))
+            return
         try:
             plant_arm = SnakeArm.from_plant(plant, model_instance, link_radius=arm.link_radii)
         except ValueError as exc:

@@ -954,3 +954,80 @@ def read_arm(plant, model_instance, link_radius=None, scene_graph=None, tool_fra
         plant, model_instance, link_radius, scene_graph, tool_frame, feed_joint,
         default_limits=default_limits,
     )  # fmt: skip
+
+
+def segment_bodies(plant, model_instance, chain):
+    """For each segment of a :class:`drake_snake.SerialChain` read from this plant (its
+    joint names), the bodies it spans: the child body of the segment's joint and the
+    bodies welded below it (a universal joint's first axis spans none)."""
+    from pydrake.multibody.tree import WeldJoint
+
+    joints = [plant.get_joint(j) for j in plant.GetJointIndices(model_instance)]
+    by_name = {j.name(): j for j in joints}
+    out = []
+    for k, name in enumerate(chain.joint_names):
+        base = name.split("[")[0]
+        joint = by_name.get(base)
+        next_base = chain.joint_names[k + 1].split("[")[0] if k + 1 < chain.nq else None
+        if joint is None or next_base == base:
+            out.append([])
+            continue
+        group = [joint.child_body()]
+        frontier = [joint.child_body()]
+        while frontier:
+            b = frontier.pop()
+            for jt in joints:
+                if jt.parent_body().index() == b.index() and isinstance(jt, WeldJoint):
+                    group.append(jt.child_body())
+                    frontier.append(jt.child_body())
+        out.append(group)
+    return out
+
+
+def chain_differences(arm, plant, model_instance, tool_frame="tool", feed_joint=FEED_JOINT):
+    """What differs between the SerialChain ``arm`` and the chain the plant's model
+    instance holds (:func:`chain_from_plant`): a list of sentences, empty when the two
+    put the tool at the same world pose for random q (and feeds) and the arm's joint
+    limits and feed range lie within the plant's."""
+    try:
+        plant_arm = chain_from_plant(
+            plant, model_instance, link_radius=arm.link_radii, tool_frame=tool_frame,
+            feed_joint=feed_joint,
+            default_limits=(float(np.min(arm.q_lower)), float(np.max(arm.q_upper))),
+        )  # fmt: skip
+    except ValueError as exc:
+        return [f"cannot read the chain from the plant: {exc}"]
+    if arm.nq != plant_arm.nq:
+        return [f"nq: the arm has {arm.nq} joints, the plant {plant_arm.nq}"]
+    out = []
+    if arm.has_feed != plant_arm.has_feed:
+        out.append("feed_range: one of the arm and the plant has a base feed, the other none")
+    rng = np.random.default_rng(1)
+    worst = 0.0
+    for trial in range(4):
+        q = np.zeros(arm.nq) if trial == 0 else rng.uniform(arm.q_lower, arm.q_upper)
+        X_a = arm.X_WB @ arm.fk(q)
+        X_p = plant_arm.X_WB @ plant_arm.fk(q)
+        worst = max(worst, float(np.max(np.abs(X_a - X_p))))
+    if worst > CHAIN_FK_TOL * max(1.0, arm.length) * 10:
+        out.append(
+            f"kinematics: the arm's tool pose differs from the plant's by {worst:.3g} "
+            "(largest pose-matrix entry) at the same q"
+        )
+    below = plant_arm.q_lower - arm.q_lower
+    above = arm.q_upper - plant_arm.q_upper
+    if np.any(below > 1e-9) or np.any(above > 1e-9):
+        i = int(np.argmax(np.maximum(below, above)))
+        out.append(
+            f"joint limits of q[{i}] ({arm.joint_names[i]}): the arm allows "
+            f"[{arm.q_lower[i]:.6g}, {arm.q_upper[i]:.6g}] rad, the plant "
+            f"[{plant_arm.q_lower[i]:.6g}, {plant_arm.q_upper[i]:.6g}] rad"
+        )
+    if arm.has_feed and plant_arm.has_feed:
+        (lo, hi), (plo, phi) = arm.feed_range, plant_arm.feed_range
+        if plo - lo > 1e-9 or hi - phi > 1e-9:
+            out.append(
+                f"feed_range: the arm allows [{lo:.6g}, {hi:.6g}] m, the plant "
+                f"[{plo:.6g}, {phi:.6g}] m"
+            )
+    return out

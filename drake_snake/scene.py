@@ -371,10 +371,18 @@ def arm_geometry_ids(plant, model_instance):
 
 
 def arm_link_of_geometry(plant, model_instance, arm):
-    """{GeometryId: link index k} for the collision geometries on the bodies ``link_k``."""
-    from drake_snake.model import link_names
+    """{GeometryId: link index k} for the collision geometries on the bodies ``link_k``
+    (of a SerialChain: on the bodies of segment k, :func:`drake_snake.model.segment_bodies`)."""
+    from drake_snake.chain import SerialChain
+    from drake_snake.model import link_names, segment_bodies
 
     out = {}
+    if isinstance(arm, SerialChain):
+        for k, bodies in enumerate(segment_bodies(plant, model_instance, arm)):
+            for body in bodies:
+                for gid in plant.GetCollisionGeometriesForBody(body):
+                    out[gid] = k
+        return out
     for k, name in enumerate(link_names(arm)):
         body = plant.GetBodyByName(name, model_instance)
         for gid in plant.GetCollisionGeometriesForBody(body):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from typing import Any, cast
@@ -10,13 +9,13 @@ from typing import Any, cast
 import numpy as np
 
 from drake_snake.arm import SnakeArm, as_pose_matrix, check_finite_array
+from drake_snake.chain import SerialChain
 from drake_snake.pipe import Pipe
 from drake_snake.rotation import axis_angle_matrix
 from drake_snake.solvers import METHODS, IkResult, Obstacles, Solver, Status
-from drake_snake.solvers.constraints import pack_constraints
-from drake_snake.solvers.kinematics import as_c, orientation_error
+from drake_snake.solvers.kinematics import orientation_error
 from drake_snake.solvers.options import ScfabrikOptions, options_for
-from drake_snake.solvers.scfabrik import NO_STATUS, STATUS_OF_CODE, clearance_of, decide_status
+from drake_snake.solvers.scfabrik import NO_STATUS, STATUS_OF_CODE, decide_status
 from drake_snake.solvers.types import DEFAULT_TOL_ORIENTATION, DEFAULT_TOL_POSITION
 
 __all__ = [
@@ -169,8 +168,8 @@ def track(
     tolerances, ``max_iterations`` and the method's options, as for
     :func:`drake_snake.solve`.
     """
-    if not isinstance(arm, SnakeArm):
-        raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+    if not isinstance(arm, (SnakeArm, SerialChain)):
+        raise ValueError(f"arm must be a SnakeArm or a SerialChain, got {type(arm).__name__}")
     targets = [
         _target(f"X_BT_targets[{i}]", X, mode) for i, X in enumerate(_as_list(X_BT_targets, mode))
     ]
@@ -393,12 +392,7 @@ CLEARANCE_SLACK = 1e-9
 
 def _clearance_measure(solver, obstacles):
     """q -> the exact pipe/obstacle clearance of configuration q (m; +inf in free space)."""
-    if solver.pipe is None and (obstacles is None or not len(obstacles)):
-        return lambda q: math.inf
-    arm = solver.arm
-    cons = pack_constraints(arm, solver.pipe, obstacles, solver.clearance_margin)
-    a = as_c(arm.link_lengths)
-    return lambda q: float(clearance_of(as_c(q), a, cons))
+    return solver.clearance_measure(obstacles)
 
 
 def _held(solver, X, q, clearance):

@@ -327,6 +327,21 @@ class Solver:
     def max_iterations(self) -> int:
         return self._max_iterations
 
+    def clearance_measure(self, obstacles: Obstacles | None = None) -> Any:
+        """q -> the exact clearance (m) of configuration q to the pipe wall and the
+        half-space ``obstacles`` by the arm's own FK (+inf with neither)."""
+        obs = _obstacles(self._arm, obstacles) if obstacles is not None else None
+        if self._pipe is None and (obs is None or not len(obs)):
+            return lambda q: math.inf
+        cons = self._cons if obs is None else pack_constraints(
+            self._arm, self._pipe, obs, self._margin
+        )  # fmt: skip
+        if self._general:
+            kin = self._kin
+            return lambda q: float(_chain.clearance_of(as_c(q), kin, cons))
+        a = self._a
+        return lambda q: float(_sc.clearance_of(as_c(q), a, cons))
+
     def with_options(self, options: MethodOptions) -> Solver:
         """The same solver with other options of its method (kept, so that tracking
         asks for its local and last-resort variants once)."""
