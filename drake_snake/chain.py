@@ -28,27 +28,36 @@ AXIS_NORM_TOL = 1e-6
 
 
 @jit
-def _rotate_about(M, w, u, c, s):
-    """M <- M R(u, angle) in place, with w = M u and (c, s) the angle's cosine and sine:
-    M R = c M + s M [u]x + (1 - c) w u^T (Rodrigues, multiplied out)."""
+def _rotate_about(M, w, U, k, c, s):
+    """M <- M R(u, angle) in place for the unit u = U[k], with w = M u and (c, s) the
+    angle's cosine and sine: M R = c M + s M [u]x + (1 - c) w u^T (Rodrigues)."""
     t = 1.0 - c
+    u0, u1, u2 = U[k, 0], U[k, 1], U[k, 2]
     for i in range(3):
         m0, m1, m2 = M[i, 0], M[i, 1], M[i, 2]
         # row i of M [u]x: (m1 u2 - m2 u1, m2 u0 - m0 u2, m0 u1 - m1 u0)
-        M[i, 0] = c * m0 + s * (m1 * u[2] - m2 * u[1]) + t * w[i] * u[0]
-        M[i, 1] = c * m1 + s * (m2 * u[0] - m0 * u[2]) + t * w[i] * u[1]
-        M[i, 2] = c * m2 + s * (m0 * u[1] - m1 * u[0]) + t * w[i] * u[2]
+        M[i, 0] = c * m0 + s * (m1 * u2 - m2 * u1) + t * w[i] * u0
+        M[i, 1] = c * m1 + s * (m2 * u0 - m0 * u2) + t * w[i] * u1
+        M[i, 2] = c * m2 + s * (m0 * u1 - m1 * u0) + t * w[i] * u2
 
 
 @jit
-def _advance(M, p, X):
-    """(M, p) <- (M, p) X in place, for the rigid transform X (4x4)."""
+def _advance(M, p, X, k):
+    """(M, p) <- (M, p) X[k] in place, for the rigid transforms X (m, 4, 4) (indexed,
+    not sliced: a view per call costs reference counting in the inner loops)."""
     for i in range(3):
-        p[i] += M[i, 0] * X[0, 3] + M[i, 1] * X[1, 3] + M[i, 2] * X[2, 3]
+        p[i] += M[i, 0] * X[k, 0, 3] + M[i, 1] * X[k, 1, 3] + M[i, 2] * X[k, 2, 3]
     for i in range(3):
         m0, m1, m2 = M[i, 0], M[i, 1], M[i, 2]
         for j in range(3):
-            M[i, j] = m0 * X[0, j] + m1 * X[1, j] + m2 * X[2, j]
+            M[i, j] = m0 * X[k, 0, j] + m1 * X[k, 1, j] + m2 * X[k, 2, j]
+
+
+@jit
+def _axis_in(M, U, k, w):
+    """w = M U[k]: joint k's axis in the frame M is expressed in."""
+    for i in range(3):
+        w[i] = M[i, 0] * U[k, 0] + M[i, 1] * U[k, 1] + M[i, 2] * U[k, 2]
 
 
 @jit
@@ -56,42 +65,58 @@ def chain_fk_into(q, X_PJ, axes, X_JT, P, W, R):
     """Forward kinematics of the chain into preallocated arrays: P (n+1, 3) the joint
     origins and the tool origin in B, W (n, 3) the joint axes in B, R (3, 3) the tool
     rotation R_BT. X_PJ[j] is joint j's frame in the frame of joint j-1 after its
-    rotation (B for j = 0), axes[j] its unit axis in that frame, X_JT the tool in the
-    last joint's rotated frame."""
+    rotation (B for j = 0), axes[j] its unit axis in that frame, X_JT (1, 4, 4) the
+    tool in the last joint's rotated frame. (Scalars and R only: no allocation, as
+    this runs in every step of the refinement.)"""
     n = q.shape[0]
-    p = np.zeros(3)
-    w = np.empty(3)
     for i in range(3):
         for j in range(3):
             R[i, j] = 1.0 if i == j else 0.0
-    for k in range(n):
-        _advance(R, p, X_PJ[k])
-        u = axes[k]
+    px, py, pz = 0.0, 0.0, 0.0
+    for k in range(n + 1):
+        X = X_JT if k == n else X_PJ
+        kk = 0 if k == n else k
+        t0, t1, t2 = X[kk, 0, 3], X[kk, 1, 3], X[kk, 2, 3]
+        px += R[0, 0] * t0 + R[0, 1] * t1 + R[0, 2] * t2
+        py += R[1, 0] * t0 + R[1, 1] * t1 + R[1, 2] * t2
+        pz += R[2, 0] * t0 + R[2, 1] * t1 + R[2, 2] * t2
         for i in range(3):
-            P[k, i] = p[i]
-            w[i] = R[i, 0] * u[0] + R[i, 1] * u[1] + R[i, 2] * u[2]
-            W[k, i] = w[i]
-        _rotate_about(R, w, u, math.cos(q[k]), math.sin(q[k]))
-    _advance(R, p, X_JT)
-    for i in range(3):
-        P[n, i] = p[i]
+            m0, m1, m2 = R[i, 0], R[i, 1], R[i, 2]
+            for j in range(3):
+                R[i, j] = m0 * X[kk, 0, j] + m1 * X[kk, 1, j] + m2 * X[kk, 2, j]
+        P[k, 0], P[k, 1], P[k, 2] = px, py, pz
+        if k == n:
+            break
+        u0, u1, u2 = axes[k, 0], axes[k, 1], axes[k, 2]
+        w0 = R[0, 0] * u0 + R[0, 1] * u1 + R[0, 2] * u2
+        w1 = R[1, 0] * u0 + R[1, 1] * u1 + R[1, 2] * u2
+        w2 = R[2, 0] * u0 + R[2, 1] * u1 + R[2, 2] * u2
+        W[k, 0], W[k, 1], W[k, 2] = w0, w1, w2
+        c, s = math.cos(q[k]), math.sin(q[k])
+        t = 1.0 - c
+        for i in range(3):
+            m0, m1, m2 = R[i, 0], R[i, 1], R[i, 2]
+            wi = w0 if i == 0 else (w1 if i == 1 else w2)
+            R[i, 0] = c * m0 + s * (m1 * u2 - m2 * u1) + t * wi * u0
+            R[i, 1] = c * m1 + s * (m2 * u0 - m0 * u2) + t * wi * u1
+            R[i, 2] = c * m2 + s * (m0 * u1 - m1 * u0) + t * wi * u2
 
 
 @jit
 def chain_frames_into(q, X_PJ, axes, X_JT, out):
     """out[k] = X_BJ_k (4x4): joint k's frame after its rotation, for every joint; out[n]
-    is the tool X_BT."""
+    is the tool X_BT (X_JT of shape (1, 4, 4))."""
     n = q.shape[0]
     p = np.zeros(3)
     R = np.eye(3)
     w = np.empty(3)
     for k in range(n + 1):
-        _advance(R, p, X_JT if k == n else X_PJ[k])
-        if k < n:
-            u = axes[k]
-            for i in range(3):
-                w[i] = R[i, 0] * u[0] + R[i, 1] * u[1] + R[i, 2] * u[2]
-            _rotate_about(R, w, u, math.cos(q[k]), math.sin(q[k]))
+        if k == n:
+            _advance(R, p, X_JT, 0)
+        else:
+            _advance(R, p, X_PJ, k)
+            _axis_in(R, axes, k, w)
+            _rotate_about(R, w, axes, k, math.cos(q[k]), math.sin(q[k]))
         for i in range(3):
             for j in range(3):
                 out[k, i, j] = R[i, j]
@@ -325,7 +350,7 @@ class SerialChain:
         q = np.array(self.check_q(q), dtype=np.float64, order="C")
         f = self.check_feed(feed)
         out = np.empty((self._n + 1, 4, 4))
-        chain_frames_into(q, self._X_PJ, self._axes, self._X_JT, out)
+        chain_frames_into(q, self._X_PJ, self._axes, self._X_JT[None], out)
         if f != 0.0:
             out[:, 0, 3] += f
         return out

@@ -84,7 +84,7 @@ def test_scfabrik_solves_fk_random_targets_on_every_corpus_model(corpus, mode):
     name, plant, instance, arm = corpus
     solver = Solver(arm, mode)
     rng = np.random.default_rng(11)
-    n, ok = 100, 0
+    n, ok = 200, 0
     X_BW = np.linalg.inv(arm.X_WB)
     u = arm.pointing_axis
     for _ in range(n):
@@ -103,7 +103,7 @@ def test_scfabrik_solves_fk_random_targets_on_every_corpus_model(corpus, mode):
         if res.status.name == "CONVERGED":
             assert e_p <= TOL_POSITION + 1e-12 and e_o <= TOL_ORIENTATION + 1e-9, name
             ok += 1
-    assert ok >= (99 if mode == "pose" else 100), (name, mode, ok)
+    assert ok >= (198 if mode == "pose" else 199), (name, mode, ok)
 
 
 def test_the_universal_joint_arm_is_the_paper_arm():

@@ -12,7 +12,8 @@ forward-reached one, clamped into its limits, the rest of the chain carried with
 the chain's own forward kinematics (:func:`drake_snake.chain.chain_fk_into`).
 
 The kinematics reach the kernels as the tuple ``kin = (X_PJ, axes, X_JT)`` with the
-tool's x axis along its pointing axis (``SerialChain.kernel_tool_pose``).
+tool's x axis along its pointing axis (``SerialChain.kernel_tool_pose``, as a (1, 4, 4)
+array).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import math
 import numpy as np
 
 from drake_snake._jit import jit, jit_leaf
-from drake_snake.chain import _advance, _rotate_about, chain_fk_into
+from drake_snake.chain import _advance, _axis_in, _rotate_about, chain_fk_into
 from drake_snake.solvers.constraints import (
     VIOLATION_TOL,
     check_depth,
@@ -35,8 +36,11 @@ from drake_snake.solvers.constraints import (
 from drake_snake.solvers.kinematics import rotation_between, task_errors
 from drake_snake.solvers.refine import ORIENTATION_LENGTH, _error, _limited_step, _solve_spd
 
-#: FABRIK sweeps per attempt (forward + hinge backward pass each), by orientation measure
+#: FABRIK sweeps per attempt (forward + hinge backward pass each), by orientation
+#: measure (position, pointing, pose), with a pipe or obstacles ...
 SWEEPS = (8, 8, 10)
+#: ... and in free space, where the refinement settles the shape after fewer
+SWEEPS_FREE = (2, 3, 6)
 #: refinement steps per attempt
 REFINE_ITERATIONS = 60
 #: at most this many restarts from spread-out shapes after the straight start
@@ -47,6 +51,8 @@ RESTARTS = 200
 STALL_STEPS = 12
 #: straightening: gain, steps, least relative drop of |q - qref|^2 per kept step
 SHAPE_GAIN = 0.8
+#: ... in free space the whole first-order null-space component a step
+FREE_SHAPE_GAIN = 1.0
 SHAPE_STEPS = 6
 SHAPE_MIN_DROP = 1e-4
 #: at most this many environment rows join the task rows of one step
@@ -192,8 +198,9 @@ def refine(q, kin, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons, st
         if viol > 0.0:
             n_env = _env_rows(P, W, cons, Ja[m_task:], ea[m_task:], MAX_ENV_ROWS, q, q, False)
         m = m_task + n_env
-        Pq[:, :] = P
-        Wq[:, :] = W
+        if env:
+            Pq[:, :] = P
+            Wq[:, :] = W
         for j in range(nq):
             free[j] = True
         watched = not env
@@ -274,8 +281,19 @@ def straighten(q, qref, kin, lo, hi, target, R_t, orient, tol_p, tol_o, cons):
     for j in range(nq):
         norm0 += (q[j] - qref[j]) ** 2
     used = 0
+    env = has_environment(cons)
     for _ in range(SHAPE_STEPS):
-        _nullspace_step(q, qref, kin, lo, hi, target, R_t, orient, SHAPE_GAIN, qn)
+        gain = SHAPE_GAIN if env else FREE_SHAPE_GAIN
+        _nullspace_step(q, qref, kin, lo, hi, target, R_t, orient, gain, qn)
+        if not env:
+            # free space: a step that does not cut |q - qref|^2 enough even to first
+            # order is not worth its refinement
+            pred = 0.0
+            for j in range(nq):
+                pred += (qn[j] - qref[j]) ** 2
+            if pred >= norm0 * (1.0 - SHAPE_MIN_DROP):
+                used += 1
+                break
         it, e_p, e_o = refine(qn, kin, lo, hi, target, R_t, orient, 4, tol_p, tol_o, cons, False)
         used += it + 1
         norm1 = 0.0
@@ -342,8 +360,8 @@ def _forward_pass(P, R, target, R_t, orient, seg, X_JT, cons, Pf):
             for a in range(3):
                 ra = 0.0
                 for b in range(3):
-                    ra += R_t[i, b] * X_JT[a, b]
-                s += ra * X_JT[a, 3]
+                    ra += R_t[i, b] * X_JT[0, a, b]
+                s += ra * X_JT[0, a, 3]
             Pf[n - 1, i] = target[i] - s
         j0 = n - 2
     elif orient == 1:
@@ -389,11 +407,13 @@ def _backward_pass(q, kin, lo, hi, Pf, R_t, orient):
     t = np.empty(3)
     Ml = np.empty((3, 3))
     pl = np.empty(3)
+    wl = np.empty(3)
+    u = np.empty(3)
     for j in range(n):
-        _advance(M, p, X_PJ[j])
-        u = axes[j]
+        _advance(M, p, X_PJ, j)
+        _axis_in(M, axes, j, w)
         for i in range(3):
-            w[i] = M[i, 0] * u[0] + M[i, 1] * u[1] + M[i, 2] * u[2]
+            u[i] = axes[j, i]
         # look ahead in joint j's frame: the later points at the later joints' angles
         for a in range(3):
             for b in range(3):
@@ -402,7 +422,10 @@ def _backward_pass(q, kin, lo, hi, Pf, R_t, orient):
         theta = q[j]
         placed = False
         for k in range(j + 1, n + 1):
-            _advance(Ml, pl, X_JT if k == n else X_PJ[k])
+            if k == n:
+                _advance(Ml, pl, X_JT, 0)
+            else:
+                _advance(Ml, pl, X_PJ, k)
             # the forward-reached point k in joint j's frame (before its rotation)
             for a in range(3):
                 t[a] = 0.0
@@ -416,11 +439,8 @@ def _backward_pass(q, kin, lo, hi, Pf, R_t, orient):
                 placed = True
                 break
             if k < n:
-                uk = axes[k]
-                wl = np.empty(3)
-                for a in range(3):
-                    wl[a] = Ml[a, 0] * uk[0] + Ml[a, 1] * uk[1] + Ml[a, 2] * uk[2]
-                _rotate_about(Ml, wl, uk, math.cos(q[k]), math.sin(q[k]))
+                _axis_in(Ml, axes, k, wl)
+                _rotate_about(Ml, wl, axes, k, math.cos(q[k]), math.sin(q[k]))
         if not placed and orient > 0:
             # A = Ml R_t^T M, with Ml the rest of the chain to the tool (in joint j's
             # rotated frame at angle 0)
@@ -437,7 +457,7 @@ def _backward_pass(q, kin, lo, hi, Pf, R_t, orient):
             theta = _roll_angle(u, A)
         theta = min(hi[j], max(lo[j], theta))
         q[j] = theta
-        _rotate_about(M, w, u, math.cos(theta), math.sin(theta))
+        _rotate_about(M, w, axes, j, math.cos(theta), math.sin(theta))
 
 
 @jit
@@ -523,14 +543,21 @@ def _off_the_wall(q, kin, lo, hi, target, R_t, orient, cons, c, margin, budget, 
 
 @jit
 def _restart(q, lo, hi, k):
-    """Restart k: a spread-out deterministic shape within the limits (a low-discrepancy
-    sequence per joint, scaled to 30, 60 or 90 % of each joint's range about its middle
-    in turn)."""
+    """Restart k: a spread-out deterministic shape within the limits, point k of the
+    R_d quasi-random sequence in joint space (Kronecker with alpha_j = g^-(j+1), g the
+    positive root of x^(d+1) = x + 1: the joints' coordinates independent, unlike a
+    shifted copy of one sequence per joint), scaled to 30, 60 or 90 % of each joint's
+    range about its middle in turn."""
     nq = q.shape[0]
+    g = 2.0
+    for _ in range(60):
+        gd = g**nq
+        g -= (gd * g - g - 1.0) / ((nq + 1) * gd - 1.0)
     scale = 0.3 * (1 + k % 3)
+    a = 1.0
     for j in range(nq):
-        # the golden-ratio sequence, offset per joint and per restart
-        f = ((k + 1) * 0.6180339887498949 + j * 0.7548776662466927) % 1.0
+        a /= g
+        f = (0.5 + (k + 1) * a) % 1.0
         mid = 0.5 * (lo[j] + hi[j])
         half = 0.5 * (hi[j] - lo[j])
         q[j] = mid + scale * half * (2.0 * f - 1.0)
@@ -596,7 +623,8 @@ def solve_chain(q0, warm, kin, lo, hi, seg, X, cons, orient, budget, tol_p, tol_
         else:
             _restart(q, lo, hi, att - 3)
         if att > 0:
-            used += sweeps(q, kin, lo, hi, seg, target, R_t, orient, cons, SWEEPS[orient])
+            n_sw = SWEEPS[orient] if env else SWEEPS_FREE[orient]
+            used += sweeps(q, kin, lo, hi, seg, target, R_t, orient, cons, n_sw)
         n_ref = min(budget - used, REFINE_ITERATIONS)
         if n_ref <= 0:
             break

@@ -253,7 +253,7 @@ class Solver:
         if self._general:
             chain = cast(SerialChain, arm)
             self._kin = (
-                as_c(chain.joint_poses), as_c(chain.axes), as_c(chain.kernel_tool_pose)
+                as_c(chain.joint_poses), as_c(chain.axes), as_c(chain.kernel_tool_pose[None])
             )  # fmt: skip
             self._seg = as_c(chain.segment_lengths)
             if not np.array_equal(chain.tool_alignment, np.eye(3)):
