@@ -1,6 +1,7 @@
 """drake_snake: SCFABRIK inverse kinematics for hyper-redundant arms, as a Drake block.
 
-The solver core (``SnakeArm``, ``Solver``, ``solve``, ``track``, ``Pipe``) imports no Drake; the
+The solver core (``SnakeArm``; ``SerialChain``, any other snake robot; ``Solver``,
+``solve``, ``track``, ``Pipe``) imports no Drake; the
 Drake block (``ScfabrikController``, ``MakeSnakeStation``, ``Scenario``,
 ``load_scenario``) is imported on first use.
 """
@@ -8,6 +9,7 @@ Drake block (``ScfabrikController``, ``MakeSnakeStation``, ``Scenario``,
 import importlib
 
 from drake_snake.arm import SnakeArm
+from drake_snake.chain import SerialChain
 from drake_snake.insertion import InsertionResult, insert
 from drake_snake.pipe import Pipe
 from drake_snake.solvers import (
@@ -35,6 +37,7 @@ _LAZY = {
     "Scenario": "drake_snake.scenario",
     "load_scenario": "drake_snake.scenario",
     "add_arm": "drake_snake.model",
+    "read_arm": "drake_snake.model",
 }
 
 __all__ = [
@@ -53,6 +56,7 @@ __all__ = [
     "Scenario",
     "ScfabrikController",
     "ScfabrikOptions",
+    "SerialChain",
     "SnakeArm",
     "Solver",
     "Status",
@@ -61,6 +65,7 @@ __all__ = [
     "add_arm",
     "insert",
     "load_scenario",
+    "read_arm",
     "solve",
     "track",
 ]

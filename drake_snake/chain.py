@@ -372,6 +372,14 @@ class SerialChain:
         """q clipped into the joint limits."""
         return np.clip(self.check_q(q), self._lo, self._hi)
 
+    @classmethod
+    def from_plant(cls, plant: Any, model_instance: Any, **kwargs: Any) -> SerialChain:
+        """The chain of ``model_instance`` in a finalized MultibodyPlant, read by
+        :func:`drake_snake.model.chain_from_plant` (its keyword arguments)."""
+        from drake_snake.model import chain_from_plant
+
+        return chain_from_plant(plant, model_instance, **kwargs)
+
 
 def _check_feed_range(value):
     arr = check_finite_array("feed_range", value)

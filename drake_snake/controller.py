@@ -339,7 +339,16 @@ class _CommandSystem(LeafSystem):
                 )
             from drake_snake.model import read_arm
 
-            arm = read_arm(plant, model_instance, scene_graph=scene_graph)
+            try:
+                arm = read_arm(plant, model_instance, scene_graph=scene_graph)
+            except ValueError as exc:
+                if scene_graph is None and "link radii" in str(exc):
+                    raise ValueError(
+                        "arm=None reads the link radii from the collision shapes: pass "
+                        "scene_graph= (the plant's SceneGraph), or an arm read with its "
+                        "radii: drake_snake.read_arm(plant, model_instance, link_radius=...)"
+                    ) from None
+                raise
         if not isinstance(arm, (SnakeArm, SerialChain)):
             raise ValueError(f"arm must be a SnakeArm or a SerialChain, got {type(arm).__name__}")
         return arm

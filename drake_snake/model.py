@@ -333,7 +333,24 @@ def arm_from_plant(plant, model_instance, link_radius=None, scene_graph=None, to
     plant's tool pose at q = 0 and at two other configurations within
     :data:`FROM_PLANT_TOL`. Anything that does not follow SnakeArm's kinematics (yaw
     about z, then pitch about the new y, links along x) is a ValueError saying what.
+
+    A model that is not a SnakeArm is a ValueError that says what differs and that
+    :func:`read_arm` / :func:`chain_from_plant` read any serial chain.
     """
+    try:
+        return _snake_arm_from_plant(plant, model_instance, link_radius, scene_graph, tool_frame)
+    except ValueError as exc:
+        text = str(exc)
+        if "MultibodyPlant" in text or "ModelInstanceIndex" in text or "finalized" in text:
+            raise
+        raise ValueError(
+            f"{text} (a snake robot of another convention is a SerialChain: "
+            "drake_snake.read_arm(plant, model_instance, ...) reads any serial chain)"
+        ) from None
+
+
+def _snake_arm_from_plant(plant, model_instance, link_radius, scene_graph, tool_frame):
+    """The SnakeArm reading itself (see :func:`arm_from_plant`)."""
     from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
 
     check_plant_instance(plant, model_instance)
@@ -1031,3 +1048,37 @@ def chain_differences(arm, plant, model_instance, tool_frame="tool", feed_joint=
                 f"[{plo:.6g}, {phi:.6g}] m"
             )
     return out
+
+
+def add_arm_model(plant, model, root="base", X_W_root=None, model_name=None):
+    """Add the robot of the URDF / SDFormat file or ``package://`` URL ``model`` to
+    ``plant`` (not yet finalized), its body ``root`` welded to the world at ``X_W_root``
+    (4x4 or RigidTransform; None: the origin); returns its ModelInstanceIndex. The
+    parser knows the ``drake_snake`` package."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.parsing import Parser
+
+    if not isinstance(model, str) or not model:
+        raise ValueError(f"model must be a package:// URL or a file path, got {model!r}")
+    if plant.is_finalized():
+        raise ValueError("plant is finalized: add the arm before plant.Finalize()")
+    parser = Parser(plant)
+    if model_name is not None:
+        parser.SetAutoRenaming(False)
+    add_package(parser.package_map())
+    if "://" in model:
+        instances = parser.AddModels(url=model)
+    else:
+        if not Path(model).is_file():
+            raise ValueError(f"model file {model!r} does not exist")
+        instances = parser.AddModels(file_name=model)
+    if len(instances) != 1:
+        raise ValueError(f"model {model!r} holds {len(instances)} models; the arm is one")
+    (instance,) = instances
+    if not plant.HasBodyNamed(root, instance):
+        raise ValueError(f"model {model!r} has no body {root!r} to weld (arm.root)")
+    X = RigidTransform() if X_W_root is None else X_W_root
+    if not isinstance(X, RigidTransform):
+        X = RigidTransform(np.asarray(X, float))
+    plant.WeldFrames(plant.world_frame(), plant.GetBodyByName(root, instance).body_frame(), X)
+    return instance

@@ -99,6 +99,13 @@ class ArmConfig:
     transform schema) is the base pose in the world. ``feed_range: [lo, hi]`` (m) puts
     the base on a feed along its own x axis (:class:`SnakeArm`'s ``feed_range``; X_WB is
     then the base at zero feed); None is a fixed base.
+
+
+    ``model`` (a ``package://`` URL or a file path of a URDF / SDFormat model) puts
+    that robot in the station instead: its body ``root`` is welded at ``X_WB``, and the
+    arm is read from the plant (:func:`drake_snake.model.read_arm`: a SerialChain for
+    any serial chain of revolute or universal joints, the tool frame ``tool_frame``,
+    link radii from its collision shapes); the paper-arm fields are then unused.
     """
 
     n_modules: int = 10
@@ -107,13 +114,19 @@ class ArmConfig:
     joint_limit: float = 0.7853981633974483
     X_WB: Transform = field(default_factory=Transform)
     feed_range: list[float] | None = None
+    model: str | None = None
+    root: str = "base"
+    tool_frame: str = "tool"
 
     def base_pose(self) -> np.ndarray:
         """The base pose X_WB in the world, 4x4."""
         return transform_matrix("arm.X_WB", self.X_WB)
 
     def make_arm(self) -> SnakeArm:
-        """The :class:`SnakeArm` this describes (ValueError on bad values)."""
+        """The :class:`SnakeArm` this describes, or the arm of ``model`` read from a plant
+        (ValueError on bad values)."""
+        if self.model is not None:
+            return _model_arm(self)
         lim = _number("arm.joint_limit", self.joint_limit)
         if not lim > 0.0:
             raise ValueError(f"arm.joint_limit must be positive, got {self.joint_limit!r}")
@@ -194,6 +207,20 @@ class ObstacleConfig:
                 f"{OBSTACLE_SHAPES[self.shape]} positive numbers, got {list(self.size)}"
             )
         self.pose()
+
+
+def _model_arm(config):
+    """The arm of ``config.model`` welded at ``config.X_WB``, read from a scratch plant."""
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_snake.model import add_arm_model, read_arm
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    instance = add_arm_model(plant, config.model, config.root, config.base_pose())
+    plant.Finalize()
+    return read_arm(plant, instance, scene_graph=scene_graph, tool_frame=config.tool_frame)
 
 
 @dataclass

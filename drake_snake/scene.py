@@ -399,8 +399,13 @@ def add_scene(
     pieces=WALL_PIECES,
     thickness=WALL_THICKNESS,
     pipe_wall="fine",
+    arm_model=None,
 ):
     """Add the arm (welded at ``arm.X_WB``), the pipe wall and the obstacles to ``plant``.
+
+    ``arm_model=(model, root, X_W_root)`` adds that robot model instead of generating
+    the SnakeArm's (:func:`drake_snake.model.add_arm_model`); ``arm`` is then the arm
+    read from it (:func:`drake_snake.model.read_arm`), which places the pipe.
 
     ``plant`` must be registered with a SceneGraph and not yet finalized.
     ``pipe_wall``: "fine" registers the wall's fine pieces (what clearance is measured
@@ -408,13 +413,18 @@ def add_scene(
     the module docstring); the tube mesh is the illustration either way. Returns a
     :class:`SceneRecord`.
     """
-    if not isinstance(arm, SnakeArm):
+    if arm_model is None and not isinstance(arm, SnakeArm):
         raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
     if not plant.geometry_source_is_registered():
         raise ValueError("plant must be registered with a SceneGraph (AddMultibodyPlant)")
     if pipe_wall not in ("fine", "contact"):
         raise ValueError(f"pipe_wall must be 'fine' or 'contact', got {pipe_wall!r}")
-    instance = add_arm(plant, arm, model_name=model_name, weld=True)
+    if arm_model is None:
+        instance = add_arm(plant, arm, model_name=model_name, weld=True)
+    else:
+        from drake_snake.model import add_arm_model
+
+        instance = add_arm_model(plant, *arm_model)
     pipe_ids = contact_ids = ()
     if pipe is not None and pipe_wall == "fine":
         pipe_ids = add_pipe(plant, pipe, arm.X_WB, pieces, thickness)

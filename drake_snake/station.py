@@ -442,6 +442,14 @@ def _widen_joint_stops(plant, instance, margin=JOINT_STOP_MARGIN):
         )
 
 
+def _arm_model(scenario):
+    """``add_scene``'s arm_model for a scenario whose arm is a robot model file, else None."""
+    cfg = scenario.arm
+    if cfg.model is None:
+        return None
+    return (cfg.model, cfg.root, cfg.base_pose())
+
+
 def _add_directives(plant, scenario):
     """Add the scenario's ``directives`` (Drake's ModelDirectives) to ``plant``; returns
     the collision GeometryIds of the models they added (obstacles to the controller).
@@ -483,7 +491,7 @@ def _initial_q(scenario, arm, pipe, params, X_WT0, use_scene_graph=True):
         return q
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
-    scene = add_scene(plant, arm, None, scenario.obstacles)
+    scene = add_scene(plant, arm, None, scenario.obstacles, arm_model=_arm_model(scenario))
     _add_directives(plant, scenario)
     plant.Finalize()
     diagram = builder.Build()
@@ -551,7 +559,10 @@ def MakeSnakeStation(
     scene_graph.set_name("scene_graph")
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     # the plant's contact with the wall: the coarse ring (drake_snake.scene)
-    contact_scene = add_scene(plant, arm, pipe, scenario.obstacles, pipe_wall="contact")
+    arm_model = _arm_model(scenario)
+    contact_scene = add_scene(
+        plant, arm, pipe, scenario.obstacles, pipe_wall="contact", arm_model=arm_model
+    )
     _add_directives(plant, scenario)
     _widen_joint_stops(plant, contact_scene.arm_instance)
     plant.Finalize()
@@ -561,7 +572,9 @@ def MakeSnakeStation(
     query_plant = MultibodyPlant(0.0)
     query_plant.set_name("query_plant")
     query_plant.RegisterAsSourceForSceneGraph(query_graph)
-    scene = add_scene(query_plant, arm, pipe, scenario.obstacles, pipe_wall="fine")
+    scene = add_scene(
+        query_plant, arm, pipe, scenario.obstacles, pipe_wall="fine", arm_model=arm_model
+    )
     # the directives' models in the same order as in the plant (the same state layout);
     # what they add is an obstacle to the controller
     directive_ids = _add_directives(query_plant, scenario)
