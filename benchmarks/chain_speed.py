@@ -9,7 +9,10 @@ limits (CONVERGED at 0.01 mm / 0.01 deg, each success confirmed by the plant's o
 false successes, the median and p95 solve time, and the ratio of the median to that of
 a SnakeArm (Hooke modules, the fast kernels) with as many joints (an odd count: one
 joint fewer), 0.1 m links and +-45 deg, on its own FK-random targets, timed in the same
-run. Cold starts, fixed seeds.
+run; and Drake's InverseKinematics + SNOPT on the model's own plant (the first
+--drake-count of the same targets, from the straight arm slightly bent as ours, at half
+the tolerances with the settings of the package's lean Drake IK baseline, judged by the
+plant's FK at our tolerances): success and median beside ours. Cold starts, fixed seeds.
 """
 
 from __future__ import annotations
@@ -86,17 +89,73 @@ def run(arm, mode, count, seed, plant=None, instance=None):
     return ok / count, false, float(np.median(t)), float(np.percentile(t, 95))
 
 
+def drake_ik(plant, instance, arm, mode, Xs):
+    """(success fraction, median us) of Drake IK + SNOPT on the plant for targets X_BT."""
+    from pydrake.math import RotationMatrix
+    from pydrake.multibody.inverse_kinematics import InverseKinematics
+    from pydrake.solvers import SnoptSolver, SolverOptions
+
+    solver = SnoptSolver()
+    if not solver.available():
+        return float("nan"), float("nan")
+    # the settings of the package's lean Drake IK baseline (DrakeIkLeanOptions)
+    options = SolverOptions()
+    options.SetOption(solver.solver_id(), "Major step limit", 0.2)
+    options.SetOption(solver.solver_id(), "Major feasibility tolerance", 1e-9)
+    tool = plant.GetFrameByName("tool", instance)
+    world = plant.world_frame()
+    u = getattr(arm, "pointing_axis", np.array([1.0, 0.0, 0.0]))
+    nx = plant.num_positions()
+    ctx = plant.CreateDefaultContext()
+    times, ok = [], 0
+    for X in Xs:
+        X_WT = arm.X_WB @ X
+        p = X_WT[:3, 3]
+        ik = InverseKinematics(plant)
+        # half the tolerances: SNOPT ends on the constraints' edge
+        tol = 0.5e-5 / np.sqrt(3.0)
+        ik.AddPositionConstraint(tool, np.zeros(3), world, p - tol, p + tol)
+        angle = 0.5 * np.radians(0.01)
+        if mode == "pose":
+            ik.AddOrientationConstraint(
+                tool, RotationMatrix(), world, RotationMatrix(X_WT[:3, :3]), angle
+            )
+        elif mode == "pointing":
+            ik.AddAngleBetweenVectorsConstraint(tool, u, world, X_WT[:3, :3] @ u, 0.0, angle)
+        prog = ik.get_mutable_prog()
+        # from the start SCFABRIK takes: the straight arm with a small bend (the straight
+        # arm itself is singular for SNOPT as for FABRIK)
+        prog.SetInitialGuess(ik.q(), 0.02 * np.sin(1.0 + 1.7 * np.arange(nx)))
+        t0 = time.perf_counter()
+        result = solver.Solve(prog, None, options)
+        times.append(time.perf_counter() - t0)
+        # judged as ours are: by the plant's FK of the answer, at the same tolerances
+        plant.SetPositions(ctx, result.GetSolution(ik.q()))
+        X_got = plant.CalcRelativeTransform(ctx, world, tool).GetAsMatrix4()
+        e_p = np.linalg.norm(X_got[:3, 3] - p)
+        if mode == "pose":
+            c = 0.5 * (np.trace(X_got[:3, :3].T @ X_WT[:3, :3]) - 1.0)
+        elif mode == "pointing":
+            c = (X_got[:3, :3] @ u) @ (X_WT[:3, :3] @ u)
+        else:
+            c = 1.0
+        e_o = float(np.arccos(np.clip(c, -1.0, 1.0)))
+        ok += e_p <= 1e-5 and e_o <= np.radians(0.01) + 1e-12
+    return ok / len(Xs), float(np.median(times) * 1e6)
+
+
 def main():
     ap = argparse.ArgumentParser(formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     ap.add_argument("--count", type=int, default=300, help="targets per model and mode")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--drake-count", type=int, default=50, help="targets per row for Drake IK")
     args = ap.parse_args()
     print(f"load {os.getloadavg()[0]:.1f}, {args.count} targets per row, cold starts")
     print(
         "| model | joints | mode | success | false | median us | p95 us | "
-        "Hooke arm, same joints: median us | ratio |"
+        "Hooke arm, same joints: median us | ratio | Drake IK success | Drake IK median us |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     hooke_cache = {}
     for name, kwargs in CORPUS.items():
         plant, instance, arm = load(name, kwargs)
@@ -108,9 +167,14 @@ def main():
                 hooke = SnakeArm(n_mod, 0.1, 0.0275, -np.pi / 4, np.pi / 4)
                 hooke_cache[key] = run(hooke, mode, args.count, args.seed)[2]
             ref = hooke_cache[key]
+            rng = np.random.default_rng(args.seed)
+            Xs = [arm.fk(rng.uniform(arm.q_lower, arm.q_upper)) for _ in range(args.drake_count)]
+            d_rate, d_med = drake_ik(plant, instance, arm, mode, Xs)
             print(
                 f"| {name} | {arm.nq} | {mode} | {100 * rate:.1f} % | {false} | {med:.0f} | "
-                f"{p95:.0f} | {ref:.0f} ({2 * n_mod} joints) | {med / ref:.2f} |"
+                f"{p95:.0f} | {ref:.0f} ({2 * n_mod} joints) | {med / ref:.2f} | "
+                f"{100 * d_rate:.0f} % | {d_med:.0f} |",
+                flush=True,
             )
 
 
