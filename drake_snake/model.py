@@ -597,36 +597,17 @@ def _tool_of(plant, model_instance, tool_frame, moving):
     return body.body_frame()
 
 
-def _check_no_loops(plant, model_instance):
-    """ValueError when a constraint of the plant closes a loop through this instance."""
-    bodies = {int(b) for b in plant.GetBodyIndices(model_instance)}
-    specs = []
-    for getter in ("get_ball_constraint_specs", "get_distance_constraint_specs",
-                   "get_weld_constraint_specs"):  # fmt: skip
-        fn = getattr(plant, getter, None)
-        if fn is not None:
-            try:
-                specs += list(fn())
-            except TypeError:
-                pass
-    for spec in specs:
-        ends = [getattr(spec, name, None) for name in ("body_A", "body_B")]
-        if any(e is not None and int(e) in bodies for e in ends):
-            raise ValueError(
-                "a constraint of the plant closes a kinematic loop through the model instance; "
-                "a snake arm is an open serial chain (remove the constraint)"
-            )
-    couplers = getattr(plant, "get_coupler_constraint_specs", None)
-    if couplers is not None:
-        try:
-            n_couplers = len(list(couplers()))
-        except TypeError:
-            n_couplers = 0
-        if n_couplers:
-            raise ValueError(
-                "the plant couples joints (a coupler constraint); each joint of a snake arm "
-                "moves on its own"
-            )
+def _check_no_loops(plant, allow_constraints):
+    """ValueError when the plant holds constraints (ball, distance, weld, coupler) and
+    the caller has not said that none of them closes a loop through the arm (pydrake
+    does not tell which bodies a constraint joins)."""
+    n = plant.num_constraints()
+    if n and not allow_constraints:
+        raise ValueError(
+            f"the plant holds {n} constraint(s) (ball, distance, weld or coupler); one that "
+            "joins the arm's bodies closes a kinematic loop, and a snake arm is an open "
+            "serial chain; pass allow_constraints=True if none of them involves the arm"
+        )
 
 
 def _collision_radius(plant, bodies, scene_graph):
@@ -655,6 +636,7 @@ def chain_from_plant(
     feed_joint: str = FEED_JOINT,
     pointing_axis=None,
     default_limits=None,
+    allow_constraints=False,
 ):
     """The :class:`drake_snake.SerialChain` of ``model_instance`` in a finalized plant.
 
@@ -681,12 +663,13 @@ def chain_from_plant(
     A model this cannot serve is a ValueError naming the joint and the feature: a
     branching tree, a prismatic joint inside the chain (or a base slide not named
     ``feed_joint``), a ball or other multi-axis joint, a joint without finite position
-    limits, a closed loop, positions not in chain order.
+    limits, a closed loop (any constraint in the plant, unless ``allow_constraints``
+    says none joins the arm), positions not in chain order.
     """
     from drake_snake.chain import SerialChain
 
     check_plant_instance(plant, model_instance)
-    _check_no_loops(plant, model_instance)
+    _check_no_loops(plant, allow_constraints)
     all_moving = [
         plant.get_joint(j)
         for j in plant.GetJointIndices(model_instance)
@@ -958,7 +941,7 @@ def _check_chain_fk(plant, model_instance, ctx, arm, chain, feed, tool):
 
 
 def read_arm(plant, model_instance, link_radius=None, scene_graph=None, tool_frame="tool",
-             feed_joint=FEED_JOINT, default_limits=None):  # fmt: skip
+             feed_joint=FEED_JOINT, default_limits=None, allow_constraints=False):  # fmt: skip
     """The arm of a plant's model instance as the solvers take it: a :class:`SnakeArm`
     when the plant's chain follows SnakeArm's kinematics exactly (the fast Hooke
     kernels), else the :class:`drake_snake.SerialChain` of :func:`chain_from_plant`."""
@@ -969,7 +952,7 @@ def read_arm(plant, model_instance, link_radius=None, scene_graph=None, tool_fra
             pass
     return chain_from_plant(
         plant, model_instance, link_radius, scene_graph, tool_frame, feed_joint,
-        default_limits=default_limits,
+        default_limits=default_limits, allow_constraints=allow_constraints,
     )  # fmt: skip
 
 

@@ -203,6 +203,23 @@ def test_a_joint_without_limits_is_refused_with_the_fix():
         chain_from_plant(plant, instance, scene_graph=sg)
 
 
+def test_a_constraint_that_may_close_a_loop_is_refused():
+    builder = DiagramBuilder()
+    plant, sg = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=0.001, discrete_contact_approximation="sap"), builder
+    )
+    parser = Parser(plant)
+    add_package(parser.package_map())
+    (instance,) = parser.AddModels(url="package://drake_snake/corpus/alternating_snake_16.urdf")
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", instance))
+    tip = plant.GetBodyByName("link_15", instance)
+    plant.AddBallConstraint(tip, np.zeros(3), plant.world_body(), [1.0, 0.0, 0.0])
+    plant.Finalize()
+    with pytest.raises(ValueError, match="closes a kinematic loop.*allow_constraints=True"):
+        chain_from_plant(plant, instance, scene_graph=sg)
+    assert chain_from_plant(plant, instance, scene_graph=sg, allow_constraints=True).nq == 16
+
+
 def test_link_radii_need_a_source():
     _, plant, sg, instance = load("alternating_snake_16.urdf")
     with pytest.raises(ValueError, match="pass link_radius.*or scene_graph"):
