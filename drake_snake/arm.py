@@ -10,7 +10,13 @@ from numpy.typing import ArrayLike
 
 from drake_snake._jit import jit
 from drake_snake.rotation import rot_y, rot_z
-from drake_snake.validation import as_pose_matrix, check_finite_array, finite_scalar
+from drake_snake.validation import (
+    JointSpace,
+    as_pose_matrix,
+    check_feed_range,
+    check_finite_array,
+    finite_scalar,
+)
 
 __all__ = ["SnakeArm", "as_pose_matrix", "check_finite_array", "finite_scalar"]
 
@@ -62,7 +68,7 @@ def _broadcast(name, value, n, positive=False):
     return arr.copy()
 
 
-class SnakeArm:
+class SnakeArm(JointSpace):
     """A chain of ``n_modules`` Hooke-joint modules (paper §2.1, Table II).
 
     Kinematics: module k rotates by ``q[2k]`` about the
@@ -105,18 +111,9 @@ class SnakeArm:
         if np.any(self._lo > self._hi):
             raise ValueError("joint_lower must not exceed joint_upper")
         self._X_WB = np.eye(4) if X_WB is None else as_pose_matrix("X_WB", X_WB)
-        self._feed_range = None if feed_range is None else self._check_feed_range(feed_range)
+        self._feed_range = None if feed_range is None else check_feed_range(feed_range)
         for arr in (self._a, self._r, self._lo, self._hi, self._X_WB):
             arr.setflags(write=False)
-
-    @staticmethod
-    def _check_feed_range(value):
-        arr = check_finite_array("feed_range", value)
-        if arr.shape != (2,):
-            raise ValueError(f"feed_range must be a (lo, hi) pair or None, got shape {arr.shape}")
-        if arr[0] > arr[1]:
-            raise ValueError(f"feed_range lo must not exceed hi, got {tuple(arr.tolist())}")
-        return (float(arr[0]), float(arr[1]))
 
     def _joint_array(self, name, value):
         arr = check_finite_array(name, value)
@@ -153,29 +150,8 @@ class SnakeArm:
         return self._r
 
     @property
-    def q_lower(self) -> np.ndarray:
-        return self._lo
-
-    @property
-    def q_upper(self) -> np.ndarray:
-        return self._hi
-
-    @property
     def length(self) -> float:
         return float(np.sum(self._a))
-
-    @property
-    def X_WB(self) -> np.ndarray:
-        return self._X_WB
-
-    @property
-    def feed_range(self) -> tuple[float, float] | None:
-        """(lo, hi) of the base feed (m), or None for a fixed base."""
-        return self._feed_range
-
-    @property
-    def has_feed(self) -> bool:
-        return self._feed_range is not None
 
     def with_feed_range(self, feed_range: Any) -> SnakeArm:
         """This arm with the base feed ``feed_range`` ((lo, hi) in m; None: a fixed base)."""
@@ -222,20 +198,6 @@ class SnakeArm:
         return hash((self._n, self._a.tobytes(), self._feed_range, self._X_WB.tobytes()))
 
     # ------------------------------------------------------------------ kinematics
-    def check_q(self, q: ArrayLike, name: str = "q") -> np.ndarray:
-        """Return q as a float array of shape (nq,), raising ValueError otherwise."""
-        return check_finite_array(name, q, (self.nq,))
-
-    def check_feed(self, feed: float, name: str = "feed") -> float:
-        """Return the feed as a float; ValueError unless finite (and 0 for a fixed base).
-
-        A feed outside ``feed_range`` is accepted, as q outside the limits is by ``fk``.
-        """
-        f = finite_scalar(name, feed)
-        if self._feed_range is None and f != 0.0:
-            raise ValueError(f"{name} must be 0 for an arm without a feed, got {feed!r}")
-        return f
-
     def link_frames(self, q: ArrayLike, feed: float = 0.0) -> np.ndarray:
         """Poses X_BL_k of every link frame (at the link's tip), shape (n_modules, 4, 4)."""
         q = self.check_q(q)
@@ -257,15 +219,6 @@ class SnakeArm:
         base = np.zeros(3)
         base[0] = self.check_feed(feed)
         return np.vstack([base, frames[:, :3, 3]])
-
-    def within_limits(self, q: ArrayLike, tol: float = 0.0) -> bool:
-        """True when every joint is within [q_lower - tol, q_upper + tol]."""
-        q = self.check_q(q)
-        return bool(np.all(q >= self._lo - tol) and np.all(q <= self._hi + tol))
-
-    def clip(self, q: ArrayLike) -> np.ndarray:
-        """q clipped into the joint limits."""
-        return np.clip(self.check_q(q), self._lo, self._hi)
 
     def angles_from_points(self, P: ArrayLike, tol: float = POINTS_LENGTH_TOL) -> np.ndarray:
         """The paper's Shape2angle: joint angles whose joint points are P (Alg. 1, line 7).

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from drake_snake._jit import jit
-from drake_snake.validation import as_pose_matrix, check_finite_array, finite_scalar
+from drake_snake.validation import JointSpace, as_pose_matrix, check_feed_range, check_finite_array
 
 __all__ = ["SerialChain", "chain_fk_into", "chain_frames_into"]
 
@@ -142,7 +142,7 @@ def _frozen(arr):
     return arr
 
 
-class SerialChain:
+class SerialChain(JointSpace):
     """A serial chain of ``n`` revolute joints with a tool (paper §2.1, generalised).
 
     Kinematics: starting in the base frame B, for each joint j apply the fixed
@@ -194,7 +194,7 @@ class SerialChain:
             j = int(np.argmax(self._lo > self._hi))
             raise ValueError(f"joint_lower[{j}] must not exceed joint_upper[{j}]")
         self._X_WB = _frozen(np.eye(4) if X_WB is None else as_pose_matrix("X_WB", X_WB))
-        self._feed_range = None if feed_range is None else _check_feed_range(feed_range)
+        self._feed_range = None if feed_range is None else check_feed_range(feed_range)
         v = check_finite_array("pointing_axis", pointing_axis, (3,))
         nv = float(np.linalg.norm(v))
         if not nv > 1e-9:
@@ -274,30 +274,10 @@ class SerialChain:
         return self._r
 
     @property
-    def q_lower(self) -> np.ndarray:
-        return self._lo
-
-    @property
-    def q_upper(self) -> np.ndarray:
-        return self._hi
-
-    @property
     def length(self) -> float:
         """An upper bound of the tool's distance from B's origin (m): the first joint's
         offset plus every segment; a target farther than this is unreachable."""
         return self._reach
-
-    @property
-    def X_WB(self) -> np.ndarray:
-        return self._X_WB
-
-    @property
-    def feed_range(self) -> tuple[float, float] | None:
-        return self._feed_range
-
-    @property
-    def has_feed(self) -> bool:
-        return self._feed_range is not None
 
     def with_feed_range(self, feed_range: Any) -> SerialChain:
         """This chain with the base feed ``feed_range`` ((lo, hi) in m; None: fixed)."""
@@ -334,17 +314,6 @@ class SerialChain:
         return hash(self._key())
 
     # ------------------------------------------------------------------ kinematics
-    def check_q(self, q: ArrayLike, name: str = "q") -> np.ndarray:
-        """q as a float array of shape (nq,); ValueError otherwise."""
-        return check_finite_array(name, q, (self._n,))
-
-    def check_feed(self, feed: float, name: str = "feed") -> float:
-        """The feed as a float; ValueError unless finite (and 0 for a fixed base)."""
-        f = finite_scalar(name, feed)
-        if self._feed_range is None and f != 0.0:
-            raise ValueError(f"{name} must be 0 for an arm without a feed, got {feed!r}")
-        return f
-
     def joint_frames(self, q: ArrayLike, feed: float = 0.0) -> np.ndarray:
         """X_BJ_k of every joint after its rotation and the tool X_BT last, (n + 1, 4, 4)."""
         q = np.array(self.check_q(q), dtype=np.float64, order="C")
@@ -363,15 +332,6 @@ class SerialChain:
         """The body polyline in B, (n + 1, 3): the joint origins, then the tool origin."""
         return self.joint_frames(q, feed)[:, :3, 3].copy()
 
-    def within_limits(self, q: ArrayLike, tol: float = 0.0) -> bool:
-        """True when every joint is within [q_lower - tol, q_upper + tol]."""
-        q = self.check_q(q)
-        return bool(np.all(q >= self._lo - tol) and np.all(q <= self._hi + tol))
-
-    def clip(self, q: ArrayLike) -> np.ndarray:
-        """q clipped into the joint limits."""
-        return np.clip(self.check_q(q), self._lo, self._hi)
-
     @classmethod
     def from_plant(cls, plant: Any, model_instance: Any, **kwargs: Any) -> SerialChain:
         """The chain of ``model_instance`` in a finalized MultibodyPlant, read by
@@ -379,15 +339,6 @@ class SerialChain:
         from drake_snake.model import chain_from_plant
 
         return chain_from_plant(plant, model_instance, **kwargs)
-
-
-def _check_feed_range(value):
-    arr = check_finite_array("feed_range", value)
-    if arr.shape != (2,):
-        raise ValueError(f"feed_range must be a (lo, hi) pair or None, got shape {arr.shape}")
-    if arr[0] > arr[1]:
-        raise ValueError(f"feed_range lo must not exceed hi, got {tuple(arr.tolist())}")
-    return (float(arr[0]), float(arr[1]))
 
 
 def _frame_with_x(u):

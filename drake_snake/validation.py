@@ -7,7 +7,13 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["as_pose_matrix", "check_finite_array", "finite_scalar"]
+__all__ = [
+    "JointSpace",
+    "as_pose_matrix",
+    "check_feed_range",
+    "check_finite_array",
+    "finite_scalar",
+]
 
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 _I3 = np.eye(3)
@@ -72,3 +78,72 @@ def as_pose_matrix(name: str, X: Any, tol: float = 1e-6) -> np.ndarray:
     if np.max(np.abs(R.T @ R - _I3)) > tol or _det3(R) < 0.0:
         raise ValueError(f"{name} rotation is not orthonormal (tolerance {tol})")
     return X.copy()
+
+
+def check_feed_range(value: Any) -> tuple[float, float]:
+    """A base feed's (lo, hi) in m as floats; ValueError unless a finite pair, lo <= hi."""
+    arr = check_finite_array("feed_range", value)
+    if arr.shape != (2,):
+        raise ValueError(f"feed_range must be a (lo, hi) pair or None, got shape {arr.shape}")
+    if arr[0] > arr[1]:
+        raise ValueError(f"feed_range lo must not exceed hi, got {tuple(arr.tolist())}")
+    return (float(arr[0]), float(arr[1]))
+
+
+class JointSpace:
+    """What every arm model shares: its joint limits, base pose and base feed, and the
+    checks of q and the feed against them (``_lo``, ``_hi``, ``_X_WB``, ``_feed_range``
+    and ``nq`` are the model's)."""
+
+    _lo: np.ndarray
+    _hi: np.ndarray
+    _X_WB: np.ndarray
+    _feed_range: tuple[float, float] | None
+
+    @property
+    def nq(self) -> int:
+        raise NotImplementedError
+
+    @property
+    def q_lower(self) -> np.ndarray:
+        return self._lo
+
+    @property
+    def q_upper(self) -> np.ndarray:
+        return self._hi
+
+    @property
+    def X_WB(self) -> np.ndarray:
+        return self._X_WB
+
+    @property
+    def feed_range(self) -> tuple[float, float] | None:
+        """(lo, hi) of the base feed (m), or None for a fixed base."""
+        return self._feed_range
+
+    @property
+    def has_feed(self) -> bool:
+        return self._feed_range is not None
+
+    def check_q(self, q: Any, name: str = "q") -> np.ndarray:
+        """Return q as a float array of shape (nq,), raising ValueError otherwise."""
+        return check_finite_array(name, q, (self.nq,))
+
+    def check_feed(self, feed: float, name: str = "feed") -> float:
+        """Return the feed as a float; ValueError unless finite (and 0 for a fixed base).
+
+        A feed outside ``feed_range`` is accepted, as q outside the limits is by ``fk``.
+        """
+        f = finite_scalar(name, feed)
+        if self._feed_range is None and f != 0.0:
+            raise ValueError(f"{name} must be 0 for an arm without a feed, got {feed!r}")
+        return f
+
+    def within_limits(self, q: Any, tol: float = 0.0) -> bool:
+        """True when every joint is within [q_lower - tol, q_upper + tol]."""
+        q = self.check_q(q)
+        return bool(np.all(q >= self._lo - tol) and np.all(q <= self._hi + tol))
+
+    def clip(self, q: Any) -> np.ndarray:
+        """q clipped into the joint limits."""
+        return np.clip(self.check_q(q), self._lo, self._hi)

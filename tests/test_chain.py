@@ -29,6 +29,9 @@ CORPUS = {
     "fed_alternating_snake.sdf": ("insert", None),
 }
 X_W_ROOT = RigidTransform(RotationMatrix.MakeZRotation(0.7), [0.4, -0.3, 0.2])
+#: the DiagramBuilders that own the plants handed out below: a plant outlives its
+#: builder only as a dangling pointer, so the builders stay alive with the module
+_BUILDERS = []
 
 
 def load(name, X_W_root=X_W_ROOT, time_step=0.0):
@@ -40,6 +43,7 @@ def load(name, X_W_root=X_W_ROOT, time_step=0.0):
     root = "rail" if plant.HasBodyNamed("rail", instance) else "base"
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(root, instance), X_W_root)
     plant.Finalize()
+    _BUILDERS.append(builder)
     return builder, plant, scene_graph, instance
 
 
@@ -147,6 +151,7 @@ def test_the_paper_arm_still_reads_as_a_snake_arm():
 # ------------------------------------------------------------------------- refusals
 def _fresh(name="alternating_snake_16.urdf"):
     builder = DiagramBuilder()
+    _BUILDERS.append(builder)
     plant, sg = AddMultibodyPlant(MultibodyPlantConfig(), builder)
     parser = Parser(plant)
     add_package(parser.package_map())

@@ -34,7 +34,24 @@ from drake_snake.solvers.constraints import (
     violation,
 )
 from drake_snake.solvers.kinematics import rotation_between, task_errors
-from drake_snake.solvers.refine import ORIENTATION_LENGTH, _error, _limited_step, _solve_spd
+from drake_snake.solvers.refine import (
+    MAX_ENV_ROWS,
+    NEAR_WALL,
+    ORIENTATION_LENGTH,
+    _error,
+    _limited_step,
+    _solve_spd,
+)
+from drake_snake.solvers.scfabrik import (
+    CLEARANCE_SLACK,
+    FREE_SHAPE_GAIN,
+    HOLD_OFF,
+    NO_STATUS,
+    SHAPE_GAIN,
+    SHAPE_MIN_DROP,
+    SHAPE_STEPS,
+    decide_status,
+)
 
 #: FABRIK sweeps per attempt (forward + hinge backward pass each), by orientation
 #: measure (position, pointing, pose), with a pipe or obstacles ...
@@ -49,19 +66,6 @@ RESTARTS = 200
 #: a refinement whose merit has not halved over this many steps has stalled (a local
 #: minimum short of the target): its attempt ends, leaving the budget to a restart
 STALL_STEPS = 12
-#: straightening: gain, steps, least relative drop of |q - qref|^2 per kept step
-SHAPE_GAIN = 0.8
-#: ... in free space the whole first-order null-space component a step
-FREE_SHAPE_GAIN = 1.0
-SHAPE_STEPS = 6
-SHAPE_MIN_DROP = 1e-4
-#: at most this many environment rows join the task rows of one step
-MAX_ENV_ROWS = 24
-#: free check points within this distance (m) of the wall are watched by a step
-NEAR_WALL = 0.05
-#: a converged configuration that cuts the margin between its check points is refined
-#: again with the check points held off by the shortfall and this much more (m)
-HOLD_OFF = 2e-4
 #: a lever arm shorter than this (m) cannot place a point: the hinge looks further on
 LEVER_EPS = 1e-9
 #: the default iteration budget of a SerialChain solve, by mode: restarts are what a
@@ -69,9 +73,6 @@ LEVER_EPS = 1e-9
 #: with unequal links and twisted axes, pose: 95.5 % of FK-random targets within 400,
 #: 99 % within 3000), and a solve that converges early uses none of the rest
 DEFAULT_MAX_ITERATIONS = {"position": 400, "pointing": 800, "pose": 3000}
-#: status codes (as in scfabrik.py)
-CONVERGED, MAX_ITERATIONS, UNREACHABLE, OBSTRUCTED = 0, 1, 2, 3
-CLEARANCE_SLACK = 1e-9
 
 
 @jit
@@ -651,14 +652,6 @@ def solve_chain(q0, warm, kin, lo, hi, seg, X, cons, orient, budget, tol_p, tol_
     q_out[:] = best_q
     e_p, e_o = measure(best_q, kin, target, R_t, orient)
     c = clearance_of(best_q, kin, cons) if env else math.inf
-    met = e_p <= tol_p and e_o <= tol_o
-    clear = c >= margin - CLEARANCE_SLACK
-    if met and clear:
-        status = CONVERGED
-    elif met:
-        status = OBSTRUCTED
-    elif math.sqrt(target[0] ** 2 + target[1] ** 2 + target[2] ** 2) > reach:
-        status = UNREACHABLE
-    else:
-        status = MAX_ITERATIONS
+    unreachable = math.sqrt(target[0] ** 2 + target[1] ** 2 + target[2] ** 2) > reach
+    status = decide_status(e_p, e_o, c, tol_p, tol_o, margin, NO_STATUS, unreachable)
     return used, e_p, e_o, c, status

@@ -413,6 +413,10 @@ class Solver:
             used, e_p, e_o, clearance, status = _sc.scfabrik(
                 q, self._a, self._lo, self._hi, X, cons, attempts, seeds, self._fp, ip, q_out,
             )  # fmt: skip
+        return self._result(q_out, status, e_p, e_o, used, clearance)
+
+    def _result(self, q_out, status, e_p, e_o, used, clearance):
+        """The IkResult of a compiled SCFABRIK call."""
         # the fields set directly: the frozen dataclass's __init__ costs a few us a call
         r = _new(IkResult)
         r.__dict__.update(
@@ -440,19 +444,7 @@ class Solver:
             self._max_iterations, self._tol_p, self._tol_o, self._margin, self._arm.length,
             q_out,
         )  # fmt: skip
-        r = _new(IkResult)
-        r.__dict__.update(
-            q=q_out,
-            status=_STATUS[status],
-            position_error=e_p,
-            orientation_error=e_o,
-            iterations=used,
-            mode=self._mode,
-            method="scfabrik",
-            clearance=clearance,
-            q_raw=q_out.copy(),
-        )
-        return r
+        return self._result(q_out, status, e_p, e_o, used, clearance)
 
     def _centerline_seeds(self, p_BT, cons):
         """The starts of the FOLLOW and FOLLOW_OTHER_WAY attempts for a tool at p_BT: the
