@@ -19,12 +19,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from drake_snake._jit import jit
+from drake_snake._jit import announce_compile, jit, jit_leaf
 from drake_snake.arm import SnakeArm, as_pose_matrix, check_finite_array, finite_scalar
 from drake_snake.pipe import Pipe
-from drake_snake.pipe_clearance import closest_points_on_polyline
-from drake_snake.solvers import IkResult, Status, orientation_error, solve
-from drake_snake.solvers.scfabrik import NO_STATUS, STATUS_OF_CODE, decide_status
+from drake_snake.pipe_clearance import piece_projection, segment_max_distances
+from drake_snake.solvers import IkResult, Status, solve
+from drake_snake.solvers.kinematics import advance_frame, chain_from_q, task_errors
+from drake_snake.solvers.scfabrik import CONVERGED, NO_STATUS, STATUS_OF_CODE, decide_status
+from drake_snake.solvers.solver import arm_cache
 
 __all__ = [
     "InsertionResult",
@@ -45,6 +47,8 @@ MOUTH_AXIS_TOL = 1e-9
 DISTAL_MODULES = {"pointing": 3, "pose": 4}
 #: position tolerance of a converged depth (m)
 TOL_POSITION = 1e-5
+#: orientation tolerance of a converged depth (rad; 0.01 deg)
+TOL_ORIENTATION = math.radians(0.01)
 
 
 class SweptPath:
@@ -67,55 +71,25 @@ class SweptPath:
         self.pipe = pipe
         self.mouth_x = float(mouth[0])
         self.mouth_off_axis = math.hypot(mouth[1], mouth[2])
-        t0 = np.asarray(pipe.point_at(0.0)[1])
-        s_list, pts, tans = [-back, 0.0], [mouth - [back, 0.0, 0.0], mouth.copy()], [t0, t0]
-        bp = np.asarray(pipe.breakpoints)
-        for s0, s1 in zip(bp[:-1], bp[1:], strict=True):
-            ta = pipe.point_at(s0)[1]
-            tb = pipe.point_at(s1)[1]
-            turn = math.acos(min(1.0, max(-1.0, float(np.dot(ta, tb)))))
-            if turn < 1e-12:
-                count = 1
-            else:
-                # an arc of radius R = L / turn: chord error h^2 / (8 R) <= tolerance
-                radius = (s1 - s0) / turn
-                h = math.sqrt(8.0 * radius * PATH_CHORD_TOLERANCE)
-                count = max(2, math.ceil((s1 - s0) / h))
-            for i in range(1, count + 1):
-                s = s0 + (s1 - s0) * i / count
-                p, t = pipe.point_at(s)
-                s_list.append(s)
-                pts.append(p)
-                tans.append(t)
-        self.s = np.ascontiguousarray(s_list)
-        self.points = np.ascontiguousarray(pts)
-        self.tangents = np.ascontiguousarray(tans)
         self.length = float(pipe.length)
-        self.normals = self._transport(self.points, self.tangents)
-
-    @staticmethod
-    def _transport(P, T):
-        """Rotation-minimising normals along the samples (Wang et al.'s double reflection)."""
-        y = np.array([0.0, 1.0, 0.0])
-        if abs(T[0] @ y) > 0.9:
-            y = np.array([0.0, 0.0, 1.0])
-        r = y - (y @ T[0]) * T[0]
-        out = np.empty_like(P)
-        out[0] = r / np.linalg.norm(r)
-        for i in range(P.shape[0] - 1):
-            v1 = P[i + 1] - P[i]
-            c1 = float(v1 @ v1)
-            r, t = out[i], T[i]
-            if c1 > 0.0:
-                r = r - (2.0 / c1) * float(v1 @ r) * v1
-                t = t - (2.0 / c1) * float(v1 @ t) * v1
-            v2 = T[i + 1] - t
-            c2 = float(v2 @ v2)
-            if c2 > 0.0:
-                r = r - (2.0 / c2) * float(v2 @ r) * v2
-            r = r - float(r @ T[i + 1]) * T[i + 1]
-            out[i + 1] = r / np.linalg.norm(r)
-        return out
+        kinds, data = pipe.primitive_table()
+        self._kinds, self._data = kinds, data
+        self._prim_s = np.asarray(pipe.breakpoints)
+        announce_compile(_sample_path, "insertion")
+        self.s, self.points, self.tangents, self.normals = _sample_path(
+            kinds, data, self._prim_s, self.length, mouth, back, PATH_CHORD_TOLERANCE
+        )
+        #: the pieces of the sampling polyline: unit directions and lengths
+        self.dirs, self.lens = _pieces(self.points)
+        # the pipe as its clearance kernel takes it
+        self._bore = (
+            float(pipe.radius),
+            np.asarray(pipe.entry_point),
+            np.asarray(pipe.entry_normal),
+            np.asarray(pipe.vertices),
+            np.asarray(pipe.directions),
+            np.asarray(pipe.piece_lengths),
+        )
 
     def check_feed_axis(self):
         """ValueError unless the mouth lies on the feed axis (B's x axis)."""
@@ -126,55 +100,237 @@ class SweptPath:
                 "the swept path"
             )
 
+    def point_at(self, depth):
+        """(point, unit tangent) of the smooth centerline at arc length ``depth`` (the
+        pipe's :meth:`Pipe.point_at`, compiled)."""
+        p, t = np.empty(3), np.empty(3)
+        _point_at(self._kinds, self._data, self._prim_s, self.length, float(depth), p, t)
+        return p, t
+
     def frame(self, depth, roll=0.0):
         """The tool target at ``depth``: on the centerline, x along the tangent, rolled
         by ``roll`` (rad) about it from the transported normal (the roll reference)."""
-        p, x = self.pipe.point_at(depth)
-        j = self.index(depth)
-        r = self.normals[j + 1] if depth >= self.s[j + 1] else self.normals[j]
-        y = r - (r @ x) * x
-        y /= np.linalg.norm(y)
-        z = np.cross(x, y)
-        c, s = math.cos(roll), math.sin(roll)
-        X = np.eye(4)
-        X[:3, 0] = x
-        X[:3, 1] = c * y + s * z
-        X[:3, 2] = -s * y + c * z
-        X[:3, 3] = p
+        X = np.empty((4, 4))
+        _frame_into(
+            self._kinds, self._data, self._prim_s, self.length, self.s, self.normals,
+            float(depth), float(roll), X,
+        )  # fmt: skip
         return X
 
     def index(self, s):
         """The index j of the piece [s_j, s_j+1] that holds arc length s."""
-        j = int(np.searchsorted(self.s, s, side="right")) - 1
-        return min(max(j, 0), self.s.size - 2)
+        return int(_index(self.s, float(s)))
 
     def deviation(self, P, s_max, end=None):
         """Distance (m) of each point of P (N, 3) to the path up to arc length s_max
         (``end``: the path's point there, when the caller has it)."""
-        j = self.index(s_max)
+        P = np.array(P, dtype=float, order="C")
         if end is None:
-            end = self.pipe.point_at(s_max)[0] if s_max > 0.0 else None
+            end = self.point_at(s_max)[0] if s_max > 0.0 else None
         if end is None:
             end = self.points[0] + (s_max - self.s[0]) * np.array([1.0, 0.0, 0.0])
-        V = np.empty((j + 2, 3))
-        V[: j + 1] = self.points[: j + 1]
-        V[j + 1] = end
-        d = np.diff(V, axis=0)
-        lens = np.linalg.norm(d, axis=1)
-        dirs = np.divide(d, lens[:, None], out=np.zeros_like(d), where=lens[:, None] > 0.0)
-        P = np.array(P, dtype=float, order="C")
-        out, closest = np.empty(P.shape[0]), np.empty((P.shape[0], 3))
-        closest_points_on_polyline(P, V, dirs, lens, out, closest)
+        out = np.empty(P.shape[0])
+        _deviation(
+            self.points, self.dirs, self.lens, self.s, float(s_max), np.asarray(end, float), P,
+            np.full(P.shape[0], -1, dtype=np.int64), out,
+        )  # fmt: skip
         return out
 
 
+@jit_leaf
+def _point_at(kinds, data, prim_s, length, s, p, t):
+    """:meth:`Pipe.point_at` on the primitive table (point into p, tangent into t)."""
+    s = min(max(s, 0.0), length)
+    lo, hi = 0, prim_s.shape[0]
+    while lo < hi:  # the first breakpoint > s
+        mid = (lo + hi) // 2
+        if prim_s[mid] <= s:
+            lo = mid + 1
+        else:
+            hi = mid
+    i = min(max(lo - 1, 0), kinds.shape[0] - 1)
+    ds = s - prim_s[i]
+    if kinds[i] == 0:
+        for k in range(3):
+            p[k] = data[i, k] + ds * data[i, 3 + k]
+            t[k] = data[i, 3 + k]
+        return
+    a = ds / data[i, 9]
+    c, sn = math.cos(a), math.sin(a)
+    for k in range(3):
+        p[k] = data[i, k] + data[i, 9] * (c * data[i, 3 + k] + sn * data[i, 6 + k])
+        t[k] = -sn * data[i, 3 + k] + c * data[i, 6 + k]
+
+
 @jit
-def _walk_back(V, j, tip, a, P):
+def _sample_path(kinds, data, prim_s, length, mouth, back, tol):
+    """The swept path's samples (s, points, tangents) and transported normals: the
+    straight piece behind the mouth, lines as they are, arcs within ``tol``."""
+    m = kinds.shape[0]
+    ta, tb, p = np.empty(3), np.empty(3), np.empty(3)
+    counts = np.empty(m, dtype=np.int64)
+    total = 2
+    for i in range(m):
+        s0, s1 = prim_s[i], prim_s[i + 1]
+        _point_at(kinds, data, prim_s, length, s0, p, ta)
+        _point_at(kinds, data, prim_s, length, s1, p, tb)
+        dot = ta[0] * tb[0] + ta[1] * tb[1] + ta[2] * tb[2]
+        turn = math.acos(min(1.0, max(-1.0, dot)))
+        if turn < 1e-12:
+            counts[i] = 1
+        else:
+            # an arc of radius R = L / turn: chord error h^2 / (8 R) <= tolerance
+            h = math.sqrt(8.0 * ((s1 - s0) / turn) * tol)
+            counts[i] = max(2, math.ceil((s1 - s0) / h))
+        total += counts[i]
+    S = np.empty(total)
+    P = np.empty((total, 3))
+    T = np.empty((total, 3))
+    _point_at(kinds, data, prim_s, length, 0.0, p, ta)
+    S[0], S[1] = -back, 0.0
+    for k in range(3):
+        P[0, k] = mouth[k]
+        P[1, k] = mouth[k]
+        T[0, k] = ta[k]
+        T[1, k] = ta[k]
+    P[0, 0] = mouth[0] - back
+    r = 2
+    for i in range(m):
+        s0, s1 = prim_s[i], prim_s[i + 1]
+        for c in range(1, counts[i] + 1):
+            s = s0 + (s1 - s0) * c / counts[i]
+            S[r] = s
+            _point_at(kinds, data, prim_s, length, s, P[r], T[r])
+            r += 1
+    return S, P, T, _transport(P, T)
+
+
+@jit
+def _transport(P, T):
+    """Rotation-minimising normals along the samples (Wang et al.'s double reflection)."""
+    n = P.shape[0]
+    out = np.empty((n, 3))
+    y0, y1, y2 = 0.0, 1.0, 0.0
+    if abs(T[0, 1]) > 0.9:
+        y0, y1, y2 = 0.0, 0.0, 1.0
+    d = y0 * T[0, 0] + y1 * T[0, 1] + y2 * T[0, 2]
+    r0, r1, r2 = y0 - d * T[0, 0], y1 - d * T[0, 1], y2 - d * T[0, 2]
+    nr = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    out[0, 0], out[0, 1], out[0, 2] = r0 / nr, r1 / nr, r2 / nr
+    for i in range(n - 1):
+        v0, v1, v2 = P[i + 1, 0] - P[i, 0], P[i + 1, 1] - P[i, 1], P[i + 1, 2] - P[i, 2]
+        c1 = v0 * v0 + v1 * v1 + v2 * v2
+        r0, r1, r2 = out[i, 0], out[i, 1], out[i, 2]
+        t0, t1, t2 = T[i, 0], T[i, 1], T[i, 2]
+        if c1 > 0.0:
+            f = (2.0 / c1) * (v0 * r0 + v1 * r1 + v2 * r2)
+            r0, r1, r2 = r0 - f * v0, r1 - f * v1, r2 - f * v2
+            f = (2.0 / c1) * (v0 * t0 + v1 * t1 + v2 * t2)
+            t0, t1, t2 = t0 - f * v0, t1 - f * v1, t2 - f * v2
+        w0, w1, w2 = T[i + 1, 0] - t0, T[i + 1, 1] - t1, T[i + 1, 2] - t2
+        c2 = w0 * w0 + w1 * w1 + w2 * w2
+        if c2 > 0.0:
+            f = (2.0 / c2) * (w0 * r0 + w1 * r1 + w2 * r2)
+            r0, r1, r2 = r0 - f * w0, r1 - f * w1, r2 - f * w2
+        f = r0 * T[i + 1, 0] + r1 * T[i + 1, 1] + r2 * T[i + 1, 2]
+        r0, r1, r2 = r0 - f * T[i + 1, 0], r1 - f * T[i + 1, 1], r2 - f * T[i + 1, 2]
+        nr = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        out[i + 1, 0], out[i + 1, 1], out[i + 1, 2] = r0 / nr, r1 / nr, r2 / nr
+    return out
+
+
+def _pieces(V):
+    d = np.diff(V, axis=0)
+    lens = np.linalg.norm(d, axis=1)
+    dirs = np.divide(d, lens[:, None], out=np.zeros_like(d), where=lens[:, None] > 0.0)
+    return np.ascontiguousarray(dirs), np.ascontiguousarray(lens)
+
+
+@jit_leaf
+def _index(S, s):
+    """The index j of the piece [S[j], S[j+1]] that holds s (clamped to the pieces)."""
+    lo, hi = 0, S.shape[0]
+    while lo < hi:  # the first sample > s
+        mid = (lo + hi) // 2
+        if S[mid] <= s:
+            lo = mid + 1
+        else:
+            hi = mid
+    return min(max(lo - 1, 0), S.shape[0] - 2)
+
+
+@jit
+def _frame_into(kinds, data, prim_s, length, S, normals, depth, roll, X):
+    """:meth:`SweptPath.frame` into X (4x4)."""
+    p = np.empty(3)
+    x = np.empty(3)
+    _point_at(kinds, data, prim_s, length, depth, p, x)
+    j = _index(S, depth)
+    jr = j + 1 if depth >= S[j + 1] else j
+    r0, r1, r2 = normals[jr, 0], normals[jr, 1], normals[jr, 2]
+    d = r0 * x[0] + r1 * x[1] + r2 * x[2]
+    y0, y1, y2 = r0 - d * x[0], r1 - d * x[1], r2 - d * x[2]
+    ny = math.sqrt(y0 * y0 + y1 * y1 + y2 * y2)
+    y0, y1, y2 = y0 / ny, y1 / ny, y2 / ny
+    z0, z1, z2 = x[1] * y2 - x[2] * y1, x[2] * y0 - x[0] * y2, x[0] * y1 - x[1] * y0
+    c, s = math.cos(roll), math.sin(roll)
+    X[0, 0], X[1, 0], X[2, 0] = x[0], x[1], x[2]
+    X[0, 1], X[1, 1], X[2, 1] = c * y0 + s * z0, c * y1 + s * z1, c * y2 + s * z2
+    X[0, 2], X[1, 2], X[2, 2] = -s * y0 + c * z0, -s * y1 + c * z1, -s * y2 + c * z2
+    X[0, 3], X[1, 3], X[2, 3] = p[0], p[1], p[2]
+    X[3, 0], X[3, 1], X[3, 2], X[3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+@jit_leaf
+def _last_piece_d2(px, py, pz, V, j, ex, ey, ez, last):
+    """Squared distance of the point to the segment V[j] -> V[j] + (ex, ey, ez) of
+    length ``last``."""
+    wx, wy, wz = px - V[j, 0], py - V[j, 1], pz - V[j, 2]
+    t = 0.0
+    if last > 0.0:
+        t = min(max((wx * ex + wy * ey + wz * ez) / last, 0.0), last) / last
+    rx, ry, rz = wx - t * ex, wy - t * ey, wz - t * ez
+    return rx * rx + ry * ry + rz * rz
+
+
+@jit_leaf
+def _deviation(V, dirs, lens, S, s_max, end, P, hint, out):
+    """out[i] = the distance of P[i] to the path V up to arc length s_max (the pieces
+    before the one holding s_max, then that piece's part up to ``end``). hint[i] >= 0
+    names the piece P[i] was put on (the last one: the part up to ``end``): when P[i]
+    is within 1e-12 m of it, no piece can be nearer by more than that, so the others
+    are not searched."""
+    j = _index(S, s_max)
+    ex, ey, ez = end[0] - V[j, 0], end[1] - V[j, 1], end[2] - V[j, 2]
+    last = math.sqrt(ex * ex + ey * ey + ez * ez)
+    for i in range(P.shape[0]):
+        px, py, pz = P[i, 0], P[i, 1], P[i, 2]
+        best = np.inf
+        h = hint[i]
+        if 0 <= h < j:
+            best = piece_projection(px, py, pz, V, dirs, lens, h)[0]
+        elif h == j:
+            best = _last_piece_d2(px, py, pz, V, j, ex, ey, ez, last)
+        if best > 1e-24:
+            for k in range(j):
+                d2 = piece_projection(px, py, pz, V, dirs, lens, k)[0]
+                if d2 < best:
+                    best = d2
+            d2 = _last_piece_d2(px, py, pz, V, j, ex, ey, ez, last)
+            if d2 < best:
+                best = d2
+        out[i] = math.sqrt(best)
+
+
+@jit_leaf
+def _walk_back(V, j, tip, a, P, J):
     """The follow-the-leader points: P[n] = tip on piece j of V, each earlier point the
-    first point of the path, going back, at distance a[k] from the next. Returns the
-    index of the piece holding P[0], or -1 when the path runs out behind the mouth."""
+    first point of the path, going back, at distance a[k] from the next; J[k] the piece
+    of P[k]. Returns the index of the piece holding P[0], or -1 when the path runs out
+    behind the mouth."""
     n = a.shape[0]
     P[n, 0], P[n, 1], P[n, 2] = tip[0], tip[1], tip[2]
+    J[n] = j
     cx, cy, cz = tip[0], tip[1], tip[2]
     for k in range(n - 1, -1, -1):
         r2 = a[k] * a[k]
@@ -198,7 +354,152 @@ def _walk_back(V, j, tip, a, P):
         t = min(max(t, 0.0), 1.0)
         cx, cy, cz = V[j, 0] + t * ux, V[j, 1] + t * uy, V[j, 2] + t * uz
         P[k, 0], P[k, 1], P[k, 2] = cx, cy, cz
+        J[k] = j
     return j
+
+
+@jit
+def _shape_angles(P, q):
+    """The paper's Shape2angle (Alg. 1, line 7) of joint points P (n+1, 3) into q: each
+    link direction in the previous link's frame as (cos y cos p, sin y cos p, -sin p),
+    as :meth:`SnakeArm.angles_from_points` (the yaw 0 at the pitch singularity)."""
+    R = np.eye(3)
+    for k in range(P.shape[0] - 1):
+        d0, d1, d2 = P[k + 1, 0] - P[k, 0], P[k + 1, 1] - P[k, 1], P[k + 1, 2] - P[k, 2]
+        L = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        d0, d1, d2 = d0 / L, d1 / L, d2 / L
+        v0 = R[0, 0] * d0 + R[1, 0] * d1 + R[2, 0] * d2
+        v1 = R[0, 1] * d0 + R[1, 1] * d1 + R[2, 1] * d2
+        v2 = R[0, 2] * d0 + R[1, 2] * d1 + R[2, 2] * d2
+        horiz = math.hypot(v0, v1)
+        pitch = math.atan2(-v2, horiz)
+        yaw = math.atan2(v1, v0) if horiz > 1e-15 else 0.0
+        q[2 * k] = yaw
+        q[2 * k + 1] = pitch
+        advance_frame(R, yaw, pitch)
+
+
+@jit
+def _measure_at(q, f, a, radii, X_t, orient, bore, entry, normal, verts, dirs, lens, margin, P):
+    """The whole arm at (q, feed f): its joint points in B into P, then (status code,
+    position error, orientation error (orient 0 none, 1 pointing, 2 rotation), pipe
+    clearance) against the target X_t, by the arm's forward kinematics."""
+    n = a.shape[0]
+    R = np.empty((3, 3))
+    chain_from_q(q, a, P, R)
+    for k in range(n + 1):
+        P[k, 0] += f
+    target = np.empty(3)
+    R_t = np.empty((3, 3))
+    for i in range(3):
+        target[i] = X_t[i, 3]
+        for j in range(3):
+            R_t[i, j] = X_t[i, j]
+    e_p, e_o = task_errors(P, R, target, R_t, orient)
+    c = _clearance(P, radii, bore, entry, normal, verts, dirs, lens)
+    code = decide_status(e_p, e_o, c, TOL_POSITION, TOL_ORIENTATION, margin, NO_STATUS, False)
+    return code, e_p, e_o, c
+
+
+@jit
+def _clearance(P, radii, bore, entry, normal, verts, dirs, lens):
+    """:meth:`Pipe.clearance_of_points` (the smallest over the links)."""
+    n = P.shape[0] - 1
+    far = segment_max_distances(P[:n], P[1:], entry, normal, verts, dirs, lens)
+    c = np.inf
+    for k in range(n):
+        c = min(c, bore - radii[k] - far[k])
+    return c
+
+
+@jit
+def _exact_position(path, depth, a, lo, hi, lo_f, hi_f, margin, radii, pipe, q, P, J, out):
+    """The follow-the-leader shape at ``depth``, position mode. Returns 0 when it is the
+    answer (within the limits, the feed range and the bore; q, P (joint points in B),
+    out = [feed, clearance, deviation, tip]), 1 when it exists but is not (q its
+    angles, out[0] the feed clamped into the range), 2 when the path is too short."""
+    kinds, data, prim_s, length, V, S, vdirs, vlens = path
+    bore, entry, normal, verts, dirs, lens = pipe
+    n = a.shape[0]
+    tip = np.empty(3)
+    t = np.empty(3)
+    _point_at(kinds, data, prim_s, length, depth, tip, t)
+    for i in range(3):
+        out[3 + i] = tip[i]
+    jj = _walk_back(V, _index(S, depth), tip, a, P, J)
+    if jj < 0:
+        out[0] = lo_f
+        return 2
+    f_ok = jj == 0 and lo_f - 1e-12 <= P[0, 0] <= hi_f + 1e-12
+    _shape_angles(P, q)
+    f = min(max(P[0, 0], lo_f), hi_f)
+    out[0] = f
+    if not f_ok:
+        return 1
+    for i in range(2 * n):
+        if q[i] < lo[i] or q[i] > hi[i]:
+            return 1
+    R = np.empty((3, 3))
+    chain_from_q(q, a, P, R)
+    for k in range(n + 1):
+        P[k, 0] += f
+    e = 0.0
+    for i in range(3):
+        e += (P[n, i] - tip[i]) ** 2
+    c = _clearance(P, radii, bore, entry, normal, verts, dirs, lens)
+    if math.sqrt(e) > TOL_POSITION or c < margin - 1e-9:
+        return 1
+    out[1] = c
+    out[2] = _max_deviation(V, vdirs, vlens, S, depth, tip, P, J)
+    return 0
+
+
+@jit
+def _max_deviation(V, vdirs, vlens, S, depth, tip, P, J):
+    dev = np.empty(P.shape[0])
+    _deviation(V, vdirs, vlens, S, depth, tip, P, J, dev)
+    return dev.max()
+
+
+@jit
+def _exact_pointing(
+    path, depth, X_t, orient, a, lo, hi, lo_f, hi_f, margin, radii, pipe, q, P, J, out
+):
+    """The follow-the-leader shape at ``depth`` with the last link along the target's
+    x axis: the last joint at tip - a_n x, the path walked back from there. Returns 0
+    when it meets the target X_t (pointing: orient 1) within the limits, the feed range
+    and the bore (q, P, out = [feed, clearance, deviation]); 3 when it is within the
+    limits and the feed range (q, out[0] the feed: pose mode rolls it next); 1 when it
+    is not."""
+    kinds, data, prim_s, length, V, S, vdirs, vlens = path
+    bore, entry, normal, verts, dirs, lens = pipe
+    n = a.shape[0]
+    last = np.empty(3)
+    tip = np.empty(3)
+    for i in range(3):
+        tip[i] = X_t[i, 3]
+        last[i] = X_t[i, 3] - a[n - 1] * X_t[i, 0]
+    jj = _walk_back(V, _index(S, depth), last, a[: n - 1], P[:n], J[:n])
+    P[n, 0], P[n, 1], P[n, 2] = tip[0], tip[1], tip[2]
+    J[n] = -1
+    if jj != 0 or not (lo_f - 1e-12 <= P[0, 0] <= hi_f + 1e-12):
+        return 1
+    f = min(max(P[0, 0], lo_f), hi_f)
+    out[0] = f
+    _shape_angles(P, q)
+    for i in range(2 * n):
+        if q[i] < lo[i] or q[i] > hi[i]:
+            return 1
+    if orient == 2:
+        return 3
+    code, e_p, e_o, c = _measure_at(
+        q, f, a, radii, X_t, orient, bore, entry, normal, verts, dirs, lens, margin, P
+    )
+    if code != CONVERGED:
+        return 1
+    out[1] = c
+    out[2] = _max_deviation(V, vdirs, vlens, S, depth, tip, P, J)
+    return 0
 
 
 def follow_the_leader(arm, path, depth, tip=None):
@@ -210,9 +511,11 @@ def follow_the_leader(arm, path, depth, tip=None):
     the depth) or the path behind the mouth is too short for the arm (then P is None).
     """
     if tip is None:
-        tip = path.pipe.point_at(depth)[0]
+        tip = path.point_at(depth)[0]
     P = np.empty((arm.n_modules + 1, 3))
-    j = _walk_back(path.points, path.index(depth), tip, arm.link_lengths, P)
+    J = np.empty(arm.n_modules + 1, dtype=np.int64)
+    tip = np.asarray(tip, dtype=float)
+    j = _walk_back(path.points, path.index(depth), tip, arm.link_lengths, P, J)
     if j < 0:
         return None, None
     # piece 0 is the straight line behind the mouth, on the feed axis
@@ -298,14 +601,19 @@ def _shift(pipe, feed, cache):
 
 
 def _sub_arm(arm, m):
-    n = arm.n_modules
-    return SnakeArm(
-        m,
-        arm.link_lengths[n - m :],
-        arm.link_radii[n - m :],
-        arm.q_lower[2 * (n - m) :],
-        arm.q_upper[2 * (n - m) :],
-    )
+    """The last m modules of ``arm`` as an arm of their own (kept by the arm)."""
+    kept = arm_cache(arm, "distal_arms")
+    sub = kept.get(m)
+    if sub is None:
+        n = arm.n_modules
+        sub = kept[m] = SnakeArm(
+            m,
+            arm.link_lengths[n - m :],
+            arm.link_radii[n - m :],
+            arm.q_lower[2 * (n - m) :],
+            arm.q_upper[2 * (n - m) :],
+        )
+    return sub
 
 
 def _inv(X):
@@ -316,15 +624,31 @@ def _inv(X):
     return out
 
 
-def _measure(arm, q, feed, pipe, X_target, mode, margin, iterations, method):
-    """An IkResult of the whole arm at (q, feed), errors by FK in B."""
-    X = arm.fk(q, feed)
-    pos_err = float(np.linalg.norm(X[:3, 3] - X_target[:3, 3]))
-    ori_err = orientation_error(mode, X[:3, :3], X_target[:3, :3])
-    clearance = float(pipe.clearance_of_points(arm.joint_points(q, feed), arm.link_radii)[1])
-    tol_o = np.radians(0.01)
-    code = decide_status(pos_err, ori_err, clearance, TOL_POSITION, tol_o, margin, NO_STATUS, False)
-    return IkResult(
+_ORIENT = {"position": 0, "pointing": 1, "pose": 2}
+
+
+def _bore(pipe):
+    """The pipe as the clearance kernel takes it."""
+    return (
+        float(pipe.radius),
+        np.asarray(pipe.entry_point),
+        np.asarray(pipe.entry_normal),
+        np.asarray(pipe.vertices),
+        np.asarray(pipe.directions),
+        np.asarray(pipe.piece_lengths),
+    )
+
+
+def _measure(arm, q, feed, pipe, X_target, mode, margin, iterations, method, bore=None):
+    """(IkResult of the whole arm at (q, feed), its joint points in B): errors by FK in
+    B, the clearance against ``pipe`` (``bore``: its :func:`_bore`, when known)."""
+    bore = _bore(pipe) if bore is None else bore
+    P = np.empty((arm.n_modules + 1, 3))
+    code, pos_err, ori_err, clearance = _measure_at(
+        q, float(feed), arm.link_lengths, arm.link_radii, np.ascontiguousarray(X_target),
+        _ORIENT[mode], *bore, float(margin), P,
+    )  # fmt: skip
+    r = IkResult(
         q=q,
         status=STATUS_OF_CODE[code],
         position_error=pos_err,
@@ -334,11 +658,14 @@ def _measure(arm, q, feed, pipe, X_target, mode, margin, iterations, method):
         method=method,
         clearance=clearance,
     )
+    return r, P
 
 
-def _distal_solve(arm, pipe, q, feed, X_target, mode, m, margin, cache):
+def _distal_solve(arm, pipe, q, feed, X_target, mode, m, margin, cache, free=False):
     """Re-aim the last m modules at X_target (in B) from the frame of module n - m,
-    the proximal modules keeping q; returns (q_full, IkResult of the whole arm)."""
+    the proximal modules keeping q; returns (q_full, IkResult of the whole arm, its
+    joint points). ``free``: the distal modules solved without the pipe and only from
+    q (SCFABRIK's local attempt; the whole arm's clearance is measured after all)."""
     n = arm.n_modules
     q = np.asarray(q, dtype=float)
     if m >= n:
@@ -348,24 +675,30 @@ def _distal_solve(arm, pipe, q, feed, X_target, mode, m, margin, cache):
         sub = _sub_arm(arm, m)
         X_BS = arm.link_frames(q, feed)[n - m - 1]
         q_prox = q[: 2 * (n - m)]
-    key = ("sub", m, X_BS.tobytes())
-    pipe_S = cache.get(key)
-    if pipe_S is None:
-        pipe_S = cache[key] = pipe.transformed(_inv(X_BS))
-    X_S = _inv(X_BS) @ X_target
+    X_SB = _inv(X_BS)
+    if free:
+        pipe_S = None
+    else:
+        key = ("sub", m, X_BS.tobytes())
+        pipe_S = cache.get(key)
+        if pipe_S is None:
+            pipe_S = cache[key] = pipe.transformed(X_SB)
     res = solve(
         sub,
-        X_S,
+        X_SB @ X_target,
         mode=mode,
         q0=q[2 * (n - m) :] if m < n else q,
         pipe=pipe_S,
         clearance_margin=margin,
         tol_position=TOL_POSITION * 0.5,
+        local_only=free,
     )
     q_full = np.concatenate([q_prox, res.q])
-    return q_full, _measure(
-        arm, q_full, feed, pipe, X_target, mode, margin, res.iterations, "scfabrik"
-    )
+    r, P = _measure(
+        arm, q_full, feed, pipe, X_target, mode, margin, res.iterations, "scfabrik",
+        cache.get("bore"),
+    )  # fmt: skip
+    return q_full, r, P
 
 
 def _check_depths(depths, pipe):
@@ -469,27 +802,28 @@ def insert(
     clearance = np.empty(n)
     distal = np.zeros(n, dtype=np.int64)
     times = np.empty(n)
-    cache: dict = {}
+    cache: dict = {"bore": path._bore}
+    ctx = _Context(arm, path, lo_f, hi_f, margin)
     q_prev = held = None
     for i in range(n):
         t0 = time.perf_counter()
-        tip, tangent = pipe.point_at(d[i])
         if mode == "position":
-            f, q, status, exact, P, c = _position_step(
-                arm, pipe, path, d[i], tip, lo_f, hi_f, margin, q_prev, cache
-            )
+            f, q, status, exact, P, c, dev, tip = _position_step(ctx, d[i], q_prev, cache)
         else:
             X_t = path.frame(d[i], rolls[i])
-            f, q, status, exact, P, c, distal[i] = _pointing_step(
-                arm, pipe, path, d[i], X_t, mode, lo_f, hi_f, margin, q_prev, cache
+            tip = X_t[:3, 3]
+            f, q, status, exact, P, c, distal[i], dev = _pointing_step(
+                ctx, d[i], X_t, mode, q_prev, cache
             )
         if c < margin - 1e-9 and held is not None:
             # never into the wall: stay at the last clear configuration
             f, q, P, c = held
-            status, exact = Status.OBSTRUCTED, False
+            status, exact, dev = Status.OBSTRUCTED, False, None
         elif c >= margin - 1e-9:
             held = (f, q, P, c)
-        deviation[i] = float(np.max(path.deviation(P, d[i], tip)))
+        if dev is None:
+            dev = float(np.max(path.deviation(P, d[i], tip)))
+        deviation[i] = dev
         clearance[i] = c
         feeds[i], Q[i], on_path[i] = f, q, exact
         statuses.append(status)
@@ -529,24 +863,55 @@ def _back_length(arm, pipe):
     return max(arm.length, float(pipe.entry_point[0]) - lo) + arm.length + 1.0
 
 
-def _position_step(arm, pipe, path, depth, tip, lo_f, hi_f, margin, q_prev, cache):
-    """(feed, q, status, exact, joint points, clearance) at one depth in position mode."""
-    f, P = follow_the_leader(arm, path, depth, tip)
-    q_ftl = None
-    f_ok = f is not None and lo_f - 1e-12 <= f <= hi_f + 1e-12
-    if P is not None:
-        # outside the range the shape is kept as the warm start at the nearest feed
-        q_ftl = arm.angles_from_points(P - P[0])
-        f = min(max(float(P[0, 0]), lo_f), hi_f)
-        if f_ok and arm.within_limits(q_ftl):
-            P = arm.joint_points(q_ftl, f)
-            err = float(np.linalg.norm(P[-1] - tip))
-            c = float(pipe.clearance_of_points(P, arm.link_radii)[1])
-            if err <= TOL_POSITION and c >= margin - 1e-9:
-                return f, q_ftl, Status.CONVERGED, True, P, c
-    else:
-        f = lo_f
-    # off the path: SCFABRIK with the pipe at this feed, from the clipped shape first
+class _Context:
+    """What every depth of one :func:`insert` call shares, packed for the kernels."""
+
+    def __init__(self, arm, path, lo_f, hi_f, margin):
+        self.arm, self.path, self.pipe = arm, path, path.pipe
+        self.lo_f, self.hi_f, self.margin = float(lo_f), float(hi_f), float(margin)
+        self.a = np.ascontiguousarray(arm.link_lengths)
+        self.radii = np.ascontiguousarray(arm.link_radii)
+        self.lo = np.ascontiguousarray(arm.q_lower)
+        self.hi = np.ascontiguousarray(arm.q_upper)
+        self.path_arrays = (
+            path._kinds, path._data, path._prim_s, path.length,
+            path.points, path.s, path.dirs, path.lens,
+        )  # fmt: skip
+        self.bore = path._bore
+
+    def buffers(self):
+        n = self.arm.n_modules
+        return (
+            np.empty(2 * n),
+            np.empty((n + 1, 3)),
+            np.empty(n + 1, dtype=np.int64),
+            np.empty(6),
+        )
+
+
+def _position_step(ctx, depth, q_prev, cache):
+    """(feed, q, status, exact, joint points, clearance, deviation or None, tip) at one
+    depth in position mode: the exact shape in one compiled call, else SCFABRIK."""
+    q, P, J, out = ctx.buffers()
+    code = _exact_position(
+        ctx.path_arrays, float(depth), ctx.a, ctx.lo, ctx.hi, ctx.lo_f, ctx.hi_f,
+        ctx.margin, ctx.radii, ctx.bore, q, P, J, out,
+    )  # fmt: skip
+    tip = out[3:6].copy()
+    f = float(out[0])
+    if code == 0:
+        return f, q, Status.CONVERGED, True, P, float(out[1]), float(out[2]), tip
+    # outside the range the shape is kept as the warm start at the nearest feed
+    q_ftl = q if code == 1 else None
+    f, q, status, P, c = _off_path(ctx, depth, tip, f, q_ftl, q_prev, cache)
+    return f, q, status, False, P, c, None, tip
+
+
+def _off_path(ctx, depth, tip, f, q_ftl, q_prev, cache):
+    """SCFABRIK with the pipe at feed f, from the clipped follow-the-leader shape
+    ``q_ftl`` (None: there is none) and from the previous depth's answer: (feed, q,
+    status, joint points, clearance) of the converged, clear answer nearest the path."""
+    arm, path, pipe, margin = ctx.arm, ctx.path, ctx.pipe, ctx.margin
     target = tip - np.array([f, 0.0, 0.0])
     pipe_F = _shift(pipe, f, cache)
     starts = [arm.clip(q_ftl)] if q_ftl is not None else []
@@ -578,43 +943,33 @@ def _position_step(arm, pipe, path, depth, tip, lo_f, hi_f, margin, q_prev, cach
     status = res.status
     if status is Status.CONVERGED and (err > TOL_POSITION or c < margin - 1e-9):
         status = Status.MAX_ITERATIONS if err > TOL_POSITION else Status.OBSTRUCTED
-    return f, res.q, status, False, P, c
+    return f, res.q, status, P, c
 
 
-def _pointing_step(arm, pipe, path, depth, X_t, mode, lo_f, hi_f, margin, q_prev, cache):
-    """(feed, q, status, on_path, joint points, clearance, distal modules) at one depth
-    in pointing or pose mode.
+def _pointing_step(ctx, depth, X_t, mode, q_prev, cache):
+    """(feed, q, status, on_path, joint points, clearance, distal modules, deviation or
+    None) at one depth in pointing or pose mode.
 
     The tool's last link along the tangent puts the last joint at tip - a t; walking
     the path back from there keeps every other joint on it (the feed follows), so only
     the last joint leaves the path, by what the bend requires. Pose mode then rolls the
     tool with the distal modules; where the shape does not fit, SCFABRIK does both.
     """
-    tip, t = X_t[:3, 3], X_t[:3, 0]
-    n = arm.n_modules
-    a = arm.link_lengths
-    P = np.empty((n + 1, 3))
-    last = tip - a[-1] * t
-    j = _walk_back(path.points, path.index(depth), last, a[:-1], P[:n])
-    P[n] = tip
-    if j == 0 and lo_f - 1e-12 <= P[0, 0] <= hi_f + 1e-12:
-        f = min(max(float(P[0, 0]), lo_f), hi_f)
-        q = arm.angles_from_points(P - P[0])
-        if arm.within_limits(q):
-            if mode == "pose":
-                q_new, res, m = _aim(arm, pipe, q, f, X_t, mode, margin, cache)
-                if res.success:
-                    Pq = arm.joint_points(q_new, f)
-                    return f, q_new, res.status, True, Pq, res.clearance, m
-            else:
-                res = _measure(arm, q, f, pipe, X_t, mode, margin, 0, "follow_the_leader")
-                if res.success:
-                    return f, q, res.status, True, arm.joint_points(q, f), res.clearance, 1
-    f, q, status, _, P, c = _position_step(
-        arm, pipe, path, depth, tip, lo_f, hi_f, margin, q_prev, cache
-    )
-    q_new, res, m = _aim(arm, pipe, q, f, X_t, mode, margin, cache)
-    return f, q_new, res.status, False, arm.joint_points(q_new, f), res.clearance, m
+    q, P, J, out = ctx.buffers()
+    code = _exact_pointing(
+        ctx.path_arrays, float(depth), X_t, _ORIENT[mode], ctx.a, ctx.lo, ctx.hi,
+        ctx.lo_f, ctx.hi_f, ctx.margin, ctx.radii, ctx.bore, q, P, J, out,
+    )  # fmt: skip
+    if code == 0:
+        return float(out[0]), q, Status.CONVERGED, True, P, float(out[1]), 1, float(out[2])
+    if code == 3:
+        f = float(out[0])
+        q_new, res, m, Pq = _aim(ctx, q, f, X_t, mode, cache)
+        if res.success:
+            return f, q_new, res.status, True, Pq, res.clearance, m, None
+    f, q, _, _, _, _, _, _ = _position_step(ctx, depth, q_prev, cache)
+    q_new, res, m, Pq = _aim(ctx, q, f, X_t, mode, cache)
+    return f, q_new, res.status, False, Pq, res.clearance, m, None
 
 
 def _rank(res, margin):
@@ -622,18 +977,37 @@ def _rank(res, margin):
     return (not res.success, res.clearance < margin - 1e-9, res.position_error)
 
 
-def _aim(arm, pipe, q, f, X_t, mode, margin, cache):
+def _aim(ctx, q, f, X_t, mode, cache):
     """Point (and roll) the tool along X_t with the fewest distal modules that can;
-    returns (q, IkResult of the whole arm, modules used)."""
+    returns (q, IkResult of the whole arm, modules used, joint points). Each count of
+    modules is solved first locally without the pipe (its answer kept when the whole
+    arm is clear by the margin; solved again in the pipe when it meets the target but
+    not the clearance); the counts not yet solved in the pipe are, last, when none
+    succeeds."""
+    arm, pipe, margin = ctx.arm, ctx.pipe, ctx.margin
     n = arm.n_modules
     m0 = min(DISTAL_MODULES[mode], n)
+    counts = sorted({m0, min(n, m0 + 2), n})
     best = None
-    for m in sorted({m0, min(n, m0 + 2), n}):
-        q_new, res = _distal_solve(arm, pipe, q, f, X_t, mode, m, margin, cache)
+    in_pipe = []
+    tol_o = TOL_ORIENTATION if mode != "position" else math.inf
+    for m in [(m, True) for m in counts] + [(m, False) for m in counts]:
+        m, free = m
+        if not free and m in in_pipe:
+            continue
+        q_new, res, P = _distal_solve(arm, pipe, q, f, X_t, mode, m, margin, cache, free)
         if best is None or _rank(res, margin) < _rank(best[1], margin):
-            best = (q_new, res, m)
+            best = (q_new, res, m, P)
         if res.success:
-            break
+            return best
+        if free and res.position_error <= TOL_POSITION and res.orientation_error <= tol_o:
+            # the target is met off the wall's side: the same count within the pipe
+            in_pipe.append(m)
+            q_new, res, P = _distal_solve(arm, pipe, q, f, X_t, mode, m, margin, cache)
+            if _rank(res, margin) < _rank(best[1], margin):
+                best = (q_new, res, m, P)
+            if res.success:
+                return best
     return best
 
 
@@ -675,7 +1049,7 @@ def inspect(
     cache = {}
     best = None
     for m in counts:
-        _, res = _distal_solve(arm, pipe, q, f, X, mode, m, margin, cache)
+        _, res, _ = _distal_solve(arm, pipe, q, f, X, mode, m, margin, cache)
         if best is None or (res.success, -res.position_error) > (
             best.success,
             -best.position_error,

@@ -273,10 +273,63 @@ class Pipe:
         )
 
     def transformed(self, X_AB):
-        """The same pipe expressed in frame A, given the 4x4 pose X_AB of its frame B."""
+        """The same pipe expressed in frame A, given the 4x4 pose X_AB of its frame B
+        (a rigid transform: the lines, arcs and sampled polyline are moved, not rebuilt)."""
         X = check_finite_array("X_AB", X_AB, (4, 4))
-        pts = self._input_points @ X[:3, :3].T + X[:3, 3]
-        return Pipe(pts, self._radius, self._blend_radius, self._chord_tolerance)
+        R, p = X[:3, :3], X[:3, 3]
+        if np.max(np.abs(R.T @ R - np.eye(3))) > 1e-9 or np.linalg.det(R) < 0.0:
+            # not a rotation: the pipe is built again from its moved centerline
+            pts = self._input_points @ R.T + p
+            return Pipe(pts, self._radius, self._blend_radius, self._chord_tolerance)
+        out = object.__new__(Pipe)
+        out.__dict__.update(self.__dict__)
+        out.__dict__.pop("_table", None)
+        out._input_points = _readonly(self._input_points @ R.T + p)
+        out._vertices = _readonly(self._vertices @ R.T + p)
+        out._directions = _readonly(self._directions @ R.T)
+        out._entry_point = _readonly(self._entry_point @ R.T + p)
+        out._entry_normal = _readonly(self._entry_normal @ R.T)
+        moved = []
+        for prim in self._primitives:
+            q = dict(prim)
+            for key in ("start", "center"):
+                if key in q:
+                    q[key] = R @ q[key] + p
+            for key in ("dir", "e1", "e2"):
+                if key in q:
+                    q[key] = R @ q[key]
+            moved.append(q)
+        out._primitives = moved
+        return out
+
+    def primitive_table(self):
+        """The smooth centerline for compiled code: (kinds (m,) int64, 0 a line and 1 an
+        arc; data (m, 11): a line's start, direction, length; an arc's center, e1, e2
+        (its start radius and tangent directions), radius, angle), cached, read-only."""
+        table = self.__dict__.get("_table")
+        if table is None:
+            m = len(self._primitives)
+            kinds = np.zeros(m, dtype=np.int64)
+            data = np.zeros((m, 11))
+            for i, prim in enumerate(self._primitives):
+                if prim["kind"] == "line":
+                    data[i, 0:3], data[i, 3:6], data[i, 6] = (
+                        prim["start"],
+                        prim["dir"],
+                        prim["length"],
+                    )
+                else:
+                    kinds[i] = 1
+                    data[i, 0:3], data[i, 3:6], data[i, 6:9] = (
+                        prim["center"],
+                        prim["e1"],
+                        prim["e2"],
+                    )
+                    data[i, 9], data[i, 10] = prim["radius"], prim["angle"]
+            kinds.setflags(write=False)
+            data.setflags(write=False)
+            table = self._table = (kinds, data)
+        return table
 
     # ------------------------------------------------------------------ checks
     def check_arm(self, arm, margin=0.0):

@@ -182,6 +182,57 @@ def test_inspection_by_the_distal_modules(arm, pipe):
     assert direct.success
 
 
+def test_swept_path_samples_lie_on_the_centerline(arm, pipe):
+    path = SweptPath(pipe, 3.0)
+    assert path.s[0] == -3.0 and path.s[1] == 0.0
+    np.testing.assert_allclose(path.points[0], pipe.entry_point - [3.0, 0.0, 0.0], atol=1e-15)
+    assert np.all(np.diff(path.s[1:]) > 0.0)
+    for s, p, t in zip(path.s[1:], path.points[1:], path.tangents[1:], strict=True):
+        p_ref, t_ref = pipe.point_at(s)
+        np.testing.assert_allclose(p, p_ref, atol=1e-12)
+        np.testing.assert_allclose(t, t_ref, atol=1e-12)
+    # the chords are within the path tolerance of the arcs: the middle of each chord
+    # is that close to the centerline
+    mid = 0.5 * (path.points[1:-1] + path.points[2:])
+    far = max(np.linalg.norm(m - pipe.closest_point(m)[0]) for m in mid[::7])
+    assert far <= 1.01e-7
+    # the normals: unit, normal to the tangents
+    np.testing.assert_allclose(np.linalg.norm(path.normals, axis=1), 1.0, atol=1e-12)
+    assert np.max(np.abs(np.sum(path.normals * path.tangents, axis=1))) < 1e-9
+    rng = np.random.default_rng(2)
+    for s in rng.uniform(0.0, pipe.length, 20):
+        for u, v in zip(path.point_at(s), pipe.point_at(s), strict=True):
+            np.testing.assert_allclose(u, v, atol=1e-15)
+        # the deviation kernel against the old construction: the polyline to s by
+        # the package's point-to-polyline kernel
+        P = path.points[path.index(s)] + rng.normal(0.0, 0.05, (5, 3))
+        j = path.index(s)
+        V = np.vstack([path.points[: j + 1], pipe.point_at(s)[0]])
+        d = np.diff(V, axis=0)
+        lens = np.linalg.norm(d, axis=1)
+        dirs = np.divide(d, lens[:, None], out=np.zeros_like(d), where=lens[:, None] > 0)
+        ref = np.array(
+            [min(_point_segment(p, V[k], dirs[k], lens[k]) for k in range(j + 1)) for p in P]
+        )
+        np.testing.assert_allclose(path.deviation(P, s), ref, atol=1e-12)
+
+
+def _point_segment(p, a, u, length):
+    t = min(max(float((p - a) @ u), 0.0), length)
+    return float(np.linalg.norm(p - a - t * u))
+
+
+def test_compiled_shape2angle_is_the_arms(arm):
+    from drake_snake.insertion import _shape_angles
+
+    rng = np.random.default_rng(4)
+    for q in rng.uniform(-1.2, 1.2, (20, arm.nq)):
+        P = arm.joint_points(q)
+        out = np.empty(arm.nq)
+        _shape_angles(P + [0.7, -0.2, 0.1], out)  # relative to P[0], wherever it is
+        np.testing.assert_allclose(out, arm.angles_from_points(P), atol=1e-12)
+
+
 def test_tangent_frame_is_rolled_about_the_tangent(pipe):
     X0, X1 = tangent_frame(pipe, 1.0), tangent_frame(pipe, 1.0, roll=0.5)
     _, t = pipe.point_at(1.0)

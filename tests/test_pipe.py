@@ -395,6 +395,24 @@ def test_transformed_pipe_measures_the_same():
     Xa, Xb = X[:3, :3] @ a + X[:3, 3], X[:3, :3] @ b + X[:3, 3]
     assert moved.segment_distance(Xa, Xb) == pytest.approx(pipe.segment_distance(a, b), abs=1e-12)
     assert moved.length == pytest.approx(pipe.length)
+    # moved, not rebuilt: the same as the pipe built from the moved centerline
+    rebuilt = Pipe(pipe.centerline @ X[:3, :3].T + X[:3, 3], 0.14, blend_radius=0.6)
+    np.testing.assert_allclose(moved.vertices, rebuilt.vertices, atol=1e-12)
+    np.testing.assert_allclose(moved.directions, rebuilt.directions, atol=1e-12)
+    np.testing.assert_allclose(moved.entry_normal, rebuilt.entry_normal, atol=1e-12)
+    np.testing.assert_array_equal(moved.breakpoints, rebuilt.breakpoints)
+    for s_ in np.linspace(0.0, pipe.length, 37):
+        for u, v in zip(moved.point_at(s_), rebuilt.point_at(s_), strict=True):
+            np.testing.assert_allclose(u, v, atol=1e-12)
+    kinds, data = moved.primitive_table()
+    np.testing.assert_array_equal(kinds, rebuilt.primitive_table()[0])
+    np.testing.assert_allclose(data, rebuilt.primitive_table()[1], atol=1e-12)
+    # the original is untouched
+    np.testing.assert_array_equal(pipe.entry_point, CORNER[0] * 1.5)
+    # a transform that is not rigid builds the pipe again from the moved points
+    S = np.diag([2.0, 2.0, 2.0, 1.0])
+    scaled = Pipe(2.0 * pipe.centerline, 0.14, blend_radius=0.6)
+    assert pipe.transformed(S).length == pytest.approx(scaled.length, abs=1e-12)
 
 
 @pytest.mark.parametrize(

@@ -19,7 +19,7 @@ from drake_snake.solvers.options import (
     ScfabrikOptions,
     TwoLayerOptions,
 )
-from drake_snake.solvers.solver import METHODS, Solver, solve
+from drake_snake.solvers.solver import METHODS, Solver, solve, solver_for
 from drake_snake.solvers.types import (
     DEFAULT_MAX_ITERATIONS,
     DEFAULT_TOL_ORIENTATION,
@@ -53,4 +53,5 @@ __all__ = [
     "TwoLayerOptions",
     "orientation_error",
     "solve",
+    "solver_for",
 ]

@@ -31,7 +31,7 @@ from drake_snake.solvers.types import (
 )
 from drake_snake.solvers.virtual_arm import centerline_start, winding_radius
 
-__all__ = ["METHODS", "Solver", "finish", "solve"]
+__all__ = ["METHODS", "SOLVERS_PER_ARM", "Solver", "arm_cache", "finish", "solve", "solver_for"]
 
 #: method name -> "module:function"; the baselines are imported on first use, so that
 #: only the Drake IK ones pull in Drake
@@ -500,14 +500,103 @@ def solve(
 ) -> IkResult:
     """Solve the inverse kinematics of ``arm`` for a tool target in the base frame, once.
 
-    A :class:`Solver` built for this call (build one and call its ``solve`` to solve
-    many targets). ``**options`` are the fields of the method's options dataclass
+    The :class:`Solver` of these arguments, built on the first such call and kept by
+    the arm (:func:`solver_for`), so a repeated call costs about what
+    ``Solver.solve`` does. ``**options`` are the fields of the method's options dataclass
     (e.g. ScfabrikOptions); an unknown one is a ValueError naming it.
     """
     if not isinstance(arm, SnakeArm):
         raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+    try:
+        # the hit first, inline (solver_for's key; a miss or an unhashable argument
+        # goes the long way, which validates)
+        solver = arm.__dict__[_SOLVERS][
+            (
+                mode, method, pipe, tuple(sorted(options.items())) if options else (),
+                type(tol_position), tol_position, type(tol_orientation), tol_orientation,
+                type(clearance_margin), clearance_margin, type(max_iterations), max_iterations,
+            )
+        ]  # fmt: skip
+    except (KeyError, TypeError, AttributeError):
+        solver = None
+    if solver is not None:
+        return solver._solve(X_BT_target, q0, obstacles, "X_BT_target")
     if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+    solver = solver_for(
+        arm,
+        mode,
+        method,
+        pipe,
+        tol_position=tol_position,
+        tol_orientation=tol_orientation,
+        clearance_margin=clearance_margin,
+        max_iterations=max_iterations,
+        **options,
+    )
+    return solver._solve(X_BT_target, q0, obstacles, "X_BT_target")
+
+
+#: the most solvers an arm keeps (the oldest is dropped first)
+SOLVERS_PER_ARM = 32
+
+
+class _ArmCache(dict):
+    """What is kept on an arm; pickled and copied empty (a worker process or a deep
+    copy of the arm builds its own)."""
+
+    def __reduce__(self):
+        return (_ArmCache, ())
+
+
+def arm_cache(arm: SnakeArm, name: str) -> dict | None:
+    """The dict ``name`` kept on the arm object itself (an immutable object: what is
+    derived from it alone may be kept with it, and goes with it), created empty on
+    first use; None for an arm that takes no attributes."""
+    try:
+        return arm.__dict__[_CACHE_PREFIX + name]
+    except KeyError:
+        cache = arm.__dict__[_CACHE_PREFIX + name] = _ArmCache()
+        return cache
+    except AttributeError:
+        return None
+
+
+_CACHE_PREFIX = "_kept_"
+#: the attribute of an arm that holds its solvers (arm_cache(arm, "solvers"))
+_SOLVERS = _CACHE_PREFIX + "solvers"
+
+
+def solver_for(
+    arm: SnakeArm,
+    mode: str = "pose",
+    method: str = "scfabrik",
+    pipe: Pipe | None = None,
+    *,
+    tol_position: float = DEFAULT_TOL_POSITION,
+    tol_orientation: float = DEFAULT_TOL_ORIENTATION,
+    clearance_margin: float = 0.0,
+    max_iterations: int | None = None,
+    **options: Any,
+) -> Solver:
+    """The :class:`Solver` of these arguments, built once per arm: kept on the arm itself
+    (an immutable object; its last SOLVERS_PER_ARM solvers, keyed by the arguments'
+    values and types, the pipe by identity), so that repeated one-call solves validate
+    and pack nothing twice. Unhashable arguments build a solver for the call alone.
+    ``**options`` are the fields of the method's options dataclass."""
+    # the types too: 1, 1.0 and True are equal keys, and only some of them are valid
+    key = (
+        mode, method, pipe, tuple(sorted(options.items())) if options else (),
+        type(tol_position), tol_position, type(tol_orientation), tol_orientation,
+        type(clearance_margin), clearance_margin, type(max_iterations), max_iterations,
+    )  # fmt: skip
+    cache = arm_cache(arm, "solvers")
+    try:
+        hit = cache.get(key) if cache is not None else None
+    except TypeError:  # an unhashable argument (the constructor below names it)
+        cache = hit = None
+    if hit is not None:
+        return hit
     solver = Solver(
         arm,
         mode,
@@ -519,4 +608,8 @@ def solve(
         clearance_margin=clearance_margin,
         max_iterations=max_iterations,
     )
-    return solver._solve(X_BT_target, q0, obstacles, "X_BT_target")
+    if cache is not None:
+        if len(cache) >= SOLVERS_PER_ARM:
+            del cache[next(iter(cache))]
+        cache[key] = solver
+    return solver
