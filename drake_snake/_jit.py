@@ -21,7 +21,7 @@ import numba
 from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
 from numba.misc.appdirs import AppDirs
 
-__all__ = ["CACHE_DIR", "KERNEL_HASH", "announce_compile", "jit", "jit_leaf"]
+__all__ = ["CACHE_DIR", "KERNEL_HASH", "announce_compile", "in_disk_cache", "jit", "jit_leaf"]
 
 _PACKAGE = Path(__file__).resolve().parent
 #: the marker of a module whose functions are kernels (this file's own import)
@@ -139,17 +139,22 @@ def jit_leaf(fn):
 _announced = set()
 
 
+def in_disk_cache(kernel):
+    """Whether ``kernel`` has been compiled in this process or is in the on-disk cache."""
+    if kernel.signatures:
+        return True
+    cache = getattr(kernel, "_cache", None)
+    index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+    return index is not None and os.path.exists(index)
+
+
 def announce_compile(kernel, what):
     """Before the first call of an entry kernel in a process: one line on stderr when
     it is not in the on-disk cache yet (it is about to be compiled)."""
     if kernel in _announced:
         return
     _announced.add(kernel)
-    if kernel.signatures:
-        return
-    cache = getattr(kernel, "_cache", None)
-    index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
-    if index is not None and os.path.exists(index):
+    if in_disk_cache(kernel):
         return
     where = f"cached in {CACHE_DIR}" if CACHE_DIR is not None else "no writable cache"
     print(

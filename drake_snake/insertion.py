@@ -29,6 +29,8 @@ from drake_snake.solvers.scfabrik import CONVERGED, NO_STATUS, STATUS_OF_CODE, d
 from drake_snake.solvers.solver import arm_cache
 
 __all__ = [
+    "DepthPlan",
+    "DepthPlanner",
     "InsertionResult",
     "SweptPath",
     "follow_the_leader",
@@ -69,6 +71,7 @@ class SweptPath:
             raise ValueError(f"back must be >= 0, got {back!r}")
         mouth = np.asarray(pipe.entry_point, dtype=float)
         self.pipe = pipe
+        self._back = back
         self.mouth_x = float(mouth[0])
         self.mouth_off_axis = math.hypot(mouth[1], mouth[2])
         self.length = float(pipe.length)
@@ -90,6 +93,11 @@ class SweptPath:
             np.asarray(pipe.directions),
             np.asarray(pipe.piece_lengths),
         )
+
+    def __reduce__(self):
+        # built again where it is unpickled (a worker process): a fraction of a
+        # millisecond, and its arrays are then the kernels' own types
+        return (SweptPath, (self.pipe, self._back))
 
     def check_feed_axis(self):
         """ValueError unless the mouth lies on the feed axis (B's x axis)."""
@@ -515,7 +523,7 @@ def follow_the_leader(arm, path, depth, tip=None):
     P = np.empty((arm.n_modules + 1, 3))
     J = np.empty(arm.n_modules + 1, dtype=np.int64)
     tip = np.asarray(tip, dtype=float)
-    j = _walk_back(path.points, path.index(depth), tip, arm.link_lengths, P, J)
+    j = _walk_back(path.points, path.index(depth), tip, _arm_arrays(arm)[0], P, J)
     if j < 0:
         return None, None
     # piece 0 is the straight line behind the mouth, on the feed axis
@@ -588,6 +596,21 @@ def _feed_bounds(arm, path):
     return lo, hi
 
 
+#: the most moved pipes a plan keeps (per feed, per distal base frame)
+KEPT_PIPES = 64
+
+
+def _keep(cache, key, value):
+    """cache[key] = value, the moved pipes dropped first when there are too many."""
+    if len(cache) > KEPT_PIPES:
+        bore = cache.get("bore")
+        cache.clear()
+        if bore is not None:
+            cache["bore"] = bore
+    cache[key] = value
+    return value
+
+
 def _shift(pipe, feed, cache):
     """The pipe in the frame of the base at ``feed`` (cached per feed value)."""
     if feed == 0.0:
@@ -596,7 +619,7 @@ def _shift(pipe, feed, cache):
     if p is None:
         X = np.eye(4)
         X[0, 3] = -feed
-        p = cache[feed] = pipe.transformed(X)
+        p = _keep(cache, feed, pipe.transformed(X))
     return p
 
 
@@ -614,6 +637,21 @@ def _sub_arm(arm, m):
             arm.q_upper[2 * (n - m) :],
         )
     return sub
+
+
+def _arm_arrays(arm):
+    """(link lengths, link radii, q_lower, q_upper) of ``arm`` as writable C arrays (the
+    kernels' one signature; kept by the arm)."""
+    kept = arm_cache(arm, "insertion")
+    arrays = None if kept is None else kept.get("arrays")
+    if arrays is None:
+        arrays = tuple(
+            np.array(v, dtype=np.float64, order="C", copy=True)
+            for v in (arm.link_lengths, arm.link_radii, arm.q_lower, arm.q_upper)
+        )
+        if kept is not None:
+            kept["arrays"] = arrays
+    return arrays
 
 
 def _inv(X):
@@ -644,8 +682,9 @@ def _measure(arm, q, feed, pipe, X_target, mode, margin, iterations, method, bor
     B, the clearance against ``pipe`` (``bore``: its :func:`_bore`, when known)."""
     bore = _bore(pipe) if bore is None else bore
     P = np.empty((arm.n_modules + 1, 3))
+    a, radii, _, _ = _arm_arrays(arm)
     code, pos_err, ori_err, clearance = _measure_at(
-        q, float(feed), arm.link_lengths, arm.link_radii, np.ascontiguousarray(X_target),
+        q, float(feed), a, radii, np.ascontiguousarray(X_target, dtype=float),
         _ORIENT[mode], *bore, float(margin), P,
     )  # fmt: skip
     r = IkResult(
@@ -682,7 +721,7 @@ def _distal_solve(arm, pipe, q, feed, X_target, mode, m, margin, cache, free=Fal
         key = ("sub", m, X_BS.tobytes())
         pipe_S = cache.get(key)
         if pipe_S is None:
-            pipe_S = cache[key] = pipe.transformed(X_SB)
+            pipe_S = _keep(cache, key, pipe.transformed(X_SB))
     res = solve(
         sub,
         X_SB @ X_target,
@@ -733,6 +772,71 @@ def _check_roll(roll, n, mode):
     if r.shape != (n,):
         raise ValueError(f"roll must be a scalar or have shape ({n},), got {r.shape}")
     return r.copy()
+
+
+@dataclass(frozen=True)
+class DepthPlan:
+    """One depth of a plan: ``feed`` (m), ``q``, ``status``, ``exact`` (the exact
+    follow-the-leader shape), ``P`` the joint points in B, ``c`` the pipe clearance (m),
+    ``distal`` the modules re-aimed, ``deviation`` the largest distance of a joint point
+    from the swept path (m; None when not measured), ``tip`` the target point in B and
+    ``X_t`` the tool target (4x4, in B)."""
+
+    feed: float
+    q: np.ndarray
+    status: Status
+    exact: bool
+    P: np.ndarray
+    c: float
+    distal: int
+    deviation: float | None
+    tip: np.ndarray
+    X_t: np.ndarray
+
+
+class DepthPlanner:
+    """The plan of one depth at a time as :func:`insert` makes it, for one arm, pipe,
+    mode and margin, validated and packed once (the swept path built once): what
+    :func:`insert` and the Drake ``InsertionController`` call per depth."""
+
+    def __init__(self, arm, pipe, mode="position", clearance_margin=0.0, path=None):
+        if not isinstance(arm, SnakeArm):
+            raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+        if mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        margin = finite_scalar("clearance_margin", clearance_margin)
+        if margin < 0.0:
+            raise ValueError(f"clearance_margin must be >= 0, got {clearance_margin!r}")
+        if not isinstance(pipe, Pipe):
+            raise ValueError(f"pipe must be a Pipe, got {type(pipe).__name__}")
+        pipe.check_arm(arm, margin)
+        if path is None:
+            path = SweptPath(pipe, _back_length(arm, pipe))
+        elif not isinstance(path, SweptPath) or path.pipe is not pipe:
+            raise ValueError("path must be the SweptPath of pipe")
+        path.check_feed_axis()
+        self.arm, self.pipe, self.path, self.mode, self.margin = arm, pipe, path, mode, margin
+        self.feed_lo, self.feed_hi = _feed_bounds(arm, path)
+        self._ctx = _Context(arm, path, self.feed_lo, self.feed_hi, margin)
+        self._cache = {"bore": path._bore}
+
+    def plan(self, depth, roll=0.0, q_prev=None):
+        """The :class:`DepthPlan` of ``depth`` (m of centerline; the caller checks its
+        range), the tool rolled by ``roll`` (rad, pose mode), SCFABRIK's fallback also
+        started from ``q_prev`` (the last depth's q, or None)."""
+        depth = float(depth)
+        if self.mode == "position":
+            f, q, status, exact, P, c, dev, tip = _position_step(
+                self._ctx, depth, q_prev, self._cache
+            )
+            X_t = np.eye(4)
+            X_t[:3, 3] = tip
+            return DepthPlan(f, q, status, exact, P, c, 0, dev, tip, X_t)
+        X_t = self.path.frame(depth, roll)
+        f, q, status, exact, P, c, m, dev = _pointing_step(
+            self._ctx, depth, X_t, self.mode, q_prev, self._cache
+        )
+        return DepthPlan(f, q, status, exact, P, c, m, dev, X_t[:3, 3].copy(), X_t)
 
 
 def insert(
@@ -790,9 +894,7 @@ def insert(
             inspection = check_finite_array("inspection", inspection, (4, 4))
         if inspection_modules is not None:
             _check_modules("inspection_modules", inspection_modules, arm.n_modules)
-    path = SweptPath(pipe, _back_length(arm, pipe))
-    path.check_feed_axis()
-    lo_f, hi_f = _feed_bounds(arm, path)
+    planner = DepthPlanner(arm, pipe, mode, margin)
     n = d.size
     feeds = np.empty(n)
     Q = np.empty((n, arm.nq))
@@ -802,19 +904,13 @@ def insert(
     clearance = np.empty(n)
     distal = np.zeros(n, dtype=np.int64)
     times = np.empty(n)
-    cache: dict = {"bore": path._bore}
-    ctx = _Context(arm, path, lo_f, hi_f, margin)
     q_prev = held = None
     for i in range(n):
         t0 = time.perf_counter()
-        if mode == "position":
-            f, q, status, exact, P, c, dev, tip = _position_step(ctx, d[i], q_prev, cache)
-        else:
-            X_t = path.frame(d[i], rolls[i])
-            tip = X_t[:3, 3]
-            f, q, status, exact, P, c, distal[i], dev = _pointing_step(
-                ctx, d[i], X_t, mode, q_prev, cache
-            )
+        step = planner.plan(d[i], rolls[i], q_prev)
+        f, q, status, exact, P, c = step.feed, step.q, step.status, step.exact, step.P, step.c
+        dev = step.deviation
+        distal[i] = step.distal
         if c < margin - 1e-9 and held is not None:
             # never into the wall: stay at the last clear configuration
             f, q, P, c = held
@@ -822,7 +918,7 @@ def insert(
         elif c >= margin - 1e-9:
             held = (f, q, P, c)
         if dev is None:
-            dev = float(np.max(path.deviation(P, d[i], tip)))
+            dev = float(np.max(planner.path.deviation(P, d[i], step.tip)))
         deviation[i] = dev
         clearance[i] = c
         feeds[i], Q[i], on_path[i] = f, q, exact
@@ -869,10 +965,7 @@ class _Context:
     def __init__(self, arm, path, lo_f, hi_f, margin):
         self.arm, self.path, self.pipe = arm, path, path.pipe
         self.lo_f, self.hi_f, self.margin = float(lo_f), float(hi_f), float(margin)
-        self.a = np.ascontiguousarray(arm.link_lengths)
-        self.radii = np.ascontiguousarray(arm.link_radii)
-        self.lo = np.ascontiguousarray(arm.q_lower)
-        self.hi = np.ascontiguousarray(arm.q_upper)
+        self.a, self.radii, self.lo, self.hi = _arm_arrays(arm)
         self.path_arrays = (
             path._kinds, path._data, path._prim_s, path.length,
             path.points, path.s, path.dirs, path.lens,

@@ -209,6 +209,18 @@ class Pipe:
         t = -s * prim["e1"] + c * prim["e2"]
         return p, t
 
+    def __setstate__(self, state):
+        # unpickled (in a worker process), the arrays are read-only again: the
+        # compiled kernels see the types they were compiled for in the parent
+        self.__dict__.update(state)
+        for value in state.values():
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            elif isinstance(value, tuple):
+                for v in value:
+                    if isinstance(v, np.ndarray):
+                        v.setflags(write=False)
+
     # ------------------------------------------------------------------ properties
     @property
     def radius(self):

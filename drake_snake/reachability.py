@@ -19,11 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_snake import track
+from drake_snake import _jit, track
 from drake_snake.arm import SnakeArm, finite_scalar
-from drake_snake.insertion import SweptPath, _back_length, _pointing_step
+from drake_snake.insertion import DepthPlanner, SweptPath, _back_length
 from drake_snake.pipe import Pipe
 from drake_snake.solvers import solve
+from drake_snake.solvers.scfabrik import scfabrik as scfabrik_kernel
 
 __all__ = ["ReachMap", "default_feed_range", "reach_map"]
 
@@ -190,11 +191,10 @@ def _depth_task(args):
             break
     if fed_arm is None:
         return fixed, None, math.nan
-    lo, hi = fed_arm.feed_range
-    hi = min(hi, path.mouth_x)
-    f, q_aim, status, *_ = _pointing_step(
-        fed_arm, pipe, path, depth, X_t, "pointing", lo, hi, margin, None, {}
-    )
+    planner = DepthPlanner(fed_arm, pipe, "pointing", margin, path)
+    lo, hi = planner.feed_lo, planner.feed_hi
+    step = planner.plan(depth)
+    f, q_aim, status = step.feed, step.q, step.status
     # the base fixed at zero feed is one setting of the feed
     fed = fixed.copy() if lo <= 0.0 <= hi else np.zeros(rolls.size, dtype=bool)
     # the follow-the-leader feed leaves no slack to wind the roll with; more feed does
@@ -323,11 +323,24 @@ def reach_map(
             rows.append(_depth_task(t))
             bar.step()
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            # map() yields in task order, so the map is the same for any worker count
-            for row in pool.map(_depth_task, tasks, chunksize=1):
-                rows.append(row)
-                bar.step()
+        # the first row here, before the workers start: it compiles the kernels into
+        # the on-disk cache once, which every worker then loads (else each would
+        # compile its own)
+        if not _jit.in_disk_cache(scfabrik_kernel):
+            print(
+                f"drake-snake reach: compiling the kernels in this process before starting "
+                f"{workers} workers (they load them from the cache)",
+                file=sys.stderr,
+                flush=True,
+            )
+        rows.append(_depth_task(tasks[0]))
+        bar.step()
+        if len(tasks) > 1:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                # map() yields in task order, so the map is the same for any worker count
+                for row in pool.map(_depth_task, tasks[1:], chunksize=1):
+                    rows.append(row)
+                    bar.step()
     fixed = np.array([row[0] for row in rows])
     fed = None if fed_arm is None else np.array([row[1] for row in rows])
     feed = None if fed_arm is None else np.array([row[2] for row in rows])
