@@ -49,9 +49,14 @@ controller_period: 0.01
 segment_duration: 1.5
 settle_time: 0.5
 plant_config:                        # Drake's MultibodyPlantConfig
-  time_step: 0.001
+  # as the curved-pipe demo: 4 ms steps (SAP's implicit joint PD holds the plan as at
+  # 1 ms, at a quarter of the steps), ports sampled only when read, point contact
+  time_step: 0.002
+  use_sampled_output_ports: false
+  contact_model: point
 simulator_config:                    # Drake's SimulatorConfig
   target_realtime_rate: 0.0          # as fast as it goes; 1.0 for wall-clock speed
 visualization:                       # Drake's VisualizationConfig (ApplyVisualizationConfig)
-  publish_period: 0.03125            # 32 Hz, the replay's frame rate
+  publish_period: 0.04               # 25 Hz, the replay's frame rate
   publish_proximity: true            # the collision capsules and wall boxes, toggled in Meshcat
+  publish_inertia: false             # the kinematic model's nominal masses mean nothing to see

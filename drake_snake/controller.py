@@ -712,6 +712,8 @@ class ScfabrikController(_CommandSystem):
 #: How often a rate-limited depth step is shrunk before the command is moved straight
 #: towards the plan instead (see :class:`InsertionController`).
 DEPTH_BISECTIONS = 6
+#: how many depths' plans an InsertionController keeps
+PLANS_KEPT = 16
 
 
 class InsertionController(_CommandSystem):
@@ -739,12 +741,18 @@ class InsertionController(_CommandSystem):
     [x(t); v] 2 (nq + 1), for the plant's PD desired-state port (the feed actuator
     first, as :func:`drake_snake.model.arm_sdf` makes it).
 
-    Each update moves the commanded depth towards ``depth_desired`` by at most
-    ``params.max_feed_speed * time_step`` and plans that depth: the exact
-    follow-the-leader shape (every joint point on the path the tip has swept) where it
+    ``mode`` is what the tool holds at each depth, as for :func:`drake_snake.insert`:
+    "position" (the tip on the centerline), "pointing" (and the tool along the
+    tangent) or "pose" (and rolled by ``roll`` rad about it from the roll reference of
+    :meth:`drake_snake.insertion.SweptPath.frame`). Each update moves the commanded
+    depth towards ``depth_desired`` by at most ``params.max_feed_speed * time_step``
+    and plans that depth as :func:`drake_snake.insert` does
+    (:class:`drake_snake.insertion.DepthPlanner`): the exact follow-the-leader shape
+    (every joint point on the path the tip has swept; in pointing and pose modes the
+    last link along the tangent, the distal modules re-aimed for the roll) where it
     fits the joint limits, the feed range and the bore with ``params.clearance_margin``
-    to spare, else :func:`drake_snake.insert` at that depth (SCFABRIK with the pipe,
-    warm-started from the follow-the-leader shape clipped to the limits). The planned
+    to spare, else SCFABRIK with the pipe, warm-started from the follow-the-leader
+    shape clipped to the limits. The planned
     (feed, q) is taken when it is within ``max_feed_speed * time_step`` of the commanded
     feed and ``max_joint_speed * time_step`` of every commanded joint and the plan is
     clear; otherwise the depth step is shrunk by the ratio the plan exceeds the limits
@@ -760,8 +768,9 @@ class InsertionController(_CommandSystem):
     (``pipe_geometry_ids``) and to everything else are reported in ``status``; the
     plan knows the pipe, not other obstacles. ``state`` (the plant's [x; v]) seeds the
     command at initialization. ``status`` has :data:`STATUS_FIELDS`' layout, its
-    errors measured by FK of the commanded (feed, q) against the tip target, the
-    centerline point at ``depth_desired``; ``orientation_error`` is 0 (position mode);
+    errors measured by FK of the commanded (feed, q) against the tool target at
+    ``depth_desired`` (:meth:`target`: the centerline point; in pointing and pose modes
+    the tangent frame rolled by ``roll``; ``orientation_error`` is 0 in position mode);
     ``max_joint_step`` is over the joints, the feed step is the change of
     ``q_commanded[0]``. ``depth_commanded`` is the depth the command is planned for.
     The arm is checked against ``plant`` as by :class:`ScfabrikController`, the feed
@@ -779,9 +788,12 @@ class InsertionController(_CommandSystem):
         pipe_geometry_ids=(),
         depth_initial=0.0,
         scene_graph=None,
+        mode="position",
+        roll=0.0,
     ):
         super().__init__()
-        from drake_snake.insertion import SweptPath
+        from drake_snake.insertion import MODES as INSERTION_MODES
+        from drake_snake.insertion import DepthPlanner
         from drake_snake.pipe import Pipe
 
         arm = self._resolve_arm(arm, plant, model_instance, scene_graph)
@@ -803,17 +815,29 @@ class InsertionController(_CommandSystem):
         self._time_step = float(time_step)
         self._max_step = params.max_joint_speed * self._time_step
         self._max_feed_step = params.max_feed_speed * self._time_step
+        if mode not in INSERTION_MODES:
+            raise ValueError(f"mode must be one of {INSERTION_MODES}, got {mode!r}")
+        if isinstance(roll, bool) or not isinstance(roll, (int, float, np.floating)):
+            raise ValueError(f"roll must be a number (rad), got {roll!r}")
+        if not math.isfinite(roll):
+            raise ValueError(f"roll must be finite, got {roll!r}")
+        if roll != 0.0 and mode != "pose":
+            raise ValueError(f"roll is only used in pose mode, got mode {mode!r}")
+        self._mode = mode
+        self._roll = float(roll)
         lo, hi = arm.feed_range
-        mouth_x = float(pipe.entry_point[0])
-        back = max(arm.length, mouth_x - lo) + arm.length + 1.0
-        self._path = SweptPath(pipe, back)
-        self._path.check_feed_axis()
-        # the base may come up to the mouth's plane, not through it
-        self._feed_lo, self._feed_hi = lo, min(hi, mouth_x)
-        if self._feed_lo > self._feed_hi:
+        if lo > min(hi, float(pipe.entry_point[0])):
             raise ValueError(
                 f"the arm's feed_range {arm.feed_range} keeps the base past the pipe's mouth"
             )
+        # the plan of one depth, validated and packed once (the swept path built once)
+        self._planner = DepthPlanner(arm, pipe, mode, params.clearance_margin)
+        self._path = self._planner.path
+        # the base may come up to the mouth's plane, not through it
+        self._feed_lo, self._feed_hi = self._planner.feed_lo, self._planner.feed_hi
+        #: the plans of the last depths asked for (an update asks for a few, and a held
+        #: depth is asked for again at every update)
+        self._plans = {}
         self._arm_ids = frozenset()
         if plant is not None:
             self._check_against_plant(arm, plant, model_instance)
@@ -867,28 +891,39 @@ class InsertionController(_CommandSystem):
             )
         return d
 
-    def plan(self, depth):
-        """(feed, q, Status, clearance) of the follow-the-leader plan at ``depth`` (m)."""
-        from drake_snake.insertion import follow_the_leader, insert
+    @property
+    def mode(self):
+        """What the tool holds at each depth: "position", "pointing" or "pose"."""
+        return self._mode
 
-        arm = self._arm
-        margin = self._params.clearance_margin
-        tip = self._pipe.point_at(depth)[0]
-        f, P = follow_the_leader(arm, self._path, depth, tip)
-        if P is not None and f is not None and self._feed_lo - 1e-12 <= f <= self._feed_hi + 1e-12:
-            q = arm.angles_from_points(P - P[0])
-            if arm.within_limits(q):
-                f = min(max(f, self._feed_lo), self._feed_hi)
-                Pq = arm.joint_points(q, f)
-                c = float(self._pipe.clearance_of_points(Pq, arm.link_radii)[1])
-                if np.linalg.norm(Pq[-1] - tip) <= 1e-5 and c >= margin - 1e-9:
-                    return f, q, Status.CONVERGED, c
-        res = insert(arm, self._pipe, [depth], clearance_margin=margin)
-        return float(res.feed[0]), res.q[0].copy(), res.status[0], float(res.clearance[0])
+    @property
+    def roll(self):
+        """The tool's roll about the tangent (rad, pose mode) from the roll reference."""
+        return self._roll
+
+    def plan(self, depth):
+        """(feed, q, Status, clearance) of the follow-the-leader plan at ``depth`` (m), as
+        :func:`drake_snake.insert` makes it in the controller's mode (kept for the last
+        depths asked for)."""
+        hit = self._plans.get(depth)
+        if hit is None:
+            p = self._planner.plan(depth, self._roll)
+            if len(self._plans) >= PLANS_KEPT:
+                self._plans.clear()
+            hit = self._plans[depth] = (p.feed, p.q, p.status, p.c, p.X_t)
+        return hit[0], hit[1].copy(), hit[2], hit[3]
+
+    def target(self, depth):
+        """The tool target X_BT (4x4, in B) at ``depth``: the centerline point, and in
+        pointing and pose modes the tangent frame rolled by :attr:`roll`."""
+        if self._mode == "position":
+            X = np.eye(4)
+            X[:3, 3] = self._path.point_at(depth)[0]
+            return X
+        return self._path.frame(depth, self._roll)
 
     def _clearance(self, x):
-        P = self._arm.joint_points(x[1:], x[0])
-        return float(self._pipe.clearance_of_points(P, self._arm.link_radii)[1])
+        return self._planner.clearance(x[1:], x[0])
 
     def _rate_ratio(self, x_from, x_to):
         """How many times the step x_from -> x_to exceeds the rate limits (<= 1: within)."""
@@ -999,23 +1034,27 @@ class InsertionController(_CommandSystem):
             x_next, m = self._straight_step(x_cmd, np.concatenate([[f], q]))
             motion = MOVING if m != HELD else HELD
         f_sol, q_sol, st_sol, c_sol = self.plan(d_des)
-        tip = self._pipe.point_at(d_des)[0]
-        pos = float(np.linalg.norm(self._arm.fk(x_next[1:], x_next[0])[:3, 3] - tip))
-        sol_pos = float(np.linalg.norm(self._arm.fk(q_sol, f_sol)[:3, 3] - tip))
+        X_t = self.target(d_des)
+        X_cmd = self._arm.fk(x_next[1:], x_next[0])
+        X_sol = self._arm.fk(q_sol, f_sol)
+        pos = float(np.linalg.norm(X_cmd[:3, 3] - X_t[:3, 3]))
+        sol_pos = float(np.linalg.norm(X_sol[:3, 3] - X_t[:3, 3]))
+        ori = orientation_error(self._mode, X_cmd[:3, :3], X_t[:3, :3])
+        sol_ori = orientation_error(self._mode, X_sol[:3, :3], X_t[:3, :3])
         on_target = motion == ON_TARGET and d_next == d_des
         status[STATUS_INDEX["converged"]] = (
             1.0 if (on_target and st_sol is Status.CONVERGED) else 0.0
         )
         status[STATUS_INDEX["iterations"]] = 0.0
         status[STATUS_INDEX["position_error"]] = pos
-        status[STATUS_INDEX["orientation_error"]] = 0.0
+        status[STATUS_INDEX["orientation_error"]] = ori
         status[STATUS_INDEX["solver_clearance"]] = c_sol
         status[STATUS_INDEX["target_valid"]] = 1.0
         status[STATUS_INDEX["status_code"]] = STATUS_CODES.index(st_sol)
         status[STATUS_INDEX["motion"]] = motion
         status[STATUS_INDEX["max_joint_step"]] = float(np.max(np.abs(x_next[1:] - x_cmd[1:])))
         status[STATUS_INDEX["solution_position_error"]] = sol_pos
-        status[STATUS_INDEX["solution_orientation_error"]] = 0.0
+        status[STATUS_INDEX["solution_orientation_error"]] = sol_ori
         out_x.SetFromVector(x_next)
         out_v.SetFromVector((x_next - x_cmd) / self._time_step)
         out_d.SetFromVector([d_next])

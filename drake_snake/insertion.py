@@ -421,6 +421,18 @@ def _clearance(P, radii, bore, entry, normal, verts, dirs, lens):
 
 
 @jit
+def _clearance_at(q, f, a, radii, bore, entry, normal, verts, dirs, lens):
+    """The pipe clearance (m) of the whole arm at (q, feed f), by its forward kinematics."""
+    n = a.shape[0]
+    P = np.empty((n + 1, 3))
+    R = np.empty((3, 3))
+    chain_from_q(q, a, P, R)
+    for k in range(n + 1):
+        P[k, 0] += f
+    return _clearance(P, radii, bore, entry, normal, verts, dirs, lens)
+
+
+@jit
 def _exact_position(path, depth, a, lo, hi, lo_f, hi_f, margin, radii, pipe, q, P, J, out):
     """The follow-the-leader shape at ``depth``, position mode. Returns 0 when it is the
     answer (within the limits, the feed range and the bore; q, P (joint points in B),
@@ -819,6 +831,13 @@ class DepthPlanner:
         self.feed_lo, self.feed_hi = _feed_bounds(arm, path)
         self._ctx = _Context(arm, path, self.feed_lo, self.feed_hi, margin)
         self._cache = {"bore": path._bore}
+
+    def clearance(self, q, feed):
+        """The pipe clearance (m) of the whole arm at (q, feed): bore radius - link radius
+        - the largest distance of a link from the centerline (:meth:`Pipe.clearance`)."""
+        ctx = self._ctx
+        q = np.ascontiguousarray(q, dtype=np.float64)
+        return float(_clearance_at(q, float(feed), ctx.a, ctx.radii, *ctx.bore))
 
     def plan(self, depth, roll=0.0, q_prev=None):
         """The :class:`DepthPlan` of ``depth`` (m of centerline; the caller checks its

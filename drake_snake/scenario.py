@@ -212,8 +212,11 @@ class TargetsConfig:
       * "insertion": the tip's ``depths`` (m of the pipe's centerline from its mouth,
         in the order visited: increasing to insert, decreasing to retract) for an arm
         with a base feed, planned by follow-the-leader insertion
-        (:func:`drake_snake.insert`); the waypoints X_WT are the centerline frames at
-        those depths (:meth:`drake_snake.insertion.SweptPath.frame`, roll 0).
+        (:func:`drake_snake.insert`) in ``mode``: "position" (the tip on the
+        centerline, the default), "pointing" (and the tool along the tangent) or
+        "pose" (and rolled by ``roll`` rad about it); the waypoints X_WT are the
+        centerline frames at those depths (:meth:`drake_snake.insertion.SweptPath.frame`,
+        rolled by ``roll`` in pose mode, else 0).
     """
 
     kind: str = "centerline"
@@ -225,6 +228,7 @@ class TargetsConfig:
     roll_end: float = 0.0
     poses: list[Transform] = field(default_factory=list)
     depths: list[float] = field(default_factory=list)
+    mode: str = "position"
 
 
 @dataclass
@@ -411,13 +415,27 @@ class Scenario:
             )
         return d
 
+    def insertion_mode(self) -> tuple[str, float]:
+        """(mode, roll) of an "insertion" scenario's tool: ``targets.mode`` and, in pose
+        mode, ``targets.roll`` (rad; 0 otherwise); ValueError naming a bad one."""
+        from drake_snake.insertion import MODES as INSERTION_MODES
+
+        mode = self.targets.mode
+        if mode not in INSERTION_MODES:
+            raise ValueError(f"targets.mode must be one of {INSERTION_MODES}, got {mode!r}")
+        roll = _number("targets.roll", self.targets.roll)
+        if roll != 0.0 and mode != "pose":
+            raise ValueError(f"targets.roll is only used in pose mode, got mode {mode!r}")
+        return mode, roll
+
     def _insertion_targets(self) -> np.ndarray:
         from drake_snake.insertion import SweptPath
 
         d = self.make_depths()
+        _, roll = self.insertion_mode()
         path = SweptPath(self.make_pipe())
         X_WB = self.arm.base_pose()
-        return np.array([X_WB @ path.frame(float(di)) for di in d])
+        return np.array([X_WB @ path.frame(float(di), roll) for di in d])
 
     @staticmethod
     def _arc_length(name, value, pipe):

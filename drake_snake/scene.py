@@ -25,7 +25,8 @@ Contact and queries: the fine pieces are what SceneGraph's clearance is measured
 against. A plant that only needs the wall for contact can take a coarse ring instead
 (``add_scene(..., pipe_wall="contact")``: ``CONTACT_PIECES`` boxes around segments of
 ``CONTACT_CHORD`` chords, the radius raised by that chord, only the pieces within
-the arm's reach), which also lies outside the bore: the physics keeps the arm out of
+the arm's reach of wherever its base can be: on a base feed, anywhere along the
+feed's stroke), which also lies outside the bore: the physics keeps the arm out of
 the wall at the cost of up to ``wall_excess(radius, CONTACT_PIECES)`` plus the chord
 of slack, at a fraction of the contact cost. The queries here
 (:class:`EnvironmentQuery`) ask SceneGraph for the signed distance of each arm
@@ -306,21 +307,40 @@ def add_pipe_illustration(plant, pipe, X_WB=None, name="pipe"):
     )
 
 
+def _segment_distance(p, a, b):
+    """Distance from point p to the segment a-b."""
+    d = b - a
+    dd = float(d @ d)
+    t = 0.0 if dd == 0.0 else min(max(float((p - a) @ d) / dd, 0.0), 1.0)
+    return float(np.linalg.norm(p - a - t * d))
+
+
 def add_pipe_contact_ring(
-    plant, pipe, X_WB=None, reach=math.inf, pieces=CONTACT_PIECES, chord=CONTACT_CHORD, name="pipe"
+    plant,
+    pipe,
+    X_WB=None,
+    reach=math.inf,
+    pieces=CONTACT_PIECES,
+    chord=CONTACT_CHORD,
+    name="pipe",
+    feed_range=None,
 ):
     """Register the coarse contact ring of ``pipe`` (base frame) on the world body: the
     boxes of :func:`pipe_wall_boxes` around a ``chord`` sampling of the centerline,
-    leaving out every box farther than ``reach`` from the base origin. Returns their
-    GeometryIds."""
+    leaving out every box no point of which is within ``reach`` of a place the base
+    can be: its origin, or with ``feed_range=(lo, hi)`` (m) anywhere on the feed's
+    stroke along B's x axis from ``lo`` to ``hi``. Returns their GeometryIds."""
     X_WB = np.eye(4) if X_WB is None else np.asarray(X_WB, dtype=float)
     V_B, radius = wall_polyline(pipe, chord)
     V = _to_world(V_B, X_WB)
-    p_WB = X_WB[:3, 3]
+    lo, hi = (0.0, 0.0) if feed_range is None else (float(v) for v in feed_range)
+    a_W = X_WB[:3, 3] + lo * X_WB[:3, 0]
+    b_W = X_WB[:3, 3] + hi * X_WB[:3, 0]
     world = plant.world_body()
     ids = []
     for j, (X, size) in enumerate(pipe_wall_boxes(V, radius, pieces, WALL_THICKNESS)):
-        if np.linalg.norm(X[:3, 3] - p_WB) - 0.5 * np.linalg.norm(size) > reach:
+        # the box lies within half its diagonal of its center
+        if _segment_distance(X[:3, 3], a_W, b_W) - 0.5 * np.linalg.norm(size) > reach:
             continue
         ids.append(
             plant.RegisterCollisionGeometry(
@@ -397,7 +417,8 @@ def add_scene(
     ``plant`` must be registered with a SceneGraph and not yet finalized.
     ``pipe_wall``: "fine" registers the wall's fine pieces (what clearance is measured
     against), "contact" the coarse contact ring within the arm's reach instead (see
-    the module docstring); the tube mesh is the illustration either way. Returns a
+    the module docstring; for an arm with a base feed, within its reach of every base
+    position of the feed's stroke); the tube mesh is the illustration either way. Returns a
     :class:`SceneRecord`.
     """
     if not isinstance(arm, SnakeArm):
@@ -411,8 +432,12 @@ def add_scene(
     if pipe is not None and pipe_wall == "fine":
         pipe_ids = add_pipe(plant, pipe, arm.X_WB, pieces, thickness)
     elif pipe is not None:
+        # everywhere the arm can touch: within its length and radius of the base,
+        # wherever the feed puts it
         reach = arm.length + float(np.max(arm.link_radii))
-        contact_ids = add_pipe_contact_ring(plant, pipe, arm.X_WB, reach)
+        contact_ids = add_pipe_contact_ring(
+            plant, pipe, arm.X_WB, reach, feed_range=arm.feed_range
+        )
         add_pipe_illustration(plant, pipe, arm.X_WB)
     names = tuple(o.name for o in obstacles)
     if len(set(names)) != len(names):

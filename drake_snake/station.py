@@ -182,8 +182,9 @@ class InsertionSource(LeafSystem):
 
     Outputs ``depth`` (1) for :class:`drake_snake.controller.InsertionController` and
     ``X_WT`` (abstract RigidTransform), the tip target at that depth: on the centerline,
-    x along its tangent (:meth:`drake_snake.insertion.SweptPath.frame`, roll 0) in the
-    world. ``pipe`` is in the arm's base frame B, which ``X_WB`` places in the world.
+    x along its tangent (:meth:`drake_snake.insertion.SweptPath.frame`, rolled by
+    ``roll`` rad) in the world. ``pipe`` is in the arm's base frame B, which ``X_WB``
+    places in the world.
 
     .. pydrake_system::
 
@@ -194,7 +195,14 @@ class InsertionSource(LeafSystem):
     """
 
     def __init__(
-        self, depths, pipe, X_WB, settle_time, segment_duration, dwell_fraction=DWELL_FRACTION
+        self,
+        depths,
+        pipe,
+        X_WB,
+        settle_time,
+        segment_duration,
+        dwell_fraction=DWELL_FRACTION,
+        roll=0.0,
     ):
         super().__init__()
         from drake_snake.insertion import SweptPath
@@ -229,7 +237,12 @@ class InsertionSource(LeafSystem):
         self._trajectory = PiecewisePolynomial.FirstOrderHold(
             np.array(times), np.array(values)[None, :]
         )
-        self._waypoints = np.array([self._X_WB @ self._path.frame(float(di)) for di in d])
+        if not math.isfinite(roll):
+            raise ValueError(f"roll must be finite, got {roll!r}")
+        self._roll = float(roll)
+        self._waypoints = np.array(
+            [self._X_WB @ self._path.frame(float(di), self._roll) for di in d]
+        )
         self.DeclareVectorOutputPort(
             "depth", 1, self._calc_depth, prerequisites_of_calc={self.time_ticket()}
         )
@@ -265,7 +278,7 @@ class InsertionSource(LeafSystem):
 
     def pose(self, t):
         """The tip target X_WT (RigidTransform) at time t."""
-        return RigidTransform(self._X_WB @ self._path.frame(self.depth(t)))
+        return RigidTransform(self._X_WB @ self._path.frame(self.depth(t), self._roll))
 
     def _calc_depth(self, context, output):
         output.SetAtIndex(0, self.depth(context.get_time()))
@@ -580,6 +593,7 @@ def MakeSnakeStation(
 
     if insertion:
         depths = scenario.make_depths()
+        tool_mode, tool_roll = scenario.insertion_mode()
         controller_system = InsertionController(
             arm,
             pipe,
@@ -589,6 +603,8 @@ def MakeSnakeStation(
             model_instance=scene.arm_instance,
             pipe_geometry_ids=scene.pipe_geometry_ids,
             depth_initial=depths[0],
+            mode=tool_mode,
+            roll=tool_roll,
         )
         # the plant's positions [feed, q]: the plan of the first depth
         q_initial = controller_system.x_initial
@@ -632,6 +648,7 @@ def MakeSnakeStation(
                 scenario.settle_time,
                 scenario.segment_duration,
                 dwell_fraction,
+                roll=tool_roll,
             ),
         )
         builder.Connect(source.GetOutputPort("depth"), controller.get_depth_desired_input_port())

@@ -301,3 +301,111 @@ def test_contact_ring_lies_outside_the_bore_within_the_arms_reach():
     assert 0 < kept < len(every)
     with pytest.raises(ValueError, match="pipe_wall"):
         add_scene(plant, arm, pipe, pipe_wall="thin")
+
+
+def _fed_arm_and_pipe():
+    """The insertion scenario's arm (feed 0-2.1 m) and pipe (mouth 2.1 m ahead)."""
+    arm = SnakeArm.paper(feed_range=(0.0, 2.1))
+    m = np.array([2.1, 0.0, 0.0])
+    c1 = m + [0.6, 0.0, 0.0]
+    d1 = np.array([np.cos(np.radians(60)), np.sin(np.radians(60)), 0.0])
+    c2 = c1 + 0.7 * d1
+    d2 = np.r_[d1[:2] * np.cos(np.radians(50)), np.sin(np.radians(50))]
+    return arm, Pipe([m, c1, c2, c2 + 1.2 * d2], 0.07, blend_radius=0.5)
+
+
+def test_contact_ring_covers_the_whole_feed_stroke():
+    arm, pipe = _fed_arm_and_pipe()
+    reach = arm.length + arm.link_radii.max()
+    V, r = wall_polyline(pipe, CONTACT_CHORD)
+    every = pipe_wall_boxes(V, r, CONTACT_PIECES)
+    # the independent count: a box is kept when its center is within reach plus half
+    # its diagonal of some base position of the stroke (sampled every 1 mm)
+    bases = np.linspace(0.0, 2.1, 2101)[:, None] * np.array([1.0, 0.0, 0.0])
+    expected = sum(
+        np.min(np.linalg.norm(X[:3, 3] - bases, axis=1)) - 0.5 * np.linalg.norm(size)
+        <= reach + 1e-3
+        for X, size in every
+    )
+    for feed_range, want in ((None, 0), (arm.feed_range, expected)):
+        builder = DiagramBuilder()
+        plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+        a = arm if feed_range is not None else arm.with_feed_range(None)
+        record = add_scene(plant, a, pipe, pipe_wall="contact")
+        # the fixed base 2.1 m short of the mouth reaches none of the wall; the fed
+        # base reaches all of this pipe's 2.4 m
+        assert len(record.pipe_contact_geometry_ids) == want
+    assert expected == len(every) > 0
+    # a base feed placed elsewhere in the world carries its ring with it
+    X_WB = np.eye(4)
+    X_WB[:3, 3] = [0.5, -1.0, 0.3]
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    moved = SnakeArm.paper(X_WB=X_WB, feed_range=(0.0, 2.1))
+    assert len(add_scene(plant, moved, pipe, pipe_wall="contact").pipe_contact_geometry_ids) == (
+        len(every)
+    )
+
+
+def _pushed(arm, pipe, f, q_from, q_push, wall):
+    """The arm's configuration (feed, q) after 1 s of the plant's joint PD pushing it
+    from (f, q_from) towards (f, q_push); ``wall``: the contact ring in the plant (else
+    no wall). Returns (x, the ring's GeometryIds, the penetration pairs)."""
+    from pydrake.multibody.tree import PdControllerGains
+    from pydrake.systems.analysis import Simulator
+
+    from drake_snake.station import pd_gains
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    record = add_scene(plant, arm, pipe if wall else None, pipe_wall="contact")
+    plant.Finalize()
+    instance = record.arm_instance
+    plant.SetDefaultPositions(instance, np.concatenate([[f], q_from]))
+    kp, kd = pd_gains(plant, plant.CreateDefaultContext(), instance)
+    for a, p_, d_ in zip(plant.GetJointActuatorIndices(instance), kp, kd, strict=True):
+        plant.get_joint_actuator(a).set_controller_gains(PdControllerGains(p=p_, d=d_))
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    root = sim.get_mutable_context()
+    plant_ctx = plant.GetMyMutableContextFromRoot(root)
+    x_push = np.concatenate([[f], q_push])
+    plant.get_desired_state_input_port(instance).FixValue(
+        plant_ctx, np.concatenate([x_push, np.zeros_like(x_push)])
+    )
+    plant.get_actuation_input_port(instance).FixValue(plant_ctx, np.zeros(arm.nq + 1))
+    sim.AdvanceTo(1.0)
+    x = plant.GetPositions(plant_ctx, instance)
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(root))
+    return x, set(record.pipe_contact_geometry_ids), query.ComputePointPairPenetration()
+
+
+def test_the_arm_pushed_into_the_wall_is_held_by_the_contact_ring():
+    from drake_snake.insertion import insert
+
+    arm, pipe = _fed_arm_and_pipe()
+    plan = insert(arm, pipe, [1.2], clearance_margin=0.005)
+    f, q = float(plan.feed[0]), plan.q[0].copy()
+    # the last pitch bent to its limit: the last link goes through the wall
+    k = arm.nq - 1
+    q_push = q.copy()
+    q_push[k] = arm.q_upper[k] if arm.q_upper[k] - q[k] > q[k] - arm.q_lower[k] else arm.q_lower[k]
+
+    def clearance(x):
+        return pipe.clearance_of_points(arm.joint_points(x[1:], x[0]), arm.link_radii)[1]
+
+    commanded = clearance(np.concatenate([[f], q_push]))
+    # without a wall the PD takes the arm there
+    x_free, _, _ = _pushed(arm, pipe, f, q, q_push, wall=False)
+    assert clearance(x_free) == pytest.approx(commanded, abs=2e-3)
+    # with the ring the wall stops the link, touching a box of the ring: no deeper than
+    # the ring's slack (its radius raised by the chord, the hexagon's corners) and 2 mm
+    # of contact compliance
+    x, ring, pairs = _pushed(arm, pipe, f, q, q_push, wall=True)
+    V, r_ring = wall_polyline(pipe, CONTACT_CHORD)
+    slack = (r_ring - pipe.radius) + wall_excess(r_ring, CONTACT_PIECES) + 0.002
+    assert commanded < -slack - 0.01
+    held = clearance(x)
+    assert -slack <= held < 0.0
+    assert any({c.id_A, c.id_B} & ring for c in pairs)
