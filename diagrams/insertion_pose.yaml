@@ -1,12 +1,15 @@
 # Follow-the-leader insertion on a base feed with the tool's pose held (beyond the paper).
 #
-# The arm, the feed, the pipe and the depths of insertion.yaml; at every depth the tool
-# is held along the centerline's tangent and rolled 20 deg about it from the roll
-# reference transported along the centerline (targets.mode: pose, targets.roll). The
+# The arm, the feed, the pipe and the depths of insertion.yaml; at every depth the whole
+# tool pose is held: along the centerline's tangent, its roll about it that of the
+# reference transported along the centerline without twist (targets.mode: pose,
+# targets.roll 0), which the arm laid along the bends does not keep by itself. The
 # controller plans each depth by follow-the-leader with the last link along the
 # tangent (the last joint leaves the path by what the bend requires), the last 4
 # modules (6 or all 10 where 4 cannot) re-aimed by SCFABRIK for the roll. A pointed
 # last link leaves less room on a bend: the body >= 29.5 mm from the wall (margin 2 mm).
+# (A roll off the reference cannot be held in the straight run behind the first bend:
+# a Hooke chain rolls its tool only by winding, and the 70 mm bore leaves no room.)
 name: insertion_pose
 arm:
   n_modules: 10
@@ -30,7 +33,7 @@ obstacles: []
 targets:
   kind: insertion
   mode: pose
-  roll: 0.3490658503988659           # 20 deg
+  roll: 0.0                          # rad from the transported reference
   depths: [0.1, 0.5, 0.9, 1.3, 1.7, 1.95, 1.5, 1.0, 0.5, 0.1]
 controller:
   clearance_margin: 0.002
@@ -38,12 +41,12 @@ controller:
   max_joint_speed: 1.0               # rad/s
   max_feed_speed: 0.4                # m/s
 controller_period: 0.01
-segment_duration: 1.5
+segment_duration: 2.5                # s: the distal re-aims move the joints more per metre of depth
 settle_time: 0.5
 plant_config:                        # Drake's MultibodyPlantConfig
-  # as the curved-pipe demo: 4 ms steps (SAP's implicit joint PD holds the plan as at
-  # 1 ms, at a quarter of the steps), ports sampled only when read, point contact
-  time_step: 0.004
+  # 1 ms (at 2 ms SAP stalls while the rolled arm is held at the deepest depths);
+  # ports sampled only when read, point contact
+  time_step: 0.001
   use_sampled_output_ports: false
   contact_model: point
 simulator_config:                    # Drake's SimulatorConfig

@@ -1015,6 +1015,7 @@ class InsertionController(_CommandSystem):
         # the depth moves at most as far as the feed may (the feed follows the depth)
         step = min(max(d_des - d_cmd, -self._max_feed_step), self._max_feed_step)
         x_next, d_next, motion = None, d_cmd, HELD
+        nearest = None  # the clear plan of the smallest depth step tried
         for _ in range(DEPTH_BISECTIONS + 1):
             f, q, st, _ = self.plan(d_cmd + step)
             x_try = np.concatenate([[f], q])
@@ -1025,14 +1026,28 @@ class InsertionController(_CommandSystem):
                 break
             if step == 0.0:
                 break  # the command is off the plan of its own depth
+            if st is Status.CONVERGED:
+                nearest = (x_try, d_cmd + step)
             # the plan moves about linearly with a small depth step: shrink it by the
             # ratio it overshoots the rate limits by (at least halve when not clear)
             step *= 0.5 if st is not Status.CONVERGED else min(0.95, 0.98 / ratio)
         if x_next is None:
-            # off the follow-the-leader family: straight towards the plan at d_cmd
             f, q, st, _ = self.plan(d_cmd)
-            x_next, m = self._straight_step(x_cmd, np.concatenate([[f], q]))
-            motion = MOVING if m != HELD else HELD
+            x_plan = np.concatenate([[f], q])
+            if nearest is not None and np.max(np.abs(x_plan - x_cmd)) <= 1e-12:
+                # on the plan of its depth, the next plan a little farther than a step
+                # away (the distal modules' answer is continuous in the depth only to
+                # the solver's tolerance): straight towards it at the rate limits, its
+                # depth once reached
+                x_next, m = self._straight_step(x_cmd, nearest[0])
+                if m == ON_TARGET:
+                    d_next = nearest[1]
+                    m = ON_TARGET if d_next == d_des else MOVING
+                motion = m
+            else:
+                # off the follow-the-leader family: straight towards the plan at d_cmd
+                x_next, m = self._straight_step(x_cmd, x_plan)
+                motion = MOVING if m != HELD else HELD
         f_sol, q_sol, st_sol, c_sol = self.plan(d_des)
         X_t = self.target(d_des)
         X_cmd = self._arm.fk(x_next[1:], x_next[0])

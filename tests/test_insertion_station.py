@@ -18,8 +18,10 @@ from drake_snake.controller import (
     InsertionController,
     ScfabrikController,
 )
+from drake_snake.insertion import SweptPath
 from drake_snake.model import add_arm, arm_differences
 from drake_snake.scenario import load_scenario
+from drake_snake.solvers import orientation_error
 
 MARGIN = 0.005
 
@@ -97,12 +99,12 @@ def test_controllers_check_the_feed_against_the_plant():
 
 
 # ---------------------------------------------------------------------- the controller
-def _open_loop(depth_desired, duration, depth_initial=0.1, params=None):
+def _open_loop(depth_desired, duration, depth_initial=0.1, params=None, **kwargs):
     arm = SnakeArm.paper(feed_range=(0.0, 2.1))
     pipe = _pipe_ahead()
     builder = DiagramBuilder()
     ctrl = builder.AddSystem(
-        InsertionController(arm, pipe, 0.01, params, depth_initial=depth_initial)
+        InsertionController(arm, pipe, 0.01, params, depth_initial=depth_initial, **kwargs)
     )
     src = builder.AddSystem(ConstantVectorSource([depth_desired]))
     builder.Connect(src.get_output_port(), ctrl.get_depth_desired_input_port())
@@ -140,6 +142,46 @@ def test_each_update_is_the_insertion_plan_of_its_depth_within_the_rate_limits()
     # its tool on the centerline at that depth
     tip = pipe.point_at(d[-1])[0]
     np.testing.assert_allclose(arm.fk(X[-1, 1:], X[-1, 0])[:3, 3], tip, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize(("mode", "roll"), [("pointing", 0.0), ("pose", 0.0)])
+def test_pointing_and_pose_commands_are_the_insertion_plans(mode, roll):
+    margin = 0.002
+    params = ControllerParams(max_feed_speed=0.2, max_joint_speed=1.0, clearance_margin=margin)
+    arm, pipe, ctrl, ctx, log = _open_loop(
+        0.45, 1.5, depth_initial=0.3, params=params, mode=mode, roll=roll
+    )
+    assert ctrl.mode == mode and ctrl.roll == roll
+    d = np.array([e[0] for e in log])
+    X = np.array([e[1] for e in log])
+    assert d[-1] == 0.45
+    assert np.max(np.abs(np.diff(X[:, 1:], axis=0))) <= 1.0 * 0.01 + 1e-12
+    # every command is insert()'s plan of its depth in that mode
+    for di, xi in zip(d[::15], X[::15], strict=True):
+        plan = insert(arm, pipe, [di], mode=mode, roll=roll if mode == "pose" else None,
+                      clearance_margin=margin)  # fmt: skip
+        assert plan.success
+        np.testing.assert_allclose(xi, np.r_[plan.feed[0], plan.q[0]], rtol=0, atol=1e-12)
+    # on target: the tool along the tangent (and rolled) at the last depth
+    status = ctrl.GetStatus(ctx)
+    assert status["converged"] == 1 and status["motion"] == 0
+    X_t = ctrl.target(0.45)
+    X_BT = arm.fk(X[-1, 1:], X[-1, 0])
+    np.testing.assert_allclose(X_BT[:3, 3], X_t[:3, 3], rtol=0, atol=1e-5)
+    err = orientation_error(mode, X_BT[:3, :3], X_t[:3, :3])
+    assert err <= math.radians(0.01)
+    assert status["orientation_error"] == pytest.approx(err, abs=1e-12)
+    if mode == "pose":
+        # the roll is the reference's, transported along the centerline
+        ref = SweptPath(pipe, 6.0).frame(0.45)
+        y = X_BT[:3, 1]
+        assert math.atan2(y @ ref[:3, 2], y @ ref[:3, 1]) == pytest.approx(0.0, abs=1e-3)
+    with pytest.raises(ValueError, match="mode"):
+        InsertionController(arm, pipe, 0.01, params, mode="twist")
+    with pytest.raises(ValueError, match="roll"):
+        InsertionController(arm, pipe, 0.01, params, mode="pointing", roll=0.2)
+    with pytest.raises(ValueError, match="roll"):
+        InsertionController(arm, pipe, 0.01, params, mode="pose", roll=float("nan"))
 
 
 def test_the_command_settles_on_the_target_depth_and_holds_a_bad_one():
@@ -253,6 +295,34 @@ def test_closed_loop_stays_clear_within_the_feed_and_the_rate_limits(closed_loop
     mouth_x = scenario.pipe.centerline[0][0]
     assert log["feed"].max() > mouth_x - 0.1
     assert log["feed"][-1] < log["feed"].max() - 1.5
+
+
+def test_the_pose_scenario_holds_the_rolled_tool_at_every_depth(tmp_path):
+    from drake_snake.demo import run_scenario
+
+    scenario = load_scenario("insertion_pose")
+    assert scenario.insertion_mode() == ("pose", 0.0)
+    summary = run_scenario(scenario, html_path=None, progress=False)
+    arm = scenario.make_arm()
+    log = summary["_log"]
+    t = log["t"]
+    idx = [int(np.flatnonzero(np.isclose(t, ti, atol=1e-9))[0]) for ti in scenario.waypoint_times()]
+    targets = scenario.make_targets()  # the rolled tangent frames, world
+    _, plant, _, instance = _plant_with(arm)
+    ctx = plant.CreateDefaultContext()
+    tool = plant.GetFrameByName("tool", instance)
+    for i, X_WT in zip(idx, targets, strict=True):
+        plant.SetPositions(ctx, instance, np.r_[log["feed"][i], log["q"][i]])
+        X = plant.CalcRelativeTransform(ctx, plant.world_frame(), tool).GetAsMatrix4()
+        assert np.linalg.norm(X[:3, 3] - X_WT[:3, 3]) <= 0.5e-3
+        assert orientation_error("pose", X[:3, :3], X_WT[:3, :3]) <= math.radians(0.5)
+    pipe = scenario.make_pipe()
+    c = [
+        pipe.clearance_of_points(arm.joint_points(q, f), arm.link_radii)[1]
+        for f, q in zip(log["feed"], log["q"], strict=True)
+    ]
+    assert min(c) >= scenario.controller.clearance_margin - 1e-3
+    assert not summary["wall_penetration"]
 
 
 def test_closed_loop_writes_the_replay(closed_loop):

@@ -45,7 +45,7 @@ def _rotation_angle(R):
 # ---------------------------------------------------------------------- loading
 def test_builtin_scenarios_are_listed_and_live_in_scenario_dir():
     # and the insertion on a base feed (tests/test_insertion_station.py)
-    assert builtin_scenario_names() == sorted((*BUILTIN, *GAUNTLET, "insertion"))
+    assert builtin_scenario_names() == sorted((*BUILTIN, *GAUNTLET, "insertion", "insertion_pose"))
     for name in BUILTIN + GAUNTLET:
         assert (scenario_dir() / f"{name}.yaml").is_file()
 
