@@ -9,6 +9,7 @@ from pathlib import Path
 
 from drake_snake.bench import sets
 from drake_snake.bench.gauntlet_section import section_gauntlet
+from drake_snake.bench.insertion_section import section_insertion
 from drake_snake.bench.machine import load_average, machine_info
 from drake_snake.bench.paper_sections import (
     load_pipe_scenarios,
@@ -43,9 +44,9 @@ def build_parser():
             "Every IK method on the same targets, measured in one run: the headline "
             f"figures of SCFABRIK against Drake IK + SNOPT ({DRAKE_IK!r}, the program built "
             f"once; and the two-phase {DRAKE_IK_TWO_PHASE!r}) per mode, a warm "
-            "path, the module-count sweep, the pipe scenarios, and tables like the paper's "
-            "III and IV. Prints the tables; writes bench.json, bench.csv, tables.md and "
-            "the PNG plots to --out."
+            "path, the module-count sweep, the pipe scenarios, tables like the paper's "
+            "III and IV, and follow-the-leader insertion on a base feed. Prints the "
+            "tables; writes bench.json, bench.csv, tables.md and the PNG plots to --out."
         ),
     )
     p.add_argument(
@@ -115,6 +116,7 @@ def run(sizes, methods, progress):
     section_table_iii(bench)
     section_table_iv(bench, scenarios)
     section_scaling(bench)
+    section_insertion(bench)
     bench.notes.append(
         f"Drake IK runs on fewer targets in the all-methods tables (random: "
         f"{sizes.random_drake}, path: {sizes.path_drake_steps}, pipe: every k-th waypoint "

@@ -156,6 +156,35 @@ def tables_text(bench):
             markdown_table(R["scaling"], cols),
             "",
         ]
+    if R.get("insertion"):
+        from drake_snake.bench.insertion_section import ANCHORS
+
+        cols = [
+            ("mode", "mode", "s"),
+            ("pipes, steps", "set", "s"),
+            ("depths", "depths", "d"),
+            ("ms/depth (call)", "time_per_depth_ms", ".3g"),
+            ("worst pipe ms", "time_per_depth_worst_ms", ".3g"),
+            ("plan med ms", "plan_time_median_ms", ".3g"),
+            ("plan p95 ms", "plan_time_p95_ms", ".3g"),
+            ("success", "success", "pct"),
+            ("exact", "exact", "pct"),
+            ("max dev mm", "max_deviation_mm", ".3g"),
+            ("min clear mm", "min_clearance_mm", ".1f"),
+            ("max step deg", "max_joint_step_deg", ".2f"),
+        ]
+        out += [
+            "### Follow-the-leader insertion on a base feed (`insert()`, paper arm, feed 0-2.1 m)",
+            "",
+            "The two-bend pipe and gauntlet pipes turned onto the feed axis; depths from "
+            "the mouth to 1.95 m. ms/depth: the whole call (swept path included) over its "
+            "depths, the median over the pipes; plan: each depth's own time. Published: "
+            + "; ".join(ANCHORS)
+            + ".",
+            "",
+            markdown_table(R["insertion"], cols),
+            "",
+        ]
     if R.get("table_iii"):
         cols = [
             ("method", "method", "s"),

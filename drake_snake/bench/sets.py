@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_snake.arm import SnakeArm
+from drake_snake.pipe import Pipe
 
 __all__ = [
     "FULL",
@@ -53,6 +54,9 @@ class Sizes:
     table_iv_repeats: int
     scaling: int
     module_counts: tuple = MODULE_COUNTS
+    #: the insertion section: gauntlet pipes (besides the two-bend one) and repeats
+    insertion_pipes: int = 5
+    insertion_repeats: int = 3
 
 
 QUICK = Sizes(
@@ -66,6 +70,8 @@ QUICK = Sizes(
     table_iii=10,
     table_iv_repeats=1,
     scaling=4,
+    insertion_pipes=2,
+    insertion_repeats=3,
 )
 FULL = Sizes(
     cold=1000,
@@ -119,3 +125,35 @@ def scaling_arm(n_modules):
     """An arm of ``n_modules`` 0.2 m modules with the paper's radius and +-45 deg limits."""
     lim = math.radians(45.0)
     return SnakeArm(n_modules, 0.2, 0.0275, -lim, lim)
+
+
+#: the insertion pipes' mouth: on the feed axis, this far ahead of the base (m), and
+#: the arm's feed range (0 to it)
+INSERTION_MOUTH_X = 2.1
+
+
+def two_bend_pipe():
+    """The insertion scenario's pipe in B: mouth 2.1 m ahead on the feed axis, 0.6 m
+    straight, 60 deg left, 0.7 m, 50 deg up, corners of radius 0.5 m; bore 70 mm."""
+    m = np.array([INSERTION_MOUTH_X, 0.0, 0.0])
+    c1 = m + [0.6, 0.0, 0.0]
+    d1 = np.array([math.cos(math.radians(60)), math.sin(math.radians(60)), 0.0])
+    c2 = c1 + 0.7 * d1
+    d2 = np.r_[d1[:2] * math.cos(math.radians(50)), math.sin(math.radians(50))]
+    return Pipe([m, c1, c2, c2 + 1.2 * d2], 0.07, blend_radius=0.5)
+
+
+def fed_gauntlet_pipes(count, seed=7):
+    """(family, Pipe) of ``count`` gauntlet pipes (the families in turn, generated with
+    ``seed``, not the certified set), each turned and moved so that its mouth is 2.1 m
+    ahead on the feed axis and it enters along it."""
+    from drake_snake.gauntlet import generate
+    from drake_snake.rotation import smallest_rotation
+
+    out = []
+    for g in generate(count, seed=seed):
+        c = np.asarray(g.centerline, dtype=float)
+        R = smallest_rotation(c[1] - c[0], [1.0, 0.0, 0.0])
+        pts = (c - c[0]) @ R.T + [INSERTION_MOUTH_X, 0.0, 0.0]
+        out.append((g.family, Pipe(pts, g.radius, g.blend_radius)))
+    return out
