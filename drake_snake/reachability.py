@@ -221,6 +221,15 @@ def _depth_task(args):
     return fixed, fed, f
 
 
+def _warm_free_space(arm):
+    """Compile (or load) the free-space solver kernels here: the distal modules of a
+    pointing plan are re-aimed without the pipe first, which the first depth may not
+    need but a later one, in a worker, would."""
+    X = arm.fk(np.full(arm.nq, 0.1))
+    for mode in ("pointing", "pose"):
+        solve(arm, X, mode=mode)
+
+
 class _Progress:
     """A one-line progress bar on stderr, drawn only when stderr is a terminal."""
 
@@ -333,6 +342,7 @@ def reach_map(
                 file=sys.stderr,
                 flush=True,
             )
+        _warm_free_space(fixed_arm)
         rows.append(_depth_task(tasks[0]))
         bar.step()
         if len(tasks) > 1:
