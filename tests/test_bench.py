@@ -294,7 +294,19 @@ def test_quick_run_has_every_section_and_method(quick_run):
     assert doc["methods"] == list(ALL_METHODS)
     assert set(doc["sections"]) == {
         "cold", "path", "random", "pipe", "table_iii", "table_iv", "roll_shapes", "scaling",
+        "insertion",
     }  # fmt: skip
+    ins = doc["sections"]["insertion"]
+    assert {(r["mode"], r["step_mm"]) for r in ins} == {
+        (mode, step) for mode in MODES for step in (50.0, 5.0)
+    }
+    for r in ins:
+        # the exact follow-the-leader shape in position and pointing mode on these pipes
+        assert r["pipes"] == 3 and r["success"] > 0.9, r
+        assert r["min_clearance_mm"] >= 2.0 - 1e-6
+        if r["mode"] == "position":
+            assert r["exact"] == 1.0 and r["max_deviation_mm"] < 1e-6
+    assert "Follow-the-leader insertion" in proc.stdout and "Mech. Sci. 2022" in proc.stdout
     assert {(r["method"], r["mode"]) for r in doc["sections"]["cold"]} == {
         (m, mode) for m in ("scfabrik", *DRAKE_IK_PEERS) for mode in MODES
     }
