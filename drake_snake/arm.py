@@ -338,8 +338,8 @@ class SnakeArm:
         Each link direction is expressed in the previous link's frame as
         (cos y cos p, sin y cos p, -sin p), giving yaw y in (-pi, pi] and pitch p
         in [-pi/2, pi/2]. So ``angles_from_points(joint_points(q))`` returns q
-        whenever every |pitch| < pi/2 and |yaw| < pi; at the pitch singularity
-        |pitch| = pi/2 the yaw is undefined and 0 is returned (the points are still
+        whenever every ``|pitch| < pi/2`` and ``|yaw| < pi``; at the pitch singularity
+        ``|pitch| = pi/2`` the yaw is undefined and 0 is returned (the points are still
         reproduced exactly). A segment whose length differs from the arm's by more
         than ``tol`` metres, or P[0] away from the origin by more than ``tol``, is a
         ValueError.

@@ -66,10 +66,10 @@ __all__ = [
 ]
 
 #: Bandwidth (rad/s) and damping ratio of every joint's PD; the gains are scaled per
-#: joint by the row sums of |M| (see :func:`pd_gains`). The plant's PD is implicit in
+#: joint by the row sums of ``|M|`` (see :func:`pd_gains`). The plant's PD is implicit in
 #: SAP, yet at 1 ms SAP stops converging once the arm has settled to round-off if the
 #: gains are much stiffer than this: on the paper arm 120 rad/s already fails (the
-#: threshold falls as |q| grows), 100 rad/s runs; 90 rad/s keeps a margin. Larger
+#: threshold falls as ``|q|`` grows), 100 rad/s runs; 90 rad/s keeps a margin. Larger
 #: plant steps do not lift that limit: at 10 ms, 150 rad/s stalls at rest after the
 #: curved-pipe run as well. The tracking that this buys is measured by
 #: ``drake-snake demo``.
@@ -319,7 +319,7 @@ def add_kinematic_loop(builder, arm, pipe, time_step, params=None, q_initial=Non
 def pd_gains(plant, plant_context, model_instance, bandwidth=PD_BANDWIDTH, damping=PD_DAMPING):
     """(kp, kd) per joint of ``model_instance``: m_j w^2 and 2 zeta m_j w.
 
-    m_j is row j's sum of |M| at the context's q (a Gershgorin bound of the inertia
+    m_j is row j's sum of ``|M|`` at the context's q (a Gershgorin bound of the inertia
     the joint can see), not the diagonal entry: on a chain the proximal joints
     drag the whole distal arm along, and diagonal scaling leaves slow coupled modes.
     """
