@@ -1,15 +1,20 @@
 # Two commands on a fresh machine: `make demo` and `make test` (README.md).
-# Every target first makes sure .venv exists and holds the project (editable) with
-# its test and dev extras; that install reruns only when pyproject.toml changes.
+# Every target first makes sure .venv exists and holds the project (editable) with what
+# that target needs: `demo` the runtime dependencies only, `test` / `lint` / `bench` /
+# `mutants` the test and dev extras too, `docs` the docs extra. Each install reruns only
+# when pyproject.toml changes.
 
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+# one stamp per set of extras installed
+RUNTIME := $(VENV)/.drake-snake-runtime
 STAMP := $(VENV)/.drake-snake-installed
+DOCS_STAMP := $(VENV)/.drake-snake-docs
 
-.PHONY: demo test bench lint clean venv browser mutants
+.PHONY: demo test bench lint clean venv browser mutants docs
 
-demo: $(STAMP)
+demo: $(RUNTIME)
 	$(BIN)/drake-snake demo
 
 test: $(STAMP)
@@ -37,16 +42,29 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
 
+# The API reference (Sphinx, docs/conf.py) in docs/_build/html; any warning fails it.
+docs: $(DOCS_STAMP)
+	$(BIN)/python -m sphinx -b html -W --keep-going -q docs docs/_build/html
+	@echo "wrote docs/_build/html/index.html"
+
 venv: $(STAMP)
 
 # An existing .venv (e.g. made by hand) is reused; only the install step runs.
-$(STAMP): pyproject.toml
+$(RUNTIME): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --upgrade pip
+	$(BIN)/python -m pip install -e .
+	touch $@
+
+$(STAMP): $(RUNTIME)
 	$(BIN)/python -m pip install -e ".[test,dev]"
+	touch $@
+
+$(DOCS_STAMP): $(RUNTIME)
+	$(BIN)/python -m pip install -e ".[docs]"
 	touch $@
 
 # Build and test artefacts; .venv stays (remove it by hand to start from scratch).
 clean:
-	rm -rf build dist *.egg-info .pytest_cache .ruff_cache out
+	rm -rf build dist *.egg-info .pytest_cache .ruff_cache out docs/_build
 	find . -path ./$(VENV) -prune -o -name __pycache__ -type d -prune -exec rm -rf {} +
