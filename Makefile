@@ -21,7 +21,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)
-	$(BIN)/drake-snake bench
+	$(BIN)/drake-snake bench --out docs/bench
 
 # The demo's HTML replay in headless chromium (tests/test_browser.py); `make test`
 # runs it too. Needs Debian's chromium: .ci/run installs it.

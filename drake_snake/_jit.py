@@ -7,6 +7,11 @@ caches). ``<hash>`` digests the source of every kernel module and the numba
 version, and it is also each cache index's source stamp: any change to any kernel
 source recompiles everything (numba alone would only notice a change to the file of
 the function itself, keeping callers that inlined an edited callee stale).
+
+The cache uses numba internals (``numba.core.caching``, ``numba.misc.appdirs``),
+present in the numba versions that pyproject.toml allows. Under a numba without them
+the kernels still run, compiled in every process (``CACHE_DIR`` is None) after one
+line on stderr saying why; never from a stale cache.
 """
 
 from __future__ import annotations
@@ -15,11 +20,23 @@ import hashlib
 import os
 import shutil
 import sys
+import time
 from pathlib import Path
 
 import numba
-from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
-from numba.misc.appdirs import AppDirs
+from numba.core import event as _event
+
+try:
+    from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
+    from numba.misc.appdirs import AppDirs
+except ImportError as _exc:  # a numba beyond the tested range: no on-disk cache
+    _NO_CACHE_REASON: str | None = (
+        f"numba {numba.__version__} lacks the cache internals drake_snake uses ({_exc}); "
+        "the kernels are compiled in every process"
+    )
+    CompileResultCacheImpl = FunctionCache = _CacheLocator = object  # type: ignore[misc,assignment]
+else:
+    _NO_CACHE_REASON = None
 
 __all__ = ["CACHE_DIR", "KERNEL_HASH", "announce_compile", "jit", "jit_leaf"]
 
@@ -57,6 +74,9 @@ def _writable_dir(path):
 
 
 def _cache_dir():
+    if _NO_CACHE_REASON is not None:
+        print(f"drake_snake: {_NO_CACHE_REASON}", file=sys.stderr, flush=True)
+        return None
     name = f"kernels-{KERNEL_HASH}"
     in_tree = _PACKAGE / "__pycache__"
     if _writable_dir(in_tree / name):
@@ -153,7 +173,42 @@ def announce_compile(kernel, what):
         return
     where = f"cached in {CACHE_DIR}" if CACHE_DIR is not None else "no writable cache"
     print(
-        f"drake_snake: compiling the {what} kernels once (about a minute; {where})",
+        f"drake_snake: compiling the {what} kernels once (one to three minutes; {where})",
         file=sys.stderr,
         flush=True,
     )
+    _TIMER.start(kernel, what)
+
+
+class _CompileTimer(_event.Listener):
+    """Prints how long an announced kernel took to compile (its callees included) when
+    its compilation ends."""
+
+    def __init__(self):
+        self._pending = {}
+        self._registered = False
+
+    def start(self, kernel, what):
+        if not self._registered:
+            _event.register("numba:compile", self)
+            self._registered = True
+        self._pending[id(kernel)] = (what, time.perf_counter())
+
+    def on_start(self, event):
+        pass
+
+    def on_end(self, event):
+        kernel = event.data.get("dispatcher")
+        found = self._pending.pop(id(kernel), None)
+        # a failed compile added no signature (numba's Event.is_failed is not reliable)
+        if found is None or not kernel.signatures:
+            return
+        what, start = found
+        print(
+            f"drake_snake: compiled the {what} kernels in {time.perf_counter() - start:.0f} s",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
+_TIMER = _CompileTimer()

@@ -92,6 +92,9 @@ def test_read_only_install_caches_in_the_user_dir_and_any_kernel_change_recompil
     assert Path(cache_dir).parent == cache  # the package dir is read-only: the user dir
     assert int(hits) == 0
     assert err.count("compiling the probe kernels") == 1, err
+    # and when the compile ends, how long it took
+    (timed,) = [line for line in err.splitlines() if "compiled the probe kernels in" in line]
+    assert float(timed.split(" in ")[1].removesuffix(" s")) >= 0.0, timed
     # a second process loads the kernel from the cache, silently
     (_, cache_dir_2, hits, *_), err = run()
     assert cache_dir_2 == cache_dir and int(hits) == 1 and "compiling" not in err, err
@@ -101,6 +104,57 @@ def test_read_only_install_caches_in_the_user_dir_and_any_kernel_change_recompil
     (_, cache_dir_3, hits, *_), err = run()
     assert cache_dir_3 != cache_dir and int(hits) == 0
     assert err.count("compiling the probe kernels") == 1, err
+
+
+FALLBACK = """
+import sys
+import types
+import numba.core.caching as caching
+# as if numba had dropped the cache internals that _jit.py uses (numba itself keeps the rest)
+fake = types.ModuleType(caching.__name__)
+fake.__dict__.update({k: v for k, v in vars(caching).items() if k != "_CacheLocator"})
+sys.modules[caching.__name__] = fake
+from drake_snake import _jit
+assert _jit.CACHE_DIR is None, _jit.CACHE_DIR
+def twice(x):
+    return 2.0 * x
+kernel = _jit.jit(twice)
+assert not isinstance(kernel._cache, _jit._KernelCache)
+_jit.announce_compile(kernel, "fallback probe")
+assert kernel(2.0) == 4.0
+leaf = _jit.jit_leaf(twice)
+assert leaf(3.0) == 6.0
+print("ran")
+"""
+
+
+def test_a_numba_without_the_cache_internals_still_runs_the_kernels(tmp_path):
+    """The cache rests on numba internals: without them (a numba beyond the pinned range)
+    the kernels compile and run uncached, and stderr says why and how long it took."""
+    proc = subprocess.run(
+        [sys.executable, "-c", FALLBACK], capture_output=True, text=True, cwd=tmp_path
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "ran"
+    assert "lacks the cache internals drake_snake uses" in proc.stderr, proc.stderr
+    assert "compiling the fallback probe kernels once" in proc.stderr
+    assert "no writable cache" in proc.stderr
+    assert "compiled the fallback probe kernels in" in proc.stderr
+
+
+def test_the_numba_pin_covers_the_installed_numba():
+    """pyproject's numba range (the versions whose internals _jit.py uses) holds the numba
+    these tests run on."""
+    import re
+
+    import numba
+
+    text = (PACKAGE.parent / "pyproject.toml").read_text(encoding="utf-8")
+    (spec,) = re.findall(r'"numba(>=[^"]*)"', text)
+    lower, upper = re.fullmatch(r">=([\d.]+),<([\d.]+)", spec).groups()
+    version = tuple(int(p) for p in numba.__version__.split(".")[:2])
+    as_tuple = lambda v: tuple(int(p) for p in v.split("."))  # noqa: E731
+    assert as_tuple(lower) <= version < as_tuple(upper), (spec, numba.__version__)
 
 
 def test_a_kernel_numba_cannot_cache_warns_and_runs():

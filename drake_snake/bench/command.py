@@ -32,7 +32,7 @@ from drake_snake.progress import Progress
 
 __all__ = ["DEFAULT_OUT", "build_parser", "main", "run", "run_pipes"]
 
-DEFAULT_OUT = Path("docs") / "bench"
+DEFAULT_OUT = Path("out") / "bench"
 
 
 def build_parser():

@@ -48,7 +48,7 @@ def machine_info():
         "git_commit": commit or None,
         # tracked files with uncommitted changes when the run started
         "git_modified_files": len(dirty.splitlines()) if commit else None,
-        "date_utc": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M"),
+        "date_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M"),
     }
 
 
