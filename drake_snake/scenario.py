@@ -14,6 +14,16 @@ Frames: the arm's base B sits at ``arm.X_WB``; the pipe centerline is given in W
 :meth:`Scenario.make_pipe` expresses it in B (what the solver takes); the targets
 X_WT are in W.
 
+One file for both worlds: a file whose top level holds ``drake_snake:`` (this
+package's fields) beside one HardwareStation scenario (manipulation's
+``LoadScenario(filename=..., scenario_name=...)`` format: ``directives``,
+``model_drivers``, ``plant_config``, ...) is read by :func:`load_scenario` too: the
+arm is the station's model added from ``package://drake_snake/...`` and its base pose
+is the station's weld of ``<arm>::base`` to the world; the station's other directives
+are more models, and its ``plant_config``, ``simulator_config`` and ``visualization``
+are used when it gives them. :mod:`drake_snake.hardware_station` builds the
+HardwareStation side from the same file.
+
 Roll convention of the "centerline" and "roll_in_place" targets: the tool x axis is
 the centerline tangent; roll 0 is the frame carried along the centerline without
 twist (parallel transport, :func:`transported_frames`), starting at the pipe's mouth
@@ -36,6 +46,7 @@ from typing import Any
 
 import numpy as np
 from pydrake.common.schema import Transform
+from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import ModelDirective
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
@@ -55,13 +66,19 @@ __all__ = [
     "TargetsConfig",
     "builtin_scenario_names",
     "load_scenario",
+    "SNAKE_KEY",
     "pose_from_xyz_rpy",
     "scenario_dir",
+    "station_file_parts",
     "transform_matrix",
     "transported_frames",
 ]
 
 TARGET_KINDS = ("centerline", "roll_in_place", "poses", "insertion")
+#: the key of this package's part in a scenario file shared with a HardwareStation
+SNAKE_KEY = "drake_snake"
+#: the HardwareStation scenario fields that this package reads from such a file
+_STATION_CONFIGS = ("plant_config", "simulator_config", "visualization")
 #: The obstacle shapes and how many numbers each one's ``size`` holds.
 OBSTACLE_SHAPES = {"box": 3, "sphere": 1, "cylinder": 2}
 
@@ -374,7 +391,11 @@ class Scenario:
             )
         pipe = self.make_pipe_world()
         if pipe is None:
-            raise ValueError(f"targets.kind {kind!r} needs a pipe (scenario {self.name!r})")
+            raise ValueError(
+                f"targets.kind {kind!r} (the default is 'centerline') needs a pipe "
+                f"(scenario {self.name!r}): give pipe: {{centerline: [...], radius: ...}}, "
+                "or targets of kind 'poses'"
+            )
         s_start = self._arc_length("targets.s_start", t.s_start, pipe)
         if kind == "centerline":
             s_end = self._arc_length("targets.s_end", t.s_end, pipe)
@@ -481,7 +502,10 @@ def builtin_scenario_names() -> list[str]:
 def load_scenario(path_or_name: "str | Path") -> Scenario:
     """A :class:`Scenario` from a YAML file, or a built-in one by bare name ("curved_pipe").
 
-    Without a ``name:`` the scenario is named after the file's stem. Unknown keys
+    Without a ``name:`` the scenario is named after the file's stem. A file shared with
+    a HardwareStation (a top-level ``drake_snake:`` beside one station scenario, see the
+    module docstring) gives the ``drake_snake`` part, the arm's pose from the station's
+    weld, and the station's other models and configs. Unknown keys
     (named by their full path, e.g. ``arm.n_modulez``), mistyped values, and values
     that do not build (see :meth:`Scenario.validate`) are a ValueError.
     """
@@ -498,8 +522,20 @@ def load_scenario(path_or_name: "str | Path") -> Scenario:
     if not path.is_file():
         raise ValueError(f"scenario file {str(path)!r} does not exist")
     try:
-        check_keys(yaml_load(filename=str(path)), Scenario)
-        scenario = yaml_load_typed(schema=Scenario, filename=str(path), defaults=Scenario())
+        raw = yaml_load(filename=str(path))
+    except (RuntimeError, yaml.YAMLError) as exc:
+        raise ValueError(f"{path.name}: {exc}") from None
+    if raw is None:
+        raise ValueError(
+            f"{path.name}: the file is empty; a scenario is a YAML mapping of Scenario "
+            "fields (e.g. pipe:, targets:; see the built-in diagrams/curved_pipe.yaml)"
+        )
+    try:
+        if isinstance(raw, dict) and SNAKE_KEY in raw:
+            scenario = _load_station_file(path, raw)
+        else:
+            check_keys(raw, Scenario)
+            scenario = yaml_load_typed(schema=Scenario, filename=str(path), defaults=Scenario())
     except (AssertionError, RuntimeError, TypeError, ValueError, yaml.YAMLError) as exc:
         raise ValueError(f"{path.name}: {exc}") from None
     if not scenario.name:
@@ -508,6 +544,153 @@ def load_scenario(path_or_name: "str | Path") -> Scenario:
         return scenario.validate()
     except ValueError as exc:
         raise ValueError(f"{path.name}: {exc}") from None
+
+
+@dataclass
+class _StationPart:
+    """What this package reads of a HardwareStation scenario (the rest is the station's)."""
+
+    directives: list[ModelDirective] = field(default_factory=list)
+    plant_config: MultibodyPlantConfig = field(default_factory=_default_plant_config)
+    simulator_config: SimulatorConfig = field(default_factory=SimulatorConfig)
+    visualization: VisualizationConfig = field(default_factory=_default_visualization)
+
+
+def station_file_parts(raw: Any) -> tuple[str, dict[str, Any], dict[str, Any]]:
+    """(station key, station part, drake_snake part) of a scenario file shared with a
+    HardwareStation, from its untyped YAML data; ValueError when it is not one."""
+    if not isinstance(raw, dict) or SNAKE_KEY not in raw:
+        raise ValueError(f"a shared scenario file holds a top-level {SNAKE_KEY!r} key")
+    others = [k for k in raw if k != SNAKE_KEY]
+    if len(others) != 1:
+        raise ValueError(
+            f"beside {SNAKE_KEY!r} the file must hold exactly one HardwareStation scenario "
+            f"(manipulation's LoadScenario format), got the keys {others}"
+        )
+    (key,) = others
+    station, snake = raw[key], raw[SNAKE_KEY]
+    for name, part in ((key, station), (SNAKE_KEY, snake)):
+        if part is not None and not isinstance(part, dict):
+            raise ValueError(f"{name} must be a mapping, got {part!r}")
+    return key, station or {}, snake or {}
+
+
+def _load_station_file(path: Path, raw: dict[str, Any]) -> Scenario:
+    """The Scenario of a file shared with a HardwareStation (see the module docstring)."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    key, station_raw, snake_raw = station_file_parts(raw)
+    check_keys(snake_raw, Scenario, SNAKE_KEY)
+    part_fields = _schema_fields(_StationPart)
+    for name, value in station_raw.items():
+        if name in part_fields:
+            check_keys(value, part_fields[name], f"{key}.{name}")
+    scenario = Scenario()
+    if snake_raw:
+        scenario = yaml_load_typed(
+            schema=Scenario, filename=str(path), child_name=SNAKE_KEY, defaults=Scenario()
+        )
+    part = _StationPart()
+    if station_raw:
+        part = yaml_load_typed(
+            schema=_StationPart,
+            filename=str(path),
+            child_name=key,
+            defaults=_StationPart(),
+            allow_yaml_with_no_schema=True,  # model_drivers, cameras, ...: the station's
+        )
+    for name in _STATION_CONFIGS:
+        if name in station_raw:
+            if name in snake_raw:
+                raise ValueError(
+                    f"{name} is given in {key!r} and in {SNAKE_KEY!r}: give it once, in "
+                    f"{key!r} (both worlds read it there)"
+                )
+            setattr(scenario, name, getattr(part, name))
+    arm_at, weld_at = _station_arm_directives(key, part.directives)
+    if "X_WB" in (snake_raw.get("arm") or {}):
+        raise ValueError(
+            f"{SNAKE_KEY}.arm.X_WB is given, but the arm's base pose is the weld "
+            f"{key}.directives[{weld_at}]: drop one"
+        )
+    X_WB, station_arm = _station_arm(
+        part.directives[arm_at], part.directives[weld_at], scenario.arm.link_radius
+    )
+    scenario.arm.X_WB = Transform(RigidTransform(X_WB))
+    mine = scenario.make_arm()
+    if mine.n_modules != station_arm.n_modules:
+        diffs = [f"n_modules ({mine.n_modules} against {station_arm.n_modules})"]
+    else:
+        diffs = [
+            what
+            for what, ok in (
+                ("link lengths", np.allclose(mine.link_lengths, station_arm.link_lengths)),
+                (
+                    "joint limits (wider than the model's)",
+                    bool(
+                        np.all(mine.q_upper <= station_arm.q_upper + 1e-9)
+                        and np.all(mine.q_lower >= station_arm.q_lower - 1e-9)
+                    ),
+                ),
+            )  # fmt: skip
+            if not ok
+        ]
+    if diffs:
+        raise ValueError(
+            f"{SNAKE_KEY}.arm differs from the station's model "
+            f"{part.directives[arm_at].add_model.file!r} in: {', '.join(diffs)}"
+        )
+    others = [d for i, d in enumerate(part.directives) if i not in (arm_at, weld_at)]
+    scenario.directives = others + list(scenario.directives)
+    return scenario
+
+
+def _station_arm_directives(key: str, directives: list[ModelDirective]) -> tuple[int, int]:
+    """Indices of the station's add_model of this package's arm and of its weld to the
+    world; ValueError naming what is missing."""
+    arms = [
+        i
+        for i, d in enumerate(directives)
+        if d.add_model is not None and d.add_model.file.startswith("package://drake_snake/")
+    ]
+    if len(arms) != 1:
+        raise ValueError(
+            f"{key}.directives must add exactly one drake_snake arm "
+            f"(add_model with file package://drake_snake/...), found {len(arms)}"
+        )
+    name = directives[arms[0]].add_model.name
+    welds = [
+        i
+        for i, d in enumerate(directives)
+        if d.add_weld is not None
+        and d.add_weld.child == f"{name}::base"
+        and d.add_weld.parent == "world"
+    ]
+    if len(welds) != 1:
+        raise ValueError(
+            f"{key}.directives must weld {name}::base to the world once (add_weld), "
+            f"found {len(welds)}"
+        )
+    return arms[0], welds[0]
+
+
+def _station_arm(
+    add_model: ModelDirective, add_weld: ModelDirective, link_radius: float
+) -> tuple[np.ndarray, SnakeArm]:
+    """(X_WB, the SnakeArm) of the station's arm model, read from a plant of it."""
+    from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from drake_snake.resources import add_package
+
+    plant = MultibodyPlant(0.0)
+    parser = Parser(plant)
+    add_package(parser.package_map())
+    ProcessModelDirectives(ModelDirectives(directives=[add_model, add_weld]), parser)
+    plant.Finalize()
+    instance = plant.GetModelInstanceByName(add_model.add_model.name)
+    arm = SnakeArm.from_plant(plant, instance, link_radius=link_radius)
+    return np.asarray(arm.X_WB, dtype=float), arm
 
 
 # ---------------------------------------------------------------------- key check

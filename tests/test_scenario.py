@@ -44,8 +44,10 @@ def _rotation_angle(R):
 
 # ---------------------------------------------------------------------- loading
 def test_builtin_scenarios_are_listed_and_live_in_scenario_dir():
-    # and the insertion on a base feed (tests/test_insertion_station.py)
-    assert builtin_scenario_names() == sorted((*BUILTIN, *GAUNTLET, "insertion"))
+    # and the insertion on a base feed (tests/test_insertion_station.py), and the file
+    # shared with a HardwareStation (tests/test_hardware_station.py)
+    extra = ("insertion", "hardware_station")
+    assert builtin_scenario_names() == sorted((*BUILTIN, *GAUNTLET, *extra))
     for name in BUILTIN + GAUNTLET:
         assert (scenario_dir() / f"{name}.yaml").is_file()
 
@@ -71,6 +73,21 @@ def test_builtin_scenarios_use_the_paper_arm(name, scenarios):
     if name in PIPE_SCENARIOS:
         assert scenarios[name].make_pipe().radius == 0.14
         scenarios[name].make_pipe().check_arm(arm, scenarios[name].controller.clearance_margin)
+
+
+def test_an_empty_file_and_an_empty_mapping_fail_with_the_packages_message(tmp_path):
+    with pytest.raises(ValueError, match=r"empty.yaml: the file is empty; a scenario is a YAML"):
+        load_scenario(_write(tmp_path, "", "empty.yaml"))
+    with pytest.raises(ValueError, match=r"empty.yaml: the file is empty"):
+        load_scenario(_write(tmp_path, "# only a comment\n", "empty.yaml"))
+    # every field has a default, but the default targets (along a centerline) need a pipe
+    with pytest.raises(ValueError, match=r"braces.yaml: targets.kind 'centerline' \(the default"):
+        load_scenario(_write(tmp_path, "{}\n", "braces.yaml"))
+    # with a pipe, the rest of the defaults make a scenario that validates
+    sc = load_scenario(
+        _write(tmp_path, "pipe: {centerline: [[0.4, 0, 0], [2.5, 0, 0]], radius: 0.14}\n")
+    )
+    assert sc.make_targets().shape == (50, 4, 4)
 
 
 def test_unknown_key_is_rejected_naming_it(tmp_path):
