@@ -16,6 +16,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 PICTURE = "docs/images/demo.png"
+BENCH_PAGE = ROOT / "docs" / "bench" / "README.md"
+#: the built-in scenario file that the README's HardwareStation section shows
+SHARED = ROOT / "diagrams" / "hardware_station.yaml"
 
 _FENCE = re.compile(r"^```(\w*)\n(.*?)^```\s*$", re.S | re.M)
 
@@ -78,8 +81,9 @@ def test_the_picture_is_committed_and_shows_the_arm():
     assert min(counts) >= browser.MIN_PIXELS, counts
 
 
-def test_local_links_and_anchors_resolve():
-    text = readme_text()
+@pytest.mark.parametrize("page", [README, BENCH_PAGE], ids=["README", "docs/bench"])
+def test_local_links_and_anchors_resolve(page):
+    text = page.read_text(encoding="utf-8")
     anchors = {_slug(h) for h in re.findall(r"^#+ +(.+?)\s*$", text, flags=re.M)}
     links = re.findall(r"\]\(([^)\s]+)\)", text)
     assert links
@@ -89,7 +93,21 @@ def test_local_links_and_anchors_resolve():
         if link.startswith("#"):
             assert link[1:] in anchors, f"no heading for the link {link}"
         else:
-            assert (ROOT / link.split("#")[0]).exists(), f"the link {link} points nowhere"
+            target = page.parent / link.split("#")[0]
+            assert target.exists(), f"{page.name}: the link {link} points nowhere"
+
+
+def test_the_readme_is_the_front_door_and_the_tables_live_in_docs_bench():
+    text = readme_text()
+    # the benchmark tables moved out: the README links them and keeps the headline only
+    assert "docs/bench/README.md" in text
+    assert len([line for line in text.splitlines() if line.startswith("|")]) < 20
+    bench = BENCH_PAGE.read_text(encoding="utf-8")
+    assert "SCFABRIK against Drake IK + SNOPT" in bench and bench.count("\n|") > 100
+    # the API reference and how the first run compiles
+    assert "make docs" in text
+    quick = dict(sections(text))["Quick start"]
+    assert "compiling the" in quick and "compiled" in quick and "chromium" in quick
 
 
 def test_python_snippets_run(tmp_path):
@@ -142,24 +160,34 @@ def test_yaml_snippet_is_a_scenario_that_runs(readme_scenarios):
 
 def test_the_sections_users_look_for_are_there_with_code():
     found = dict(sections(readme_text()))
-    for heading in ("Install", "Testing a diagram with the controller", "In a HardwareStation"):
+    hardware = "In a HardwareStation, from the same scenario file"
+    for heading in ("Install", "Testing a diagram with the controller", hardware):
         assert heading in found, heading
     install = code_blocks(found["Install"], "sh")
     assert any("pip install ." in b for b in install)
     assert any("pip install dist/drake_snake-" in b for b in install)
     testing = "".join(code_blocks(found["Testing a diagram with the controller"], "python"))
     assert "EvalUniquePeriodicDiscreteUpdate" in testing and "tracking_step(" in testing
-    (station,) = code_blocks(found["In a HardwareStation"], "python")
-    assert "MakeHardwareStation" in station and "JointStiffnessDriver" in station
-    assert "add_weld" in station and "rotation: !Rpy" in station
-    # about 15 lines of recipe
+    (station,) = code_blocks(found[hardware], "python")
+    assert "MakeHardwareStation" in station and "PipeCallback" in station
+    assert "load_station_scenario" in station and "load_scenario" in station
+    (shared,) = code_blocks(found[hardware], "yaml")
+    assert "JointStiffnessDriver" in shared and "drake_snake:" in shared
+    assert "add_weld" in shared and "rotation: !Rpy" in shared
+    # a screen of recipe
     assert len(station.strip().splitlines()) <= 40
+
+
+def test_the_shared_scenario_shown_is_the_built_in_file():
+    (_, body) = [s for s in sections(readme_text()) if s[0].startswith("In a HardwareStation")][0]
+    (shared,) = code_blocks(body, "yaml")
+    assert shared.strip() in SHARED.read_text(encoding="utf-8")
 
 
 def test_yaml_snippet_uses_drakes_config_structs(readme_scenarios):
     from drake_snake.station import MakeSnakeStation
 
-    (scenario,) = readme_scenarios
+    scenario = readme_scenarios[0]
     assert scenario.name == "my_curved_pipe"
     assert [d.add_model.name for d in scenario.directives if d.add_model] == ["post"]
     assert scenario.plant_config.time_step == 0.001
