@@ -16,7 +16,7 @@ from drake_snake.arm import SnakeArm, check_finite_array
 from drake_snake.rotation import pose_from_xyz_rpy
 from drake_snake.solvers import METHODS, MODES, solve
 
-__all__ = ["build_parser", "main", "target_from_xyz_rpy"]
+__all__ = ["DefaultsHelpFormatter", "build_parser", "main", "target_from_xyz_rpy"]
 
 
 def target_from_xyz_rpy(
@@ -131,6 +131,17 @@ def cmd_bench(args: Any) -> int:
     return bench.main(list(args.extra))
 
 
+class DefaultsHelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """argparse's defaults shown in the help, except where there is none to show (None,
+    a flag's False) or the help already says what the default is."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        if action.default is None or action.default is False or "default" in text:
+            return action.help
+        return super()._get_help_string(action)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of the ``drake-snake`` command."""
     parser = argparse.ArgumentParser(
@@ -143,7 +154,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_simulation_arguments(p)
     p.set_defaults(handler=cmd_demo)
 
-    p = sub.add_parser("solve", help="solve one tool pose of the paper arm")
+    p = sub.add_parser(
+        "solve", help="solve one tool pose of the paper arm", formatter_class=DefaultsHelpFormatter
+    )
     p.add_argument("x", type=float, help="target x in the base frame [m]")
     p.add_argument("y", type=float, help="target y [m]")
     p.add_argument("z", type=float, help="target z [m]")
@@ -153,11 +166,17 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=(0.0, 0.0, 0.0),
         metavar=("ROLL", "PITCH", "YAW"),
-        help="target orientation [deg] (default 0 0 0: tool x along base x)",
+        help="target orientation [deg], R = Rz(yaw) Ry(pitch) Rx(roll) (0 0 0: tool x "
+        "along base x)",
     )
-    p.add_argument("--mode", choices=MODES, default="pose")
-    p.add_argument("--method", choices=sorted(METHODS), default="scfabrik")
-    p.add_argument("--max-iterations", type=int, default=None)
+    p.add_argument("--mode", choices=MODES, default="pose", help="which part of the pose to reach")
+    p.add_argument("--method", choices=sorted(METHODS), default="scfabrik", help="the IK method")
+    p.add_argument(
+        "--max-iterations",
+        type=int,
+        default=None,
+        help="iteration budget (default: the mode's, position 200, pointing 300, pose 400)",
+    )
     p.set_defaults(handler=cmd_solve)
 
     p = sub.add_parser("run", help="run a scenario YAML in the Drake simulation")
@@ -165,7 +184,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_simulation_arguments(p)
     p.set_defaults(handler=cmd_run)
 
-    p = sub.add_parser("reach", help="map where in a scenario's pipe the tool reaches, by roll")
+    p = sub.add_parser(
+        "reach",
+        help="map where in a scenario's pipe the tool reaches, by roll",
+        formatter_class=DefaultsHelpFormatter,
+    )
     from drake_snake.reachability import add_reach_arguments
 
     add_reach_arguments(p)

@@ -396,9 +396,20 @@ def add_reach_arguments(p):
     p.add_argument("--rolls", type=int, default=72, help="tool rolls over a turn")
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random restarts")
-    p.add_argument("--margin", type=float, default=None, help="clearance margin [m]")
     p.add_argument(
-        "--feed", type=float, nargs=2, default=None, metavar=("LO", "HI"), help="feed range [m]"
+        "--margin",
+        type=float,
+        default=None,
+        help="clearance margin [m] (default: the scenario's controller.clearance_margin)",
+    )
+    p.add_argument(
+        "--feed",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("LO", "HI"),
+        help="feed range [m] (default: the scenario arm's feed_range, else one chosen from the "
+        "pipe's mouth when its entry allows a feed)",
     )
     p.add_argument("--no-feed", action="store_true", help="map the fixed base only")
     p.add_argument(
