@@ -26,6 +26,9 @@ NOTEBOOKS = (
     "04_pipe_tracking",
     "05_insertion",
 )
+#: The one tutorial committed with its rendered outputs (run in full, as a person runs it),
+#: so that the repository shows its figure; the others are committed without outputs.
+RENDERED = "01_solve_a_pose"
 #: Per-cell time limit (s) of the kernel; a notebook that hangs fails instead.
 CELL_TIMEOUT = 600
 
@@ -84,7 +87,16 @@ def _code(nb):
     return "\n".join("".join(cell["source"]) for cell in nb["cells"] if cell["cell_type"] == "code")
 
 
-@pytest.mark.parametrize("name", NOTEBOOKS)
+def _shape(nb):
+    """Per code cell, what it shows: the kind of each output (and the data's types)."""
+    return [
+        [(o["output_type"], sorted(o.get("data", {}))) for o in cell["outputs"]]
+        for cell in nb["cells"]
+        if cell["cell_type"] == "code"
+    ]
+
+
+@pytest.mark.parametrize("name", [n for n in NOTEBOOKS if n != RENDERED])
 def test_notebook_is_committed_without_outputs(name):
     path = NOTEBOOK_DIR / f"{name}.ipynb"
     nb = json.loads(path.read_text(encoding="utf-8"))
@@ -95,6 +107,21 @@ def test_notebook_is_committed_without_outputs(name):
     # the switch that the test relies on to shorten the notebook
     assert "running_as_notebook = " in _code(nb)
     assert "DRAKE_SNAKE_TEST" in _code(nb)
+
+
+def test_the_rendered_notebook_shows_its_figure_from_one_clean_run():
+    nb = json.loads((NOTEBOOK_DIR / f"{RENDERED}.ipynb").read_text(encoding="utf-8"))
+    code = [cell for cell in nb["cells"] if cell["cell_type"] == "code"]
+    # run top to bottom once, in order, without errors
+    assert [cell["execution_count"] for cell in code] == list(range(1, len(code) + 1))
+    outputs = _outputs(nb)
+    assert not [o for o in outputs if o["output_type"] == "error"]
+    images = [o for o in outputs if "image/png" in o.get("data", {})]
+    assert images and all(len(o["data"]["image/png"]) > 10_000 for o in images)
+    assert "running_as_notebook = " in _code(nb) and "DRAKE_SNAKE_TEST" in _code(nb)
+    # executed as a person runs it, not under the test switch (no cell execution metadata
+    # from nbclient either: only what a reader sees)
+    assert all("execution" not in cell.get("metadata", {}) for cell in code)
 
 
 @pytest.mark.parametrize("name", NOTEBOOKS)
@@ -115,6 +142,11 @@ def test_notebook_runs_top_to_bottom(name, tmp_path):
     # the last code cell shows something: a figure or a printed result
     last = [c for c in nb["cells"] if c["cell_type"] == "code"][-1]
     assert last["outputs"], f"{name}: the last cell shows nothing"
+    if name == RENDERED:
+        # the committed outputs are those of the committed code: every cell shows the
+        # same kinds of output when it runs again
+        committed = json.loads((NOTEBOOK_DIR / f"{name}.ipynb").read_text(encoding="utf-8"))
+        assert _shape(nb)[1:] == _shape(committed), "re-render the notebook's outputs"
 
 
 def test_a_drake_deprecation_fails_the_notebook(tmp_path):
