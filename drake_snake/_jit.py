@@ -21,7 +21,9 @@ import os
 import shutil
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numba
 from numba.core import event as _event
@@ -34,7 +36,7 @@ except ImportError as _exc:  # a numba beyond the tested range: no on-disk cache
         f"numba {numba.__version__} lacks the cache internals drake_snake uses ({_exc}); "
         "the kernels are compiled in every process"
     )
-    CompileResultCacheImpl = FunctionCache = _CacheLocator = object  # type: ignore[misc,assignment]
+    CompileResultCacheImpl = FunctionCache = _CacheLocator = object
 else:
     _NO_CACHE_REASON = None
 
@@ -134,7 +136,7 @@ class _KernelCache(FunctionCache):
 _njit = numba.njit(cache=False, fastmath=False, nogil=True, error_model="numpy")
 
 
-def jit(fn):
+def jit(fn: Callable[..., Any]) -> Any:
     """numba.njit with the package's settings and its hashed on-disk cache."""
     disp = _njit(fn)
     if CACHE_DIR is not None:
@@ -148,7 +150,7 @@ def jit(fn):
 _njit_leaf = numba.njit(cache=False, fastmath=False, nogil=True, error_model="numpy", _nrt=False)
 
 
-def jit_leaf(fn):
+def jit_leaf(fn: Callable[..., Any]) -> Any:
     """:func:`jit` for a kernel that allocates no array (no reference counting)."""
     disp = _njit_leaf(fn)
     if CACHE_DIR is not None:
@@ -159,7 +161,7 @@ def jit_leaf(fn):
 _announced = set()
 
 
-def announce_compile(kernel, what):
+def announce_compile(kernel: Any, what: str) -> None:
     """Before the first call of an entry kernel in a process: one line on stderr when
     it is not in the on-disk cache yet (it is about to be compiled)."""
     if kernel in _announced:

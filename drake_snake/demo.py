@@ -53,7 +53,7 @@ DEFAULT_PNG = DEFAULT_OUT / "joint_angles.png"
 CLEARANCE_PROBE = 0.1
 
 
-def _sample_times(duration, period, extra):
+def _sample_times(duration: float, period: float, extra: Any) -> np.ndarray:
     ticks = np.arange(1, int(math.floor(duration / period + 1e-9)) + 1) * period
     t = np.concatenate([ticks, [duration], [e for e in extra if 0.0 < e <= duration + 1e-12]])
     return np.unique(np.round(t, 12))
@@ -262,15 +262,15 @@ def run_scenario(
     return summary
 
 
-def _mm(x):
+def _mm(x: float) -> str:
     return "n/a" if not math.isfinite(x) else f"{x * 1e3:.4g} mm"
 
 
-def _clear(x, probe):
+def _clear(x: float, probe: float) -> str:
     return f"> {probe * 1e3:.0f} mm (none nearer)" if math.isinf(x) else f"{x * 1e3:.4g} mm"
 
 
-def _tracking_lines(s):
+def _tracking_lines(s: dict[str, Any]) -> list[str]:
     if s["waypoints_measured"] == 0:
         return [
             f"tracking: no waypoint reached in {s['duration_s']:.3g} s (the first one is "

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -61,13 +62,13 @@ class GauntletPipe:
     roll: np.ndarray
 
     @property
-    def name(self):
+    def name(self) -> str:
         return f"{self.index:03d}_{self.family}"
 
-    def pipe(self):
+    def pipe(self) -> Pipe:
         return Pipe(self.centerline, self.radius, self.blend_radius)
 
-    def targets(self, pipe=None):
+    def targets(self, pipe: Pipe | None = None) -> np.ndarray:
         """The tool poses X_BT (N, 4, 4)."""
         pipe = self.pipe() if pipe is None else pipe
         R = _transported(pipe, self.s)
@@ -80,7 +81,12 @@ class GauntletPipe:
 
 
 # ---------------------------------------------------------------------- generator
-def generate(count=DEFAULT_COUNT, seed=DEFAULT_SEED, arm_length=None, arm=None):
+def generate(
+    count: int = DEFAULT_COUNT,
+    seed: int = DEFAULT_SEED,
+    arm_length: float | None = None,
+    arm: SnakeArm | None = None,
+) -> list[GauntletPipe]:
     """``count`` pipes, the families in turn, from ``np.random.default_rng(seed)``; the
     rng is drawn in sequence, so pipe i does not depend on ``count`` (a larger count
     extends the set). The pipes and paths are made for ``arm`` (None: the paper's,
@@ -157,7 +163,7 @@ def _one(index, family, rng, L, arm=None):
     return GauntletPipe(index, family, centerline, radius, bend, s, roll)
 
 
-def hermite(p1, t1, samples=400):
+def hermite(p1: Any, t1: Any, samples: int = 400) -> np.ndarray:
     """The cubic Hermite curve from the base (along its x axis) to p1 (along t1), with
     tangent magnitudes |p1|: a smooth way for the arm to reach the mouth, (samples, 3)."""
     d = float(np.linalg.norm(p1))
@@ -170,7 +176,7 @@ def _hermite_length(p1, t1):
     return float(np.sum(np.linalg.norm(np.diff(hermite(p1, t1), axis=0), axis=1)))
 
 
-def laid_along(arm, pipe):
+def laid_along(arm: SnakeArm, pipe: Pipe) -> np.ndarray:
     """Joint angles (clipped to the limits) of ``arm`` laid from the base along the
     generator's way to the mouth and on along the centerline: its joint points on that
     curve, one link length apart."""
@@ -187,7 +193,7 @@ def laid_along(arm, pipe):
     return arm.clip(arm.angles_from_points(np.array(P), tol=1e-6))
 
 
-def natural_roll(pipe, arm):
+def natural_roll(pipe: Pipe, arm: SnakeArm) -> tuple[float, float]:
     """(roll, s): the roll (rad) of the laid-along arm's tool about the tangent, measured
     from the twist-free frame of :meth:`GauntletPipe.targets`, and the tip's arc length."""
     q = laid_along(arm, pipe)
@@ -291,7 +297,7 @@ def _transported(pipe, s):
 
 
 # ---------------------------------------------------------------------- clearance
-def dense_clearance(arm, pipe, q, samples=64):
+def dense_clearance(arm: SnakeArm, pipe: Pipe, q: Any, samples: int = 64) -> float:
     """Minimum clearance (m) of q's links to ``pipe``, by sampling every link at
     ``samples`` points (and where it crosses the entry plane) against the
     centerline polyline; only points past the entry plane count (+inf if none)."""
@@ -331,7 +337,7 @@ def _polyline_distance(X, V):
 
 
 # ---------------------------------------------------------------------- certified set
-def load_certified(path=None):
+def load_certified(path: str | Path | None = None) -> dict[str, Any]:
     """The certified gauntlet: a dict with ``pipes`` (the generated GauntletPipe list,
     regenerated from the stored seed and count) and, per mode ("pose", "pointing"),
     ``feasible`` (list of bool arrays, one per pipe) and ``q_minvar`` (the certified
@@ -370,8 +376,14 @@ def load_certified(path=None):
 
 # ---------------------------------------------------------------------- evaluation
 def evaluate(
-    certified, mode="pose", method="scfabrik", margin=0.005, pipes=None, arm=None, **options
-):
+    certified: dict[str, Any],
+    mode: str = "pose",
+    method: str = "scfabrik",
+    margin: float = 0.005,
+    pipes: Any = None,
+    arm: SnakeArm | None = None,
+    **options: Any,
+) -> list[dict[str, Any]]:
     """Run :func:`drake_snake.track` over the certified gauntlet; a list of per-pipe
     dicts (see :func:`summarise`). ``pipes``: indices to run (default all)."""
     from drake_snake.tracking import track
@@ -432,13 +444,13 @@ def _worst(results):
     return max(set(bad), key=bad.count) if bad else "converged"
 
 
-def summarise(rows):
+def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """The gauntlet table row of one method and mode."""
     n = sum(r["n"] for r in rows)
     times = np.concatenate([r["times"] for r in rows if len(r["times"])] or [np.zeros(0)])
     ratios = np.concatenate([r["var_ratio"] for r in rows] or [np.zeros(0)])
     ratios = ratios[np.isfinite(ratios)]
-    statuses = {}
+    statuses: dict[str, int] = {}
     for r in rows:
         for st in r["statuses"]:
             statuses[st] = statuses.get(st, 0) + 1

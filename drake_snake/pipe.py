@@ -27,12 +27,16 @@ Geometry model (the contract the solver and the tracker rely on):
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from drake_snake.arm import check_finite_array, finite_scalar
 from drake_snake.pipe_clearance import closest_points_on_polyline, segment_max_distances
+
+if TYPE_CHECKING:
+    from drake_snake.arm import SnakeArm
 
 __all__ = ["DEFAULT_CHORD_TOLERANCE", "MAX_ARC_SAMPLES", "MIN_POINT_SPACING", "Pipe"]
 
@@ -211,57 +215,57 @@ class Pipe:
 
     # ------------------------------------------------------------------ properties
     @property
-    def radius(self):
+    def radius(self) -> float:
         """Bore radius (m)."""
         return self._radius
 
     @property
-    def blend_radius(self):
+    def blend_radius(self) -> float:
         """Corner arc radius (m); 0 for a sharp polyline."""
         return self._blend_radius
 
     @property
-    def chord_tolerance(self):
+    def chord_tolerance(self) -> float:
         """Largest deviation (m) of :attr:`vertices` from the blended arcs."""
         return self._chord_tolerance
 
     @property
-    def centerline(self):
+    def centerline(self) -> np.ndarray:
         """The centerline points as given, (k, 3), read-only."""
         return self._input_points
 
     @property
-    def vertices(self):
+    def vertices(self) -> np.ndarray:
         """The polyline every distance is measured to, (m, 3), read-only (after blending)."""
         return self._vertices
 
     @property
-    def directions(self):
+    def directions(self) -> np.ndarray:
         """Unit direction of each polyline piece ``vertices[j] -> vertices[j+1]``, (m-1, 3)."""
         return self._directions
 
     @property
-    def piece_lengths(self):
+    def piece_lengths(self) -> np.ndarray:
         """Length of each polyline piece, (m-1,)."""
         return self._piece_lengths
 
     @property
-    def entry_point(self):
+    def entry_point(self) -> np.ndarray:
         """The pipe's mouth: the first centerline point, (3,), read-only."""
         return self._entry_point
 
     @property
-    def entry_normal(self):
+    def entry_normal(self) -> np.ndarray:
         """Unit normal of the entry plane (the first segment's direction), (3,), read-only."""
         return self._entry_normal
 
     @property
-    def length(self):
+    def length(self) -> float:
         """Arc length of the (smooth) centerline (m)."""
         return self._length
 
     @property
-    def breakpoints(self):
+    def breakpoints(self) -> np.ndarray:
         """Arc lengths where the smooth centerline's lines and arcs begin and end
         (0 and :attr:`length` included), read-only."""
         return self._prim_s
@@ -272,14 +276,14 @@ class Pipe:
             f"{self._input_points.shape[0]} points, blend_radius={self._blend_radius:.4g} m)"
         )
 
-    def transformed(self, X_AB):
+    def transformed(self, X_AB: Any) -> Pipe:
         """The same pipe expressed in frame A, given the 4x4 pose X_AB of its frame B."""
         X = check_finite_array("X_AB", X_AB, (4, 4))
         pts = self._input_points @ X[:3, :3].T + X[:3, 3]
         return Pipe(pts, self._radius, self._blend_radius, self._chord_tolerance)
 
     # ------------------------------------------------------------------ checks
-    def check_arm(self, arm, margin=0.0):
+    def check_arm(self, arm: SnakeArm, margin: float = 0.0) -> None:
         """ValueError unless the bore fits the arm: radius > max link radius + margin."""
         margin = _finite_scalar("margin", margin)
         if margin < 0.0:
@@ -292,7 +296,7 @@ class Pipe:
             )
 
     # ------------------------------------------------------------------ point queries
-    def entry_distance(self, P):
+    def entry_distance(self, P: Any) -> Any:
         """Signed distance of points (N, 3) (or one (3,)) to the entry plane; < 0 is before it."""
         P = np.asarray(P, dtype=float)
         return (P - self._entry_point) @ self._entry_normal
@@ -304,7 +308,7 @@ class Pipe:
         closest_points_on_polyline(P, self._vertices, self._directions, self._piece_lengths, D, C)
         return D, C
 
-    def distance(self, P):
+    def distance(self, P: Any) -> Any:
         """Distance of points (N, 3) (or one (3,)) to the centerline polyline :attr:`vertices`."""
         P = check_finite_array("P", P)
         one = P.ndim == 1
@@ -312,13 +316,13 @@ class Pipe:
         d = self._closest_on_polyline(P2)[0]
         return float(d[0]) if one else d
 
-    def project_point(self, p, free_radius):
+    def project_point(self, p: Any, free_radius: float) -> np.ndarray:
         """p moved to the nearest point of the free bore (points within ``free_radius`` of
         the centerline) when it is past the entry plane and farther out; else p unchanged."""
         p = check_finite_array("p", p, (3,))
         return self.project_points(p[None, :], free_radius)[0]
 
-    def project_points(self, P, free_radii):
+    def project_points(self, P: Any, free_radii: Any) -> np.ndarray:
         """Vectorised :meth:`project_point` for points (N, 3); ``free_radii`` scalar or (N,).
 
         A point past the entry plane at distance d > r from the centerline moves along
@@ -342,7 +346,7 @@ class Pipe:
         return out
 
     # ------------------------------------------------------------------ arc length
-    def point_at(self, s):
+    def point_at(self, s: float) -> tuple[np.ndarray, np.ndarray]:
         """(point (3,), unit tangent (3,)) of the smooth centerline at arc length s.
 
         s is clipped to [0, length]; NaN/inf is a ValueError.
@@ -357,12 +361,12 @@ class Pipe:
             return prim["start"] + ds * prim["dir"], prim["dir"].copy()
         return self._arc_point(prim, ds / prim["radius"])
 
-    def closest_point(self, p):
+    def closest_point(self, p: Any) -> tuple[np.ndarray, float, np.ndarray]:
         """(c, s, tangent): the closest point c of the smooth centerline to p, its arc
         length s and the unit tangent there (for a sharp corner, the tangent of the
         piece that attains the minimum)."""
         p = check_finite_array("p", p, (3,))
-        best = (np.inf, None, 0.0, None)
+        best: tuple[float, Any, float, Any] = (np.inf, None, 0.0, None)
         for i, prim in enumerate(self._primitives):
             if prim["kind"] == "line":
                 t = min(max(float(np.dot(p - prim["start"], prim["dir"])), 0.0), prim["length"])
@@ -383,10 +387,10 @@ class Pipe:
             d = float(np.linalg.norm(p - c))
             if d < best[0]:
                 best = (d, c, s, tan)
-        return best[1].copy(), float(best[2]), np.array(best[3], dtype=float)
+        return np.array(best[1], dtype=float), float(best[2]), np.array(best[3], dtype=float)
 
     # ------------------------------------------------------------------ links
-    def segment_distance(self, a, b):
+    def segment_distance(self, a: Any, b: Any) -> float:
         """The largest distance from a point of segment ab past the entry plane to the
         centerline polyline :attr:`vertices` (exact, not sampled).
 
@@ -398,13 +402,13 @@ class Pipe:
         b = check_finite_array("b", b, (3,))
         return float(self._segment_distances(a[None, :], b[None, :])[0])
 
-    def clearance(self, arm, q):
+    def clearance(self, arm: SnakeArm, q: Any) -> tuple[np.ndarray, float]:
         """(per_link (n,), minimum): bore radius - link radius - :meth:`segment_distance`
         of each link at configuration q; +inf for links entirely before the entry
         plane; negative where a link cuts the wall."""
         return self.clearance_of_points(arm.joint_points(q), arm.link_radii)
 
-    def clearance_of_points(self, P, radii):
+    def clearance_of_points(self, P: Any, radii: Any) -> tuple[np.ndarray, float]:
         """:meth:`clearance` from joint points P (n+1, 3) in B and link radii (scalar or (n,))."""
         P = _points("P", P)
         if P.shape[0] < 2:

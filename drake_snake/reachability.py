@@ -8,6 +8,7 @@ process that runs it, so the map does not depend on the worker count.
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import os
@@ -16,6 +17,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -50,7 +52,7 @@ class ReachMap:
     clearance_margin: float
     seed: int
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (lengths in m, rolls in deg, cells as 0/1)."""
         return {
             "depths_m": self.depths.tolist(),
@@ -69,13 +71,14 @@ class ReachMap:
             },
         }
 
-    def write_json(self, path):
+    def write_json(self, path: str | Path) -> str | Path:
+        """Write :meth:`to_dict` as JSON to ``path``; returns ``path``."""
         with open(path, "w", encoding="utf-8") as fh:
             json.dump(self.to_dict(), fh, indent=1)
             fh.write("\n")
         return path
 
-    def figure(self):
+    def figure(self) -> Any:
         """A depth x roll heat map per base (matplotlib Figure, object API)."""
         from matplotlib.colors import ListedColormap
         from matplotlib.figure import Figure
@@ -111,12 +114,13 @@ class ReachMap:
             ax.set_ylabel("tool roll [deg]")
         return fig
 
-    def write_png(self, path, dpi=120):
+    def write_png(self, path: str | Path, dpi: int = 120) -> str | Path:
+        """Write :meth:`figure` as a PNG to ``path``; returns ``path``."""
         self.figure().savefig(path, dpi=dpi)
         return path
 
 
-def default_feed_range(arm, pipe):
+def default_feed_range(arm: SnakeArm, pipe: Pipe) -> tuple[float, float]:
     """From the whole arm behind the mouth to the base at the mouth (m)."""
     mouth = float(pipe.entry_point[0])
     return (min(0.0, mouth - arm.length), mouth)
@@ -161,7 +165,7 @@ def _sweep(arm, pipe, path, depth, rolls, q_start, X_shift, margin):
 _PIPES = {}
 
 
-def pipe_at(pipe, X_shift):
+def pipe_at(pipe: Pipe, X_shift: Any) -> Pipe:
     """The pipe in the frame of the base at a feed (X_shift maps B to it), cached."""
     key = (id(pipe), X_shift.tobytes())
     p = _PIPES.get(key)
@@ -253,16 +257,16 @@ def _count(name, value, minimum=1):
 
 
 def reach_map(
-    arm,
-    pipe,
-    depths=100,
-    rolls=72,
-    clearance_margin=0.0,
-    feed_range="auto",
-    workers=None,
-    seed=0,
-    progress=None,
-):
+    arm: SnakeArm,
+    pipe: Pipe,
+    depths: Any = 100,
+    rolls: Any = 72,
+    clearance_margin: float = 0.0,
+    feed_range: Any = "auto",
+    workers: int | None = None,
+    seed: int = 0,
+    progress: bool | None = None,
+) -> ReachMap:
     """The :class:`ReachMap` of ``pipe`` (in B) for ``arm``.
 
     ``depths``: a count (evenly from the mouth to the pipe's end) or the depths (m);
@@ -343,7 +347,7 @@ def reach_map(
     )
 
 
-def main_reach(args):
+def main_reach(args: argparse.Namespace) -> int:
     """``drake-snake reach SCENARIO``: the map of a scenario's pipe, as JSON and PNG."""
     from drake_snake.scenario import load_scenario
 
@@ -389,7 +393,7 @@ def main_reach(args):
     return 0
 
 
-def add_reach_arguments(p):
+def add_reach_arguments(p: argparse.ArgumentParser) -> None:
     """The ``reach`` subcommand's options (for drake_snake.cli)."""
     p.add_argument("scenario", help="a scenario YAML file or a built-in scenario name")
     p.add_argument("--depths", type=int, default=100, help="depths along the centerline")

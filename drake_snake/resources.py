@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.resources
 import importlib.util
 from pathlib import Path
+from typing import Any
 
 __all__ = ["PACKAGE_NAME", "add_package", "diagrams_dir", "models_dir"]
 
@@ -14,7 +15,7 @@ PACKAGE_NAME = "drake_snake"
 _SOURCE_ROOT = Path(__file__).resolve().parents[1]
 
 
-def _data_dir(module, source_folder):
+def _data_dir(module: str, source_folder: str) -> Path:
     """Directory of a data subpackage; the repo folder when the checkout is not installed."""
     try:
         root = importlib.resources.files(module)
@@ -41,17 +42,17 @@ def _data_dir(module, source_folder):
     )
 
 
-def models_dir():
+def models_dir() -> Path:
     """The folder holding package.xml and the arm SDF (``drake_snake/models`` in the wheel)."""
     return _data_dir("drake_snake.models", "models")
 
 
-def diagrams_dir():
+def diagrams_dir() -> Path:
     """The folder holding the built-in scenario YAMLs (``drake_snake/diagrams`` in the wheel)."""
     return _data_dir("drake_snake.diagrams", "diagrams")
 
 
-def add_package(package_map):
+def add_package(package_map: Any) -> Any:
     """Register package ``drake_snake`` (models/package.xml) with a Drake PackageMap.
 
     After this, ``package://drake_snake/snake_arm.sdf`` resolves. Calling it again on

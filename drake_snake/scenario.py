@@ -441,7 +441,7 @@ class Scenario:
         return np.array([X_WB @ path.frame(float(di)) for di in d])
 
     @staticmethod
-    def _arc_length(name, value, pipe):
+    def _arc_length(name: str, value: Any, pipe: Pipe) -> float:
         s = _number(name, value)
         if not 0.0 <= s <= pipe.length:
             raise ValueError(f"{name} must lie in [0, {pipe.length:.6g}] (the pipe's length)")
@@ -458,7 +458,7 @@ class Scenario:
         """Total run time: ``settle_time + (N - 1) * segment_duration`` (s)."""
         return float(self.waypoint_times()[-1])
 
-    def _check_timing(self):
+    def _check_timing(self) -> None:
         for name in ("controller_period", "segment_duration"):
             if not _number(name, getattr(self, name)) > 0.0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
@@ -581,7 +581,7 @@ def _load_station_file(path: Path, raw: dict[str, Any]) -> Scenario:
 
     key, station_raw, snake_raw = station_file_parts(raw)
     check_keys(snake_raw, Scenario, SNAKE_KEY)
-    part_fields = _schema_fields(_StationPart)
+    part_fields = _schema_fields(_StationPart) or {}
     for name, value in station_raw.items():
         if name in part_fields:
             check_keys(value, part_fields[name], f"{key}.{name}")
@@ -780,7 +780,7 @@ def check_keys(value: Any, schema: Any, path: str = "") -> None:
 
 
 # ---------------------------------------------------------------------- geometry helpers
-def transported_frames(pipe, s, y_hint):
+def transported_frames(pipe: Pipe, s: Any, y_hint: Any) -> np.ndarray:
     """Rotations R (N, 3, 3) along ``pipe`` at arc lengths s: x = the unit tangent,
     carried without twist (parallel transport) from the mouth, where y is ``y_hint``
     made normal to the entry direction (another axis if it is parallel to it).
@@ -814,7 +814,7 @@ def transported_frames(pipe, s, y_hint):
 _number = finite_scalar
 
 
-def _count(name, value):
+def _count(name: str, value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
         raise ValueError(f"{name} must be a positive integer, got {value!r}")
     return int(value)

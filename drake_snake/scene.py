@@ -37,8 +37,9 @@ SceneGraph filters are skipped unless named query-only).
 from __future__ import annotations
 
 import math
+from collections.abc import Collection, Iterable, Mapping
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from pydrake.common import MemoryFile
@@ -59,6 +60,10 @@ from drake_snake._jit import jit
 from drake_snake.arm import SnakeArm, check_finite_array
 from drake_snake.model import add_arm
 from drake_snake.scenario import OBSTACLE_SHAPES
+
+if TYPE_CHECKING:
+    from drake_snake.pipe import Pipe
+    from drake_snake.scenario import ObstacleConfig
 
 __all__ = [
     "EnvironmentPair",
@@ -111,11 +116,11 @@ class SceneRecord:
     pipe_contact_geometry_ids: tuple = ()
 
     @property
-    def environment_geometry_ids(self):
+    def environment_geometry_ids(self) -> tuple[Any, ...]:
         return self.pipe_geometry_ids + self.obstacle_geometry_ids
 
 
-def wall_excess(radius, pieces=WALL_PIECES):
+def wall_excess(radius: float, pieces: int = WALL_PIECES) -> float:
     """How much farther the polygonal wall's corners are than the bore radius (m)."""
     return radius * (1.0 / math.cos(math.pi / pieces) - 1.0)
 
@@ -166,7 +171,13 @@ def _check_vertices(vertices, radius):
     return V
 
 
-def pipe_wall_boxes(vertices, radius, pieces=WALL_PIECES, thickness=WALL_THICKNESS, cap=True):
+def pipe_wall_boxes(
+    vertices: Any,
+    radius: float,
+    pieces: int = WALL_PIECES,
+    thickness: float = WALL_THICKNESS,
+    cap: bool = True,
+) -> list[tuple[np.ndarray, np.ndarray]]:
     """The wall's convex pieces: a list of (X_WP 4x4, size (3,)) boxes.
 
     ``vertices`` is the centerline polyline (world frame). Box frame axes: x along the
@@ -220,7 +231,7 @@ def pipe_wall_boxes(vertices, radius, pieces=WALL_PIECES, thickness=WALL_THICKNE
     return boxes
 
 
-def tube_mesh(vertices, radius, sides=32):
+def tube_mesh(vertices: Any, radius: float, sides: int = 32) -> tuple[np.ndarray, np.ndarray]:
     """A mitered tube of the bore's radius around the polyline: (points (n,3), faces (m,3)).
 
     The ring at each vertex is the intersection of the segment's cylinder with the
@@ -260,7 +271,7 @@ def _to_world(V_B, X_WB):
     return np.asarray(V_B, dtype=float) @ X_WB[:3, :3].T + X_WB[:3, 3]
 
 
-def wall_polyline(pipe, chord=WALL_CHORD):
+def wall_polyline(pipe: Pipe, chord: float = WALL_CHORD) -> tuple[np.ndarray, float]:
     """(vertices (m, 3) in the pipe's frame, radius) that the wall's pieces follow.
 
     A sharp pipe's own polyline and radius; for a blended pipe a sampling of its arcs
@@ -273,7 +284,14 @@ def wall_polyline(pipe, chord=WALL_CHORD):
     return np.asarray(coarse.vertices), float(pipe.radius + chord + pipe.chord_tolerance)
 
 
-def add_pipe(plant, pipe, X_WB=None, pieces=WALL_PIECES, thickness=WALL_THICKNESS, name="pipe"):
+def add_pipe(
+    plant: Any,
+    pipe: Pipe,
+    X_WB: Any = None,
+    pieces: int = WALL_PIECES,
+    thickness: float = WALL_THICKNESS,
+    name: str = "pipe",
+) -> tuple[Any, ...]:
     """Register ``pipe`` (a :class:`drake_snake.Pipe` in the base frame) on the world body.
 
     The wall's boxes are collision geometry; the tube mesh (semi-transparent) is
@@ -294,7 +312,7 @@ def add_pipe(plant, pipe, X_WB=None, pieces=WALL_PIECES, thickness=WALL_THICKNES
     return tuple(ids)
 
 
-def add_pipe_illustration(plant, pipe, X_WB=None, name="pipe"):
+def add_pipe_illustration(plant: Any, pipe: Pipe, X_WB: Any = None, name: str = "pipe") -> None:
     """Register the semi-transparent tube mesh of ``pipe`` (base frame) as visual geometry."""
     X_WB = np.eye(4) if X_WB is None else np.asarray(X_WB, dtype=float)
     V = _to_world(wall_polyline(pipe)[0], X_WB)
@@ -307,8 +325,14 @@ def add_pipe_illustration(plant, pipe, X_WB=None, name="pipe"):
 
 
 def add_pipe_contact_ring(
-    plant, pipe, X_WB=None, reach=math.inf, pieces=CONTACT_PIECES, chord=CONTACT_CHORD, name="pipe"
-):
+    plant: Any,
+    pipe: Pipe,
+    X_WB: Any = None,
+    reach: float = math.inf,
+    pieces: int = CONTACT_PIECES,
+    chord: float = CONTACT_CHORD,
+    name: str = "pipe",
+) -> tuple[Any, ...]:
     """Register the coarse contact ring of ``pipe`` (base frame) on the world body: the
     boxes of :func:`pipe_wall_boxes` around a ``chord`` sampling of the centerline,
     leaving out every box farther than ``reach`` from the base origin. Returns their
@@ -349,7 +373,7 @@ def _obstacle_shape(shape, size):
     raise ValueError(f"obstacle shape must be one of {sorted(OBSTACLE_SHAPES)}, got {shape!r}")
 
 
-def add_obstacle(plant, config):
+def add_obstacle(plant: Any, config: ObstacleConfig) -> Any:
     """Register one obstacle (an ObstacleConfig: name, shape, size, xyz, rpy; world frame)
     on the world body, collision and visual; returns its collision GeometryId."""
     shape = _obstacle_shape(config.shape, config.size)
@@ -362,7 +386,7 @@ def add_obstacle(plant, config):
     return gid
 
 
-def arm_geometry_ids(plant, model_instance):
+def arm_geometry_ids(plant: Any, model_instance: Any) -> tuple[Any, ...]:
     """GeometryIds of every collision geometry on the bodies of ``model_instance``."""
     ids = []
     for body_index in plant.GetBodyIndices(model_instance):
@@ -370,7 +394,7 @@ def arm_geometry_ids(plant, model_instance):
     return tuple(ids)
 
 
-def arm_link_of_geometry(plant, model_instance, arm):
+def arm_link_of_geometry(plant: Any, model_instance: Any, arm: SnakeArm) -> dict[Any, int]:
     """{GeometryId: link index k} for the collision geometries on the bodies ``link_k``."""
     from drake_snake.model import link_names
 
@@ -383,15 +407,15 @@ def arm_link_of_geometry(plant, model_instance, arm):
 
 
 def add_scene(
-    plant,
-    arm,
-    pipe=None,
-    obstacles=(),
-    model_name="snake_arm",
-    pieces=WALL_PIECES,
-    thickness=WALL_THICKNESS,
-    pipe_wall="fine",
-):
+    plant: Any,
+    arm: SnakeArm,
+    pipe: Pipe | None = None,
+    obstacles: Iterable[ObstacleConfig] = (),
+    model_name: str = "snake_arm",
+    pieces: int = WALL_PIECES,
+    thickness: float = WALL_THICKNESS,
+    pipe_wall: str = "fine",
+) -> SceneRecord:
     """Add the arm (welded at ``arm.X_WB``), the pipe wall and the obstacles to ``plant``.
 
     ``plant`` must be registered with a SceneGraph and not yet finalized.
@@ -585,7 +609,7 @@ class EnvironmentQuery:
     rebuilt whenever SceneGraph's proximity geometry changes.
     """
 
-    def __init__(self, arm_ids, query_only=()):
+    def __init__(self, arm_ids: Iterable[Any], query_only: Iterable[Any] = ()) -> None:
         self._arm_ids = frozenset(arm_ids)
         self._query_only = frozenset(query_only)
         self._version = None
@@ -641,7 +665,7 @@ class EnvironmentQuery:
         self._count = count
         self._member_set = None
 
-    def candidates(self, query_object, max_distance):
+    def candidates(self, query_object: Any, max_distance: float) -> list[tuple[Any, Any, float]]:
         """(arm_id, other_id, lower bound of their distance) for the pairs that may lie
         within ``max_distance``."""
         rows, cols, bounds = self._candidate_arrays(query_object, max_distance)
@@ -689,7 +713,13 @@ class EnvironmentQuery:
             self._member_mask = np.array([g in ids for g in self._env], dtype=bool)
         return self._member_mask
 
-    def pairs(self, query_object, max_distance, distance_only=frozenset(), nearest_only=False):
+    def pairs(
+        self,
+        query_object: Any,
+        max_distance: float,
+        distance_only: Collection[Any] = frozenset(),
+        nearest_only: bool = False,
+    ) -> list[EnvironmentPair]:
         """:class:`EnvironmentPair` list as :func:`environment_pairs` returns it.
 
         With ``nearest_only``, of the pairs with a geometry in ``distance_only`` only
@@ -698,7 +728,7 @@ class EnvironmentQuery:
         reported (so the minimum over them is still SceneGraph's, exactly)."""
         if not math.isfinite(max_distance) or max_distance < 0.0:
             raise ValueError(f"max_distance must be finite and >= 0, got {max_distance!r}")
-        out = []
+        out: list[EnvironmentPair] = []
         rows, cols, bounds = self._candidate_arrays(query_object, max_distance)
         if not rows.size:
             return out
@@ -743,8 +773,12 @@ class EnvironmentQuery:
 
 
 def environment_pairs(
-    query_object, arm_ids, max_distance, distance_only=frozenset(), query_only=()
-):
+    query_object: Any,
+    arm_ids: Iterable[Any],
+    max_distance: float,
+    distance_only: Collection[Any] = frozenset(),
+    query_only: Iterable[Any] = (),
+) -> list[EnvironmentPair]:
     """SceneGraph's signed-distance pairs between the arm and everything else.
 
     Returns a list of :class:`EnvironmentPair`: the witness point on the non-arm
@@ -759,7 +793,12 @@ def environment_pairs(
     return EnvironmentQuery(arm_ids, query_only).pairs(query_object, max_distance, distance_only)
 
 
-def clearances_from_query(query_object, arm_ids, groups, max_distance=1.0):
+def clearances_from_query(
+    query_object: Any,
+    arm_ids: Iterable[Any],
+    groups: Mapping[str, Iterable[Any]],
+    max_distance: float = 1.0,
+) -> dict[str, float]:
     """{name: minimum signed distance (m) between the arm and the geometry ids of that
     group}, from one SceneGraph query; +inf for a group with nothing within
     ``max_distance``. The groups' geometries are measured whatever SceneGraph's
@@ -778,7 +817,12 @@ def clearances_from_query(query_object, arm_ids, groups, max_distance=1.0):
     return out
 
 
-def clearance_from_query(query_object, arm_ids, among=None, max_distance=1.0):
+def clearance_from_query(
+    query_object: Any,
+    arm_ids: Iterable[Any],
+    among: Iterable[Any] | None = None,
+    max_distance: float = 1.0,
+) -> float:
     """Minimum signed distance (m) between the arm and the geometries ``among`` (all
     non-arm geometries SceneGraph does not filter, when None); +inf when none is
     within ``max_distance``. The geometries ``among`` are measured whatever

@@ -130,7 +130,7 @@ class TargetTriadPublisher(LeafSystem):
 
     def __init__(
         self, meshcat: Meshcat, path: str = TARGET_PATH, period: float = 1.0 / RECORDING_FPS
-    ):
+    ) -> None:
         super().__init__()
         from pydrake.common.value import AbstractValue
 
@@ -141,7 +141,7 @@ class TargetTriadPublisher(LeafSystem):
         self.DeclareInitializationPublishEvent(self._publish)
         draw_triad(meshcat, path)
 
-    def _publish(self, context):
+    def _publish(self, context: Any) -> None:
         X = self._port.Eval(context)
         if np.all(np.isfinite(X.GetAsMatrix4())):
             self._meshcat.SetTransform(self._path, X, context.get_time())

@@ -1,5 +1,6 @@
-"""The built wheel carries the models, and package:// URLs resolve from it; the sdist
-carries the test suite, which runs from it.
+"""The built wheel carries the models, and package:// URLs resolve from it; installed
+into a clean virtualenv it brings only the runtime dependencies, imports, and runs the
+demo; the sdist carries the test suite, which runs from it.
 
 Builds a wheel from a copy of the source tree (no network, no build isolation),
 checks its contents, then imports drake_snake from the unpacked wheel alone in a
@@ -28,7 +29,7 @@ pytestmark = pytest.mark.packaging
 
 _NOT_SOURCE = shutil.ignore_patterns(
     ".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", ".pytest_cache",
-    ".ruff_cache", "out", "*.nbi", "*.nbc",
+    ".ruff_cache", "out", "*.nbi", "*.nbc", "_build",
 )  # fmt: skip
 
 
@@ -198,3 +199,68 @@ def test_sdist_test_suite_runs_from_the_sdist(sdist):
     )  # fmt: skip
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
     assert " passed" in proc.stdout and "error" not in proc.stdout.lower()
+
+
+# ---------------------------------------------------------------------- a clean virtualenv
+#: what `pip install drake_snake-*.whl` may bring into a clean virtualenv: the runtime
+#: dependencies and theirs, never the test or dev tool chain
+_NOT_RUNTIME = ("pytest", "hypothesis", "manipulation", "nbconvert", "ipykernel", "ruff", "mypy",
+                "sphinx")  # fmt: skip
+
+
+def _clean_env():
+    """The environment without what would put the checkout or its caches on the path."""
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "NUMBA_CACHE_DIR")}
+    env.pop("VIRTUAL_ENV", None)
+    return env
+
+
+@pytest.fixture(scope="module")
+def clean_venv(wheel, tmp_path_factory):
+    """bin/ of a fresh virtualenv (no system site-packages) holding the wheel and only
+    what pip pulls in for it. Costs a download of the runtime dependencies (about 640 MB
+    installed; 42 s at load 5 on 2 cores)."""
+    venv = tmp_path_factory.mktemp("venv") / "venv"
+    env = _clean_env()
+    made = subprocess.run(
+        [sys.executable, "-m", "venv", str(venv)], capture_output=True, text=True, env=env
+    )
+    assert made.returncode == 0, made.stderr
+    pip = [str(venv / "bin" / "python"), "-m", "pip", "install", "-q", str(wheel)]
+    proc = subprocess.run(pip, capture_output=True, text=True, env=env, timeout=1800)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return venv / "bin"
+
+
+def test_the_wheel_in_a_clean_venv_holds_only_the_runtime(clean_venv):
+    proc = subprocess.run(
+        [str(clean_venv / "python"), "-m", "pip", "list", "--format=json"],
+        capture_output=True, text=True, env=_clean_env(), check=True,
+    )  # fmt: skip
+    names = {p["name"].lower() for p in json.loads(proc.stdout)}
+    assert {"drake-snake", "drake", "numpy", "numba", "matplotlib"} <= names
+    assert not names & set(_NOT_RUNTIME), sorted(names & set(_NOT_RUNTIME))
+
+
+def test_the_wheel_in_a_clean_venv_imports_and_runs_the_demo(clean_venv, tmp_path):
+    env = _clean_env()
+    where = subprocess.run(
+        [str(clean_venv / "python"), "-c",
+         "import sys, drake_snake; print(drake_snake.__file__); print('pydrake' in sys.modules)"],
+        cwd=tmp_path, capture_output=True, text=True, env=env,
+    )  # fmt: skip
+    assert where.returncode == 0, where.stderr
+    file, loaded_pydrake = where.stdout.split()
+    assert Path(file).resolve().is_relative_to(clean_venv.parent.resolve())
+    assert loaded_pydrake == "False"  # the Drake side is imported on first use
+    # the console script, as a user runs it first: the kernels compile (and say so)
+    demo = subprocess.run(
+        [str(clean_venv / "drake-snake"), "demo", "--duration", "1", "--no-progress"],
+        cwd=tmp_path, capture_output=True, text=True, env=env, timeout=1800,
+    )  # fmt: skip
+    assert demo.returncode == 0, demo.stdout[-3000:] + demo.stderr[-3000:]
+    assert "compiling the SCFABRIK solver kernels once" in demo.stderr
+    assert "compiled the SCFABRIK solver kernels in" in demo.stderr
+    assert "SceneGraph min clearance" in demo.stdout
+    assert (tmp_path / "out" / "demo.html").stat().st_size > 10_000
+    assert (tmp_path / "out" / "joint_angles.png").read_bytes()[:4] == b"\x89PNG"
