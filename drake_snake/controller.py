@@ -467,7 +467,7 @@ class ScfabrikController(_CommandSystem):
 
     def __init__(
         self,
-        arm: SnakeArm | None,
+        arm: SnakeArm | SerialChain | None,
         time_step: float,
         params: ControllerParams | None = None,
         plant: MultibodyPlant | None = None,

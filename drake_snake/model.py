@@ -694,7 +694,7 @@ def chain_from_plant(
                 "chain (weld or remove the branch, or name the right tool_frame)"
             )
     feed = None
-    chain = []
+    chain: list = []
     for joint in path:
         kind = _joint_kind(joint)
         if joint.num_positions() == 0:

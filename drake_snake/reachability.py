@@ -8,6 +8,7 @@ process that runs it, so the map does not depend on the worker count.
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import os
@@ -16,6 +17,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -51,7 +53,7 @@ class ReachMap:
     clearance_margin: float
     seed: int
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (lengths in m, rolls in deg, cells as 0/1)."""
         return {
             "depths_m": self.depths.tolist(),
@@ -70,13 +72,14 @@ class ReachMap:
             },
         }
 
-    def write_json(self, path):
+    def write_json(self, path: str | Path) -> str | Path:
+        """Write :meth:`to_dict` as JSON to ``path``; returns ``path``."""
         with open(path, "w", encoding="utf-8") as fh:
             json.dump(self.to_dict(), fh, indent=1)
             fh.write("\n")
         return path
 
-    def figure(self):
+    def figure(self) -> Any:
         """A depth x roll heat map per base (matplotlib Figure, object API)."""
         from matplotlib.colors import ListedColormap
         from matplotlib.figure import Figure
@@ -112,12 +115,13 @@ class ReachMap:
             ax.set_ylabel("tool roll [deg]")
         return fig
 
-    def write_png(self, path, dpi=120):
+    def write_png(self, path: str | Path, dpi: int = 120) -> str | Path:
+        """Write :meth:`figure` as a PNG to ``path``; returns ``path``."""
         self.figure().savefig(path, dpi=dpi)
         return path
 
 
-def default_feed_range(arm, pipe):
+def default_feed_range(arm: SnakeArm, pipe: Pipe) -> tuple[float, float]:
     """From the whole arm behind the mouth to the base at the mouth (m)."""
     mouth = float(pipe.entry_point[0])
     return (min(0.0, mouth - arm.length), mouth)
@@ -162,7 +166,7 @@ def _sweep(arm, pipe, path, depth, rolls, q_start, X_shift, margin):
 _PIPES = {}
 
 
-def pipe_at(pipe, X_shift):
+def pipe_at(pipe: Pipe, X_shift: Any) -> Pipe:
     """The pipe in the frame of the base at a feed (X_shift maps B to it), cached."""
     key = (id(pipe), X_shift.tobytes())
     p = _PIPES.get(key)
@@ -262,16 +266,16 @@ def _count(name, value, minimum=1):
 
 
 def reach_map(
-    arm,
-    pipe,
-    depths=100,
-    rolls=72,
-    clearance_margin=0.0,
-    feed_range="auto",
-    workers=None,
-    seed=0,
-    progress=None,
-):
+    arm: SnakeArm,
+    pipe: Pipe,
+    depths: Any = 100,
+    rolls: Any = 72,
+    clearance_margin: float = 0.0,
+    feed_range: Any = "auto",
+    workers: int | None = None,
+    seed: int = 0,
+    progress: bool | None = None,
+) -> ReachMap:
     """The :class:`ReachMap` of ``pipe`` (in B) for ``arm``.
 
     ``depths``: a count (evenly from the mouth to the pipe's end) or the depths (m);
@@ -366,12 +370,14 @@ def reach_map(
     )
 
 
-def main_reach(args):
+def main_reach(args: argparse.Namespace) -> int:
     """``drake-snake reach SCENARIO``: the map of a scenario's pipe, as JSON and PNG."""
     from drake_snake.scenario import load_scenario
 
     sc = load_scenario(args.scenario)
-    arm, pipe = sc.make_arm(), sc.make_pipe()
+    from drake_snake.scenario import _snake_arm
+
+    arm, pipe = _snake_arm(sc, "the reach map"), sc.make_pipe()
     if pipe is None:
         raise ValueError(f"scenario {sc.name!r} has no pipe to map")
     margin = sc.controller.clearance_margin if args.margin is None else args.margin
@@ -412,16 +418,27 @@ def main_reach(args):
     return 0
 
 
-def add_reach_arguments(p):
+def add_reach_arguments(p: argparse.ArgumentParser) -> None:
     """The ``reach`` subcommand's options (for drake_snake.cli)."""
     p.add_argument("scenario", help="a scenario YAML file or a built-in scenario name")
     p.add_argument("--depths", type=int, default=100, help="depths along the centerline")
     p.add_argument("--rolls", type=int, default=72, help="tool rolls over a turn")
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random restarts")
-    p.add_argument("--margin", type=float, default=None, help="clearance margin [m]")
     p.add_argument(
-        "--feed", type=float, nargs=2, default=None, metavar=("LO", "HI"), help="feed range [m]"
+        "--margin",
+        type=float,
+        default=None,
+        help="clearance margin [m] (default: the scenario's controller.clearance_margin)",
+    )
+    p.add_argument(
+        "--feed",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("LO", "HI"),
+        help="feed range [m] (default: the scenario arm's feed_range, else one chosen from the "
+        "pipe's mouth when its entry allows a feed)",
     )
     p.add_argument("--no-feed", action="store_true", help="map the fixed base only")
     p.add_argument(

@@ -11,7 +11,6 @@ from __future__ import annotations
 import fnmatch
 import functools
 import math
-import tomllib
 import xml.etree.ElementTree as ET
 import zlib
 from dataclasses import dataclass
@@ -294,6 +293,7 @@ def test_corpus_holds_exactly_the_designed_models():
 
 def test_corpus_is_package_data():
     """pyproject's package-data globs for drake_snake.models cover every corpus model."""
+    tomllib = pytest.importorskip("tomllib")  # Python >= 3.11
     config = tomllib.loads((REPO / "pyproject.toml").read_text(encoding="utf-8"))
     patterns = config["tool"]["setuptools"]["package-data"]["drake_snake.models"]
     for file in DESIGNS:

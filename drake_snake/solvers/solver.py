@@ -260,7 +260,7 @@ class Solver:
                 self._align = np.eye(4)
                 self._align[:3, :3] = chain.tool_alignment
             return
-        self._a = as_c(arm.link_lengths)
+        self._a = as_c(cast(SnakeArm, arm).link_lengths)
         if method == "scfabrik":
             opts = cast(ScfabrikOptions, self._options)
             # the warm list; the kernel skips its leading LOCAL on a cold start
@@ -621,7 +621,7 @@ class _ArmCache(dict):
         return (_ArmCache, ())
 
 
-def arm_cache(arm: SnakeArm, name: str) -> dict | None:
+def arm_cache(arm: SnakeArm | SerialChain, name: str) -> dict | None:
     """The dict ``name`` kept on the arm object itself (an immutable object: what is
     derived from it alone may be kept with it, and goes with it), created empty on
     first use; None for an arm that takes no attributes."""
@@ -640,7 +640,7 @@ _SOLVERS = _CACHE_PREFIX + "solvers"
 
 
 def solver_for(
-    arm: SnakeArm,
+    arm: SnakeArm | SerialChain,
     mode: str = "pose",
     method: str = "scfabrik",
     pipe: Pipe | None = None,
