@@ -40,6 +40,7 @@ from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirec
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.trajectories import PiecewisePolynomial, PiecewisePose
 from pydrake.visualization import ApplyVisualizationConfig
@@ -58,23 +59,41 @@ __all__ = [
     "KinematicLoop",
     "PD_BANDWIDTH",
     "PD_DAMPING",
+    "PD_PRELOAD_ULPS",
     "MakeSnakeStation",
     "SnakeStation",
     "TargetSource",
     "add_kinematic_loop",
     "pd_gains",
+    "pd_preload",
 ]
 
 #: Bandwidth (rad/s) and damping ratio of every joint's PD; the gains are scaled per
-#: joint by the row sums of |M| (see :func:`pd_gains`). The plant's PD is implicit in
-#: SAP, yet at 1 ms SAP stops converging once the arm has settled to round-off if the
-#: gains are much stiffer than this: on the paper arm 120 rad/s already fails (the
-#: threshold falls as |q| grows), 100 rad/s runs; 90 rad/s keeps a margin. Larger
-#: plant steps do not lift that limit: at 10 ms, 150 rad/s stalls at rest after the
-#: curved-pipe run as well. The tracking that this buys is measured by
-#: ``drake-snake demo``.
+#: joint by the row sums of |M| (see :func:`pd_gains`). The tracking that this buys is
+#: measured by ``drake-snake demo``; what keeps SAP converging at rest whatever the
+#: gains is :data:`PD_PRELOAD_ULPS`.
 PD_BANDWIDTH = 90.0
 PD_DAMPING = 0.6
+#: The joint preload, in units of each joint's PD stiffness times the spacing of the
+#: floats at its largest |q| (so a preload of kp * PD_PRELOAD_ULPS * ulp(q_max)).
+#:
+#: Why there is one: SAP stops its Newton iteration when the momentum residual is
+#: within ``abs_tolerance + rel_tolerance * scale`` (1e-14 and 1e-6 in Drake, not
+#: settable from Python), where the scale is the larger of the step's momentum and
+#: its constraint impulses. With gravity off and the arm at rest both are zero, so
+#: only the absolute 1e-14 is left, and the implicit PD's own round-off, about
+#: dt * kp * ulp(q) / sqrt(M_jj) (2e-14 on the proximal joints of the paper arm at
+#: 4 ms and 90 rad/s, kp up to 1.9e5 N m/rad), cannot meet it: the iteration runs out
+#: at rest (stiffer gains, longer steps and larger |q| all raise that floor). A
+#: constant external torque on every joint (the plant's applied generalized force:
+#: a feed-forward on the actuation input would not do, SAP counts it in the PD's own
+#: impulse, which is zero at rest), held by the PD whose set point is moved by
+#: preload / kp, leaves the equilibrium on the command and gives every step a PD
+#: impulse of dt * preload, whose relative tolerance is PD_PRELOAD_ULPS * 1e-6 = 100
+#: times that floor. The set point moves by 1e8 ulps, about 2e-8 rad (where SAP
+#: softens a PD that the step cannot resolve, its "near-rigid" gains, the arm rests
+#: that much times kp / kp_effective off the command: below 1e-7 rad on the paper arm).
+PD_PRELOAD_ULPS = 1.0e8
 #: How far (rad) the plant's joint stops sit outside the IK's joint limits.
 JOINT_STOP_MARGIN = 0.01
 #: How far (m) the plant's feed stops sit outside the arm's feed range (for the same
@@ -330,6 +349,39 @@ def pd_gains(plant, plant_context, model_instance, bandwidth=PD_BANDWIDTH, dampi
     ]
     m = np.array([M[i].sum() for i in idx])
     return m * bandwidth**2, 2.0 * damping * m * bandwidth
+
+
+def pd_preload(plant, model_instance, kp, ulps=PD_PRELOAD_ULPS):
+    """The constant joint torques (N m, or N on a prismatic feed) that the station's PD
+    holds at rest, ``kp * ulps * ulp(q_max)`` per actuated joint, q_max the largest
+    |q| within the joint's position limits (see :data:`PD_PRELOAD_ULPS`)."""
+    out = []
+    for a, k in zip(plant.GetJointActuatorIndices(model_instance), kp, strict=True):
+        joint = plant.get_joint_actuator(a).joint()
+        lo, hi = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
+        q_max = max(abs(lo), abs(hi))
+        if not math.isfinite(q_max):
+            q_max = 2.0 * math.pi
+        out.append(float(k) * ulps * float(np.spacing(max(q_max, 1.0))))
+    return np.array(out)
+
+
+class _PreloadedSetPoint(LeafSystem):
+    """[q_d - preload / kp; v_d]: the PD set point that puts the equilibrium under the
+    constant preload torque on the commanded q_d."""
+
+    def __init__(self, shift):
+        super().__init__()
+        n = shift.shape[0]
+        self._shift = np.concatenate([np.asarray(shift, dtype=float), np.zeros(n)])
+        self._buffer = np.empty(2 * n)
+        self._in = self.DeclareVectorInputPort("desired_state", 2 * n)
+        self.DeclareVectorOutputPort("preloaded_state", 2 * n, self._calc)
+
+    def _calc(self, context, output):
+        out = self._buffer
+        np.subtract(self._in.Eval(context), self._shift, out=out)
+        output.SetFromVector(out)
 
 
 class SnakeStation(Diagram):
@@ -600,6 +652,8 @@ def MakeSnakeStation(
     kp, kd = pd_gains(plant, gain_context, instance, pd_bandwidth, pd_damping)
     for a, p, d in zip(plant.GetJointActuatorIndices(instance), kp, kd, strict=True):
         plant.get_joint_actuator(a).set_controller_gains(PdControllerGains(p=p, d=d))
+    preload = pd_preload(plant, instance, kp)
+    actuators = plant.GetJointActuatorIndices(instance)
 
     if not insertion:
         controller_system = ScfabrikController(
@@ -617,8 +671,18 @@ def MakeSnakeStation(
         builder.Connect(
             query_graph.get_query_output_port(), controller.get_geometry_query_input_port()
         )
+    # the PD holds a constant preload (PD_PRELOAD_ULPS): an external torque, the set
+    # point moved by preload / kp so the equilibrium stays the command
+    set_point = builder.AddNamedSystem("pd_set_point", _PreloadedSetPoint(preload / kp))
+    builder.Connect(controller.get_desired_state_output_port(), set_point.get_input_port())
+    builder.Connect(set_point.get_output_port(), plant.get_desired_state_input_port(instance))
+    # (an external generalized force: the actuation input would be part of the PD
+    # constraint's own impulse, which is zero at rest)
+    tau_W = np.zeros(plant.num_velocities())
+    tau_W[[plant.get_joint_actuator(a).joint().velocity_start() for a in actuators]] = preload
+    preload_source = builder.AddNamedSystem("pd_preload", ConstantVectorSource(tau_W))
     builder.Connect(
-        controller.get_desired_state_output_port(), plant.get_desired_state_input_port(instance)
+        preload_source.get_output_port(), plant.get_applied_generalized_force_input_port()
     )
 
     source = None
