@@ -8,7 +8,12 @@ A scenario is a YAML file loaded with ``pydrake.common.yaml.yaml_load_typed`` in
 ``{translation: [x, y, z], rotation: !Rpy {deg: [r, p, y]}}``) for every pose; the
 arm, pipe, obstacles, targets and controller are typed dataclasses. An unknown key
 anywhere is a ValueError naming its full path (``arm.n_modulez``). SI units
-throughout (metres, radians); poses in the world frame W unless stated.
+throughout (metres, radians); poses in the world frame W unless stated. As Drake's
+``!Rpy {deg: ...}`` does for rotations, every angle field may be given in degrees
+instead, as ``<field>_deg`` (:data:`DEGREE_FIELDS`: ``arm.joint_limit_deg``,
+``targets.roll_deg``, ``controller.tol_orientation_deg``, ...); an angle out of its
+range (a joint limit above pi, a tolerance above a half turn) is a ValueError that
+suggests the degrees it probably was.
 
 Frames: the arm's base B sits at ``arm.X_WB``; the pipe centerline is given in W and
 :meth:`Scenario.make_pipe` expresses it in B (what the solver takes); the targets
@@ -49,6 +54,7 @@ from drake_snake.rotation import pose_from_xyz_rpy, rot_x, smallest_rotation
 __all__ = [
     "ArmConfig",
     "ControllerParams",
+    "DEGREE_FIELDS",
     "ObstacleConfig",
     "PipeConfig",
     "Scenario",
@@ -64,6 +70,29 @@ __all__ = [
 TARGET_KINDS = ("centerline", "roll_in_place", "poses", "insertion")
 #: The obstacle shapes and how many numbers each one's ``size`` holds.
 OBSTACLE_SHAPES = {"box": 3, "sphere": 1, "cylinder": 2}
+
+
+def _radians_hint(name: str, value: float, deg_field: bool) -> str:
+    """The hint for an angle that reads like degrees."""
+    hint = f"{name} is in radians: did you mean {value:g} deg = {math.radians(value):.3g}?"
+    return hint + (f" (or give {name}_deg: {value:g})" if deg_field else "")
+
+
+def check_angle(
+    name: str, value: Any, upper: float, lower: float | None = None, deg_field: bool = True
+) -> float:
+    """``value`` as a float in [lower, upper] rad (lower defaults to -upper); out of
+    range, a ValueError naming ``name`` and, when the value reads as degrees, the
+    radians it would be (and, with ``deg_field``, the scenario's ``<name>_deg``)."""
+    v = _number(name, value)
+    lo = -upper if lower is None else lower
+    if lo <= v <= upper:
+        return v
+    in_range = lo <= math.radians(v) <= upper
+    hint = _radians_hint(name, v, deg_field) if in_range else ""
+    raise ValueError(
+        f"{name} must lie in [{lo:.6g}, {upper:.6g}] rad, got {v!r}" + (f"; {hint}" if hint else "")
+    )
 
 
 def transform_matrix(name: str, transform: Transform) -> np.ndarray:
@@ -95,7 +124,8 @@ def _transform(X: Any) -> Transform:
 class ArmConfig:
     """The snake arm (paper §2.1, Table II) and where its base B stands in the world.
 
-    ``joint_limit`` is a symmetric +-limit on every joint (rad); ``X_WB`` (Drake's
+    ``joint_limit`` is a symmetric +-limit on every joint (rad, in (0, pi]; in YAML
+    ``joint_limit_deg`` gives it in degrees); ``X_WB`` (Drake's
     transform schema) is the base pose in the world. ``feed_range: [lo, hi]`` (m) puts
     the base on a feed along its own x axis (:class:`SnakeArm`'s ``feed_range``; X_WB is
     then the base at zero feed); None is a fixed base.
@@ -117,6 +147,8 @@ class ArmConfig:
         lim = _number("arm.joint_limit", self.joint_limit)
         if not lim > 0.0:
             raise ValueError(f"arm.joint_limit must be positive, got {self.joint_limit!r}")
+        # a Hooke joint turns at most a half turn either way
+        check_angle("arm.joint_limit", lim, math.pi, 0.0)
         feed = None
         if self.feed_range is not None:
             feed = check_finite_array("arm.feed_range", self.feed_range)
@@ -203,7 +235,9 @@ class TargetsConfig:
     ``kind``:
       * "centerline": ``count`` poses at arc lengths ``linspace(s_start, s_end, count)``
         of the pipe's (smooth) centerline, x axis along the tangent, constant ``roll``
-        about it (see the module docstring for roll 0);
+        about it (see the module docstring for roll 0; every roll in rad within
+        [-2 pi, 2 pi], or in degrees as ``roll_deg`` / ``roll_start_deg`` /
+        ``roll_end_deg``);
       * "roll_in_place": ``count`` poses all at arc length ``s_start``, the roll going
         ``roll_start -> roll_end -> roll_start`` linearly (a triangle in the waypoint
         index; with an odd count the middle waypoint is exactly ``roll_end``);
@@ -234,7 +268,9 @@ class ControllerParams:
     by default it warm-starts from its own state) and uses the analytic pipe, and the
     joint speed limit of its commands (rad/s: each update moves every commanded joint
     by at most ``max_joint_speed * time_step``) and, for an arm with a base feed, the
-    feed's speed limit (m/s, ``max_feed_speed``).
+    feed's speed limit (m/s, ``max_feed_speed``). ``tol_orientation`` is at most pi
+    (no rotation is farther); a scenario may give it and the joint speed in degrees
+    (``tol_orientation_deg``, ``max_joint_speed_deg`` in deg/s).
 
     The controller validates and copies them when it is built; to change them, build a
     new controller."""
@@ -273,6 +309,13 @@ class ControllerParams:
             value = getattr(self, name)
             if not _real(value) or not math.isfinite(value) or value <= 0.0:
                 raise ValueError(f"{prefix}.{name} must be a positive finite number, got {value!r}")
+        check_angle(
+            f"{prefix}.tol_orientation",
+            self.tol_orientation,
+            math.pi,
+            0.0,
+            deg_field=prefix == "controller",
+        )
         m = self.clearance_margin
         if not _real(m) or not math.isfinite(m) or m < 0.0:
             raise ValueError(f"{prefix}.clearance_margin must be finite and >= 0, got {m!r}")
@@ -379,10 +422,10 @@ class Scenario:
         if kind == "centerline":
             s_end = self._arc_length("targets.s_end", t.s_end, pipe)
             s = np.linspace(s_start, s_end, count)
-            roll = np.full(count, _number("targets.roll", t.roll))
+            roll = np.full(count, check_angle("targets.roll", t.roll, 2.0 * math.pi))
         else:
-            r0 = _number("targets.roll_start", t.roll_start)
-            r1 = _number("targets.roll_end", t.roll_end)
+            r0 = check_angle("targets.roll_start", t.roll_start, 2.0 * math.pi)
+            r1 = check_angle("targets.roll_end", t.roll_end, 2.0 * math.pi)
             u = np.linspace(0.0, 1.0, count)
             s = np.full(count, s_start)
             roll = r0 + (r1 - r0) * (1.0 - np.abs(2.0 * u - 1.0))
@@ -498,8 +541,16 @@ def load_scenario(path_or_name: "str | Path") -> Scenario:
     if not path.is_file():
         raise ValueError(f"scenario file {str(path)!r} does not exist")
     try:
-        check_keys(yaml_load(filename=str(path)), Scenario)
-        scenario = yaml_load_typed(schema=Scenario, filename=str(path), defaults=Scenario())
+        raw = yaml_load(filename=str(path))
+        check_keys(raw, Scenario)
+        # the keys are checked above; the typed load leaves the *_deg ones to _degrees
+        scenario = yaml_load_typed(
+            schema=Scenario,
+            filename=str(path),
+            defaults=Scenario(),
+            allow_yaml_with_no_schema=True,
+        )
+        _degrees(raw, scenario)
     except (AssertionError, RuntimeError, TypeError, ValueError, yaml.YAMLError) as exc:
         raise ValueError(f"{path.name}: {exc}") from None
     if not scenario.name:
@@ -511,6 +562,42 @@ def load_scenario(path_or_name: "str | Path") -> Scenario:
 
 
 # ---------------------------------------------------------------------- key check
+#: The angle fields (rad, rad/s) that a scenario may give in degrees (deg, deg/s) as
+#: ``<field>_deg``, per section.
+DEGREE_FIELDS = {
+    "arm": ("joint_limit",),
+    "targets": ("roll", "roll_start", "roll_end"),
+    "controller": ("tol_orientation", "max_joint_speed"),
+}
+_DEGREE_SCHEMAS = {ArmConfig: "arm", TargetsConfig: "targets", ControllerParams: "controller"}
+
+
+def _degree_key(schema: Any, fields: dict[str, Any], key: str, value: dict) -> bool:
+    """Whether ``key`` is the ``_deg`` form of an angle field of ``schema``; ValueError
+    when the mapping ``value`` gives the field both ways."""
+    base = key[: -len("_deg")] if key.endswith("_deg") else None
+    section = _DEGREE_SCHEMAS.get(schema)
+    if base is None or section is None or base not in DEGREE_FIELDS[section]:
+        return False
+    if base in value:
+        raise ValueError(f"{section}.{base} and {section}.{key} given both: give one of them")
+    return True
+
+
+def _degrees(raw: Any, scenario: Scenario) -> None:
+    """Set every angle field that ``raw`` (the untyped YAML) gives in degrees."""
+    if not isinstance(raw, dict):
+        return
+    for section, names in DEGREE_FIELDS.items():
+        given = raw.get(section)
+        if not isinstance(given, dict):
+            continue
+        for name in names:
+            if f"{name}_deg" in given:
+                deg = _number(f"{section}.{name}_deg", given[f"{name}_deg"])
+                setattr(getattr(scenario, section), name, math.radians(deg))
+
+
 def _schema_fields(schema: Any) -> dict[str, Any] | None:
     """{field name: type} of a dataclass or a Drake config struct; None for others."""
     if dataclasses.is_dataclass(schema) and isinstance(schema, type):
@@ -590,6 +677,10 @@ def check_keys(value: Any, schema: Any, path: str = "") -> None:
         if key == "_tag":
             continue
         where = f"{path}.{key}" if path else str(key)
+        if key not in fields and _degree_key(schema, fields, key, value):
+            if not _real(v) and not isinstance(v, str):
+                raise ValueError(f"{where} must be a number (degrees), got {v!r}")
+            continue
         if key not in fields:
             known = ", ".join(sorted(fields))
             raise ValueError(f"unknown key {where!r} (the keys there are: {known})")
