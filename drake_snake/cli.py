@@ -120,6 +120,12 @@ def _add_simulation_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="after the run keep Meshcat up (its URL printed) until Ctrl-C",
     )
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit 1 when the summary has a warning (a waypoint measured while the command "
+        "was still rate-limited, a penetration)",
+    )
 
 
 def cmd_bench(args: Any) -> int:

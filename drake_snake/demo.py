@@ -38,6 +38,7 @@ __all__ = [
     "DEFAULT_OUT",
     "DEFAULT_PNG",
     "format_summary",
+    "summary_warnings",
     "main_demo",
     "main_run",
     "run_scenario",
@@ -148,10 +149,11 @@ def run_scenario(
         except RuntimeError as exc:
             if "SAP solver failed to converge" not in str(exc):
                 raise
-            # see station.PD_BANDWIDTH: stiff joint PD at rest can stall the plant's SAP
+            # at rest the station's preload (station.PD_PRELOAD_ULPS) keeps SAP
+            # converging; what is left is a stiff contact or a diverging command
             raise RuntimeError(
                 f"the plant's SAP solver stalled at t = {context.get_time():.3f} s; softer "
-                "joint gains usually cure it, e.g. run_scenario(..., station_options="
+                "joint gains may cure it, e.g. run_scenario(..., station_options="
                 "{'pd_bandwidth': 60.0})"
             ) from exc
         q = plant.GetPositions(plant_context, scene.arm_instance)
@@ -188,6 +190,7 @@ def run_scenario(
                     orientation_error("pose", X[:3, :3], Xd[:3, :3]),
                     float(status[STATUS_INDEX["position_error"]]),
                     float(status[STATUS_INDEX["orientation_error"]]),
+                    float(status[STATUS_INDEX["motion"]]),
                 )
             )
         if bar.active:
@@ -212,7 +215,7 @@ def run_scenario(
                 title=f"{name}: plant joint angles",
             )
         )
-    tr = np.array(track) if track else np.zeros((0, 5))
+    tr = np.array(track) if track else np.zeros((0, 6))
     wall_c = np.array(log_wall)
     obs_c = np.array(log_obs)
     summary = {
@@ -234,6 +237,11 @@ def run_scenario(
         "max_tool_orientation_error_rad": float(tr[:, 2].max()) if tr.size else math.nan,
         "max_solver_position_error_m": float(tr[:, 3].max()) if tr.size else math.nan,
         "max_solver_orientation_error_rad": float(tr[:, 4].max()) if tr.size else math.nan,
+        # waypoints whose measurement found the command still on its way (the status's
+        # motion not "on_target": rate-limited at max_joint_speed, or held)
+        "rate_limited_waypoints": [int(i) for i in tr[tr[:, 5] != 0.0, 0]],
+        "segment_duration_s": float(scenario.segment_duration),
+        "max_joint_speed_rad_s": float(scenario.controller.max_joint_speed),
         "min_wall_clearance_m": float(wall_c.min()) if wall_c.size else math.inf,
         "min_obstacle_clearance_m": float(obs_c.min()) if obs_c.size else math.inf,
         "wall_penetration": bool(np.any(wall_c < 0.0)),
@@ -290,6 +298,31 @@ def _tracking_lines(s):
     ]
 
 
+def summary_warnings(s: dict[str, Any]) -> list[str]:
+    """What makes the run's figures not the tracking they seem to be, one line each
+    (empty: nothing): waypoints measured while the command was still moving at the
+    joint speed limit (naming ``segment_duration`` and ``max_joint_speed``), and
+    penetration of the wall or an obstacle. ``drake-snake run --strict`` exits 1
+    when there is any."""
+    out = []
+    late = s.get("rate_limited_waypoints", [])
+    if late:
+        shown = ", ".join(str(i) for i in late[:8]) + (", ..." if len(late) > 8 else "")
+        feed = " (or max_feed_speed)" if s.get("feed_range_m") is not None else ""
+        out.append(
+            f"{len(late)} of {s['waypoints_measured']} waypoints measured while the command "
+            f"was still moving at the speed limit (waypoints {shown}): the tracking above is "
+            "not the IK's; lengthen segment_duration (now "
+            f"{s['segment_duration_s']:.3g} s) or raise controller.max_joint_speed{feed} "
+            f"(now {s['max_joint_speed_rad_s']:.3g} rad/s)"
+        )
+    if s.get("wall_penetration"):
+        out.append(f"the arm cut the pipe wall (by {_mm(-s['min_wall_clearance_m'])})")
+    if s.get("obstacle_penetration"):
+        out.append(f"the arm cut an obstacle (by {_mm(-s['min_obstacle_clearance_m'])})")
+    return out
+
+
 def format_summary(s: dict[str, Any]) -> str:
     """The summary as the few lines the CLI prints."""
     probe = s["clearance_probe_m"]
@@ -312,6 +345,7 @@ def format_summary(s: dict[str, Any]) -> str:
         lines.append(
             f"feed {s['feed_min_m']:.4g} .. {s['feed_max_m']:.4g} m (range {lo:.4g} .. {hi:.4g} m)"
         )
+    lines += [f"WARNING: {w}" for w in summary_warnings(s)]
     for kind, path in s["files"].items():
         lines.append(f"wrote {kind}: {path}")
     return "\n".join(lines)
@@ -365,6 +399,9 @@ def _run_cli(scenario: Any, args: Any, html_name: str, png_name: str) -> int:
     print(format_summary(summary), flush=True)
     if keep_open:
         _wait_for_ctrl_c(meshcat, sys.stdout)
+    if getattr(args, "strict", False) and summary_warnings(summary):
+        print("--strict: the run has warnings (above); exit status 1", file=sys.stderr)
+        return 1
     return 0
 
 
