@@ -162,13 +162,19 @@ _PIPES = {}
 
 
 def pipe_at(pipe, X_shift):
-    """The pipe in the frame of the base at a feed (X_shift maps B to it), cached."""
+    """The pipe in the frame of the base at a feed (X_shift maps B to it), cached.
+
+    An entry holds the pipe it was made from: keyed by ``id(pipe)`` alone, a new pipe
+    that reused a freed one's id would get the freed one's copy; held, the id cannot
+    be reused while the entry lives, and the identity check says so."""
     key = (id(pipe), X_shift.tobytes())
-    p = _PIPES.get(key)
-    if p is None:
-        if len(_PIPES) > 4:
-            _PIPES.clear()
-        p = _PIPES[key] = pipe if not np.any(X_shift != np.eye(4)) else pipe.transformed(X_shift)
+    hit = _PIPES.get(key)
+    if hit is not None and hit[0] is pipe:
+        return hit[1]
+    if len(_PIPES) > 4:
+        _PIPES.clear()
+    p = pipe if not np.any(X_shift != np.eye(4)) else pipe.transformed(X_shift)
+    _PIPES[key] = (pipe, p)
     return p
 
 

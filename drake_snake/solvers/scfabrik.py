@@ -199,7 +199,11 @@ def measure(q, a, target, R_t, orient):
         P[0, i] = X[n - 1, i, 3]
         for j in range(3):
             R[i, j] = X[n - 1, i, j]
-    return task_errors(P, R, target, R_t, orient)
+    e_p, e_o = task_errors(P, R, target, R_t, orient)
+    # the reported distance by hypot: the sum of squares overflows for a target beyond
+    # about 1e154 m
+    dx, dy, dz = P[0, 0] - target[0], P[0, 1] - target[1], P[0, 2] - target[2]
+    return math.hypot(math.hypot(dx, dy), dz), e_o
 
 
 #: a converged configuration whose links cut the margin by less than this (m) between

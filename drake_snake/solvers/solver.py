@@ -466,7 +466,7 @@ def finish(problem: Problem, out: MethodOutput, method: str) -> IkResult:
         Status.OBSTRUCTED: _sc.OBSTRUCTED,
     }
     method_status = known.get(out.status, _sc.NO_STATUS)
-    unreachable = float(np.linalg.norm(target)) > arm.length
+    unreachable = math.hypot(*target.tolist()) > arm.length  # scaled: no overflow
     code = _sc.decide_status(
         e_p, e_o, clearance, problem.tol_position, problem.tol_orientation,
         problem.clearance_margin, method_status, unreachable,

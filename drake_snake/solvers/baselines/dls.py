@@ -10,6 +10,8 @@ the limits.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from drake_snake.solvers.kinematics import as_c, bend_straight, orientation_error
@@ -89,6 +91,12 @@ def _rotation_log(R):
 def _residual(problem, X_BT, J, length_scale):
     """Weighted error e and Jacobian rows A with A dq ~ e, for the problem's mode."""
     e_p = problem.p_target - X_BT[:3, 3]
+    # a residual longer than the arm cannot be closed by one step: capped at twice the
+    # arm's length, its direction kept (a target 1e200 m away would overflow e @ e)
+    gap = math.hypot(*e_p.tolist())  # scaled: no overflow
+    cap = 2.0 * problem.arm.length
+    if gap > cap:
+        e_p = e_p * (cap / gap)
     if problem.mode == "position":
         return e_p, J[:3]
     R_a = X_BT[:3, :3]
@@ -113,7 +121,7 @@ def _residual(problem, X_BT, J, length_scale):
 
 
 def _errors(problem, X_BT):
-    pos = float(np.linalg.norm(X_BT[:3, 3] - problem.p_target))
+    pos = math.hypot(*(X_BT[:3, 3] - problem.p_target).tolist())
     ori = orientation_error(problem.mode, X_BT[:3, :3], problem.X_BT[:3, :3])
     return pos, ori
 
