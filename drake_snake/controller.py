@@ -28,6 +28,7 @@ from drake_snake.scenario import ControllerParams
 from drake_snake.scene import EnvironmentQuery, arm_geometry_ids, arm_link_of_geometry
 from drake_snake.solvers import Obstacles, Solver, Status, orientation_error
 from drake_snake.tracking import interpolate_pose, solver_step
+from drake_snake.warmup import warm_up
 
 __all__ = [
     "MOTION_CODES",
@@ -319,7 +320,17 @@ class _CommandSystem(LeafSystem):
         self._status_out = self.DeclareStateOutputPort("status", status_index)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
+        # every kernel an update can reach, loaded now rather than inside an update
+        # (once per process)
+        warm_up()
         return self._command_index, status_index, own_index, self._velocity_index
+
+    def _index_geometry(self, context):
+        """At initialization, the SceneGraph query that every update makes, once: what
+        it builds on first use (the geometries' index, a thousand wall pieces took
+        0.15 s; the masks of the pieces asked about) is then built before the updates."""
+        if self._arm_ids and self._query_port.HasValue(context):
+            self._query_environment(context)
 
     @staticmethod
     def _resolve_arm(arm, plant, model_instance, scene_graph):
@@ -565,7 +576,11 @@ class ScfabrikController(_CommandSystem):
         q, _ = self._measured_q(context)
         if q is not None:
             discrete_state.get_mutable_vector(self._q_index).SetFromVector(q)
+        self._index_geometry(context)
         return EventStatus.Succeeded()
+
+    def _query_environment(self, context):
+        self._environment(context)
 
     def _environment(self, context):
         """Obstacle half-spaces (base frame) and the measured minimum clearances
@@ -929,7 +944,11 @@ class InsertionController(_CommandSystem):
         x, _ = self._measured_x(context)
         if x is not None:
             discrete_state.get_mutable_vector(self._x_index).SetFromVector(x)
+        self._index_geometry(context)
         return EventStatus.Succeeded()
+
+    def _query_environment(self, context):
+        self._measured_clearances(context)
 
     def _measured_clearances(self, context):
         if not self._query_port.HasValue(context):
