@@ -261,23 +261,58 @@ def test_obstacle_clearance_equals_an_independent_distance(rng):
                 assert res.status is (Status.CONVERGED if clear else Status.OBSTRUCTED)
 
 
+#: the obstacle family: helix-like targets (FK of q = [a, b] per module), one wall
+#: through the free answer's bulge at a fraction of its height, margins 2-6 mm
+OBSTACLE_FAMILY = 40
+#: the share of the family each mode must solve clear (measured 36/40 in both modes,
+#: the same with numpy's OpenBLAS on its Haswell, Sandy Bridge and Prescott kernels).
+#: Single cases flip with the last bit of the plane (one did with the BLAS kernel
+#: numpy picks for an AMD EPYC), so the test asserts a rate over the family.
+OBSTACLE_FAMILY_SOLVED = {"pose": 0.75, "position": 0.8}
+
+
+def obstacle_family(arm, mode, count=OBSTACLE_FAMILY, seed=3):
+    """(target, plane point, plane normal, margin) per case of the family."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        a, b = rng.uniform(0.1, 0.4), rng.uniform(-0.4, 0.4)
+        frac, margin = rng.uniform(0.4, 0.8), rng.uniform(0.002, 0.006)
+        X = arm.fk(np.tile([a, b], arm.n_modules))
+        P0, _ = chain(arm, solve(arm, X, mode=mode).q)
+        chord = P0[-1] / np.linalg.norm(P0[-1])
+        side = P0 - np.outer(P0 @ chord, chord)
+        k = int(np.argmax(np.linalg.norm(side, axis=1)))
+        d = side[k] / np.linalg.norm(side[k])
+        assert (
+            np.min(
+                sampled_half_space_clearance(
+                    P0, arm.link_radii, [frac * side[k] @ d * d], [-d], [-1]
+                )
+            )
+            < 0
+        )
+        yield X, frac * float(side[k] @ d) * d, -d, margin
+
+
 @pytest.mark.parametrize("mode", ["position", "pose"])
 def test_scfabrik_clearance_with_obstacles_is_the_independent_one(mode):
-    """A wall through the free solution's bulge, base and tip well clear of it."""
+    """A wall through the free solution's bulge, base and tip well clear of it: on every
+    case of the family the reported clearance is the independent one, every converged
+    answer is clear by it, and most of the family is solved."""
     arm = SnakeArm.paper()
-    X = arm.fk(np.tile([0.3, -0.25], arm.n_modules))
-    P0, _ = chain(arm, solve(arm, X, mode=mode).q)
-    chord = P0[-1] / np.linalg.norm(P0[-1])
-    side = P0 - np.outer(P0 @ chord, chord)
-    k = int(np.argmax(np.linalg.norm(side, axis=1)))
-    d = side[k] / np.linalg.norm(side[k])
-    points, normals = np.array([0.6 * float(side[k] @ d) * d]), np.array([-d])
-    assert np.min(sampled_half_space_clearance(P0, arm.link_radii, points, normals, [-1])) < 0
-    res = solve(arm, X, mode=mode, obstacles=Obstacles(points, normals), clearance_margin=0.004)
-    P, _ = chain(arm, res.q)
-    ref = sampled_half_space_clearance(P, arm.link_radii, points, normals, [-1])
-    assert res.clearance == pytest.approx(np.min(ref), abs=1e-12)
-    assert res.success and np.min(ref) >= 0.004 - 1e-9
+    solved = 0
+    for X, point, normal, margin in obstacle_family(arm, mode):
+        points, normals = np.array([point]), np.array([normal])
+        res = solve(
+            arm, X, mode=mode, obstacles=Obstacles(points, normals), clearance_margin=margin
+        )
+        P, _ = chain(arm, res.q)
+        ref = sampled_half_space_clearance(P, arm.link_radii, points, normals, [-1])
+        assert res.clearance == pytest.approx(np.min(ref), abs=1e-12)
+        if res.success:
+            assert np.min(ref) >= margin - 1e-9
+            solved += 1
+    assert solved >= OBSTACLE_FAMILY_SOLVED[mode] * OBSTACLE_FAMILY, solved
 
 
 @pytest.mark.parametrize("depth, roll_deg", [(1.9, 0.0), (1.9, 20.0), (1.8, 0.0)])
