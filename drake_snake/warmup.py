@@ -5,7 +5,8 @@ call, so the first solve that reaches a fallback (tracking's sub-steps, the glob
 attempts, a joint-space move) pays for it inside that update: measured 165 ms for one
 waypoint on a warm cache. :func:`warm_up` does that work once per process: a few
 solves, controller steps and tracked paths with jumps in free space, among obstacles
-and in a pipe, in every mode, on a small arm, which reach every entry kernel (loaded
+and in a pipe, in every mode, on a small arm of each model (a SnakeArm, a SerialChain),
+which reach every entry kernel (loaded
 from the cache, or compiled and cached). The controllers call it when they are
 built. (Loading every overload the cache holds instead took 7-11 s: most of them are
 callees already linked into the entry kernels.)
@@ -36,11 +37,35 @@ def _exercise():
     """Solves and tracked paths that reach the fallbacks of every mode, in free space,
     among obstacles and in a pipe (what compiles a kernel the cache lacked)."""
     from drake_snake.arm import SnakeArm
+
+    # numpy's LAPACK wrappers set themselves up on a first call (4 ms for a det)
+    np.linalg.det(np.eye(3))
+    np.linalg.inv(np.eye(4))
+    _exercise_arm(SnakeArm(4, 0.2, 0.02, -0.8, 0.8))
+    _exercise_arm(_small_chain())
+
+
+def _small_chain():
+    """Eight single-axis joints 0.1 m apart, each axis turned 90 deg from the last."""
+    from drake_snake.chain import SerialChain
+    from drake_snake.rotation import rot_x
+
+    n = 8
+    X_PJ = np.tile(np.eye(4), (n, 1, 1))
+    for j in range(1, n):
+        X_PJ[j, :3, :3] = rot_x(np.pi / 2)
+        X_PJ[j, 0, 3] = 0.1
+    X_JT = np.eye(4)
+    X_JT[0, 3] = 0.1
+    return SerialChain(X_PJ, np.tile([0.0, 0.0, 1.0], (n, 1)), X_JT, 0.02, -0.8, 0.8)
+
+
+def _exercise_arm(arm):
+    """The workload of :func:`_exercise` on one arm."""
     from drake_snake.pipe import Pipe
     from drake_snake.solvers import Obstacles, Solver
     from drake_snake.tracking import _clearance_measure, _held, solver_step, track
 
-    arm = SnakeArm(4, 0.2, 0.02, -0.8, 0.8)
     pipe = Pipe([[0.25, 0.0, 0.0], [0.6, 0.0, 0.0], [0.6, 0.4, 0.0]], 0.08, 0.2)
     q_bent = np.tile([0.3, 0.1], arm.nq // 2)
     X_near, X_far = arm.fk(np.full(arm.nq, 0.05)), arm.fk(q_bent)
@@ -51,9 +76,6 @@ def _exercise():
     obstacles = Obstacles(np.array([[0.0, -0.05, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
     beyond = np.eye(4)
     beyond[:3, 3] = [2.0, 0.0, 0.0]
-    # numpy's LAPACK wrappers set themselves up on a first call (4 ms for a det)
-    np.linalg.det(np.eye(3))
-    np.linalg.inv(np.eye(4))
     for mode in ("position", "pointing", "pose"):
         free = Solver(arm, mode, clearance_margin=0.002)
         free.solve(X_far)
