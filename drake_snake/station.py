@@ -23,6 +23,7 @@ from __future__ import annotations
 import bisect
 import dataclasses
 import math
+import numbers
 from typing import NamedTuple
 
 import numpy as np
@@ -316,13 +317,24 @@ def add_kinematic_loop(builder, arm, pipe, time_step, params=None, q_initial=Non
     return KinematicLoop(controller, plant, scene_graph)
 
 
+def _check_gains(**values):
+    for name, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ValueError(f"{name} must be a number, got {value!r}")
+        if not math.isfinite(value) or value <= 0.0:
+            raise ValueError(f"{name} must be positive and finite, got {value!r}")
+
+
 def pd_gains(plant, plant_context, model_instance, bandwidth=PD_BANDWIDTH, damping=PD_DAMPING):
     """(kp, kd) per joint of ``model_instance``: m_j w^2 and 2 zeta m_j w.
 
     m_j is row j's sum of |M| at the context's q (a Gershgorin bound of the inertia
     the joint can see), not the diagonal entry: on a chain the proximal joints
     drag the whole distal arm along, and diagonal scaling leaves slow coupled modes.
+    ``bandwidth`` (rad/s) and ``damping`` must be positive and finite (a zero bandwidth
+    is no spring: the joints would not follow).
     """
+    _check_gains(bandwidth=bandwidth, damping=damping)
     M = np.abs(plant.CalcMassMatrix(plant_context))
     idx = [
         plant.get_joint_actuator(a).joint().velocity_start()
@@ -541,9 +553,7 @@ def MakeSnakeStation(
     insertion = scenario.targets.kind == "insertion"
     if arm.has_feed and not insertion:
         raise ValueError("an arm with arm.feed_range needs targets.kind 'insertion'")
-    for name, value in (("pd_bandwidth", pd_bandwidth), ("pd_damping", pd_damping)):
-        if not math.isfinite(value) or value <= 0.0:
-            raise ValueError(f"{name} must be positive and finite, got {value!r}")
+    _check_gains(pd_bandwidth=pd_bandwidth, pd_damping=pd_damping)
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
