@@ -23,14 +23,30 @@ bench: $(STAMP)
 browser: $(STAMP)
 	$(BIN)/python -m pytest -q tests/test_browser.py
 
-# Mutation testing (tools/mutants.py): each curated mutation of the core run against
-# its tests, recompiling only the kernels it can reach; prints the kill ratio and the
-# survivors. Slow (minutes per kernel mutant), so not part of `make test`. Extra
-# arguments: `make mutants MUTANTS_ARGS=--check` (seconds: every snippet still applies),
-# `MUTANTS_ARGS="--only NAME..."`.
+# Mutation testing, two kinds, each printing its score and its survivors:
+# tools/mutants.py, the curated semantic mutations of the core (the numba kernels
+# included), each run against its tests, recompiling only the kernels it can reach;
+# tools/generated_mutants.py, mutmut's generated mutants of the Python modules, one
+# module (shard) at a time against its own tests, resumed where it stopped while the
+# sources and tests are unchanged (work folders in out/mutmut/). Slow (minutes per
+# kernel mutant, minutes per module), so not part of `make test`; both run under
+# nice -n 15. Extra arguments: `make mutants MUTANTS_ARGS=--check` (seconds: every
+# curated snippet still applies), `MUTANTS_ARGS="--only NAME..."`,
+# `GENERATED_MODULES="reachability scenario"` (the shards; `--list` names them all),
+# `make mutants-generated` for the generated ones alone, `make mutants-report` for the
+# scores of the shards already run.
 MUTANTS_ARGS ?=
+GENERATED_MODULES ?= reachability scenario
+.PHONY: mutants-generated mutants-report
 mutants: $(STAMP)
-	nice -n 5 $(BIN)/python tools/mutants.py $(MUTANTS_ARGS)
+	nice -n 15 $(BIN)/python tools/mutants.py $(MUTANTS_ARGS)
+	nice -n 15 $(BIN)/python tools/generated_mutants.py $(GENERATED_MODULES)
+
+mutants-generated: $(STAMP)
+	nice -n 15 $(BIN)/python tools/generated_mutants.py $(GENERATED_MODULES)
+
+mutants-report: $(STAMP)
+	$(BIN)/python tools/generated_mutants.py --report
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
