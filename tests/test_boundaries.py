@@ -7,6 +7,7 @@ and what the solver sees in the base frame agree."""
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -404,3 +405,67 @@ def test_a_turned_base_arm_tool_is_the_world_fk():
     res = solve(arm, X_BT, q0=np.zeros(arm.nq))
     assert res.success
     np.testing.assert_allclose(arm.X_WB @ arm.fk(res.q), X_WB @ X_BT, atol=1e-4)
+
+
+# ------------------------------------------------------------------ the pipe's sampling
+def _arc_distance(P, corner, d1, d2, R, before, after):
+    """Independent oracle: distance of points P to the smooth centerline of one
+    corner rounded by radius R (the straight pieces from ``before`` m ahead of the
+    corner and to ``after`` m past it, and the tangent arc)."""
+    turn = math.acos(float(np.clip(d1 @ d2, -1.0, 1.0)))
+    t = R * math.tan(0.5 * turn)
+    a, b = corner - t * d1, corner + t * d2  # the arc's ends
+    n = np.cross(d1, d2) / np.linalg.norm(np.cross(d1, d2))
+    c = a + R * np.cross(n, d1)  # the centre, on the inner side
+    out = []
+    for p in P:
+        # the straight pieces
+        d_in = np.linalg.norm(p - (a + float(np.clip((p - a) @ d1, t - before, 0.0)) * d1))
+        d_out = np.linalg.norm(p - (b + float(np.clip((p - b) @ d2, 0.0, after - t)) * d2))
+        # the arc: the nearest point of the circle, if it lies within the arc
+        h = float((p - c) @ n)
+        w = p - c - h * n
+        best = min(d_in, d_out)
+        if np.linalg.norm(w) > 1e-12:
+            u = w / np.linalg.norm(w)
+            ua, ub = (a - c) / R, (b - c) / R
+            ang = math.atan2(float(np.cross(ua, u) @ n), float(ua @ u))
+            if 0.0 <= ang <= turn:
+                best = min(best, math.hypot(h, np.linalg.norm(w) - R))
+            best = min(best, np.linalg.norm(p - a), np.linalg.norm(p - b))
+        out.append(best)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("tol", [1e-4, 1e-5])
+def test_pipe_distances_are_within_the_chord_tolerance_of_the_smooth_curve(tol):
+    """Pipe: "every distance is exact for the polyline and within chord_tolerance of
+    the distance to the smooth curve" -- checked against the arc written here, for a
+    pipe whose base is away from the origin and turned."""
+    X = RigidTransform(RollPitchYaw(0.7, -0.2, 1.1), [2.0, -3.0, 0.5]).GetAsMatrix4()
+    corner = X[:3, :3] @ [1.0, 0.0, 0.0] + X[:3, 3]
+    d1 = X[:3, :3] @ [1.0, 0.0, 0.0]
+    d2 = X[:3, :3] @ [math.cos(1.0), math.sin(1.0), 0.0]
+    start, end = corner - 0.8 * d1, corner + 0.9 * d2
+    R = 0.35
+    pipe = Pipe([start, corner, end], 0.1, R, chord_tolerance=tol)
+    rng = np.random.default_rng(5)
+    s = rng.uniform(0.0, pipe.length, 200)
+    P = np.array([pipe.point_at(si)[0] for si in s]) + rng.normal(0.0, 0.04, (200, 3))
+    err = np.abs(pipe.distance(P) - _arc_distance(P, corner, d1, d2, R, 0.8, 0.9))
+    assert err.max() <= tol + 1e-12
+    # on the smooth curve itself: within the tolerance, and the sampling is real
+    on = np.array([pipe.point_at(si)[0] for si in s])
+    d_on = pipe.distance(on)
+    assert d_on.max() <= tol + 1e-12 and d_on.max() > 0.05 * tol
+
+
+@pytest.mark.parametrize("tol", [0.0, -1e-4, NAN, INF])
+def test_pipe_chord_tolerance_at_its_boundary(tol):
+    with pytest.raises(ValueError, match="chord_tolerance"):
+        Pipe([[0, 0, 0], [1, 0, 0], [1, 1, 0]], 0.1, 0.3, chord_tolerance=tol)
+
+
+def test_a_chord_tolerance_finer_than_the_arc_sample_cap_is_a_value_error():
+    with pytest.raises(ValueError, match="chord_tolerance"):
+        Pipe([[0, 0, 0], [1, 0, 0], [1, 1, 0]], 0.1, 0.3, chord_tolerance=1e-14)

@@ -8,8 +8,9 @@ the one module to mutate and its tests), so shards never share mutmut's state an
 module's results stay until its source or its tests change: the copy is keyed by a
 hash of them, and a shard whose key is unchanged resumes where it stopped (mutmut
 skips the mutants it already checked). The numba kernels are not mutated (mutmut
-leaves decorated functions alone); the first run of a shard compiles them once in its
-copy. Mutants of the kernels are the curated list's (``tools/mutants.py``).
+leaves decorated functions alone); the copy starts with the tree's compiled kernels
+(a shard of a module that holds kernels recompiles them once). Mutants of the kernels
+are the curated list's (``tools/mutants.py``).
 
 ``tools/equivalent_mutants.txt`` lists the survivors argued equivalent (one
 ``<mutant name>  <reason>`` a line); they are reported but not counted.
@@ -17,6 +18,7 @@ copy. Mutants of the kernels are the curated list's (``tools/mutants.py``).
     python tools/generated_mutants.py reachability scenario   # shards to run
     python tools/generated_mutants.py --report                 # scores of the shards run
     python tools/generated_mutants.py --list                   # the modules and their tests
+    python tools/generated_mutants.py reachability --only 'x__sweep__*'  # some functions
 
 Slow: minutes per module on a shared machine (each mutant reruns the tests that reach
 the mutated function, in a forked process). Runs under ``nice -n 15``.
@@ -42,7 +44,11 @@ EQUIVALENT = ROOT / "tools" / "equivalent_mutants.txt"
 # the kernel modules (arm, scene, insertion, pipe_clearance, solvers) hold kernels
 # that mutmut leaves alone, their Python functions are mutated as any other
 SHARDS = {
-    "reachability": ["tests/test_reachability.py", "tests/test_unlisted_bugs.py"],
+    "reachability": [
+        "tests/test_reachability.py",
+        "tests/test_reach_command.py",
+        "tests/test_unlisted_bugs.py",
+    ],
     "scenario": ["tests/test_scenario.py", "tests/test_boundaries.py"],
     "tracking": [
         "tests/test_tracking.py",
@@ -87,13 +93,18 @@ def _module_path(module):
     return f"drake_snake/{module}.py"
 
 
-def _key(module):
-    """A hash of what the shard's results depend on: the package, its tests, the
-    configuration this file writes."""
+def _key(module, base=ROOT):
+    """A hash of what the shard's results depend on, in the tree at ``base``: the
+    package, the shard's test files, the tests' helpers (conftest and the modules not
+    named test_*), the configuration this file writes."""
     h = hashlib.sha256()
-    files = sorted((ROOT / "drake_snake").rglob("*.py")) + sorted((ROOT / "tests").glob("*.py"))
+    tests = [base / t for t in SHARDS[module] if t.endswith(".py")]
+    helpers = [p for p in (base / "tests").glob("*.py") if not p.name.startswith("test_")]
+    files = sorted((base / "drake_snake").rglob("*.py")) + sorted(set(tests + helpers))
     for p in files:
-        h.update(str(p.relative_to(ROOT)).encode())
+        if "__pycache__" in p.parts or not p.exists():
+            continue
+        h.update(str(p.relative_to(base)).encode())
         h.update(p.read_bytes())
     h.update(json.dumps(SHARDS[module]).encode())
     return h.hexdigest()[:16]
@@ -125,9 +136,13 @@ def _prepare(module):
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
     for name in ("drake_snake", "tests", "models", "diagrams"):
         shutil.copytree(ROOT / name, work / name, ignore=ignore)
+    # the compiled kernels (their cache is keyed by the kernel sources, not the path:
+    # reused as long as the mutated module holds no kernel)
+    for kernels in (ROOT / "drake_snake" / "__pycache__").glob("kernels-*"):
+        shutil.copytree(kernels, work / "drake_snake" / "__pycache__" / kernels.name)
     shutil.copy2(ROOT / "pyproject.toml", work / "pyproject.toml")
     (work / "setup.cfg").write_text(_setup_cfg(module))
-    stamp.write_text(key)
+    stamp.write_text(_key(module, work))
     return work
 
 
@@ -138,16 +153,19 @@ def _mutmut():
     return str(exe)
 
 
-def run_shard(module, max_children):
+def run_shard(module, max_children, only=()):
     work = _prepare(module)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["PYTHONPATH"] = str(work)
     t0 = time.perf_counter()
     cmd = ["nice", "-n", "15", _mutmut(), "run", "--max-children", str(max_children)]
+    # mutmut takes mutant names or fnmatch patterns of them (and then reruns those)
+    cmd += [f"drake_snake.{module}.{pattern}" for pattern in only]
     print(f"[{module}] {' '.join(cmd[3:])} in {work.relative_to(ROOT)}", flush=True)
     rc = subprocess.call(cmd, cwd=work, env=env)
     seconds = time.perf_counter() - t0
-    (work / "SECONDS").write_text(f"{seconds:.0f}\n")
+    with open(work / "SECONDS", "a") as fh:
+        fh.write(f"{seconds:.0f}\n")
     print(f"[{module}] mutmut exited {rc} after {seconds:.0f} s", flush=True)
     return rc
 
@@ -186,16 +204,15 @@ def report(modules):
         counted = [k for k in survived if k not in equivalent]
         scored = len(killed) + len(counted) + len(untested)
         score = len(killed) / scored if scored else 1.0
-        seconds = (WORK / module / "SECONDS").read_text().strip() if (
-            WORK / module / "SECONDS"
-        ).exists() else "?"
+        runs = WORK / module / "SECONDS"
+        seconds = sum(int(t) for t in runs.read_text().split()) if runs.exists() else "?"
         stale = (WORK / module / "KEY").read_text() != _key(module)
         rows.append((module, score, len(killed), scored, untested, counted, survived, unchecked))
         flag = " (stale: the source or the tests changed since)" if stale else ""
         print(
             f"{module:14s} {100 * score:5.1f} % killed: {len(killed)} of {scored} "
             f"({len(survived) - len(counted)} equivalent, {len(untested)} reached by no "
-            f"test, {len(unchecked)} not run; last run {seconds} s){flag}"
+            f"test, {len(unchecked)} not run; {seconds} s of runs){flag}"
         )
         for k in counted + untested:
             print(f"    {'survived' if k in counted else 'no tests'}: {k}")
@@ -210,6 +227,14 @@ def main(argv=None):
     ap.add_argument("--report", action="store_true", help="only print the shards' scores")
     ap.add_argument("--list", action="store_true", help="the modules and their tests")
     ap.add_argument("--max-children", type=int, default=1, help="parallel mutants (default 1)")
+    ap.add_argument(
+        "--only",
+        nargs="+",
+        default=(),
+        metavar="PATTERN",
+        help="only the mutants of these functions (fnmatch of mutmut's names after the "
+        "module, e.g. 'x_reach_map__*' or 'x__sweep__*'); each shard runs them",
+    )
     args = ap.parse_args(argv)
     if args.list:
         for module, tests in SHARDS.items():
@@ -220,7 +245,7 @@ def main(argv=None):
         ap.error(f"unknown modules {unknown}; the shards are {sorted(SHARDS)}")
     if not args.report:
         for module in args.modules:
-            run_shard(module, args.max_children)
+            run_shard(module, args.max_children, args.only)
     report(args.modules or list(SHARDS))
     return 0
 

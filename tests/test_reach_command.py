@@ -1,0 +1,76 @@
+"""``drake-snake reach``'s options as a user sees them in the map it writes: the
+margin and the feed range it was made with, the default folder, folders made on the
+way, the seed, the worker count, and a scenario without a pipe."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from drake_snake.cli import main
+from drake_snake.scenario import load_scenario
+
+FAST = ["--depths", "2", "--rolls", "2", "--workers", "1", "--no-progress"]
+
+
+def _run(tmp_path, *extra):
+    path = tmp_path / "r.json"
+    argv = ["reach", "curved_pipe", *FAST, "--json", str(path), "--png", str(tmp_path / "r.png")]
+    assert main([*argv, *extra]) == 0
+    return json.loads(path.read_text())
+
+
+def test_the_margin_is_the_scenarios_unless_given(tmp_path):
+    default = _run(tmp_path, "--no-feed")
+    assert default["clearance_margin_m"] == load_scenario("curved_pipe").controller.clearance_margin
+    given = _run(tmp_path, "--no-feed", "--margin", "0.002")
+    assert given["clearance_margin_m"] == 0.002
+
+
+def test_the_feed_range_is_the_default_unless_given(tmp_path):
+    # curved_pipe: the mouth 0.4 m ahead of the 2 m arm
+    assert _run(tmp_path)["feed_range_m"] == pytest.approx([0.4 - 2.0, 0.4])
+    given = _run(tmp_path, "--feed", "-0.5", "0.3")
+    assert given["feed_range_m"] == [-0.5, 0.3]
+    assert given["with_feed"] is not None
+    assert _run(tmp_path, "--no-feed")["feed_range_m"] is None
+
+
+def test_the_seed_is_recorded(tmp_path):
+    assert _run(tmp_path, "--no-feed", "--seed", "7")["seed"] == 7
+
+
+def test_the_worker_count_is_passed_on(tmp_path, monkeypatch):
+    import drake_snake.reachability as reachability
+
+    seen = {}
+    real = reachability.reach_map
+
+    def spy(*args, **kwargs):
+        seen.update(kwargs)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(reachability, "reach_map", spy)
+    _run(tmp_path, "--no-feed")
+    assert seen["workers"] == 1 and seen["depths"] == 2 and seen["rolls"] == 2
+
+
+def test_the_default_folder_is_out_in_the_working_directory(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["reach", "curved_pipe", *FAST, "--no-feed"]) == 0
+    assert (tmp_path / "out" / "curved_pipe_reach.json").is_file()
+    assert (tmp_path / "out" / "curved_pipe_reach.png").is_file()
+
+
+def test_the_folders_of_the_files_are_made(tmp_path):
+    deep = tmp_path / "a" / "b" / "map.json"
+    argv = ["reach", "curved_pipe", *FAST, "--no-feed", "--out", str(tmp_path / "o")]
+    assert main([*argv, "--json", str(deep)]) == 0
+    assert deep.is_file() and (tmp_path / "o" / "curved_pipe_reach.png").is_file()
+
+
+def test_a_scenario_without_a_pipe_is_an_error_naming_it(capsys):
+    assert main(["reach", "obstacle", *FAST]) == 2
+    err = capsys.readouterr().err
+    assert "'obstacle' has no pipe to map" in err
