@@ -34,7 +34,7 @@ POSITIVE_PARAMS = (
 
 # ------------------------------------------------------------------ ControllerParams
 @pytest.mark.parametrize("name", POSITIVE_PARAMS)
-@pytest.mark.parametrize("value", [0.0, -0.0, -1e-12, NAN, INF, -INF])
+@pytest.mark.parametrize("value", [0.0, -0.0, -1e-12, NAN, INF, -INF, "0.1", None, True])
 def test_controller_params_positive_fields_reject_their_boundary(name, value):
     params = ControllerParams(**{name: value})
     with pytest.raises(ValueError, match=rf"^controller\.{name} must be a positive finite"):
@@ -49,7 +49,7 @@ def test_controller_params_positive_fields_accept_the_smallest_positive(name):
     ControllerParams(**{name: np.float32(1e-30)}).validate()
 
 
-@pytest.mark.parametrize("value", [-1e-12, NAN, INF])
+@pytest.mark.parametrize("value", [-1e-12, NAN, INF, "0.005", None, False])
 def test_clearance_margin_rejects_its_boundary(value):
     with pytest.raises(ValueError, match=r"controller\.clearance_margin"):
         ControllerParams(clearance_margin=value).validate()
@@ -146,13 +146,13 @@ def _base():
 @pytest.mark.parametrize("value", [0.0, -0.1, NAN, INF])
 def test_scenario_periods_must_be_positive(name, value):
     scenario = dataclasses.replace(_base(), **{name: value})
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises(ValueError, match=rf"^{name} must be"):
         scenario.validate()
 
 
 @pytest.mark.parametrize("value", [-1e-9, NAN, INF])
 def test_settle_time_must_be_finite_and_not_negative(value):
-    with pytest.raises(ValueError, match="settle_time"):
+    with pytest.raises(ValueError, match=r"^settle_time must be"):
         dataclasses.replace(_base(), settle_time=value).validate()
 
 
@@ -170,7 +170,7 @@ def test_the_smallest_valid_timing_is_accepted_and_timed():
 def test_the_plant_must_be_discrete(value):
     scenario = _base()
     scenario.plant_config.time_step = value
-    with pytest.raises(ValueError, match="plant_config.time_step"):
+    with pytest.raises(ValueError, match=r"^plant_config\.time_step must be"):
         scenario.validate()
 
 
@@ -178,15 +178,16 @@ def test_a_realtime_rate_of_zero_is_valid_and_a_negative_one_is_not():
     scenario = _base()
     scenario.simulator_config.target_realtime_rate = 0.0
     scenario.validate()
-    scenario.simulator_config.target_realtime_rate = -1.0
-    with pytest.raises(ValueError, match="target_realtime_rate"):
-        scenario.validate()
+    for bad in (-1.0, NAN):
+        scenario.simulator_config.target_realtime_rate = bad
+        with pytest.raises(ValueError, match=r"^simulator_config\.target_realtime_rate must"):
+            scenario.validate()
 
 
 # ------------------------------------------------------------------ scenario arm / pipe
 @pytest.mark.parametrize("value", [0.0, -0.1, NAN, INF])
 def test_arm_joint_limit_must_be_positive(value):
-    with pytest.raises(ValueError, match="joint_limit"):
+    with pytest.raises(ValueError, match=r"^arm\.joint_limit must be"):
         dataclasses.replace(_base(), arm=ArmConfig(joint_limit=value)).validate()
 
 
@@ -203,7 +204,7 @@ def test_arm_joint_limit_must_be_positive(value):
     ],
 )
 def test_arm_sizes_at_their_boundary(field, value):
-    with pytest.raises(ValueError, match=field):
+    with pytest.raises(ValueError, match=rf"^{field}\b"):
         ArmConfig(**{field: value}).make_arm()
 
 
@@ -214,7 +215,7 @@ def test_the_smallest_arm_is_valid():
 
 @pytest.mark.parametrize("feed", [[0.5, 0.4], [0.0, NAN], [0.0], [0.0, 1.0, 2.0]])
 def test_arm_feed_range_at_its_boundary(feed):
-    with pytest.raises(ValueError, match="feed_range"):
+    with pytest.raises(ValueError, match=r"^arm\.feed_range"):
         ArmConfig(feed_range=feed).make_arm()
 
 
@@ -235,13 +236,13 @@ def _pipe_scenario(**pipe):
 
 @pytest.mark.parametrize("value", [0.0, -0.1, NAN, INF])
 def test_pipe_radius_must_be_positive(value):
-    with pytest.raises(ValueError, match="radius"):
+    with pytest.raises(ValueError, match=r"^radius must be"):
         _pipe_scenario(radius=value).validate()
 
 
 @pytest.mark.parametrize("value", [-1e-9, NAN])
 def test_pipe_blend_radius_must_not_be_negative(value):
-    with pytest.raises(ValueError, match="blend_radius"):
+    with pytest.raises(ValueError, match=r"^blend_radius must be"):
         _pipe_scenario(blend_radius=value).validate()
 
 
@@ -249,7 +250,7 @@ def test_pipe_blend_radius_must_not_be_negative(value):
 def test_target_count_must_be_a_positive_integer(count):
     scenario = _pipe_scenario()
     scenario.targets.count = count
-    with pytest.raises(ValueError, match="count"):
+    with pytest.raises(ValueError, match=r"^targets\.count must be"):
         scenario.validate()
 
 
@@ -428,7 +429,7 @@ def _arc_distance(P, corner, d1, d2, R, before, after):
         best = min(d_in, d_out)
         if np.linalg.norm(w) > 1e-12:
             u = w / np.linalg.norm(w)
-            ua, ub = (a - c) / R, (b - c) / R
+            ua = (a - c) / R
             ang = math.atan2(float(np.cross(ua, u) @ n), float(ua @ u))
             if 0.0 <= ang <= turn:
                 best = min(best, math.hypot(h, np.linalg.norm(w) - R))
