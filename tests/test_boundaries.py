@@ -240,6 +240,15 @@ def test_pipe_radius_must_be_positive(value):
         _pipe_scenario(radius=value).validate()
 
 
+@pytest.mark.parametrize(
+    "centerline",
+    [[[0.3, 0, 0], [2.0, NAN, 0]], [[0.3, 0], [2.0, 0]], [0.3, 0.0, 0.0], [[[0.3, 0, 0]]]],
+)
+def test_pipe_centerline_is_named_by_its_full_path(centerline):
+    with pytest.raises(ValueError, match=r"^pipe\.centerline"):
+        _pipe_scenario(centerline=centerline).validate()
+
+
 @pytest.mark.parametrize("value", [-1e-9, NAN])
 def test_pipe_blend_radius_must_not_be_negative(value):
     with pytest.raises(ValueError, match=r"^blend_radius must be"):
