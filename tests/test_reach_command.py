@@ -74,3 +74,54 @@ def test_a_scenario_without_a_pipe_is_an_error_naming_it(capsys):
     assert main(["reach", "obstacle", *FAST]) == 2
     err = capsys.readouterr().err
     assert "'obstacle' has no pipe to map" in err
+
+
+def test_no_progress_draws_no_bar_even_on_a_terminal(tmp_path, monkeypatch):
+    """--no-progress: "no progress bar on stderr"; without it the bar is drawn on a
+    terminal."""
+    import io
+    import sys
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    argv = ["reach", "curved_pipe", "--depths", "2", "--rolls", "2", "--workers", "1"]
+    argv += ["--no-feed", "--out", str(tmp_path)]
+    for extra, drawn in (([], True), (["--no-progress"], False)):
+        tty = Tty()
+        monkeypatch.setattr(sys, "stderr", tty)
+        assert main([*argv, *extra]) == 0
+        assert ("2/2 depths" in tty.getvalue()) is drawn, extra
+
+
+@pytest.mark.parametrize("feed", [False, True])
+def test_the_summary_states_the_maps_fractions_and_files(tmp_path, capsys, feed):
+    """The printed summary: the depth and roll counts, the time the map took (no more
+    than the command did), the fractions of the JSON it wrote (with the feed's only
+    when mapped) and the two files."""
+    import re
+    import time
+
+    path, png = tmp_path / "m.json", tmp_path / "m.png"
+    argv = ["reach", "curved_pipe", *FAST, "--json", str(path), "--png", str(png)]
+    t0 = time.perf_counter()
+    assert main([*argv, *([] if feed else ["--no-feed"])]) == 0
+    wall = time.perf_counter() - t0
+    out = capsys.readouterr().out
+    frac = json.loads(path.read_text())["reachable_fraction"]
+    m = re.search(
+        r"2 depths x 2 rolls in ([0-9.]+) s; reachable with the base fixed ([0-9.]+)%", out
+    )
+    assert m, out
+    assert 0.0 <= float(m.group(1)) <= wall + 0.05
+    assert float(m.group(2)) == pytest.approx(100 * frac["fixed_base"], abs=0.05)
+    with_feed = re.search(r", with the feed ([0-9.]+)%", out)
+    if feed:
+        assert with_feed and float(with_feed.group(1)) == pytest.approx(
+            100 * frac["with_feed"], abs=0.05
+        )
+    else:
+        assert with_feed is None and frac["with_feed"] is None
+        assert re.search(r"fixed [0-9.]+%\n", out)
+    assert f"wrote {path} and {png}" in out
