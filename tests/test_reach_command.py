@@ -125,3 +125,22 @@ def test_the_summary_states_the_maps_fractions_and_files(tmp_path, capsys, feed)
         assert with_feed is None and frac["with_feed"] is None
         assert re.search(r"fixed [0-9.]+%\n", out)
     assert f"wrote {path} and {png}" in out
+
+
+def test_the_sweep_measures_the_start_roll_about_the_path_frame():
+    """The roll sweep starts "from the start shape's own roll": the roll of a tool pose
+    about the path frame's x axis, from its y axis, wherever the frame stands."""
+    import math
+
+    import numpy as np
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    from drake_snake.reachability import _roll_of
+
+    X_ref = RigidTransform(RollPitchYaw(0.3, -0.5, 1.2), [0.8, -0.4, 0.6]).GetAsMatrix4()
+    for roll in np.linspace(-3.0, 3.0, 13):
+        c, s = math.cos(roll), math.sin(roll)
+        X = X_ref.copy()
+        X[:3, :3] = X_ref[:3, :3] @ np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+        X[:3, 3] += [0.1, 0.2, -0.3]  # the roll does not depend on where the tool is
+        assert _roll_of(X, X_ref) == pytest.approx(roll, abs=1e-12)
