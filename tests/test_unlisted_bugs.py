@@ -92,7 +92,6 @@ def test_the_insertion_plan_is_converged_only_when_it_keeps_the_margin(narrow_in
     the bore with params.clearance_margin to spare", else insert(): a CONVERGED plan
     clears the wall by the margin, measured by sampling."""
     arm, pipe, ctrl = narrow_insertion
-    converged_in_bends = 0
     for depth in (0.3, 0.6, 0.9, 1.2):
         f, q, status, c = ctrl.plan(depth)
         measured = sampled_clearance(arm, pipe, q, f)
@@ -101,16 +100,12 @@ def test_the_insertion_plan_is_converged_only_when_it_keeps_the_margin(narrow_in
         if status is Status.CONVERGED:
             assert measured >= MARGIN - 2e-4, depth
             assert np.linalg.norm(tip - pipe.point_at(depth)[0]) <= 1e-5
-            converged_in_bends += depth > 0.45
     # on the straight (depth 0.3 m) the plan is the exact shape: every joint point on
     # the centerline's axis, the arm straight and 12 mm clear
     f, q, status, c = ctrl.plan(0.3)
     assert status is Status.CONVERGED
     np.testing.assert_allclose(q, 0.0, atol=1e-9)
     assert sampled_clearance(arm, pipe, q, f) == pytest.approx(0.0395 - 0.0275, abs=1e-9)
-    # the exact shape in the bends is nearer the wall than the margin, robustly so
-    # (the plans there are SCFABRIK's answers, converged or not)
-    assert converged_in_bends <= 3
 
 
 def test_the_exact_shape_in_a_bend_is_inside_the_margin(narrow_insertion):
