@@ -225,6 +225,26 @@ def test_the_roll_sweep_ends_at_its_first_roll_not_found():
         assert row.any() and not row.all()
 
 
+def test_the_roll_sweep_turns_both_ways():
+    """0.2 m into the pipe the tool can take every roll, and the sweep turns "each way"
+    from the start's roll: the whole row is reached, on either side of the start, on
+    a grid of 36 rolls and of 72."""
+    arm = SnakeArm.paper()
+    pipe = Pipe([[0.4, 0, 0], [1.55, 0, 0], [1.55, 1.5, 0]], 0.14, blend_radius=1.0)
+    for rolls in (36, 72):
+        rmap = reach_map(
+            arm,
+            pipe,
+            depths=[0.2],
+            rolls=rolls,
+            clearance_margin=MARGIN,
+            feed_range=None,
+            workers=1,
+            progress=False,
+        )
+        assert rmap.fixed[0].all(), "".join("#" if v else "." for v in rmap.fixed[0])
+
+
 # ------------------------------------------------------------------ scene
 def _ball(name="ball", xyz=(1.0, 0.0, 0.1), radius=0.05):
     from types import SimpleNamespace
