@@ -479,3 +479,35 @@ def test_pipe_chord_tolerance_at_its_boundary(tol):
 def test_a_chord_tolerance_finer_than_the_arc_sample_cap_is_a_value_error():
     with pytest.raises(ValueError, match="chord_tolerance"):
         Pipe([[0, 0, 0], [1, 0, 0], [1, 1, 0]], 0.1, 0.3, chord_tolerance=1e-14)
+
+
+# ------------------------------------------------------------------ scenario obstacles
+@pytest.mark.parametrize(
+    ("shape", "size", "match"),
+    [
+        ("box", [0.1, NAN, 0.1], r"^obstacle 'post' size"),
+        ("box", [0.1, 0.0, 0.1], r"^obstacle 'post' \(box\) size must be 3 positive"),
+        ("sphere", [-0.05], r"^obstacle 'post' \(sphere\) size must be 1 positive"),
+        ("cylinder", [0.05], r"^obstacle 'post' \(cylinder\) size must be 2 positive"),
+        ("cone", [0.1], r"^obstacle 'post' shape must be one of"),
+    ],
+)
+def test_obstacle_sizes_at_their_boundary(shape, size, match):
+    from drake_snake.scenario import ObstacleConfig
+
+    with pytest.raises(ValueError, match=match):
+        ObstacleConfig(name="post", shape=shape, size=size).validate()
+
+
+def test_the_smallest_obstacle_is_valid():
+    from drake_snake.scenario import ObstacleConfig
+
+    ObstacleConfig(name="speck", shape="sphere", size=[TINY]).validate()
+
+
+@pytest.mark.parametrize("X_WO", [None, "origin", np.eye(4)])
+def test_an_obstacle_pose_must_be_a_transform_named_by_the_obstacle(X_WO):
+    from drake_snake.scenario import ObstacleConfig
+
+    with pytest.raises(ValueError, match=r"^obstacle 'post' X_WO must be"):
+        ObstacleConfig(name="post", X_WO=X_WO).validate()
