@@ -511,3 +511,37 @@ def test_an_obstacle_pose_must_be_a_transform_named_by_the_obstacle(X_WO):
 
     with pytest.raises(ValueError, match=r"^obstacle 'post' X_WO must be"):
         ObstacleConfig(name="post", X_WO=X_WO).validate()
+
+
+# ------------------------------------------------------------------ scenario targets
+@pytest.mark.parametrize("name", ["s_start", "s_end"])
+@pytest.mark.parametrize("value", [-1e-9, NAN, INF, 1.7 + 1e-9])
+def test_target_arc_lengths_at_their_boundary(name, value):
+    scenario = _pipe_scenario()  # a straight pipe 1.7 m long
+    setattr(scenario.targets, name, value)
+    with pytest.raises(ValueError, match=rf"^targets\.{name} must"):
+        scenario.validate()
+
+
+def test_target_arc_lengths_at_both_ends_of_the_pipe_are_valid():
+    """s in [0, length], both ends included: the first and last waypoints are the
+    centerline's ends."""
+    scenario = _pipe_scenario()
+    scenario.targets.s_start, scenario.targets.s_end = 0.0, 1.7
+    X = scenario.validate().make_targets()
+    np.testing.assert_allclose(X[0, :3, 3], [0.3, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(X[-1, :3, 3], [2.0, 0.0, 0.0], atol=1e-12)
+
+
+@pytest.mark.parametrize("depths", [[-1e-9], [NAN], [], [0.1, 99.0]])
+def test_insertion_depths_at_their_boundary(depths):
+    scenario = load_scenario("insertion")
+    scenario.targets.depths = depths
+    with pytest.raises(ValueError, match=r"^targets\.depths"):
+        scenario.validate()
+
+
+def test_insertion_depths_at_the_mouth_are_valid():
+    scenario = load_scenario("insertion")
+    scenario.targets.depths = [0.0]
+    np.testing.assert_array_equal(scenario.validate().make_depths(), [0.0])
