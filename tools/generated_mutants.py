@@ -49,7 +49,11 @@ SHARDS = {
         "tests/test_reach_command.py",
         "tests/test_unlisted_bugs.py",
     ],
-    "scenario": ["tests/test_scenario.py", "tests/test_boundaries.py"],
+    "scenario": [
+        "tests/test_scenario.py",
+        "tests/test_scenario_keys.py",
+        "tests/test_boundaries.py",
+    ],
     "tracking": [
         "tests/test_tracking.py",
         "tests/test_tracking_events.py",
@@ -78,7 +82,7 @@ SHARDS = {
         "tests/test_unlisted_bugs.py",
     ],
     "demo": ["tests/test_demo.py"],
-    "cli": ["tests/test_demo.py", "tests/test_reachability.py"],
+    "cli": ["tests/test_demo.py", "tests/test_reachability.py", "tests/test_reach_command.py"],
     "model": ["tests/test_model.py", "tests/test_insertion_station.py"],
     "arm": ["tests/test_arm.py"],
 }
