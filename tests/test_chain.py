@@ -329,6 +329,9 @@ def test_the_controller_drives_a_corpus_snake_to_its_target():
     builder.Connect(sg.get_query_output_port(), ctrl.GetInputPort("geometry_query"))
     diagram = builder.Build()
     sim = Simulator(diagram)
+    # kept for the session: a diagram holding a Python system is not to be freed under
+    # the systems that still refer to its plant (drake 1.51 never frees the system)
+    _BUILDERS.append((diagram, sim, ctrl, plant, sg))
     sim.AdvanceTo(4.0)
     pc = plant.GetMyContextFromRoot(sim.get_context())
     X = plant.CalcRelativeTransform(pc, plant.world_frame(), plant.GetFrameByName("tool", instance))

@@ -30,6 +30,9 @@ plant_config:
 HOLD = 2.0  # the largest move is rate-limited and settles in about 1.5 s
 TRACKING_TOL = 1e-4  # 0.1 mm
 ORIENTATION_TOL = np.radians(0.01)
+#: the diagram and simulator, kept for the session: a diagram holding a Python system is
+#: not to be freed under the systems that still refer to its plant
+_KEEP = []
 
 
 def _stiffness_driver():
@@ -92,6 +95,7 @@ def loop():
         controller.get_desired_state_output_port(), station.GetInputPort("snake.desired_state")
     )
     simulator = Simulator(builder.Build())
+    _KEEP.append((simulator, station, controller))
     tool = plant.GetFrameByName("tool", instance)
     measured = []
     for i in range(len(X_WT)):

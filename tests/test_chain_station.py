@@ -13,6 +13,9 @@ from drake_snake.chain import SerialChain
 from drake_snake.scenario import Scenario, load_scenario
 
 TRACKING_TOL = 1e-4  # 0.1 mm
+#: the stations and simulators, kept for the session: a diagram holding a Python system
+#: is not to be freed under the systems that still refer to its plant
+_KEEP = []
 ORIENTATION_TOL = np.radians(0.01)
 
 
@@ -52,6 +55,7 @@ def run(request, tmp_path_factory):
     path.write_text(scenario_text(model, poses, 2.0))
     station = MakeSnakeStation(load_scenario(path))
     simulator = Simulator(station)
+    _KEEP.append((station, simulator))
     source = station.target_source()
     measured = []
     for i in range(len(poses)):
