@@ -15,7 +15,12 @@ _SOURCE_ROOT = Path(__file__).resolve().parents[1]
 
 
 def _data_dir(module, source_folder):
-    """Directory of a data subpackage; the repo folder when the checkout is not installed."""
+    """Directory of a data subpackage: the repo folder when the package is imported from
+    a source checkout (so a second checkout uses its own models, not the installed
+    one's), else the installed data package."""
+    fallback = _SOURCE_ROOT / source_folder
+    if fallback.is_dir() and (_SOURCE_ROOT / "pyproject.toml").is_file():
+        return fallback
     try:
         root = importlib.resources.files(module)
     except ModuleNotFoundError:
@@ -31,11 +36,6 @@ def _data_dir(module, source_folder):
     for location in (spec.submodule_search_locations or []) if spec is not None else []:
         if Path(location).is_dir():
             return Path(location)
-    # an un-installed checkout imported from the source tree (e.g. `python -m pytest`
-    # at the repo root without `pip install -e .`): the folders sit next to the package
-    fallback = _SOURCE_ROOT / source_folder
-    if fallback.is_dir() and (_SOURCE_ROOT / "pyproject.toml").is_file():
-        return fallback
     raise FileNotFoundError(
         f"cannot find the data package {module!r}; is drake-snake installed (pip install .)?"
     )

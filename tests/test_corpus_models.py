@@ -105,13 +105,14 @@ class Design:
 ALT_PITCH, ALT_LIMIT = 0.06, math.radians(60.0)
 
 
-def _alternating_chain(n, feed):
-    """Joints ALT_PITCH apart (the first ALT_PITCH past the root), each frame rolled 90 deg."""
+def _alternating_chain(n, feed, pitch=ALT_PITCH, limit=ALT_LIMIT, first=ALT_PITCH):
+    """Joints ``pitch`` apart (the first ``first`` past the root), each frame rolled 90
+    deg, the tool ``pitch`` past the last joint."""
     chain = [Dof("insert", 0, "prismatic", X_AXIS, 0.0, 1.5)] if feed else []
     for k in range(n):
-        chain.append(_pose((ALT_PITCH, 0, 0), (0.0 if k == 0 else HALF_PI, 0, 0)))
-        chain.append(Dof(f"joint_{k}", 0, "revolute", Z_AXIS, -ALT_LIMIT, ALT_LIMIT))
-    chain.append(_pose((ALT_PITCH, 0, 0)))
+        chain.append(_pose((first if k == 0 else pitch, 0, 0), (0.0 if k == 0 else HALF_PI, 0, 0)))
+        chain.append(Dof(f"joint_{k}", 0, "revolute", Z_AXIS, -limit, limit))
+    chain.append(_pose((pitch, 0, 0)))
     return tuple(chain)
 
 
@@ -159,7 +160,8 @@ def _cad_chain():
     return tuple(chain)
 
 
-# 15 (16 modules) or 11 (12 modules) quarter rolls about x: the tool is rolled -90 deg
+# 15 (16 modules), 11 (12 modules) or 19 (20 modules) quarter rolls about x: the tool
+# is rolled -90 deg
 _ROLLED = _rot(X_AXIS, -HALF_PI)
 
 DESIGNS = {
@@ -173,6 +175,16 @@ DESIGNS = {
             _ROLLED,
             0.02,
             16,
+        ),
+        Design(
+            "alternating_snake_20.urdf",
+            "base",
+            # the paper arm's length: joint 0 at the root, 20 x 0.1 m, +-45 deg
+            _alternating_chain(20, feed=False, pitch=0.1, limit=math.pi / 4, first=0.0),
+            (2.0, 0, 0),
+            _ROLLED,
+            0.0275,
+            20,
         ),
         Design(
             "welded_snake_16.urdf",
