@@ -1,12 +1,16 @@
 """Certify the pipe gauntlet independently of SCFABRIK: Drake InverseKinematics + SNOPT.
 
     .venv/bin/python benchmarks/gauntlet_certify.py [--count 100] [--jobs 1] [--redo]
+        [--model alternating_snake_20.urdf] [--no-polish]
 
 For every waypoint of every generated pipe (drake_snake.gauntlet.generate), in pose and
-pointing mode, the arm's MultibodyPlant (drake_snake.model.add_arm) is asked for a
-configuration that meets the target (position and orientation / pointing constraints)
-and keeps every sampled link point past the entry plane, and every link's crossing of
-that plane, within ``bore - link radius - margin`` of the centerline polyline.
+pointing mode, the arm's MultibodyPlant (the paper arm's by drake_snake.model.add_arm,
+or with ``--model`` a corpus model's own URDF/SDF, whose pipes and paths are generated
+for its SerialChain) is asked for a configuration that meets the target (position and
+orientation / pointing constraints) and keeps every sampled point of the body polyline
+(each segment, joint origin to the next or to the tool, on the body that carries it)
+past the entry plane, and every segment's crossing of that plane, within
+``bore - link radius - margin`` of the centerline polyline.
 Feasibility decides: a constraints-only solve from the arm laid along the centerline
 (and, for pointing, from the pose answer), then continuation from every certified
 waypoint to its uncertified neighbours both ways along the path until nothing
@@ -16,9 +20,11 @@ waypoint is certified when an answer meets the target to the tracking tolerances
 measure and dense sampling (drake_snake.gauntlet.dense_clearance); otherwise it is
 dropped. Each certified answer is then polished with the Eq. 6 joint-angle variance
 (§5.3) as the cost, from itself and from the previous waypoint's polished answer; the
-polish is kept only when it checks and has lower variance. The result (the q of least
-variance) is written to drake_snake/data/gauntlet.npz after every pipe; a run cut
-short resumes from it (``--redo`` recertifies everything).
+polish is kept only when it checks and has lower variance (``--no-polish``: the
+feasible q is kept as it is, and the file says so). The result (the q of least
+variance) is written to drake_snake/data/gauntlet.npz (a corpus model's to
+drake_snake/data/gauntlet_<model>.npz) after every pipe; a run cut short resumes from
+it (``--redo`` recertifies everything).
 """
 
 from __future__ import annotations
@@ -40,9 +46,11 @@ from pydrake.solvers import SnoptSolver, SolverOptions
 
 from drake_snake.arm import SnakeArm
 from drake_snake.gauntlet import (
-    CERTIFIED_PATH,
     DEFAULT_COUNT,
     DEFAULT_SEED,
+    certified_path,
+    corpus_chain,
+    corpus_plant,
     dense_clearance,
     generate,
     laid_along,
@@ -67,23 +75,30 @@ FEED_ANGLE = math.radians(6.0)
 
 
 class Certifier:
-    """Drake IK with bore constraints for one arm (the plant built once)."""
+    """Drake IK with bore constraints for one arm (the plant built once): the paper
+    arm's plant (``model`` None) or a corpus model's own (its file in models/corpus/)."""
 
-    def __init__(self, arm):
+    def __init__(self, arm, model=None):
         self.arm = arm
-        plant = MultibodyPlant(time_step=0.0)
-        inst = add_arm(plant, SnakeArm(arm.n_modules, arm.link_lengths, arm.link_radii,
-                                       arm.q_lower, arm.q_upper))  # fmt: skip
-        plant.Finalize()
+        t = np.linspace(0.0, 1.0, SAMPLES_PER_LINK)
+        if model is None:
+            plant = MultibodyPlant(time_step=0.0)
+            inst = add_arm(plant, SnakeArm(arm.n_modules, arm.link_lengths, arm.link_radii,
+                                           arm.q_lower, arm.q_upper))  # fmt: skip
+            plant.Finalize()
+            self.links = [plant.GetBodyByName(n, inst).body_frame() for n in link_names(arm)]
+            names = joint_names(arm)
+            self.p_L = [np.vstack([a * t, 0 * t, 0 * t]) for a in arm.link_lengths]
+            self.lengths = np.asarray(arm.link_lengths, float)
+        else:
+            plant, _, inst = corpus_plant(model)
+            names = list(arm.joint_names)
+            self.links, self.p_L = _segments(plant, inst, names, t)
+            self.lengths = np.asarray(arm.segment_lengths, float)
         self.plant = plant
         self.ctx = plant.CreateDefaultContext()
         self.tool = plant.GetFrameByName("tool", inst)
-        self.links = [plant.GetBodyByName(n, inst).body_frame() for n in link_names(arm)]
-        self.index = np.array(
-            [plant.GetJointByName(n, inst).position_start() for n in joint_names(arm)]
-        )
-        t = np.linspace(0.0, 1.0, SAMPLES_PER_LINK)
-        self.p_L = [np.vstack([a * t, 0 * t, 0 * t]) for a in arm.link_lengths]
+        self.index = np.array([plant.GetJointByName(n, inst).position_start() for n in names])
         self.radii = np.repeat(arm.link_radii, SAMPLES_PER_LINK)
         self.solver = SnoptSolver()
         sid = self.solver.solver_id()
@@ -98,6 +113,26 @@ class Certifier:
         self.solves, self.infos = 0, {}
         n = arm.nq
         self.Q_var = 2.0 * (np.eye(n) - np.ones((n, n)) / n) / n
+
+    def check_plant(self, rng, trials=5):
+        """The largest tool-position and body-point differences (m) between the plant and
+        the arm's FK at random q within the limits (the two must be one arm)."""
+        worst = 0.0
+        for _ in range(trials):
+            q = rng.uniform(self.arm.q_lower, self.arm.q_upper)
+            qp = self.to_plant(q)
+            self.plant.SetPositions(self.ctx, qp)
+            X = self.plant.CalcRelativeTransform(self.ctx, self.plant.world_frame(), self.tool)
+            P, _ = self._points(qp)
+            S = SAMPLES_PER_LINK
+            J = self.arm.joint_points(q)
+            worst = max(
+                worst,
+                float(np.max(np.abs(X.translation() - self.arm.fk(q)[:3, 3]))),
+                float(np.max(np.abs(P[::S] - J[:-1]))),
+                float(np.max(np.abs(P[S - 1 :: S] - J[1:]))),
+            )
+        return worst
 
     def to_arm(self, q_plant):
         return np.asarray(q_plant, float)[self.index]
@@ -184,7 +219,7 @@ class Certifier:
         ik.AddPositionConstraint(self.tool, np.zeros(3), world, p - 2e-6, p + 2e-6)
         # the orientation as positions of tool-fixed points seen from the target frame
         # (a trace bound on the rotation is ill-conditioned at a tight tolerance)
-        d = float(np.mean(self.arm.link_lengths))
+        d = float(np.mean(self.lengths))
         X_WA = RigidTransform(RotationMatrix(X[:3, :3]), p)
         w = 0.3 * TOL_ORIENTATION * d
         ik.AddPositionConstraint(self.tool, [d, 0.0, 0.0], world, X_WA,
@@ -235,6 +270,24 @@ class Certifier:
         return exact >= margin and dense_clearance(self.arm, pipe, q) >= margin
 
 
+def _segments(plant, inst, names, t):
+    """The body frame carrying each segment of a chain read from ``plant`` (joint j's
+    child body: the segment from joint j's origin to the next joint's, or to the tool,
+    lies on it and the bodies welded to it) and the segment's points at fractions t in
+    that frame, from the plant's own frames (constant: the frames are welded)."""
+    ctx = plant.CreateDefaultContext()
+    joints = [plant.GetJointByName(n, inst) for n in names]
+    ends = [j.frame_on_parent() for j in joints[1:]] + [plant.GetFrameByName("tool", inst)]
+    frames, points = [], []
+    for joint, end in zip(joints, ends, strict=True):
+        F = joint.child_body().body_frame()
+        A = plant.CalcRelativeTransform(ctx, F, joint.frame_on_child()).translation()
+        B = plant.CalcRelativeTransform(ctx, F, end).translation()
+        frames.append(F)
+        points.append(A[:, None] + np.outer(B - A, t))
+    return frames, points
+
+
 def feed_in(cert, pipe, X_goal, mode, margin, q_start):
     """Continuation: the tool moved in short steps from where the laid-along arm has it
     to X_goal, each solve warm-started from the last; the last q."""
@@ -254,7 +307,7 @@ def _variance(q):
     return float(np.var(q))
 
 
-def certify_mode(cert, pipe, X, mode, margin, laid, rng, seeds=None):
+def certify_mode(cert, pipe, X, mode, margin, laid, rng, seeds=None, polish=True):
     """Certify one path in one mode: (feasible (n,), q of least variance (n, nq)).
 
     Seeds (the pose answers, for pointing) and the laid-along arm at every waypoint,
@@ -310,6 +363,8 @@ def certify_mode(cert, pipe, X, mode, margin, laid, rng, seeds=None):
     # that was not the feasible q: pointing seeded by the pose's polished answers),
     # then from the neighbours' polished answers forward and backward
     Qv = Q.copy()
+    if not polish:
+        return ok, Qv
 
     def improve(i, q0):
         qp = cert.polish(pipe, X[i], mode, q0, margin)
@@ -332,31 +387,53 @@ def certify_mode(cert, pipe, X, mode, margin, laid, rng, seeds=None):
 
 def certify_pipe(args):
     """(index, {mode: (feasible, q_minvar)}, seconds, SNOPT solves) of one pipe."""
-    index, count, seed, margin = args
+    index, count, seed, margin, model, polish = args
     t0 = time.perf_counter()
-    gp = generate(count, seed)[index]
-    arm = SnakeArm.paper()
-    cert = _certifier(arm)
+    arm = _arm(model)
+    gp = _pipes(count, seed, model)[index]
+    cert = _certifier(arm, model)
     cert.solves, cert.infos = 0, {}
     pipe = gp.pipe()
     X = gp.targets(pipe)
     rng = np.random.default_rng([seed, index])
     laid = laid_along(arm, pipe)
     out = {}
-    out["pose"] = certify_mode(cert, pipe, X, "pose", margin, laid, rng)
+    out["pose"] = certify_mode(cert, pipe, X, "pose", margin, laid, rng, polish=polish)
     # a pose answer meets the pointing target too: it seeds pointing
     out["pointing"] = certify_mode(cert, pipe, X, "pointing", margin, laid, rng,
-                                   seeds=out["pose"][1])  # fmt: skip
+                                   seeds=out["pose"][1], polish=polish)  # fmt: skip
     return index, out, time.perf_counter() - t0, cert.solves, dict(cert.infos)
 
 
 _CERT = {}
 
 
-def _certifier(arm):
-    if "c" not in _CERT:
-        _CERT["c"] = Certifier(arm)
-    return _CERT["c"]
+def _arm(model):
+    """The paper arm (None) or the corpus model's SerialChain, read once per process."""
+    key = ("arm", model)
+    if key not in _CERT:
+        _CERT[key] = SnakeArm.paper() if model is None else corpus_chain(model)
+    return _CERT[key]
+
+
+def _pipes(count, seed, model):
+    """The generated pipes for the model's arm, once per process."""
+    key = ("pipes", count, seed, model)
+    if key not in _CERT:
+        _CERT[key] = generate(count, seed, arm=None if model is None else _arm(model))
+    return _CERT[key]
+
+
+def _certifier(arm, model=None):
+    key = ("cert", model)
+    if key not in _CERT:
+        _CERT[key] = Certifier(arm, model)
+        if model is not None:
+            # the independent plant and the chain must be one arm
+            err = _CERT[key].check_plant(np.random.default_rng(0))
+            if err > 1e-9:
+                raise RuntimeError(f"the plant of {model} and its chain differ by {err:.3g} m")
+    return _CERT[key]
 
 
 def main(argv=None):
@@ -365,17 +442,23 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=DEFAULT_SEED)
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--margin", type=float, default=MARGIN)
-    ap.add_argument("--out", default=str(CERTIFIED_PATH))
+    ap.add_argument("--model", default=None,
+                    help="a corpus model file (models/corpus/), default the paper arm")  # fmt: skip
+    ap.add_argument("--out", default=None, help="default: certified_path(model)")
+    ap.add_argument("--no-polish", action="store_true",
+                    help="keep the feasible q (no Eq. 6 polish; faster)")  # fmt: skip
     ap.add_argument("--only", type=int, nargs="*", help="pipe indices (a dry run, not saved)")
     ap.add_argument("--redo", action="store_true", help="recertify pipes already done")
     a = ap.parse_args(argv)
-    pipes = generate(a.count, a.seed)
+    if a.out is None:
+        a.out = str(certified_path(a.model))
+    pipes = _pipes(a.count, a.seed, a.model)  # generated before the workers fork
     results = {} if a.redo or a.only else _resume(a, pipes)
     todo = a.only if a.only else [i for i in range(a.count) if i not in results]
     if results:
         print(f"resuming: {len(results)} pipes done, {len(todo)} to go", flush=True)
     t0 = time.time()
-    work = [(i, a.count, a.seed, a.margin) for i in todo]
+    work = [(i, a.count, a.seed, a.margin, a.model, not a.no_polish) for i in todo]
     data = None
     with multiprocessing.get_context("fork").Pool(a.jobs) as pool:
         for i, out, sec, solves, infos in pool.imap_unordered(certify_pipe, work):
@@ -408,6 +491,8 @@ def _resume(a, pipes):
         return {}
     if int(data["seed"]) != a.seed or float(data["margin"]) != a.margin:
         return {}
+    if (str(data["model"]) if "model" in data else None) != a.model:
+        return {}
     done = data["done"].astype(bool)
     results = {}
     for i in range(min(int(data["count"]), a.count)):
@@ -426,7 +511,7 @@ def _resume(a, pipes):
 
 def _save(a, pipes, results):
     """Write the certified set; pipes not yet certified are marked in ``done``."""
-    nq = SnakeArm.paper().nq
+    nq = _arm(a.model).nq
     offsets = np.concatenate([[0], np.cumsum([len(p.s) for p in pipes])])
     c_off = np.concatenate([[0], np.cumsum([len(p.centerline) for p in pipes])])
     data = {
@@ -438,6 +523,13 @@ def _save(a, pipes, results):
         "centerlines": np.vstack([p.centerline for p in pipes]),
         "done": np.array([i in results for i in range(a.count)]),
     }
+    if a.model is not None:
+        # a corpus model's paths depend on its chain: the file names the model and
+        # keeps the waypoints' arc lengths and rolls, which load_certified checks
+        data["model"] = a.model
+        data["s"] = np.concatenate([p.s for p in pipes])
+        data["roll"] = np.concatenate([p.roll for p in pipes])
+        data["polished"] = not a.no_polish
     for mode in ("pose", "pointing"):
         empty = [(np.zeros(len(p.s), bool), np.full((len(p.s), nq), np.nan)) for p in pipes]
         got = [results[i][mode] if i in results else empty[i] for i in range(a.count)]

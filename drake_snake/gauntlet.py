@@ -1,11 +1,14 @@
 """A seeded gauntlet of pipes for Alg. 4 (§4.2, §5.3-5.4): elbows, S-bends, double bends,
 helices and straight pipes with a roll sweep, each with a tool path along its centerline.
 
-numpy only. :func:`generate` is deterministic in its seed; :func:`load_certified` reads
-the certified set (waypoints whose feasibility an independent Drake IK found, see
-``benchmarks/gauntlet_certify.py``); :func:`evaluate` runs :func:`drake_snake.track` over
+numpy only (pydrake only to read a corpus model). :func:`generate` is deterministic in
+its seed and serves the paper's arm or any :class:`drake_snake.SerialChain`;
+:func:`load_certified` reads a certified set (waypoints whose feasibility an independent
+Drake IK found, see ``benchmarks/gauntlet_certify.py``): the paper arm's, or a corpus
+chain's (:func:`certified_path`); :func:`evaluate` runs :func:`drake_snake.track` over
 it; :func:`dense_clearance` measures a configuration's clearance by dense sampling of
-the links against the centerline polyline, independently of the solver's own measure.
+the body polyline against the centerline polyline, independently of the solver's own
+measure.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_snake.arm import SnakeArm
+from drake_snake.chain import SerialChain
 from drake_snake.pipe import Pipe
 from drake_snake.rotation import rot_x, smallest_rotation
 
@@ -26,8 +30,12 @@ __all__ = [
     "DEFAULT_SEED",
     "FAMILIES",
     "GauntletPipe",
+    "certified_path",
+    "corpus_chain",
+    "corpus_plant",
     "dense_clearance",
     "evaluate",
+    "fit_points",
     "generate",
     "load_certified",
 ]
@@ -41,6 +49,46 @@ SPACING = 0.005
 #: the roll sweep of the straight family: at most this many rad per waypoint
 MAX_ROLL_STEP = math.radians(1.6)
 CERTIFIED_PATH = Path(__file__).with_name("data") / "gauntlet.npz"
+
+
+def certified_path(model=None):
+    """Where the certified set of ``model`` lives: the paper arm's (None) or a corpus
+    model's, ``drake_snake/data/gauntlet_<file stem>.npz``."""
+    if model is None:
+        return CERTIFIED_PATH
+    return CERTIFIED_PATH.with_name(f"gauntlet_{Path(str(model)).stem}.npz")
+
+
+def corpus_chain(model):
+    """The :class:`drake_snake.SerialChain` of the corpus model ``model`` (a file in
+    models/corpus/, e.g. "alternating_snake_20.urdf"), its root welded at the world
+    origin, link radii from its collision geometry."""
+    from drake_snake.model import chain_from_plant
+
+    plant, scene_graph, instance = corpus_plant(model)
+    return chain_from_plant(plant, instance, scene_graph=scene_graph)
+
+
+def corpus_plant(model):
+    """(plant, scene_graph, instance): the corpus model ``model`` in a finalized
+    continuous MultibodyPlant, its root body (``base``) welded at the world origin."""
+    from pydrake.geometry import SceneGraph
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from drake_snake.resources import PACKAGE_NAME, add_package, models_dir
+
+    if not isinstance(model, str) or not (models_dir() / "corpus" / model).is_file():
+        raise ValueError(f"model must name a file in models/corpus/, got {model!r}")
+    plant = MultibodyPlant(time_step=0.0)
+    scene_graph = SceneGraph()
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    parser = Parser(plant)
+    add_package(parser.package_map())
+    (instance,) = parser.AddModels(url=f"package://{PACKAGE_NAME}/corpus/{model}")
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", instance))
+    plant.Finalize()
+    return plant, scene_graph, instance
 
 
 @dataclass(frozen=True)
@@ -84,14 +132,18 @@ def generate(count=DEFAULT_COUNT, seed=DEFAULT_SEED, arm_length=None, arm=None):
     """``count`` pipes, the families in turn, from ``np.random.default_rng(seed)``; the
     rng is drawn in sequence, so pipe i does not depend on ``count`` (a larger count
     extends the set). The pipes and paths are made for ``arm`` (None: the paper's,
-    :meth:`SnakeArm.paper`): the path's depth is where that arm laid along the pipe
-    reaches, its roll that arm's natural roll there; ``arm_length`` (m, None: the
-    arm's length) sets how deep the bends lie. The bore radii (80-160 mm) do not scale
-    with the arm."""
+    :meth:`SnakeArm.paper`; or any :class:`drake_snake.SerialChain`): the path's depth
+    is where that arm laid along the pipe reaches, its roll that arm's natural roll
+    there; ``arm_length`` (m, None: the arm's length) sets how deep the bends lie. The
+    centerlines depend on ``arm_length`` only (an arm of the paper arm's length gets the
+    paper arm's pipes, with its own paths). The bore radii (80-160 mm) do not scale with
+    the arm."""
     if isinstance(count, bool) or int(count) != count or count < 1:
         raise ValueError(f"count must be a positive integer, got {count!r}")
-    if arm is not None and not isinstance(arm, SnakeArm):
-        raise ValueError(f"arm must be a SnakeArm or None, got {type(arm).__name__}")
+    if arm is not None and not isinstance(arm, (SnakeArm, SerialChain)):
+        raise ValueError(f"arm must be a SnakeArm, a SerialChain or None, got {type(arm).__name__}")
+    if isinstance(arm, SerialChain) and arm.has_feed:
+        raise ValueError("arm must have no base feed (the gauntlet's base is fixed)")
     if arm_length is None:
         arm_length = 2.0 if arm is None else arm.length  # the paper's arm: 10 x 0.2 m
     rng = np.random.default_rng(seed)
@@ -171,20 +223,72 @@ def _hermite_length(p1, t1):
 
 
 def laid_along(arm, pipe):
-    """Joint angles (clipped to the limits) of ``arm`` laid from the base along the
+    """Joint angles (within the limits) of ``arm`` laid from the base along the
     generator's way to the mouth and on along the centerline: its joint points on that
-    curve, one link length apart."""
+    curve, one link length apart (a SnakeArm's exactly, by Shape2angle; a SerialChain's
+    nearest by :func:`fit_points`)."""
     p1, t1 = pipe.point_at(0.0)
     ss = np.linspace(0.0, pipe.length, 600)
     curve = np.vstack([hermite(p1, t1)[:-1]] + [pipe.point_at(si)[0][None, :] for si in ss])
-    P = [np.zeros(3)]
+    if isinstance(arm, SnakeArm):
+        lengths, P0 = arm.link_lengths, np.zeros(3)
+    else:
+        lengths, P0 = arm.segment_lengths, arm.joint_points(np.zeros(arm.nq))[0]
+    P = [P0]
     j = 1
-    for a in arm.link_lengths:
+    for a in lengths:
         while j < len(curve) - 1 and np.linalg.norm(curve[j] - P[-1]) < a:
             j += 1
         dv = curve[j] - P[-1]
         P.append(P[-1] + a * dv / np.linalg.norm(dv))
-    return arm.clip(arm.angles_from_points(np.array(P), tol=1e-6))
+    if isinstance(arm, SnakeArm):
+        return arm.clip(arm.angles_from_points(np.array(P), tol=1e-6))
+    return fit_points(arm, np.array(P))
+
+
+#: :func:`fit_points`' iterations and finite-difference step (rad)
+FIT_ITERATIONS = 60
+FIT_STEP = 1e-7
+
+
+def fit_points(arm, P, q0=None):
+    """Joint angles within the limits whose body polyline ``arm.joint_points(q)`` is
+    nearest the points P (n+1, 3) in the least-squares sense: Levenberg-Marquardt on
+    the finite-difference Jacobian, each step clipped to the limits, at most
+    :data:`FIT_ITERATIONS` steps (from ``q0``, default zero)."""
+    P = np.asarray(P, float)
+    n = arm.nq
+    if P.shape != (n + 1, 3) or not np.all(np.isfinite(P)):
+        raise ValueError(f"P must be a finite ({n + 1}, 3) array, got shape {P.shape}")
+    q = np.zeros(n) if q0 is None else arm.clip(np.asarray(q0, float))
+
+    def residual(x):
+        return (arm.joint_points(x)[1:] - P[1:]).ravel()
+
+    r = residual(q)
+    cost = float(r @ r)
+    lam = 1e-3
+    for _ in range(FIT_ITERATIONS):
+        J = np.empty((r.size, n))
+        for k in range(n):
+            dq = q.copy()
+            dq[k] += FIT_STEP
+            J[:, k] = (residual(dq) - r) / FIT_STEP
+        H, g = J.T @ J, J.T @ r
+        improved = False
+        for _ in range(10):
+            step = np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-9), -g)
+            qn = arm.clip(q + step)
+            rn = residual(qn)
+            cn = float(rn @ rn)
+            if cn < cost:
+                q, r, cost, improved = qn, rn, cn, True
+                lam = max(lam / 3.0, 1e-9)
+                break
+            lam *= 10.0
+        if not improved or cost < 1e-20:
+            break
+    return q
 
 
 def natural_roll(pipe, arm):
@@ -292,9 +396,11 @@ def _transported(pipe, s):
 
 # ---------------------------------------------------------------------- clearance
 def dense_clearance(arm, pipe, q, samples=64):
-    """Minimum clearance (m) of q's links to ``pipe``, by sampling every link at
-    ``samples`` points (and where it crosses the entry plane) against the
-    centerline polyline; only points past the entry plane count (+inf if none)."""
+    """Minimum clearance (m) of q's links to ``pipe``, by sampling every segment of the
+    body polyline ``arm.joint_points(q)`` (of radius ``arm.link_radii``; any arm that
+    has both: a SnakeArm, a SerialChain) at ``samples`` points (and where it crosses
+    the entry plane) against the centerline polyline; only points past the entry plane
+    count (+inf if none)."""
     P = arm.joint_points(q)
     t = np.linspace(0.0, 1.0, samples)
     A, B = P[:-1], P[1:]
@@ -331,27 +437,48 @@ def _polyline_distance(X, V):
 
 
 # ---------------------------------------------------------------------- certified set
-def load_certified(path=None):
-    """The certified gauntlet: a dict with ``pipes`` (the generated GauntletPipe list,
-    regenerated from the stored seed and count) and, per mode ("pose", "pointing"),
+def load_certified(path=None, model=None):
+    """The certified gauntlet of the paper arm (``model`` None) or of a corpus model
+    (``model``: its file, e.g. "alternating_snake_20.urdf"), from ``path`` (None:
+    :func:`certified_path` of the model): a dict with ``arm`` (the SnakeArm or
+    SerialChain it was certified for; a file certified for a corpus model names it),
+    ``model``, ``pipes`` (the generated GauntletPipe list, regenerated for that arm
+    from the stored seed and count) and, per mode ("pose", "pointing"),
     ``feasible`` (list of bool arrays, one per pipe) and ``q_minvar`` (the certified
-    configuration of least Eq. 6 variance found, NaN where none); ``margin`` the
+    configuration of least Eq. 6 variance found, NaN where none; with ``polished``
+    False the feasible configuration, not polished); ``margin`` the
     clearance they were certified
     with (m); ``done`` which pipes the certifier has been through (a run cut short
     leaves the rest uncertified, not infeasible). ValueError if the stored centerlines
-    differ from the generator's."""
-    path = CERTIFIED_PATH if path is None else Path(path)
+    (or, where stored, the waypoints' arc lengths and rolls) differ from the
+    generator's, or the file was certified for another model."""
+    path = certified_path(model) if path is None else Path(path)
+    if model is not None and not path.is_file():
+        raise ValueError(f"no certified gauntlet for model {model!r} at {path}")
     with np.load(path, allow_pickle=False) as z:
         data = {k: z[k] for k in z.files}
+    stored = str(data["model"]) if "model" in data else None
+    if model is not None and stored != model:
+        raise ValueError(f"certified data at {path} is for model {stored!r}, not {model!r}")
+    arm = SnakeArm.paper() if stored is None else corpus_chain(stored)
     seed, count = int(data["seed"]), int(data["count"])
-    pipes = generate(count, seed)
+    pipes = generate(count, seed, arm=None if stored is None else arm)
     offsets = data["offsets"]
     for i, gp in enumerate(pipes):
         c = data["centerlines"][data["c_offsets"][i] : data["c_offsets"][i + 1]]
         if c.shape != gp.centerline.shape or not np.allclose(c, gp.centerline, atol=1e-9):
             raise ValueError(f"certified data at {path} does not match pipe {gp.name}")
+        for key in ("s", "roll"):
+            v = data[key][offsets[i] : offsets[i + 1]] if key in data else None
+            g = getattr(gp, key)
+            if v is not None and (v.shape != g.shape or not np.allclose(v, g, atol=1e-9)):
+                raise ValueError(f"certified data at {path} does not match pipe {gp.name}")
     done = data["done"].astype(bool) if "done" in data else np.ones(count, bool)
     out = {
+        "arm": arm,
+        "model": stored,
+        # False: q_minvar is the certifier's feasible q, not polished towards Eq. 6
+        "polished": bool(data["polished"]) if "polished" in data else True,
         "pipes": pipes,
         "margin": float(data["margin"]),
         "seed": seed,
@@ -373,10 +500,13 @@ def evaluate(
     certified, mode="pose", method="scfabrik", margin=0.005, pipes=None, arm=None, **options
 ):
     """Run :func:`drake_snake.track` over the certified gauntlet; a list of per-pipe
-    dicts (see :func:`summarise`). ``pipes``: indices to run (default all)."""
+    dicts (see :func:`summarise`). ``pipes``: indices to run (default all); ``arm``:
+    None for the arm the set was certified for."""
     from drake_snake.tracking import track
 
-    arm = SnakeArm.paper() if arm is None else arm
+    if arm is None:
+        arm = certified.get("arm")
+        arm = SnakeArm.paper() if arm is None else arm
     rows = []
     idx = range(len(certified["pipes"])) if pipes is None else pipes
     for i in idx:

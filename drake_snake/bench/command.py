@@ -83,6 +83,14 @@ def build_parser():
         "(017_double_bend) or families (helix)",
     )
     p.add_argument(
+        "--model",
+        metavar="FILE",
+        default=None,
+        help="with --pipes: the gauntlet of a corpus model (a file in models/corpus/ "
+        "with a certified set in drake_snake/data/, e.g. alternating_snake_20.urdf) "
+        "instead of the paper arm's; SCFABRIK only",
+    )
+    p.add_argument(
         "--count",
         metavar="N",
         type=int,
@@ -123,16 +131,16 @@ def run(sizes, methods, progress):
     return bench
 
 
-def run_pipes(quick, methods, progress, certified=None, only=None, count=None):
+def run_pipes(quick, methods, progress, certified=None, only=None, count=None, model=None):
     """The gauntlet section alone (``only`` / ``count``: a subset of the pipes, see
-    :func:`drake_snake.bench.gauntlet_section.chosen_pipes`); returns the
-    :class:`Bench` with its rows."""
+    :func:`drake_snake.bench.gauntlet_section.chosen_pipes`; ``model``: a corpus
+    model's gauntlet); returns the :class:`Bench` with its rows."""
     import pydrake.common  # noqa: F401
 
     logging.getLogger("drake").setLevel(logging.ERROR)
     bench = Bench(sizes=sets.QUICK if quick else sets.FULL, methods=tuple(methods),
                   progress=progress)  # fmt: skip
-    section_gauntlet(bench, quick, certified=certified, only=only, count=count)
+    section_gauntlet(bench, quick, certified=certified, only=only, count=count, model=model)
     if not bench.rows.get("gauntlet"):
         bench.errors.append("gauntlet: no method produced a row")
     return bench
@@ -150,11 +158,14 @@ def main(argv=None):
     t0 = time.perf_counter()
     machine = machine_info()
     progress = Progress("bench", enabled=not args.no_progress)
+    if args.model is not None and not args.pipes:
+        raise ValueError("--model goes with --pipes (the gauntlet of a corpus model)")
     if args.pipes:
         only = None if args.only is None else args.only.split(",")
         if args.count is not None and args.count < 1:
             raise ValueError(f"--count must be a positive integer, got {args.count}")
-        bench = run_pipes(args.quick, methods, progress, only=only, count=args.count)
+        bench = run_pipes(args.quick, methods, progress, only=only, count=args.count,
+                          model=args.model)  # fmt: skip
     else:
         bench = run(sizes, methods, progress)
     elapsed = time.perf_counter() - t0

@@ -8,6 +8,8 @@ so, the largest joint step over the dense path, the minimum clearance and the
 configurations inside the wall (waypoints and dense path), time per tracking step
 (median / p95, the cold start excluded), the extra sub-step solves, and the median
 ratio of the Eq. 6 variance to the certifier's least-variance configuration.
+The paper arm's gauntlet by default; a corpus chain's (``model``) on its own certified
+set, SCFABRIK only (the baselines serve the paper arm's Hooke modules).
 """
 
 from __future__ import annotations
@@ -17,7 +19,6 @@ import time
 
 import numpy as np
 
-from drake_snake.arm import SnakeArm
 from drake_snake.bench.paper_sections import PIPE_BLIND
 from drake_snake.gauntlet import dense_clearance, load_certified
 from drake_snake.solvers.constraints import pack_constraints
@@ -184,7 +185,11 @@ def summarise_pipes(rows):
 def warm_fallbacks(arm, pipe, margin):
     """Compile (or load) the kernels that track() calls from Python only on its
     fallbacks (a joint-space move's clearance, a held waypoint's status and FK), which
-    a short warm-up track may never reach, so that no timed step compiles them."""
+    a short warm-up track may never reach, so that no timed step compiles them (the
+    paper arm's; a SerialChain's fallbacks go through its Solver, warmed by the
+    warm-up tracks: its clearance by the pipe's own measure)."""
+    if not hasattr(arm, "link_lengths"):
+        return float(pipe.clearance(arm, np.zeros(arm.nq))[1])
     cons = pack_constraints(arm, pipe, None, margin)
     q = as_c(np.zeros(arm.nq))
     c = float(clearance_of(q, as_c(arm.link_lengths), cons))
@@ -199,16 +204,28 @@ def _worst_key(row):
 
 
 def section_gauntlet(
-    bench, quick, certified=None, margin=GAUNTLET_MARGIN, methods=None, only=None, count=None
+    bench,
+    quick,
+    certified=None,
+    margin=GAUNTLET_MARGIN,
+    methods=None,
+    only=None,
+    count=None,
+    model=None,
 ):
     """The gauntlet table (``bench.rows["gauntlet"]``), the TrackResults and the worst
     case of SCFABRIK for the plot (``bench.plots["gauntlet"]``). Quick: the first
     :data:`QUICK_PIPES` certified pipes and no Drake IK. ``only`` / ``count``: the
-    pipes chosen by :func:`chosen_pipes` (a subset for quick comparisons)."""
-    cert = load_certified() if certified is None else certified
-    arm = SnakeArm.paper()
+    pipes chosen by :func:`chosen_pipes` (a subset for quick comparisons). ``model``:
+    a corpus model's certified set (its file in models/corpus/) instead of the paper
+    arm's; the arm is the one the set was certified for."""
+    cert = load_certified(model=model) if certified is None else certified
+    arm = cert["arm"]
+    general = cert.get("model") is not None
     if methods is None:
         methods = [m for m in GAUNTLET_METHODS if m in bench.methods]
+    if general:
+        methods = [m for m in methods if m == "scfabrik"]
     if quick:
         methods = [m for m in methods if not m.startswith("drake_ik")]
     # compile (or load) every kernel the methods use before anything is timed
@@ -226,6 +243,7 @@ def section_gauntlet(
         gp = cert["pipes"][first[0]]
         bench.guarded("gauntlet warm-up fallbacks", warm_fallbacks, arm, gp.pipe(), margin)
     store = bench.plots.setdefault("gauntlet", {"tracks": {}, "worst": None, "margin": margin})
+    store["certified"] = cert
     for method in methods:
         blind = method in PIPE_BLIND
         for mode in MODES:
@@ -258,7 +276,8 @@ def section_gauntlet(
                 bench.progress.step()
                 if res is None:
                     continue
-                fig = pipe_figures(arm, pipe, res, margin, cert[mode]["q_minvar"][i][feas])
+                q_minvar = cert[mode]["q_minvar"][i][feas] if cert.get("polished", True) else None
+                fig = pipe_figures(arm, pipe, res, margin, q_minvar)
                 fig.update(pipe=gp.name, index=i, family=gp.family)
                 rows.append(fig)
                 tracks.append((i, res))
@@ -267,6 +286,7 @@ def section_gauntlet(
             s = summarise_pipes(rows)
             s.update(
                 section="gauntlet",
+                arm=cert.get("model") or "paper arm",
                 method=method,
                 mode=mode,
                 margin_mm=1e3 * margin,

@@ -132,7 +132,8 @@ def draw_plots(bench, out_dir):
         written.append(_save(fig, out_dir / "table_iv_pipe_target.png"))
     worst = bench.plots.get("gauntlet", {}).get("worst")
     if worst is not None:
-        written.append(draw_gauntlet_worst(worst, bench.plots["gauntlet"]["margin"], out_dir))
+        g = bench.plots["gauntlet"]
+        written.append(draw_gauntlet_worst(worst, g["margin"], out_dir, g.get("certified")))
     # scaling curve
     rows = bench.rows.get("scaling", [])
     if rows:
@@ -173,16 +174,20 @@ def draw_plots(bench, out_dir):
     return written
 
 
-def draw_gauntlet_worst(worst, margin, out_dir):
+def draw_gauntlet_worst(worst, margin, out_dir, certified=None):
     """The gauntlet's worst SCFABRIK pipe: every joint angle over the dense path (the
     waypoints marked), its dense clearance, and the arm in the pipe (projected on the
-    centerline's principal plane) at its waypoints."""
+    centerline's principal plane) at its waypoints. ``certified``: the set it came from
+    (None: the paper arm's)."""
     from drake_snake.arm import SnakeArm
     from drake_snake.gauntlet import dense_clearance, generate
 
     res, row = worst["res"], worst["row"]
-    arm = SnakeArm.paper()
-    gp = generate(worst["index"] + 1)[worst["index"]]
+    if certified is None:
+        arm = SnakeArm.paper()
+        gp = generate(worst["index"] + 1)[worst["index"]]
+    else:
+        arm, gp = certified["arm"], certified["pipes"][worst["index"]]
     pipe = gp.pipe()
     path = np.asarray(res.path) if res.path is not None and len(res.path) else res.q
     fig = Figure(figsize=(15, 4.2))
