@@ -67,8 +67,9 @@ def test_generate_for_the_chain_keeps_the_pipes_and_lays_the_chain_along_them():
     mine, paper = generate(5, arm=chain), generate(5)
     assert [g.family for g in mine] == list(FAMILIES)
     for g, h in zip(mine, paper, strict=True):
-        # one arm length, one set of pipes; the paths are the chain's own
-        np.testing.assert_array_equal(g.centerline, h.centerline)
+        # one arm length (the chain's to round-off), one set of pipes; the paths are
+        # the chain's own
+        np.testing.assert_allclose(g.centerline, h.centerline, rtol=0, atol=1e-12)
         assert not np.allclose(g.roll, h.roll)
         pipe = g.pipe()
         q = laid_along(chain, pipe)
