@@ -176,6 +176,9 @@ def track(
     if not targets:
         raise ValueError("X_BT_targets must hold at least one pose")
     q_prev = np.zeros(arm.nq) if q0 is None else arm.clip(arm.check_q(q0, "q0"))
+    # without q0 (and until a failed start leaves a q to go on from) a cold start is the
+    # solver's own cold solve from the straight arm, not a warm start from it
+    have_start = q0 is not None
     solver = _solver(arm, mode, pipe, method, clearance_margin, solve_options)
     # the local-step variant, built once for the run (not per waypoint)
     local = _local_variant(solver)
@@ -187,7 +190,7 @@ def track(
         t0 = time.perf_counter()
         # until a start succeeds every waypoint is a cold start (no continuity to keep)
         if not started:
-            res = solver.solve(X, q0=q_prev, obstacles=obstacles)
+            res = solver.solve(X, q0=q_prev if have_start else None, obstacles=obstacles)
             event, seq = EVENT_COLD, [res.q]
             started = res.success
             if started and solver.pipe is not None:
@@ -208,6 +211,7 @@ def track(
             and res.clearance >= solver.clearance_margin - CLEARANCE_SLACK
         ):
             q_prev = res.q
+            have_start = True
         # the next move starts from where the tool is (short of X when it failed)
         X_prev = X if res.success else arm.fk(q_prev)
     q_all = np.array([q0 if q0 is not None else results[0].q] + [r.q for r in results], float)

@@ -21,6 +21,7 @@ import numpy as np
 
 from drake_snake.bench.paper_sections import PIPE_BLIND
 from drake_snake.gauntlet import dense_clearance, load_certified
+from drake_snake.solvers import Solver
 from drake_snake.solvers.constraints import pack_constraints
 from drake_snake.solvers.kinematics import as_c
 from drake_snake.solvers.scfabrik import NO_STATUS, clearance_of, decide_status
@@ -186,10 +187,13 @@ def warm_fallbacks(arm, pipe, margin):
     """Compile (or load) the kernels that track() calls from Python only on its
     fallbacks (a joint-space move's clearance, a held waypoint's status and FK), which
     a short warm-up track may never reach, so that no timed step compiles them (the
-    paper arm's; a SerialChain's fallbacks go through its Solver, warmed by the
-    warm-up tracks: its clearance by the pipe's own measure)."""
+    paper arm's, or a SerialChain's through its Solver's clearance measure)."""
     if not hasattr(arm, "link_lengths"):
-        return float(pipe.clearance(arm, np.zeros(arm.nq))[1])
+        measure = Solver(arm, "pose", pipe=pipe, clearance_margin=margin).clearance_measure()
+        c = measure(np.zeros(arm.nq))
+        arm.fk(np.zeros(arm.nq))
+        decide_status(0.0, 0.0, c, 1e-4, 1e-3, margin, NO_STATUS, False)
+        return c
     cons = pack_constraints(arm, pipe, None, margin)
     q = as_c(np.zeros(arm.nq))
     c = float(clearance_of(q, as_c(arm.link_lengths), cons))
