@@ -176,3 +176,30 @@ def test_scfabrik_tracks_the_chain_gauntlet_clear_with_small_steps(chain_certifi
             assert orientation_error(mode, T[:3, :3], X[k, :3, :3]) <= TOL_R + 1e-12, g.name
             ok += dense_clearance(chain, pipe, r.q) >= MARGIN - 1e-9
     assert ok >= 0.99 * n, (mode, ok, n)
+
+
+def test_bench_pipes_runs_the_chains_gauntlet(chain_certified, tmp_path):
+    """``drake-snake bench --pipes --quick --model``: SCFABRIK only (the baselines serve
+    the paper arm), rows labelled with the model, the figures by dense sampling, the
+    worst-case plot drawn for the chain."""
+    from drake_snake.bench.command import build_parser, main, run_pipes
+    from drake_snake.bench.plots import draw_plots
+    from drake_snake.progress import Progress
+
+    a = build_parser().parse_args(["--pipes", "--model", MODEL])
+    assert a.model == MODEL
+    with pytest.raises(ValueError, match="--model goes with --pipes"):
+        main(["--model", MODEL])
+    bench = run_pipes(True, ("scfabrik", "fabrik"), Progress("t", enabled=False),
+                      certified=chain_certified, count=2)  # fmt: skip
+    rows = bench.rows["gauntlet"]
+    assert {(r["method"], r["mode"]) for r in rows} == {
+        ("scfabrik", "pose"),
+        ("scfabrik", "pointing"),
+    }
+    assert all(r["arm"] == MODEL and r["pipes"] == 2 for r in rows)
+    assert all(r["var_ratio_median"] is None for r in rows)  # the set is not polished
+    for r in rows:
+        assert r["ok_frac"] >= 0.99 and r["max_step_deg"] <= 3.0 + 1e-7 and r["contacts"] == 0
+    written = draw_plots(bench, tmp_path)
+    assert any(str(p).endswith("gauntlet_worst_case.png") for p in written)
