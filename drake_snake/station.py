@@ -70,13 +70,13 @@ __all__ = [
 ]
 
 #: Bandwidth (rad/s) and damping ratio of every joint's PD; the gains are scaled per
-#: joint by the row sums of |M| (see :func:`pd_gains`). The tracking that this buys is
+#: joint by the row sums of ``|M|`` (see :func:`pd_gains`). The tracking that this buys is
 #: measured by ``drake-snake demo``; what keeps SAP converging at rest whatever the
 #: gains is :data:`PD_PRELOAD_ULPS`.
 PD_BANDWIDTH = 90.0
 PD_DAMPING = 0.6
 #: The joint preload, in units of each joint's PD stiffness times the spacing of the
-#: floats at its largest |q| (so a preload of kp * PD_PRELOAD_ULPS * ulp(q_max)).
+#: floats at its largest ``|q|`` (so a preload of kp * PD_PRELOAD_ULPS * ulp(q_max)).
 #:
 #: Why there is one: SAP stops its Newton iteration when the momentum residual is
 #: within ``abs_tolerance + rel_tolerance * scale`` (1e-14 and 1e-6 in Drake, not
@@ -85,7 +85,7 @@ PD_DAMPING = 0.6
 #: only the absolute 1e-14 is left, and the implicit PD's own round-off, about
 #: dt * kp * ulp(q) / sqrt(M_jj) (2e-14 on the proximal joints of the paper arm at
 #: 4 ms and 90 rad/s, kp up to 1.9e5 N m/rad), cannot meet it: the iteration runs out
-#: at rest (stiffer gains, longer steps and larger |q| all raise that floor). A
+#: at rest (stiffer gains, longer steps and larger ``|q|`` all raise that floor). A
 #: constant external torque on every joint (the plant's applied generalized force:
 #: a feed-forward on the actuation input would not do, SAP counts it in the PD's own
 #: impulse, which is zero at rest), held by the PD whose set point is moved by
@@ -379,7 +379,7 @@ def pd_gains(plant, plant_context, model_instance, bandwidth=PD_BANDWIDTH, dampi
 def pd_preload(plant, model_instance, kp, ulps=PD_PRELOAD_ULPS):
     """The constant joint torques (N m, or N on a prismatic feed) that the station's PD
     holds at rest, ``kp * ulps * ulp(q_max)`` per actuated joint, q_max the largest
-    |q| within the joint's position limits (see :data:`PD_PRELOAD_ULPS`)."""
+    ``|q|`` within the joint's position limits (see :data:`PD_PRELOAD_ULPS`)."""
     out = []
     for a, k in zip(plant.GetJointActuatorIndices(model_instance), kp, strict=True):
         joint = plant.get_joint_actuator(a).joint()
