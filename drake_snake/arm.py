@@ -166,15 +166,7 @@ class SnakeArm(JointSpace):
         )
 
     def __repr__(self) -> str:
-        feed = (
-            ""
-            if self._feed_range is None
-            else ", feed in [{:.4g}, {:.4g}] m".format(*self._feed_range)
-        )
-        return (
-            f"SnakeArm(n_modules={self._n}, length={self.length:.4g} m, "
-            f"q in [{np.degrees(self._lo.min()):.4g}, {np.degrees(self._hi.max()):.4g}] deg{feed})"
-        )
+        return f"SnakeArm(n_modules={self._n}, length={self.length:.4g} m, {self._limits_text()})"
 
     def __eq__(self, other):
         if not isinstance(other, SnakeArm):

@@ -288,15 +288,7 @@ class SerialChain(JointSpace):
         )  # fmt: skip
 
     def __repr__(self) -> str:
-        feed = (
-            ""
-            if self._feed_range is None
-            else ", feed in [{:.4g}, {:.4g}] m".format(*self._feed_range)
-        )
-        return (
-            f"SerialChain(n_joints={self._n}, reach={self._reach:.4g} m, q in "
-            f"[{np.degrees(self._lo.min()):.4g}, {np.degrees(self._hi.max()):.4g}] deg{feed})"
-        )
+        return f"SerialChain(n_joints={self._n}, reach={self._reach:.4g} m, {self._limits_text()})"
 
     def _key(self):
         return (

@@ -125,6 +125,16 @@ class JointSpace:
     def has_feed(self) -> bool:
         return self._feed_range is not None
 
+    def _limits_text(self) -> str:
+        """ "q in [lo, hi] deg" and the feed range, for the models' reprs."""
+        feed = (
+            ""
+            if self._feed_range is None
+            else ", feed in [{:.4g}, {:.4g}] m".format(*self._feed_range)
+        )
+        lo, hi = np.degrees(self._lo.min()), np.degrees(self._hi.max())
+        return f"q in [{lo:.4g}, {hi:.4g}] deg{feed}"
+
     def check_q(self, q: Any, name: str = "q") -> np.ndarray:
         """Return q as a float array of shape (nq,), raising ValueError otherwise."""
         return check_finite_array(name, q, (self.nq,))
