@@ -51,7 +51,7 @@ def cases(certified):
         ip[sc.I_LEVEL_COLD] = 0
         ip[sc.I_BUDGET] = BUDGET
         # the cold list: the kernel skips the warm list's leading LOCAL itself
-        cold = [t for t in solver._attempts if t != sc.LOCAL]
+        cold = [t for t in solver._attempts if t != sc.Attempt.LOCAL]
         X_all = gp.targets(pipe)
         for w in WAYPOINTS:
             if not certified["pose"]["feasible"][i][w]:
@@ -101,7 +101,7 @@ def test_the_levelled_answer_is_no_less_level_than_the_kept_attempt(cases):
     for name, solver, X, _, _ in cases:
         ip = solver._ip_env.copy()
         ip[sc.I_LEVEL_COLD] = 0
-        cold = [t for t in solver._attempts if t != sc.LOCAL]
+        cold = [t for t in solver._attempts if t != sc.Attempt.LOCAL]
         q_kept, status_kept = _kernel_call(solver, X, cold, ip)[:2]
         res = solver.solve(X)
         assert res.status is status_kept, name

@@ -30,6 +30,7 @@ from drake_snake.solvers.constraints import (
     check_point,
     exact_clearance,
     has_environment,
+    held_off,
     project_joint_point,
     violation,
 )
@@ -130,7 +131,7 @@ def _env_rows(P, W, cons, Jx, ex, max_rows, q, qn, predicted):
     depth (``predicted`` False), or free ones near the wall that the linearised step
     q -> qn would take in, held on it (``predicted`` True; the wall as an active
     inequality). Returns the number of rows written."""
-    hs_link = cons[10]
+    hs_link = cons.hs_link
     n = P.shape[0] - 1
     nq = W.shape[0]
     rows = 0
@@ -521,11 +522,7 @@ def _off_the_wall(q, kin, lo, hi, target, R_t, orient, cons, c, margin, budget, 
     for _ in range(2):
         if c >= margin - CLEARANCE_SLACK or used >= budget:
             break
-        short = margin - c + HOLD_OFF
-        tight = (
-            cons[0], cons[1], cons[2], cons[3], cons[4], cons[5] - short, cons[6], cons[7],
-            cons[8], cons[9] + short, cons[10], cons[11],
-        )  # fmt: skip
+        tight = held_off(cons, margin - c + HOLD_OFF)
         qt[:] = q
         it, tp, to = refine(
             qt, kin, lo, hi, target, R_t, orient, min(budget - used, REFINE_ITERATIONS),

@@ -4,14 +4,15 @@ The predicate (:func:`constraint_depth`) serves the projection of the reaching p
 the refinement's rows and the violation measure; :func:`exact_clearance` measures a
 configuration exactly.
 
-The constraints reach the compiled kernels as a tuple of plain arrays (see
-:func:`pack_constraints`), so that one kernel serves free space, a pipe and
-SceneGraph-derived obstacles alike.
+The constraints reach the compiled kernels as a named tuple of plain arrays
+(:class:`Constraints`, made by :func:`pack_constraints`), so that one kernel serves
+free space, a pipe and SceneGraph-derived obstacles alike.
 """
 
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 
@@ -20,6 +21,7 @@ from drake_snake.pipe_clearance import closest_on_polyline, min_segment_clearanc
 from drake_snake.solvers.kinematics import as_c, chain_from_q
 
 __all__ = [
+    "Constraints",
     "check_depth",
     "constraint_depth",
     "exact_clearance",
@@ -29,12 +31,21 @@ __all__ = [
 ]
 
 
-def pack_constraints(arm, pipe=None, obstacles=None, margin=0.0):
-    """The constraint arrays for the kernels, a tuple
+#: the environment as the kernels read it (numba takes a named tuple as a struct):
+#: the pipe's centerline polyline ``verts`` (m, 3), its unit ``dirs`` (m-1, 3) and
+#: ``lens`` (m-1,), the entry plane's point ``entry`` (3,) and unit ``normal`` (3,);
+#: the free bore radius of each joint point ``free_r`` (n+1,) and of each link
+#: ``bore`` (n,); the obstacle half-spaces ``hs_points`` (h, 3), ``hs_normals`` (h, 3),
+#: the distance each joint point keeps from them ``hs_offset`` (n+1,), the link each
+#: binds ``hs_link`` (h,), and the link radii ``link_r`` (n,)
+Constraints = namedtuple(
+    "Constraints",
+    "verts dirs lens entry normal free_r bore hs_points hs_normals hs_offset hs_link link_r",
+)
 
-    (verts (m,3), dirs (m-1,3), lens (m-1,), entry (3,), normal (3,), free_r (n+1,),
-    bore (n,), hs_points (h,3), hs_normals (h,3), hs_offset (n+1,), hs_link (h,),
-    link_r (n,)).
+
+def pack_constraints(arm, pipe=None, obstacles=None, margin=0.0):
+    """The :class:`Constraints` of an arm with a pipe and obstacles, for the kernels.
 
     ``free_r[k]`` is the free bore radius of joint point k (pipe radius - the larger
     radius of links k-1 and k - margin), ``bore[k]`` the pipe radius - link k's radius
@@ -73,13 +84,45 @@ def pack_constraints(arm, pipe=None, obstacles=None, margin=0.0):
         hs_n = np.zeros((0, 3))
         hs_link = np.zeros(0, dtype=np.int64)
     hs_off = as_c(r_pt + margin)
-    return verts, dirs, lens, entry, normal, free_r, bore, hs_p, hs_n, hs_off, hs_link, as_c(r)
+    return Constraints(
+        verts, dirs, lens, entry, normal, free_r, bore, hs_p, hs_n, hs_off, hs_link, as_c(r)
+    )
+
+
+@jit
+def free_space(n):
+    """The :class:`Constraints` of free space for n links: no pipe and no obstacle, so
+    the kernels never read the radii and offsets."""
+    return Constraints(
+        np.zeros((0, 3)),
+        np.zeros((0, 3)),
+        np.zeros(0),
+        np.zeros(3),
+        np.array([1.0, 0.0, 0.0]),
+        np.full(n + 1, np.inf),
+        np.full(n, np.inf),
+        np.zeros((0, 3)),
+        np.zeros((0, 3)),
+        np.zeros(n + 1),
+        np.zeros(0, dtype=np.int64),
+        np.zeros(n),
+    )
+
+
+@jit
+def held_off(cons, d):
+    """``cons`` with the check points held d (m) farther from the wall and the obstacle
+    planes than it asks: the free radii reduced by d, the obstacle offsets raised by d."""
+    return Constraints(
+        cons.verts, cons.dirs, cons.lens, cons.entry, cons.normal, cons.free_r - d, cons.bore,
+        cons.hs_points, cons.hs_normals, cons.hs_offset + d, cons.hs_link, cons.link_r,
+    )  # fmt: skip
 
 
 @jit
 def has_environment(cons):
     """A pipe or at least one obstacle half-space (else every point is free)."""
-    return cons[0].shape[0] >= 2 or cons[10].shape[0] > 0
+    return cons.verts.shape[0] >= 2 or cons.hs_link.shape[0] > 0
 
 
 @jit_leaf
@@ -139,7 +182,7 @@ def project_joint_point(p, k, cons, push):
     Pipe: radially back to the free bore; half-spaces: out along the normal, in turn.
     push (3,) is scratch.
     """
-    free_r, hs_off, hs_link = cons[5], cons[9], cons[10]
+    free_r, hs_off, hs_link = cons.free_r, cons.hs_offset, cons.hs_link
     moved = False
     for which in range(1 + hs_link.shape[0]):
         if which > 0 and not row_binds_point(hs_link[which - 1], k):
@@ -159,7 +202,8 @@ def check_point(P, k, cons, m):
     part in the pipe comes nearest the wall; even k: joint point k // 2), with its free
     bore radius, its obstacle offset, and how many modules move it. Returns (free
     radius, offset, moving modules)."""
-    verts, entry, normal, free_r, hs_off = cons[0], cons[3], cons[4], cons[5], cons[9]
+    verts, entry, normal = cons.verts, cons.entry, cons.normal
+    free_r, hs_off = cons.free_r, cons.hs_offset
     i = k // 2
     if k % 2 == 1:
         t = 0.5
@@ -196,7 +240,7 @@ def check_depth(m, k, which, lim, off, cons, push):
     """:func:`signed_depth` of check point k (at m, with the free radius lim and the
     offset off of :func:`check_point`) in constraint ``which``; -inf where that
     constraint does not bind check point k (:func:`check_point_binds`)."""
-    if which > 0 and not check_point_binds(cons[10][which - 1], k):
+    if which > 0 and not check_point_binds(cons.hs_link[which - 1], k):
         return -np.inf
     return signed_depth(m, which, lim, off, cons, push)
 
@@ -211,7 +255,7 @@ def violation(P, cons):
     space; 0 when all are clear."""
     if not has_environment(cons):
         return 0.0
-    hs_link = cons[10]
+    hs_link = cons.hs_link
     n = P.shape[0] - 1
     total = 0.0
     push = np.empty(3)

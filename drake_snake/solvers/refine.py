@@ -20,6 +20,7 @@ from drake_snake.solvers.constraints import (
     check_point,
     exact_clearance,
     has_environment,
+    held_off,
     violation,
 )
 from drake_snake.solvers.kinematics import advance_frame_cs, chain_from_q, task_errors
@@ -96,7 +97,7 @@ def _env_rows(P, W, cons, Jx, ex, max_rows):
     """Rows asking violated check points back into the free space: for each joint point
     and link midpoint that is too deep in the wall or an obstacle by depth d along the
     inward unit n, the row n . dp/dq with target d. Returns the number of rows."""
-    hs_link = cons[10]
+    hs_link = cons.hs_link
     n = P.shape[0] - 1
     rows = 0
     push = np.empty(3)
@@ -126,7 +127,7 @@ def _predicted_rows(P, W, cons, q, qn, Ja, ea, m, max_rows):
     that the step slides such a point along the wall instead of into it (the wall as
     an active inequality, as the joint limits are). Appended to Ja, ea from row m;
     returns the new row count."""
-    hs_link = cons[10]
+    hs_link = cons.hs_link
     n = P.shape[0] - 1
     nq = 2 * n
     push = np.empty(3)
@@ -458,10 +459,7 @@ def level(q, q0, box, clearance, a, lo, hi, target, R_t, orient, steps, gain, mi
                 return 0, clearance  # already farther from q0 than the box
     # the check points held hold_off nearer the centerline (and obstacles) than the
     # margin asks, so that the links between them keep the margin
-    tight = (
-        cons[0], cons[1], cons[2], cons[3], cons[4], cons[5] - hold_off, cons[6], cons[7],
-        cons[8], cons[9] + hold_off, cons[10], cons[11],
-    )  # fmt: skip
+    tight = held_off(cons, hold_off)
     P = np.empty((n + 1, 3))
     R = np.empty((3, 3))
     chain_from_q(q, a, P, R)

@@ -8,12 +8,19 @@ kinematics and decides its status, so one solve is one compiled call.
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numpy as np
 
 from drake_snake._jit import jit
 from drake_snake.arm import link_frames_into
-from drake_snake.solvers.constraints import VIOLATION_TOL, config_violation, exact_clearance
+from drake_snake.solvers.constraints import (
+    VIOLATION_TOL,
+    config_violation,
+    exact_clearance,
+    free_space,
+    held_off,
+)
 from drake_snake.solvers.kinematics import bend_straight, task_errors
 from drake_snake.solvers.pointing import POINT_FRAME, POINT_NONE, POINT_ROTATE
 from drake_snake.solvers.reaching import reach_loop
@@ -74,25 +81,39 @@ LEVEL_HOLD_OFF = 1e-3
 #: iterations the straightening may use per step (with its closing refinement's 4)
 STRAIGHTEN_STEP_COST = 5
 
-# Attempts. A non-negative code is a pointing step of the forward pass (pointing.py);
-# the negative codes start from another shape.
-#: the arm wound around its virtual arm (§3.2, Alg. 3)
-WINDING = -1
-#: warm starts first try the local refinement alone: the smallest change of shape
-LOCAL = -2
-#: in a pipe, a cold start first winds the arm around the centerline behind the tip
-FOLLOW = -3
-FOLLOW_OTHER_WAY = -4
-#: last resorts: restarts from fixed, spread-out shapes (deterministic, no RNG state)
-RESTART_1 = -5
-RESTART_2 = -6
+
+class Attempt(IntEnum):
+    """The shaping step of an attempt (each ends in refinement). The geometric sweeps
+    carry the forward pass's pointing step as their code (pointing.py's POINT_*, >= 0),
+    so that the kernel hands an attempt's code to the passes as it is; the other
+    starts are negative."""
+
+    #: the Alg. 1 sweeps (position only)
+    SWEEPS = POINT_NONE
+    #: the sweeps with the Alg. 2 pointing rotation
+    SWEEPS_ROTATE = POINT_ROTATE
+    #: the sweeps with the whole forward-reached tool frame turned onto the target's
+    SWEEPS_FRAME = POINT_FRAME
+    #: the arm wound around its virtual arm (§3.2, Alg. 3)
+    WINDING = -1
+    #: warm starts first try the local refinement alone: the smallest change of shape
+    LOCAL = -2
+    #: in a pipe, a cold start first winds the arm around the centerline behind the tip
+    FOLLOW = -3
+    FOLLOW_OTHER_WAY = -4
+    #: last resorts: restarts from fixed, spread-out shapes (deterministic, no RNG state)
+    RESTART_1 = -5
+    RESTART_2 = -6
+
+
+A = Attempt
 #: the shaping steps tried in turn (each attempt ends in refinement): for pose the
 #: whole-frame rotation first (it converges most often alone), then the smooth
 #: position-only shape, the Alg. 2 pointing rotation, and the virtual-arm winding
 ATTEMPTS = {
-    "position": (POINT_NONE,),
-    "pointing": (POINT_NONE, POINT_ROTATE, POINT_FRAME),
-    "pose": (POINT_FRAME, POINT_NONE, POINT_ROTATE, WINDING, RESTART_1, RESTART_2),
+    "position": (A.SWEEPS,),
+    "pointing": (A.SWEEPS, A.SWEEPS_ROTATE, A.SWEEPS_FRAME),
+    "pose": (A.SWEEPS_FRAME, A.SWEEPS, A.SWEEPS_ROTATE, A.WINDING, A.RESTART_1, A.RESTART_2),
 }
 
 #: the statuses as the kernels return them (Status in types.py)
@@ -122,9 +143,9 @@ def attempt_list(mode, warm, in_pipe, local_only, winding=True):
     """The attempts of one solve, in order (an int64 array for the kernel); ``winding``
     False leaves out the virtual-arm winding."""
     if local_only:
-        return np.array([LOCAL], dtype=np.int64)
-    first = ((LOCAL,) if warm else ()) + ((FOLLOW, FOLLOW_OTHER_WAY) if in_pipe else ())
-    rest = tuple(a for a in ATTEMPTS[mode] if winding or a != WINDING)
+        return np.array([A.LOCAL], dtype=np.int64)
+    first = ((A.LOCAL,) if warm else ()) + ((A.FOLLOW, A.FOLLOW_OTHER_WAY) if in_pipe else ())
+    rest = tuple(a for a in ATTEMPTS[mode] if winding or a != A.WINDING)
     return np.array(first + rest, dtype=np.int64)
 
 
@@ -227,11 +248,7 @@ def off_the_wall(q, a, lo, hi, target, R_t, orient, cons, clearance, margin, bud
     for _ in range(2):
         if c >= margin - CLEARANCE_SLACK or used >= budget:
             break
-        short = margin - c + HOLD_OFF
-        tight = (
-            cons[0], cons[1], cons[2], cons[3], cons[4], cons[5] - short, cons[6], cons[7],
-            cons[8], cons[9] + short, cons[10], cons[11],
-        )  # fmt: skip
+        tight = held_off(cons, margin - c + HOLD_OFF)
         qt[:] = q
         n_ref = min(budget - used, REFINE_ITERATIONS)
         it, tp, to = refine(qt, a, lo, hi, target, R_t, orient, n_ref, tol_p, tol_o, tight)
@@ -244,6 +261,145 @@ def off_the_wall(q, a, lo, hi, target, R_t, orient, cons, clearance, margin, bud
         q[:] = qt
         e_p, e_o, c = tp, to, ct
     return used, e_p, e_o, c
+
+
+@jit
+def _reference(q0, warm, lean):
+    """The straightening reference: the straight arm for a cold start, else the start
+    (continuity along a path), with ``lean`` (a pipe) moved towards the mean of its
+    joints (towards less Eq. 6 variance) by at most SHAPE_LEAN_MAX in any joint."""
+    nq = q0.shape[0]
+    qref = q0.copy() if warm else np.zeros(nq)
+    if warm and lean:
+        mean = 0.0
+        for k in range(nq):
+            mean += q0[k] / nq
+        far = 0.0
+        for k in range(nq):
+            far = max(far, abs(mean - q0[k]))
+        f = min(SHAPE_LEAN, SHAPE_LEAN_MAX / far) if far > 0.0 else 0.0
+        for k in range(nq):
+            qref[k] += f * (mean - q0[k])
+    return qref
+
+
+@jit
+def _attempt_range(attempts, warm, unreachable, start, lo, hi):
+    """Which attempts run, (first, end, the start of the shaping attempts): a cold start
+    skips the warm list's leading LOCAL; beyond reach only the first shaping attempt's
+    stretch counts (a warm start also keeps its local refinement, its stretch starting
+    from the straight arm as a cold start's does: a curled start can stretch into a
+    worse local optimum; the nearer of the two wins)."""
+    first = 1 if attempts.shape[0] > 1 and attempts[0] == Attempt.LOCAL and not warm else 0
+    n_att = attempts.shape[0]
+    start_stretch = start
+    if unreachable:
+        if attempts[first] == Attempt.LOCAL:
+            n_att = min(n_att, first + 2)
+            start_stretch = bend_straight(np.zeros(start.shape[0]), lo, hi)
+        else:
+            n_att = min(n_att, first + 1)
+    return first, n_att, start_stretch
+
+
+@jit
+def _attempt_start(attempt, q, start, start_stretch, seeds, a, lo, hi, target, R_t, cons,
+                   radius, budget, geo):  # fmt: skip
+    """The start of one attempt into q and its pointing step and geometric sweeps:
+    returns (pointing, sweeps, iterations spent, skipped). The winding is skipped when
+    the search could spend more than the ``budget`` left."""
+    nq = q.shape[0]
+    q[:] = start_stretch if attempt != Attempt.LOCAL else start
+    pointing = attempt
+    evals = 0
+    if attempt == Attempt.LOCAL:
+        pointing, geo = POINT_NONE, 0
+    elif attempt == Attempt.FOLLOW or attempt == Attempt.FOLLOW_OTHER_WAY:
+        q[:] = seeds[0 if attempt == Attempt.FOLLOW else 1]
+        pointing = POINT_NONE
+    elif attempt == Attempt.RESTART_1 or attempt == Attempt.RESTART_2:
+        phase = 1.3 if attempt == Attempt.RESTART_1 else 2.9
+        for k in range(nq):
+            q[k] = min(hi[k], max(lo[k], 0.5 * hi[k] * math.sin(phase * (k + 1))))
+        pointing = POINT_FRAME
+    elif attempt == Attempt.WINDING:
+        if budget < WINDING_EVALS_MAX:
+            return pointing, geo, 0, True
+        qw = np.empty(nq)
+        found, _, _, evals = winding_search(
+            WINDING_STEP, WINDING_MAX, radius, start, a, lo, hi, target, R_t, cons, qw
+        )
+        if found:
+            q[:] = qw
+        pointing = POINT_NONE
+    return pointing, geo, evals, False
+
+
+@jit
+def _judge(q, q0, e_p, e_o, a, lo, hi, target, R_t, orient, cons, tol_p, tol_o, margin,
+           budget, constrained, continuity, best_shape):  # fmt: skip
+    """An attempt's answer q judged: the task error decides convergence, the exact
+    clearance "clear" (a near miss taken off the wall first, q updated in place); among
+    converged answers the one that moves the joints least from q0 (``continuity``) or
+    the straightest (``best_shape``) wins. Returns (score, clear, clearance,
+    iterations); a score <= 1 has converged."""
+    nq = q.shape[0]
+    used = 0
+    score = max(e_p / tol_p, e_o / tol_o)
+    clear = True
+    c = np.inf
+    if constrained:
+        c = clearance_of(q, a, cons)
+        if score <= 1.0 and margin - NEAR_MISS < c < margin - CLEARANCE_SLACK:
+            used, e_p, e_o, c = off_the_wall(
+                q, a, lo, hi, target, R_t, orient, cons, c, margin, budget, tol_p, tol_o
+            )
+            score = max(e_p / tol_p, e_o / tol_o)
+        clear = c >= margin - CLEARANCE_SLACK
+    if continuity and score <= 1.0:
+        dev = 0.0
+        for k in range(nq):
+            dev = max(dev, abs(q[k] - q0[k]))
+        score = 1e-3 * (1.0 + dev)
+    elif best_shape and score <= 1.0:
+        qq = 0.0
+        for k in range(nq):
+            qq += q[k] * q[k]
+        score = 1e-3 * (1.0 + qq)
+    return score, clear, c, used
+
+
+@jit
+def _settle(q_out, q_clear, have_clear, c_clear, s_clear, q_any, s_any, q0, a, lo, hi,
+            target, R_t, orient, cons, constrained, tol_p, tol_o, margin, unreachable):  # fmt: skip
+    """The answer: the best clear configuration (else the start when it is clear, else
+    the best overall) into q_out, clipped, measured by forward kinematics and given its
+    status. Returns (position error, orientation error, clearance, status)."""
+    method_status = UNREACHABLE if unreachable else NO_STATUS
+    if not have_clear and constrained:
+        # no attempt stayed clear: fall back on the start if it is clear
+        c_clear = clearance_of(q0, a, cons)
+        if c_clear >= margin - CLEARANCE_SLACK:
+            q_clear[:] = q0
+            have_clear = True
+    if have_clear:
+        q_out[:] = q_clear
+        if constrained and s_clear > 1.0 and s_any <= 1.0:
+            method_status = OBSTRUCTED  # met only by configurations that cut the wall
+    else:
+        q_out[:] = q_any
+    same = have_clear
+    for k in range(q_out.shape[0]):
+        v = min(hi[k], max(lo[k], q_out[k]))
+        same = same and v == q_out[k]
+        q_out[k] = v
+    e_p, e_o = measure(q_out, a, target, R_t, orient)
+    clearance = np.inf
+    if constrained:
+        # the clear answer's exact clearance is known already (unless the clip moved it)
+        clearance = c_clear if same else clearance_of(q_out, a, cons)
+    status = decide_status(e_p, e_o, clearance, tol_p, tol_o, margin, method_status, unreachable)
+    return e_p, e_o, clearance, status
 
 
 @jit
@@ -275,35 +431,11 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
     # by winding or by bending; which is gentler cannot be told in advance)
     continuity = ip[I_CONTINUITY] != 0 and warm
     best_shape = ip[I_BEST_SHAPE] != 0 and not warm
-    qref = q0.copy() if warm else np.zeros(nq)
-    if warm and ip[I_BEST_SHAPE] != 0:
-        # in a pipe, a warm start's reference leans towards less Eq. 6 variance
-        mean = 0.0
-        for k in range(nq):
-            mean += q0[k] / nq
-        far = 0.0
-        for k in range(nq):
-            far = max(far, abs(mean - q0[k]))
-        lean = min(SHAPE_LEAN, SHAPE_LEAN_MAX / far) if far > 0.0 else 0.0
-        for k in range(nq):
-            qref[k] += lean * (mean - q0[k])
+    qref = _reference(q0, warm, ip[I_BEST_SHAPE] != 0)
     start = bend_straight(q0, lo, hi)
     reach = math.sqrt(target[0] ** 2 + target[1] ** 2 + target[2] ** 2)
     unreachable = reach > np.sum(a)
-    # attempts is the warm list: a cold start skips its leading LOCAL
-    first = 1 if attempts.shape[0] > 1 and attempts[0] == LOCAL and not warm else 0
-    n_att = attempts.shape[0]
-    start_stretch = start
-    if unreachable:
-        # beyond reach: the first shaping attempt's stretch is the best; a warm start
-        # also keeps its local refinement, its stretch starts from the straight arm (as
-        # a cold start's does: a curled start can stretch into a worse local optimum),
-        # and the nearer of the two wins
-        if attempts[first] == LOCAL:
-            n_att = min(n_att, first + 2)
-            start_stretch = bend_straight(np.zeros(nq), lo, hi)
-        else:
-            n_att = min(n_att, first + 1)
+    first, n_att, start_stretch = _attempt_range(attempts, warm, unreachable, start, lo, hi)
     # with an environment, the best configuration that stays clear wins over any that
     # does not (a clear start counts): an obstructed target still gets a clear q
     q_clear = np.empty(nq)
@@ -317,61 +449,23 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
     for t in range(first, n_att):
         if used >= budget:
             break
-        attempt = attempts[t]
-        q[:] = start_stretch if attempt != LOCAL else start
-        pointing = attempt
-        geo = min(budget - used, ip[I_GEO])
-        if attempt == LOCAL:
-            pointing, geo = POINT_NONE, 0
-        elif attempt == FOLLOW or attempt == FOLLOW_OTHER_WAY:
-            q[:] = seeds[0 if attempt == FOLLOW else 1]
-            pointing = POINT_NONE
-        elif attempt == RESTART_1 or attempt == RESTART_2:
-            phase = 1.3 if attempt == RESTART_1 else 2.9
-            for k in range(nq):
-                q[k] = min(hi[k], max(lo[k], 0.5 * hi[k] * math.sin(phase * (k + 1))))
-            pointing = POINT_FRAME
-        elif attempt == WINDING:
-            if budget - used < WINDING_EVALS_MAX:
-                continue  # the search could spend more than the iterations left
-            qw = np.empty(nq)
-            found, _, _, evals = winding_search(
-                WINDING_STEP, WINDING_MAX, radius, start, a, lo, hi, target, R_t, cons, qw
-            )
-            if found:
-                q[:] = qw
-            used += evals
-            pointing = POINT_NONE
+        pointing, geo, evals, skipped = _attempt_start(
+            attempts[t], q, start, start_stretch, seeds, a, lo, hi, target, R_t, cons, radius,
+            budget - used, min(budget - used, ip[I_GEO]),
+        )  # fmt: skip
+        if skipped:
+            continue
+        used += evals
         it, e_p, e_o = shape_and_refine(
             q, qref, a, lo, hi, target, R_t, pointing, orient, cons, geo, budget - used,
             tol_p, tol_o, constrained, ip[I_SHAPE_STEPS], fp[F_SHAPE_GAIN], fp[F_SHAPE_DROP],
         )  # fmt: skip
         used += it
-        # the task error decides convergence; the exact clearance decides "clear"
-        score = max(e_p / tol_p, e_o / tol_o)
-        clear = True
-        c = np.inf
-        if constrained:
-            c = clearance_of(q, a, cons)
-            if score <= 1.0 and margin - NEAR_MISS < c < margin - CLEARANCE_SLACK:
-                it, e_p, e_o, c = off_the_wall(
-                    q, a, lo, hi, target, R_t, orient, cons, c, margin, budget - used, tol_p,
-                    tol_o,
-                )  # fmt: skip
-                used += it
-                score = max(e_p / tol_p, e_o / tol_o)
-            clear = c >= margin - CLEARANCE_SLACK
-        if continuity and score <= 1.0:
-            # among converged answers, the one that moves the joints least wins
-            dev = 0.0
-            for k in range(nq):
-                dev = max(dev, abs(q[k] - q0[k]))
-            score = 1e-3 * (1.0 + dev)
-        elif best_shape and score <= 1.0:
-            qq = 0.0
-            for k in range(nq):
-                qq += q[k] * q[k]
-            score = 1e-3 * (1.0 + qq)
+        score, clear, c, it = _judge(
+            q, q0, e_p, e_o, a, lo, hi, target, R_t, orient, cons, tol_p, tol_o, margin,
+            budget - used, constrained, continuity, best_shape,
+        )  # fmt: skip
+        used += it
         if clear and score < s_clear:
             q_clear[:] = q
             c_clear = c
@@ -393,51 +487,11 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
                 LEVEL_MIN_DROP, tol_p, tol_o, cons, margin, LEVEL_HOLD_OFF,
             )  # fmt: skip
             used += it
-    method_status = UNREACHABLE if unreachable else NO_STATUS
-    if not have_clear and constrained:
-        # no attempt stayed clear: fall back on the start if it is clear
-        c_clear = clearance_of(q0, a, cons)
-        if c_clear >= margin - CLEARANCE_SLACK:
-            q_clear[:] = q0
-            have_clear = True
-    if have_clear:
-        q_out[:] = q_clear
-        if constrained and s_clear > 1.0 and s_any <= 1.0:
-            method_status = OBSTRUCTED  # met only by configurations that cut the wall
-    else:
-        q_out[:] = q_any
-    same = have_clear
-    for k in range(nq):
-        v = min(hi[k], max(lo[k], q_out[k]))
-        same = same and v == q_out[k]
-        q_out[k] = v
-    e_p, e_o = measure(q_out, a, target, R_t, orient)
-    clearance = np.inf
-    if constrained:
-        # the clear answer's exact clearance is known already (unless the clip moved it)
-        clearance = c_clear if same else clearance_of(q_out, a, cons)
-    status = decide_status(e_p, e_o, clearance, tol_p, tol_o, margin, method_status, unreachable)
+    e_p, e_o, clearance, status = _settle(
+        q_out, q_clear, have_clear, c_clear, s_clear, q_any, s_any, q0, a, lo, hi, target, R_t,
+        orient, cons, constrained, tol_p, tol_o, margin, unreachable,
+    )  # fmt: skip
     return max(used, 1), e_p, e_o, clearance, status
-
-
-@jit
-def free_space(n):
-    """The constraint arrays (constraints.pack_constraints) of free space for n modules:
-    no pipe and no obstacle, so the kernels never read the radii and offsets."""
-    return (
-        np.zeros((0, 3)),
-        np.zeros((0, 3)),
-        np.zeros(0),
-        np.zeros(3),
-        np.array([1.0, 0.0, 0.0]),
-        np.full(n + 1, np.inf),
-        np.full(n, np.inf),
-        np.zeros((0, 3)),
-        np.zeros((0, 3)),
-        np.zeros(n + 1),
-        np.zeros(0, dtype=np.int64),
-        np.zeros(n),
-    )
 
 
 @jit
