@@ -8,8 +8,9 @@ projection into the free space), the backward pass rebuilds an exact configurati
 from the base with each joint as a local hinge: the angle about its own axis that
 brings the next point that it moves (looking ahead past coincident axes) nearest the
 forward-reached one, clamped into its limits, the rest of the chain carried with it
-(§4.1). The local refinement, the straightening and the status are SCFABRIK's, on
-the chain's own forward kinematics (:func:`drake_snake.chain.chain_fk_into`).
+(§4.1). The local refinement and the straightening are SCFABRIK's own kernels
+(refine.py) on the chain's forward kinematics (:func:`drake_snake.chain.chain_fk_into`,
+through :func:`drake_snake.solvers.kinematics.fk_points`), the status its decision.
 
 The kinematics reach the kernels as the tuple ``kin = (X_PJ, axes, X_JT)`` with the
 tool's x axis along its pointing axis (``SerialChain.kernel_tool_pose``, as a (1, 4, 4)
@@ -22,27 +23,17 @@ import math
 
 import numpy as np
 
-from drake_snake._jit import jit, jit_leaf
-from drake_snake.chain import _advance, _axis_in, _rotate_about, chain_fk_into
+from drake_snake._jit import jit
+from drake_snake.chain import _advance, _axis_in, _rotate_about
 from drake_snake.solvers.constraints import (
-    VIOLATION_TOL,
-    check_depth,
-    check_point,
     exact_clearance,
     has_environment,
     held_off,
     project_joint_point,
     violation,
 )
-from drake_snake.solvers.kinematics import rotation_between, task_errors
-from drake_snake.solvers.refine import (
-    MAX_ENV_ROWS,
-    NEAR_WALL,
-    ORIENTATION_LENGTH,
-    _error,
-    _limited_step,
-    _solve_spd,
-)
+from drake_snake.solvers.kinematics import fk_points, rotation_between, task_errors
+from drake_snake.solvers.refine import ORIENTATION_LENGTH, refine, straighten
 from drake_snake.solvers.scfabrik import (
     CLEARANCE_SLACK,
     FREE_SHAPE_GAIN,
@@ -64,9 +55,6 @@ REFINE_ITERATIONS = 60
 #: at most this many restarts from spread-out shapes after the straight start
 #: (deterministic); the iteration budget usually ends them first
 RESTARTS = 200
-#: a refinement whose merit has not halved over this many steps has stalled (a local
-#: minimum short of the target): its attempt ends, leaving the budget to a restart
-STALL_STEPS = 12
 #: a lever arm shorter than this (m) cannot place a point: the hinge looks further on
 LEVER_EPS = 1e-9
 #: the default iteration budget of a SerialChain solve, by mode: restarts are what a
@@ -74,244 +62,6 @@ LEVER_EPS = 1e-9
 #: with unequal links and twisted axes, pose: 95.5 % of FK-random targets within 400,
 #: 99 % within 3000), and a solve that converges early uses none of the rest
 DEFAULT_MAX_ITERATIONS = {"position": 400, "pointing": 800, "pose": 3000}
-
-
-@jit
-def fk_points(q, kin, P, W, R):
-    """The chain's joint origins and tool origin P, joint axes W and tool rotation R."""
-    chain_fk_into(q, kin[0], kin[1], kin[2], P, W, R)
-
-
-@jit
-def _task_jacobian(P, W, R, J, orient):
-    """Geometric Jacobian of the tool (linear rows, then angular) into J (6, n), the roll
-    about the tool x axis removed in pointing mode, the angular rows scaled by
-    ORIENTATION_LENGTH like the error."""
-    n = W.shape[0]
-    tip = P[n]
-    for j in range(n):
-        w0, w1, w2 = W[j, 0], W[j, 1], W[j, 2]
-        r0, r1, r2 = tip[0] - P[j, 0], tip[1] - P[j, 1], tip[2] - P[j, 2]
-        J[0, j] = w1 * r2 - w2 * r1
-        J[1, j] = w2 * r0 - w0 * r2
-        J[2, j] = w0 * r1 - w1 * r0
-        J[3, j] = w0
-        J[4, j] = w1
-        J[5, j] = w2
-    if orient == 1:
-        x0, x1, x2 = R[0, 0], R[1, 0], R[2, 0]
-        for j in range(n):
-            d = x0 * J[3, j] + x1 * J[4, j] + x2 * J[5, j]
-            J[3, j] -= d * x0
-            J[4, j] -= d * x1
-            J[5, j] -= d * x2
-    for i in range(3, 6):
-        for j in range(n):
-            J[i, j] *= ORIENTATION_LENGTH
-
-
-@jit_leaf
-def _normal_row(P, W, mp, push, moving, Ja, row):
-    """Ja[row] = push . dmp/dq for the check point mp, moved by the joints before
-    ``moving`` (joint j turns about W[j] through P[j])."""
-    for j in range(W.shape[0]):
-        v = 0.0
-        if j < moving:
-            r0, r1, r2 = mp[0] - P[j, 0], mp[1] - P[j, 1], mp[2] - P[j, 2]
-            v0 = W[j, 1] * r2 - W[j, 2] * r1
-            v1 = W[j, 2] * r0 - W[j, 0] * r2
-            v2 = W[j, 0] * r1 - W[j, 1] * r0
-            v = push[0] * v0 + push[1] * v1 + push[2] * v2
-        Ja[row, j] = v
-
-
-@jit
-def _env_rows(P, W, cons, Jx, ex, max_rows, q, qn, predicted):
-    """Rows for the check points: violated ones asked back into the free space by their
-    depth (``predicted`` False), or free ones near the wall that the linearised step
-    q -> qn would take in, held on it (``predicted`` True; the wall as an active
-    inequality). Returns the number of rows written."""
-    hs_link = cons.hs_link
-    n = P.shape[0] - 1
-    nq = W.shape[0]
-    rows = 0
-    push = np.empty(3)
-    m = np.empty(3)
-    for k in range(1, 2 * n + 1):
-        lim, off, moving = check_point(P, k, cons, m)
-        for which in range(1 + hs_link.shape[0]):
-            depth = check_depth(m, k, which, lim, off, cons, push)
-            if predicted:
-                if depth > 0.0 or depth < -NEAR_WALL:
-                    continue
-            elif not depth > 0.0:
-                continue
-            if rows >= max_rows:
-                return rows
-            _normal_row(P, W, m, push, moving, Jx, rows)
-            if predicted:
-                pred = depth
-                for j in range(nq):
-                    pred -= Jx[rows, j] * (qn[j] - q[j])
-                if not pred > 0.0:
-                    continue
-            ex[rows] = depth
-            rows += 1
-    return rows
-
-
-@jit
-def refine(q, kin, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons, stall):
-    """Damped minimum-norm Gauss-Newton on q (in place) within the joint limits, the
-    environment as rows (violated check points pushed out, free ones held on the wall
-    when a step would take them in). Returns (iterations, position error, orientation
-    error). With ``stall``, a refinement whose merit has not halved in STALL_STEPS steps
-    ends there."""
-    nq = q.shape[0]
-    n = nq
-    P = np.empty((n + 1, 3))
-    W = np.empty((nq, 3))
-    R = np.empty((3, 3))
-    Pq = np.empty((n + 1, 3))
-    Wq = np.empty((nq, 3))
-    L2 = ORIENTATION_LENGTH * ORIENTATION_LENGTH
-    fk_points(q, kin, P, W, R)
-    e_p, e_o = task_errors(P, R, target, R_t, orient)
-    viol = violation(P, cons)
-    env = has_environment(cons)
-    m_task = 3 if orient == 0 else 6
-    Ja = np.empty((max(6, m_task + 2 * MAX_ENV_ROWS), nq))
-    ea = np.empty(Ja.shape[0])
-    lam2 = 1e-4
-    qn = q.copy()
-    free = np.ones(nq, dtype=np.bool_)
-    it = 0
-    merit_then = e_p * e_p + L2 * e_o * e_o + viol * viol
-    while it < max_iter and (e_p > tol_p or e_o > tol_o or viol > VIOLATION_TOL):
-        if stall and it > 0 and it % STALL_STEPS == 0:
-            merit = e_p * e_p + L2 * e_o * e_o + viol * viol
-            if merit > 0.5 * merit_then:
-                break
-            merit_then = merit
-        it += 1
-        _task_jacobian(P, W, R, Ja, orient)
-        _error(P, R, target, R_t, orient, ea)
-        n_env = 0
-        if viol > 0.0:
-            n_env = _env_rows(P, W, cons, Ja[m_task:], ea[m_task:], MAX_ENV_ROWS, q, q, False)
-        m = m_task + n_env
-        if env:
-            Pq[:, :] = P
-            Wq[:, :] = W
-        for j in range(nq):
-            free[j] = True
-        watched = not env
-        accepted = False
-        for _attempt in range(8):
-            _limited_step(Ja, ea, m, q, lo, hi, lam2, free, qn)
-            fk_points(qn, kin, P, W, R)
-            vn = violation(P, cons)
-            if not watched and vn > viol + VIOLATION_TOL:
-                watched = True
-                extra = _env_rows(Pq, Wq, cons, Ja[m:], ea[m:], Ja.shape[0] - m, q, qn, True)
-                if extra > 0:
-                    m += extra
-                    _limited_step(Ja, ea, m, q, lo, hi, lam2, free, qn)
-                    fk_points(qn, kin, P, W, R)
-                    vn = violation(P, cons)
-            np_, no_ = task_errors(P, R, target, R_t, orient)
-            if np_ * np_ + L2 * no_ * no_ + vn * vn < e_p * e_p + L2 * e_o * e_o + viol * viol:
-                q[:] = qn
-                e_p, e_o, viol = np_, no_, vn
-                lam2 = max(1e-12, lam2 * 0.1)
-                accepted = True
-                break
-            lam2 *= 10.0
-        if not accepted:
-            fk_points(q, kin, P, W, R)
-            break
-    return it, e_p, e_o
-
-
-@jit
-def _nullspace_step(q, qref, kin, lo, hi, target, R_t, orient, gain, qn):
-    """qn = q - gain (I - J+ J)(q - qref) + J+ e within the limits: the shape moved
-    towards qref without (to first order) moving the tool, the task error closed."""
-    nq = q.shape[0]
-    P = np.empty((nq + 1, 3))
-    W = np.empty((nq, 3))
-    R = np.empty((3, 3))
-    J = np.empty((6, nq))
-    e = np.empty(6)
-    fk_points(q, kin, P, W, R)
-    _task_jacobian(P, W, R, J, orient)
-    _error(P, R, target, R_t, orient, e)
-    m = 3 if orient == 0 else 6
-    A = np.zeros((m, m))
-    rhs = np.zeros(m)
-    for j in range(nq):
-        d = q[j] - qref[j]
-        for r in range(m):
-            v = J[r, j]
-            rhs[r] += v * d
-            for c in range(r + 1):
-                A[r, c] += v * J[c, j]
-    for r in range(m):
-        A[r, r] += 1e-10
-        rhs[r] = gain * rhs[r] + e[r]
-    y = _solve_spd(A, rhs)
-    for j in range(nq):
-        s = 0.0
-        for r in range(m):
-            s += J[r, j] * y[r]
-        qn[j] = min(hi[j], max(lo[j], q[j] - gain * (q[j] - qref[j]) + s))
-
-
-@jit
-def straighten(q, qref, kin, lo, hi, target, R_t, orient, tol_p, tol_o, cons):
-    """Shape control after convergence (as SCFABRIK's): null-space steps towards qref,
-    each re-converged by :func:`refine` and kept only while the task holds, the chain
-    stays clear and |q - qref|^2 drops. Returns the iterations used."""
-    nq = q.shape[0]
-    qn = q.copy()
-    P = np.empty((nq + 1, 3))
-    W = np.empty((nq, 3))
-    R = np.empty((3, 3))
-    fk_points(q, kin, P, W, R)
-    viol0 = violation(P, cons)
-    norm0 = 0.0
-    for j in range(nq):
-        norm0 += (q[j] - qref[j]) ** 2
-    used = 0
-    env = has_environment(cons)
-    for _ in range(SHAPE_STEPS):
-        gain = SHAPE_GAIN if env else FREE_SHAPE_GAIN
-        _nullspace_step(q, qref, kin, lo, hi, target, R_t, orient, gain, qn)
-        if not env:
-            # free space: a step that does not cut |q - qref|^2 enough even to first
-            # order is not worth its refinement
-            pred = 0.0
-            for j in range(nq):
-                pred += (qn[j] - qref[j]) ** 2
-            if pred >= norm0 * (1.0 - SHAPE_MIN_DROP):
-                used += 1
-                break
-        it, e_p, e_o = refine(qn, kin, lo, hi, target, R_t, orient, 4, tol_p, tol_o, cons, False)
-        used += it + 1
-        norm1 = 0.0
-        for j in range(nq):
-            norm1 += (qn[j] - qref[j]) ** 2
-        fk_points(qn, kin, P, W, R)
-        if (
-            e_p > tol_p
-            or e_o > tol_o
-            or norm1 >= norm0 * (1.0 - SHAPE_MIN_DROP)
-            or violation(P, cons) > viol0 + 1e-12
-        ):
-            break
-        q[:] = qn
-        norm0 = norm1
-    return used
 
 
 @jit
@@ -639,7 +389,11 @@ def solve_chain(q0, warm, kin, lo, hi, seg, X, cons, orient, budget, tol_p, tol_
             met = tp <= tol_p and to <= tol_o
         clear = c >= margin - CLEARANCE_SLACK
         if met and clear:
-            used += straighten(q, qref, kin, lo, hi, target, R_t, orient, tol_p, tol_o, cons)
+            gain = SHAPE_GAIN if env else FREE_SHAPE_GAIN
+            used += straighten(
+                q, qref, kin, lo, hi, target, R_t, orient, SHAPE_STEPS, gain, SHAPE_MIN_DROP,
+                tol_p, tol_o, cons,
+            )  # fmt: skip
             done = True
         score = tp * tp + L2 * to * to
         if (clear and not best_clear) or (clear == best_clear and score < best_score) or done:

@@ -1,12 +1,23 @@
-"""§2.1: the chain kinematics of the kernels (Hooke joints, links) and the task errors."""
+"""§2.1: the chain kinematics of the kernels (Hooke joints, links) and the task errors.
+
+The kernels that serve both arm models (the refinement, the straightening) take the
+model as ``kin``: a SnakeArm's link lengths ``a`` (a 1-D array: Hooke modules, joints
+2k and 2k+1 at joint point k) or a SerialChain's ``(X_PJ, axes, X_JT)`` (a tuple: one
+joint per point). :func:`fk_points`, :func:`joint_axes`, :func:`joints_per_point` and
+:func:`point_count` dispatch on that type when a kernel is compiled, so that each
+model's kernel runs its own FK with no test at run time.
+"""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+from numba.core import types
+from numba.extending import overload
 
 from drake_snake._jit import jit
+from drake_snake.chain import chain_fk_into
 
 #: orientation measure per mode: 0 none, 1 pointing (tool x axis), 2 full rotation
 ORIENT = {"position": 0, "pointing": 1, "pose": 2}
@@ -137,6 +148,97 @@ def chain_from_q(q, a, P, R):
         advance_frame(R, q[2 * k], q[2 * k + 1])
         for i in range(3):
             P[k + 1, i] = P[k, i] + a[k] * R[i, 0]
+
+
+@jit
+def hooke_axes(q, W):
+    """The joint axes W (nq, 3) of a Hooke arm at q: joint 2k's (the yaw) is the z axis
+    of the frame before module k, joint 2k+1's (the pitch) the y axis after the yaw."""
+    F = np.eye(3)
+    for k in range(q.shape[0] // 2):
+        # one cosine and sine per joint: the frame turns by the yaw, then by the pitch
+        cy, sy = math.cos(q[2 * k]), math.sin(q[2 * k])
+        cp, sp = math.cos(q[2 * k + 1]), math.sin(q[2 * k + 1])
+        W[2 * k, 0], W[2 * k, 1], W[2 * k, 2] = F[0, 2], F[1, 2], F[2, 2]
+        advance_frame_cs(F, cy, sy, 1.0, 0.0)
+        W[2 * k + 1, 0], W[2 * k + 1, 1], W[2 * k + 1, 2] = F[0, 1], F[1, 1], F[2, 1]
+        advance_frame_cs(F, 1.0, 0.0, cp, sp)
+
+
+def _is_chain(kin):
+    """A SerialChain's kinematics (a tuple), not a Hooke arm's link lengths."""
+    return isinstance(kin, (tuple, types.BaseTuple))
+
+
+def fk_points(q, kin, P, W, R):
+    """The joint points P (point_count, 3) and tool rotation R of configuration q of the
+    arm model ``kin``; a SerialChain's FK also writes its joint axes W (nq, 3), a Hooke
+    arm's leaves W to :func:`joint_axes`."""
+    if _is_chain(kin):
+        chain_fk_into(q, kin[0], kin[1], kin[2], P, W, R)
+    else:
+        chain_from_q(q, kin, P, R)
+
+
+def joint_axes(q, kin, W):
+    """The joint axes W (nq, 3) of configuration q, after :func:`fk_points` of q (which
+    has written a SerialChain's already)."""
+    if not _is_chain(kin):
+        hooke_axes(q, W)
+
+
+def joints_per_point(kin):
+    """How many joints turn about each joint point: 2 (Hooke modules) or 1."""
+    return 1 if _is_chain(kin) else 2
+
+
+def point_count(kin, nq):
+    """The number of points of the body polyline (the joint points and the tool)."""
+    return nq + 1 if _is_chain(kin) else kin.shape[0] + 1
+
+
+@overload(fk_points)
+def _fk_points(q, kin, P, W, R):
+    if _is_chain(kin):
+
+        def impl(q, kin, P, W, R):
+            chain_fk_into(q, kin[0], kin[1], kin[2], P, W, R)
+
+    else:
+
+        def impl(q, kin, P, W, R):
+            chain_from_q(q, kin, P, R)
+
+    return impl
+
+
+@overload(joint_axes)
+def _joint_axes(q, kin, W):
+    if _is_chain(kin):
+
+        def impl(q, kin, W):
+            pass
+
+    else:
+
+        def impl(q, kin, W):
+            hooke_axes(q, W)
+
+    return impl
+
+
+@overload(joints_per_point)
+def _joints_per_point(kin):
+    if _is_chain(kin):
+        return lambda kin: 1
+    return lambda kin: 2
+
+
+@overload(point_count)
+def _point_count(kin, nq):
+    if _is_chain(kin):
+        return lambda kin, nq: nq + 1
+    return lambda kin, nq: kin.shape[0] + 1
 
 
 @jit

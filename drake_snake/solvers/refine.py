@@ -23,46 +23,37 @@ from drake_snake.solvers.constraints import (
     held_off,
     violation,
 )
-from drake_snake.solvers.kinematics import advance_frame_cs, chain_from_q, task_errors
+from drake_snake.solvers.kinematics import (
+    chain_from_q,
+    fk_points,
+    joint_axes,
+    joints_per_point,
+    point_count,
+    task_errors,
+)
 
 #: metres per radian when orientation and position errors share one step
 ORIENTATION_LENGTH = 0.2
 
 
 @jit
-def _jacobian(q, a, P, R, J, W):
-    """Geometric Jacobian of the tool (rows: linear xyz, angular xyz) into J (6, nq);
-    the joint axes into W (nq, 3) (joint 2k and 2k+1 both sit at P[k])."""
-    n = a.shape[0]
-    F = np.eye(3)
-    tip = P[n]
-    for k in range(n):
-        # yaw axis: z of the frame before module k; pitch axis: y after the yaw (one
-        # cosine and sine per joint: the frame turns by the yaw, then by the pitch)
-        cy, sy = math.cos(q[2 * k]), math.sin(q[2 * k])
-        cp, sp = math.cos(q[2 * k + 1]), math.sin(q[2 * k + 1])
-        for axis_col, jcol in ((2, 2 * k), (1, 2 * k + 1)):
-            if jcol == 2 * k + 1:
-                advance_frame_cs(F, cy, sy, 1.0, 0.0)
-            w0, w1, w2 = F[0, axis_col], F[1, axis_col], F[2, axis_col]
-            W[jcol, 0], W[jcol, 1], W[jcol, 2] = w0, w1, w2
-            r0, r1, r2 = tip[0] - P[k, 0], tip[1] - P[k, 1], tip[2] - P[k, 2]
-            J[0, jcol] = w1 * r2 - w2 * r1
-            J[1, jcol] = w2 * r0 - w0 * r2
-            J[2, jcol] = w0 * r1 - w1 * r0
-            J[3, jcol] = w0
-            J[4, jcol] = w1
-            J[5, jcol] = w2
-        advance_frame_cs(F, 1.0, 0.0, cp, sp)
-
-
-@jit
-def _task_jacobian(q, a, P, R, J, W, orient):
-    """The Jacobian of the task error rows: the tool's, with the roll about the tool
-    axis removed in pointing mode (it is free there) and the angular rows scaled by
-    ORIENTATION_LENGTH like the error."""
-    nq = q.shape[0]
-    _jacobian(q, a, P, R, J, W)
+def _task_jacobian(P, W, R, J, orient, per):
+    """Geometric Jacobian of the tool (rows: linear xyz, angular xyz) into J (6, nq)
+    from the joint points P and axes W (joint j turns about W[j] through P[j // per]),
+    the roll about the tool axis removed in pointing mode (it is free there) and the
+    angular rows scaled by ORIENTATION_LENGTH like the error."""
+    nq = W.shape[0]
+    tip = P[P.shape[0] - 1]
+    for j in range(nq):
+        o = j // per
+        w0, w1, w2 = W[j, 0], W[j, 1], W[j, 2]
+        r0, r1, r2 = tip[0] - P[o, 0], tip[1] - P[o, 1], tip[2] - P[o, 2]
+        J[0, j] = w1 * r2 - w2 * r1
+        J[1, j] = w2 * r0 - w0 * r2
+        J[2, j] = w0 * r1 - w1 * r0
+        J[3, j] = w0
+        J[4, j] = w1
+        J[5, j] = w2
     if orient == 1:
         x0, x1, x2 = R[0, 0], R[1, 0], R[2, 0]
         for j in range(nq):
@@ -76,14 +67,14 @@ def _task_jacobian(q, a, P, R, J, W, orient):
 
 
 @jit_leaf
-def _normal_row(P, W, mp, push, moving, Ja, row):
+def _normal_row(P, W, mp, push, moving, per, Ja, row):
     """Ja[row] = push . dmp/dq: how fast each joint moves the check point mp along the
-    unit push (0 for joints past the ``moving`` modules that carry it), from the joint
-    points P and axes W."""
+    unit push (0 for the joints of the points from ``moving`` on, which do not carry
+    it), from the joint points P and axes W (joint j at P[j // per])."""
     for j in range(W.shape[0]):
         v = 0.0
-        if j // 2 < moving:
-            o = j // 2
+        if j // per < moving:
+            o = j // per
             r0, r1, r2 = mp[0] - P[o, 0], mp[1] - P[o, 1], mp[2] - P[o, 2]
             v0 = W[j, 1] * r2 - W[j, 2] * r1
             v1 = W[j, 2] * r0 - W[j, 0] * r2
@@ -92,13 +83,22 @@ def _normal_row(P, W, mp, push, moving, Ja, row):
         Ja[row, j] = v
 
 
+#: free check points within this distance (m) of the wall are watched by a step
+NEAR_WALL = 0.05
+
+
 @jit
-def _env_rows(P, W, cons, Jx, ex, max_rows):
-    """Rows asking violated check points back into the free space: for each joint point
-    and link midpoint that is too deep in the wall or an obstacle by depth d along the
-    inward unit n, the row n . dp/dq with target d. Returns the number of rows."""
+def _env_rows(P, W, per, cons, Jx, ex, max_rows, q, qn, predicted):
+    """Rows for the check points of the chain P (axes W), written into Jx, ex from row
+    0; returns their number. ``predicted`` False: each violated point (too deep in the
+    wall or an obstacle by depth d along the inward unit n) asked back into the free
+    space, the row n . dp/dq with target d. ``predicted`` True: each free point near the
+    wall that the linearised step q -> qn would take in, n . dp/dq dq = depth (<= 0), so
+    that the step slides it along the wall instead of into it (the wall as an active
+    inequality, as the joint limits are)."""
     hs_link = cons.hs_link
     n = P.shape[0] - 1
+    nq = W.shape[0]
     rows = 0
     push = np.empty(3)
     m = np.empty(3)
@@ -106,48 +106,23 @@ def _env_rows(P, W, cons, Jx, ex, max_rows):
         lim, off, moving = check_point(P, k, cons, m)
         for which in range(1 + hs_link.shape[0]):
             depth = check_depth(m, k, which, lim, off, cons, push)
-            if not depth > 0.0:
+            if predicted:
+                if depth > 0.0 or depth < -NEAR_WALL:
+                    continue  # violated (a row already), far from the wall, or not bound
+            elif not depth > 0.0:
                 continue
             if rows >= max_rows:
                 return rows
-            _normal_row(P, W, m, push, moving, Jx, rows)
+            _normal_row(P, W, m, push, moving, per, Jx, rows)
+            if predicted:
+                pred = depth
+                for j in range(nq):
+                    pred -= Jx[rows, j] * (qn[j] - q[j])
+                if not pred > 0.0:
+                    continue
             ex[rows] = depth
             rows += 1
     return rows
-
-
-#: free check points within this distance (m) of the wall are watched by a step
-NEAR_WALL = 0.05
-
-
-@jit
-def _predicted_rows(P, W, cons, q, qn, Ja, ea, m, max_rows):
-    """Rows for the check points that are free at P (the chain at q) but that the
-    linearised step q -> qn would take into the wall: n . dp/dq dq = depth (<= 0), so
-    that the step slides such a point along the wall instead of into it (the wall as
-    an active inequality, as the joint limits are). Appended to Ja, ea from row m;
-    returns the new row count."""
-    hs_link = cons.hs_link
-    n = P.shape[0] - 1
-    nq = 2 * n
-    push = np.empty(3)
-    mp = np.empty(3)
-    for k in range(1, 2 * n + 1):
-        lim, off, moving = check_point(P, k, cons, mp)
-        for which in range(1 + hs_link.shape[0]):
-            depth = check_depth(mp, k, which, lim, off, cons, push)
-            if depth > 0.0 or depth < -NEAR_WALL:
-                continue  # violated (a row already), far from the wall, or not bound
-            if m >= max_rows:
-                return m
-            _normal_row(P, W, mp, push, moving, Ja, m)
-            pred = depth
-            for j in range(nq):
-                pred -= Ja[m, j] * (qn[j] - q[j])
-            if pred > 0.0:
-                ea[m] = depth
-                m += 1
-    return m
 
 
 @jit
@@ -267,25 +242,35 @@ def _limited_step(Ja, ea, m, q, lo, hi, lam2, free, qn):
         qn[j] = min(hi[j], max(lo[j], qn[j]))
 
 
+#: a refinement (with ``stall``) whose merit has not halved over this many steps has
+#: stalled (a local minimum short of the target): it ends, leaving the budget to a
+#: restart
+STALL_STEPS = 12
+
+
 @jit
-def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
-    """Damped minimum-norm Gauss-Newton on q (in place) within the joint limits; points
-    that leave the free space add rows that push them back (the merit counts their
-    depth), and a step that would take free points into the wall is redone with rows
-    that hold them on it (:func:`_predicted_rows`).
+def refine(q, kin, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons, stall=False):
+    """Damped minimum-norm Gauss-Newton on q (in place) within the joint limits, on
+    the arm model ``kin`` (kinematics.py); points that leave the free space add rows
+    that push them back (the merit counts their depth), and a step that would take
+    free points into the wall is redone with rows that hold them on it
+    (:func:`_env_rows`). With ``stall``, a refinement whose merit has not halved in
+    STALL_STEPS steps ends there.
     Returns (iterations, position error, orientation error) of the final q."""
-    n = a.shape[0]
-    nq = 2 * n
-    P = np.empty((n + 1, 3))
+    nq = q.shape[0]
+    n_pts = point_count(kin, nq)
+    per = joints_per_point(kin)
+    P = np.empty((n_pts, 3))
     R = np.empty((3, 3))
     W = np.empty((nq, 3))
     L2 = ORIENTATION_LENGTH * ORIENTATION_LENGTH
-    chain_from_q(q, a, P, R)
+    fk_points(q, kin, P, W, R)
     e_p, e_o = task_errors(P, R, target, R_t, orient)
     viol = violation(P, cons)
     env = has_environment(cons)
     # the chain before a step (for the predicted wall rows; free space has none)
-    Pq = np.empty((n + 1, 3)) if env else P
+    Pq = np.empty((n_pts, 3)) if env else P
+    Wq = np.empty((nq, 3)) if env else W
     m_task = 3 if orient == 0 else 6
     # the rows of a step: the task's (the tool Jacobian and error are written here,
     # rows 0..5), then the environment's from row m_task
@@ -295,32 +280,40 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
     qn = q.copy()
     free = np.ones(nq, dtype=np.bool_)
     it = 0
+    merit_then = e_p * e_p + L2 * e_o * e_o + viol * viol
     while it < max_iter and (e_p > tol_p or e_o > tol_o or viol > VIOLATION_TOL):
+        if stall and it > 0 and it % STALL_STEPS == 0:
+            merit = e_p * e_p + L2 * e_o * e_o + viol * viol
+            if merit > 0.5 * merit_then:
+                break
+            merit_then = merit
         it += 1
-        _task_jacobian(q, a, P, R, Ja, W, orient)
+        joint_axes(q, kin, W)
+        _task_jacobian(P, W, R, Ja, orient, per)
         _error(P, R, target, R_t, orient, ea)
         n_env = 0
         if viol > 0.0:
-            n_env = _env_rows(P, W, cons, Ja[m_task:], ea[m_task:], MAX_ENV_ROWS)
+            n_env = _env_rows(P, W, per, cons, Ja[m_task:], ea[m_task:], MAX_ENV_ROWS, q, q, False)
         m = m_task + n_env
         if env:
             Pq[:, :] = P
+            Wq[:, :] = W
         for j in range(nq):
             free[j] = True
         watched = not env
         accepted = False
         for _attempt in range(8):
             _limited_step(Ja, ea, m, q, lo, hi, lam2, free, qn)
-            chain_from_q(qn, a, P, R)
+            fk_points(qn, kin, P, W, R)
             vn = violation(P, cons)
             if not watched and vn > viol + VIOLATION_TOL:
                 # the step runs free points into the wall: hold them on it and redo it
                 watched = True
-                m_new = _predicted_rows(Pq, W, cons, q, qn, Ja, ea, m, Ja.shape[0])
-                if m_new > m:
-                    m = m_new
+                extra = _env_rows(Pq, Wq, per, cons, Ja[m:], ea[m:], Ja.shape[0] - m, q, qn, True)
+                if extra > 0:
+                    m += extra
                     _limited_step(Ja, ea, m, q, lo, hi, lam2, free, qn)
-                    chain_from_q(qn, a, P, R)
+                    fk_points(qn, kin, P, W, R)
                     vn = violation(P, cons)
             np_, no_ = task_errors(P, R, target, R_t, orient)
             if np_ * np_ + L2 * no_ * no_ + vn * vn < e_p * e_p + L2 * e_o * e_o + viol * viol:
@@ -332,23 +325,24 @@ def refine(q, a, lo, hi, target, R_t, orient, max_iter, tol_p, tol_o, cons):
             lam2 *= 10.0
         if not accepted:
             break
-        # P, R hold the chain of the accepted step, which is now q
+        # P, R (and a SerialChain's W) hold the chain of the accepted step, now q
     return it, e_p, e_o
 
 
 @jit
-def _nullspace_step(q, qref, a, lo, hi, target, R_t, orient, gain, qn):
+def _nullspace_step(q, qref, kin, lo, hi, target, R_t, orient, gain, qn):
     """qn = q - gain * (I - J+ J) (q - qref) + J+ e: move the shape towards qref without
     (to first order) moving the tool, and close the task error e left so far in the same
     linear solve, within the joint limits."""
-    n = a.shape[0]
-    nq = 2 * n
-    P = np.empty((n + 1, 3))
+    nq = q.shape[0]
+    P = np.empty((point_count(kin, nq), 3))
     R = np.empty((3, 3))
+    W = np.empty((nq, 3))
     J = np.empty((6, nq))
     e = np.empty(6)
-    chain_from_q(q, a, P, R)
-    _task_jacobian(q, a, P, R, J, np.empty((nq, 3)), orient)
+    fk_points(q, kin, P, W, R)
+    joint_axes(q, kin, W)
+    _task_jacobian(P, W, R, J, orient, joints_per_point(kin))
     _error(P, R, target, R_t, orient, e)
     m = 3 if orient == 0 else 6
     A = np.zeros((m, m))
@@ -374,25 +368,27 @@ def _nullspace_step(q, qref, a, lo, hi, target, R_t, orient, gain, qn):
 
 
 @jit
-def straighten(q, qref, a, lo, hi, target, R_t, orient, steps, gain, min_drop, tol_p, tol_o, cons):
+def straighten(q, qref, kin, lo, hi, target, R_t, orient, steps, gain, min_drop, tol_p, tol_o,
+               cons):  # fmt: skip
     """Shape control after convergence: null-space steps towards the reference shape
     qref (the straight arm for a cold start, the previous solution when tracking), each
     re-converged by :func:`refine`; a step is kept only if the task stays within
     tolerance, the arm stays clear and |q - qref|^2 drops by at least the fraction
-    min_drop. Returns the iterations used."""
+    min_drop. On either arm model ``kin``. Returns the iterations used."""
     qn = q.copy()
     used = 0
-    P = np.empty((a.shape[0] + 1, 3))
+    P = np.empty((point_count(kin, q.shape[0]), 3))
     R = np.empty((3, 3))
+    W = np.empty((q.shape[0], 3))
     env = has_environment(cons)
     if env:
-        chain_from_q(q, a, P, R)
+        fk_points(q, kin, P, W, R)
     viol0 = violation(P, cons)  # (0 in free space, where P is not read)
     norm0 = 0.0
     for j in range(q.shape[0]):
         norm0 += (q[j] - qref[j]) ** 2
     for _ in range(steps):
-        _nullspace_step(q, qref, a, lo, hi, target, R_t, orient, gain, qn)
+        _nullspace_step(q, qref, kin, lo, hi, target, R_t, orient, gain, qn)
         if not env:
             # free space: a step that does not cut |q - qref|^2 by min_drop even to
             # first order is not worth its refinement
@@ -402,13 +398,13 @@ def straighten(q, qref, a, lo, hi, target, R_t, orient, steps, gain, min_drop, t
             if pred >= norm0 * (1.0 - min_drop):
                 used += 1
                 break
-        it, e_p, e_o = refine(qn, a, lo, hi, target, R_t, orient, 4, tol_p, tol_o, cons)
+        it, e_p, e_o = refine(qn, kin, lo, hi, target, R_t, orient, 4, tol_p, tol_o, cons)
         used += it + 1
         norm1 = 0.0
         for j in range(q.shape[0]):
             norm1 += (qn[j] - qref[j]) ** 2
         if env:
-            chain_from_q(qn, a, P, R)  # (free space: nothing to violate)
+            fk_points(qn, kin, P, W, R)  # (free space: nothing to violate)
         if (
             e_p > tol_p
             or e_o > tol_o
