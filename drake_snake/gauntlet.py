@@ -22,8 +22,8 @@ import numpy as np
 
 from drake_snake.arm import SnakeArm
 from drake_snake.chain import SerialChain
-from drake_snake.pipe import Pipe
-from drake_snake.rotation import rot_x, smallest_rotation
+from drake_snake.pipe import Pipe, transported_frames
+from drake_snake.rotation import rot_x
 
 __all__ = [
     "CERTIFIED_PATH",
@@ -380,24 +380,10 @@ def _normalise(v):
 
 def _transported(pipe, s):
     """Tangent frames along ``pipe`` at arc lengths s, carried without twist from the
-    mouth (y starts as the base's y made normal to the entry direction)."""
-    x0 = pipe.point_at(0.0)[1]
-    y0 = np.array([0.0, 1.0, 0.0]) - x0[1] * x0
-    if np.linalg.norm(y0) < 1e-6:
-        y0 = np.array([0.0, 0.0, 1.0]) - x0[2] * x0
-    y0 = _normalise(y0)
-    frame = np.column_stack([x0, y0, np.cross(x0, y0)])
-    # fine stations: the smallest rotation between close tangents is parallel transport
+    mouth (y starts as the base's y made normal to the entry direction), through
+    stations 2 mm apart."""
     ss = np.asarray(s, float)
-    grid = np.unique(np.concatenate([np.arange(0.0, ss.max(), 0.002), ss]))
-    at = {}
-    tangent = x0
-    for si in grid:
-        t = pipe.point_at(si)[1]
-        frame = smallest_rotation(tangent, t) @ frame
-        tangent = t
-        at[float(si)] = frame
-    return np.array([at[float(si)] for si in ss])
+    return transported_frames(pipe, ss, [0.0, 1.0, 0.0], np.arange(0.0, ss.max(), 0.002))
 
 
 # ---------------------------------------------------------------------- clearance

@@ -25,7 +25,7 @@ from drake_snake.pipe import Pipe
 from drake_snake.pipe_clearance import piece_projection, segment_max_distances
 from drake_snake.solvers import IkResult, Status, solve
 from drake_snake.solvers.kinematics import advance_frame, chain_from_q, task_errors
-from drake_snake.solvers.scfabrik import CONVERGED, NO_STATUS, STATUS_OF_CODE, decide_status
+from drake_snake.solvers.scfabrik import CONVERGED, NO_STATUS, decide_status, ik_result
 from drake_snake.solvers.solver import arm_cache
 
 __all__ = [
@@ -699,17 +699,7 @@ def _measure(arm, q, feed, pipe, X_target, mode, margin, iterations, method, bor
         q, float(feed), a, radii, np.ascontiguousarray(X_target, dtype=float),
         _ORIENT[mode], *bore, float(margin), P,
     )  # fmt: skip
-    r = IkResult(
-        q=q,
-        status=STATUS_OF_CODE[code],
-        position_error=pos_err,
-        orientation_error=ori_err,
-        iterations=iterations,
-        mode=mode,
-        method=method,
-        clearance=clearance,
-    )
-    return r, P
+    return ik_result(q, code, pos_err, ori_err, iterations, mode, method, clearance), P
 
 
 def _distal_solve(arm, pipe, q, feed, X_target, mode, m, margin, cache, free=False):

@@ -34,12 +34,19 @@ from numpy.typing import ArrayLike
 
 from drake_snake.arm import check_finite_array, finite_scalar
 from drake_snake.pipe_clearance import closest_points_on_polyline, segment_max_distances
+from drake_snake.rotation import smallest_rotation
 
 if TYPE_CHECKING:
     from drake_snake.arm import SnakeArm
     from drake_snake.chain import SerialChain
 
-__all__ = ["DEFAULT_CHORD_TOLERANCE", "MAX_ARC_SAMPLES", "MIN_POINT_SPACING", "Pipe"]
+__all__ = [
+    "DEFAULT_CHORD_TOLERANCE",
+    "MAX_ARC_SAMPLES",
+    "MIN_POINT_SPACING",
+    "Pipe",
+    "transported_frames",
+]
 
 #: Largest distance (m) between a blended arc and the polyline that samples it.
 DEFAULT_CHORD_TOLERANCE = 1e-4
@@ -501,6 +508,39 @@ class Pipe:
             self._directions,
             self._piece_lengths,
         )
+
+
+def transported_frames(pipe: Pipe, s: Any, y_hint: Any, stations: Any = None) -> np.ndarray:
+    """Rotations R (N, 3, 3) along ``pipe`` at arc lengths s: x = the unit tangent,
+    carried without twist (parallel transport) from the mouth, where y is ``y_hint``
+    made normal to the entry direction (another axis if it is parallel to it).
+
+    Between consecutive stations (the requested s and ``stations``, by default every
+    line/arc boundary of the centerline) the frame turns by the smallest rotation
+    taking one tangent to the next; on a line or within one planar arc that is exact
+    parallel transport. The package's one transport of frames along a pipe.
+    """
+    s = check_finite_array("s", s)
+    y_hint = check_finite_array("y_hint", y_hint, (3,))
+    extra = pipe.breakpoints if stations is None else check_finite_array("stations", stations)
+    x0 = pipe.point_at(0.0)[1]
+    y0 = y_hint - np.dot(y_hint, x0) * x0
+    if np.linalg.norm(y0) < 1e-6:
+        for trial in np.eye(3):
+            y0 = trial - np.dot(trial, x0) * x0
+            if np.linalg.norm(y0) > 0.5:
+                break
+    y0 /= np.linalg.norm(y0)
+    frame = np.column_stack([x0, y0, np.cross(x0, y0)])
+    at_s = np.clip(s, 0.0, pipe.length)
+    at = {}
+    tangent = x0
+    for si in np.unique(np.concatenate([extra, at_s])):
+        t = pipe.point_at(si)[1]
+        frame = smallest_rotation(tangent, t) @ frame
+        tangent = t
+        at[si] = frame
+    return np.array([at[si] for si in at_s])
 
 
 def _points(name, P):

@@ -59,9 +59,9 @@ from pydrake.visualization import VisualizationConfig
 
 from drake_snake.arm import SnakeArm, check_finite_array, finite_scalar
 from drake_snake.chain import SerialChain
-from drake_snake.pipe import Pipe
+from drake_snake.pipe import Pipe, transported_frames
 from drake_snake.resources import diagrams_dir
-from drake_snake.rotation import pose_from_xyz_rpy, rot_x, smallest_rotation
+from drake_snake.rotation import pose_from_xyz_rpy, rot_x
 
 __all__ = [
     "ArmConfig",
@@ -927,37 +927,6 @@ def check_keys(value: Any, schema: Any, path: str = "") -> None:
 
 
 # ---------------------------------------------------------------------- geometry helpers
-def transported_frames(pipe: Pipe, s: Any, y_hint: Any) -> np.ndarray:
-    """Rotations R (N, 3, 3) along ``pipe`` at arc lengths s: x = the unit tangent,
-    carried without twist (parallel transport) from the mouth, where y is ``y_hint``
-    made normal to the entry direction (another axis if it is parallel to it).
-
-    Between consecutive stations (the requested s and every line/arc boundary of the
-    centerline) the frame turns by the smallest rotation taking one tangent to the
-    next; on a line or within one planar arc that is exact parallel transport.
-    """
-    s = check_finite_array("s", s)
-    y_hint = check_finite_array("y_hint", y_hint, (3,))
-    x0 = pipe.point_at(0.0)[1]
-    y0 = y_hint - np.dot(y_hint, x0) * x0
-    if np.linalg.norm(y0) < 1e-6:
-        for trial in np.eye(3):
-            y0 = trial - np.dot(trial, x0) * x0
-            if np.linalg.norm(y0) > 0.5:
-                break
-    y0 /= np.linalg.norm(y0)
-    frame = np.column_stack([x0, y0, np.cross(x0, y0)])
-    stations = np.unique(np.concatenate([pipe.breakpoints, np.clip(s, 0.0, pipe.length)]))
-    at = {}
-    tangent = x0
-    for si in stations:
-        t = pipe.point_at(si)[1]
-        frame = smallest_rotation(tangent, t) @ frame
-        tangent = t
-        at[si] = frame
-    return np.array([at[si] for si in np.clip(s, 0.0, pipe.length)])
-
-
 _number = finite_scalar
 
 

@@ -13,9 +13,9 @@ from drake_snake.chain import SerialChain
 from drake_snake.pipe import Pipe
 from drake_snake.rotation import axis_angle_matrix
 from drake_snake.solvers import METHODS, IkResult, Obstacles, Solver, Status
-from drake_snake.solvers.kinematics import orientation_error
+from drake_snake.solvers.kinematics import orientation_error, rotation_log
 from drake_snake.solvers.options import ScfabrikOptions, options_for
-from drake_snake.solvers.scfabrik import NO_STATUS, STATUS_OF_CODE, decide_status
+from drake_snake.solvers.scfabrik import NO_STATUS, decided_result
 from drake_snake.solvers.types import DEFAULT_TOL_ORIENTATION, DEFAULT_TOL_POSITION
 
 __all__ = [
@@ -406,20 +406,13 @@ def _held(solver, X, q, clearance):
     pos = float(np.linalg.norm(T[:3, 3] - X[:3, 3]))
     ori = orientation_error(solver.mode, T[:3, :3], X[:3, :3])
     unreachable = float(np.linalg.norm(X[:3, 3])) > solver.arm.length
-    code = decide_status(
-        pos, ori, clearance, solver.tol_position, solver.tol_orientation,
-        solver.clearance_margin, NO_STATUS, unreachable,
+    return cast(
+        IkResult,
+        decided_result(
+            np.array(q, float), pos, ori, clearance, solver.tol_position, solver.tol_orientation,
+            solver.clearance_margin, NO_STATUS, unreachable, 0, solver.mode, solver.method,
+        ),
     )  # fmt: skip
-    return IkResult(
-        q=np.array(q, float),
-        status=STATUS_OF_CODE[code],
-        position_error=pos,
-        orientation_error=ori,
-        iterations=0,
-        mode=solver.mode,
-        method=solver.method,
-        clearance=clearance,
-    )
 
 
 def _joint_space_move(q_a, q_b, clearance, margin):

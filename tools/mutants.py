@@ -192,8 +192,8 @@ MUTANTS = [
            "yaw = -math.asin(w1)", "yaw = math.asin(w1)", "limits"),
     # ------------------------------------------------------------------ scfabrik (Alg. 3)
     Mutant("no-winding-attempt", S + "scfabrik.py",
-           '"pose": (A.SWEEPS_FRAME, A.SWEEPS, A.SWEEPS_ROTATE, A.WINDING, A.RESTART_1, A.RESTART_2),',
-           '"pose": (A.SWEEPS_FRAME, A.SWEEPS, A.SWEEPS_ROTATE, A.RESTART_1, A.RESTART_2),',
+           "A.SWEEPS_ROTATE, A.WINDING, A.RESTART_1, A.RESTART_2),",
+           "A.SWEEPS_ROTATE, A.RESTART_1, A.RESTART_2),",
            "scfabrik"),
     Mutant("attempt-stops-when-not-clear", S + "scfabrik.py",
            "if score <= 1.0 and clear and not (continuity or best_shape):",
@@ -201,7 +201,8 @@ MUTANTS = [
     Mutant("beyond-reach-warm-keeps-its-start", S + "scfabrik.py",
            "n_att = min(n_att, first + 2)", "n_att = min(n_att, first + 1)", "scfabrik"),
     Mutant("beyond-reach-warm-stretch-from-start", S + "scfabrik.py",
-           "start_stretch = bend_straight(np.zeros(start.shape[0]), lo, hi)", "start_stretch = start",
+           "start_stretch = bend_straight(np.zeros(start.shape[0]), lo, hi)",
+           "start_stretch = start",
            "scfabrik"),
     Mutant("scfabrik-ignores-margin", S + "scfabrik.py",
            "clear = c >= margin - CLEARANCE_SLACK", "clear = c >= -CLEARANCE_SLACK", "env"),
@@ -229,7 +230,7 @@ MUTANTS = [
     # ------------------------------------------------------------------ refinement
     Mutant("refine-damping-grows", S + "refine.py",
            "lam2 = max(1e-12, lam2 * 0.1)", "lam2 = max(1e-12, lam2 * 10.0)", "scfabrik"),
-    Mutant("refine-pose-error-sign", S + "refine.py",
+    Mutant("refine-pose-error-sign", S + "kinematics.py",
            "w0 = 0.5 * (M[2, 1] - M[1, 2])", "w0 = 0.5 * (M[1, 2] - M[2, 1])", "scfabrik"),
     # the solve's later passes hide a kept step's micrometre cut into an obstacle plane,
     # so tests/test_straighten.py calls the straightening kernel itself

@@ -283,6 +283,38 @@ def rotation_angle(R, R_t):
 
 
 @jit
+def rotation_log(M, scale, out, at):
+    """The rotation vector of the rotation M (its unit axis times its angle) times
+    ``scale``, into out[at:at + 3]: the package's one axis-angle of a rotation matrix,
+    in the robust form (the angle by atan2 of the skew part's norm and the trace,
+    accurate near 0 and pi; a half turn's axis from M + I). Returns the angle (rad)."""
+    w0 = 0.5 * (M[2, 1] - M[1, 2])
+    w1 = 0.5 * (M[0, 2] - M[2, 0])
+    w2 = 0.5 * (M[1, 0] - M[0, 1])
+    s = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    c = 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0)
+    ang = math.atan2(s, c)
+    for i in range(3):
+        out[at + i] = 0.0
+    if s > 1e-12:
+        f = scale * ang / s
+        out[at], out[at + 1], out[at + 2] = f * w0, f * w1, f * w2
+    elif c < 0.0:
+        # a half turn: any axis of M + I
+        best = 0
+        for i in range(3):
+            if M[i, i] > M[best, best]:
+                best = i
+        v = np.empty(3)
+        for i in range(3):
+            v[i] = M[i, best] + (1.0 if i == best else 0.0)
+        nv = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        for i in range(3):
+            out[at + i] = scale * math.pi * v[i] / nv
+    return ang
+
+
+@jit
 def signed_roll(R, R_t):
     """Roll (rad) about the tool x axis still needed to turn R's y axis into R_t's."""
     yz = R_t[0, 1] * R[0, 2] + R_t[1, 1] * R[1, 2] + R_t[2, 1] * R[2, 2]

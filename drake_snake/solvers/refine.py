@@ -29,6 +29,7 @@ from drake_snake.solvers.kinematics import (
     joint_axes,
     joints_per_point,
     point_count,
+    rotation_log,
     task_errors,
 )
 
@@ -145,32 +146,12 @@ def _error(P, R, target, R_t, orient, e):
             f = ORIENTATION_LENGTH * ang / s
             e[3], e[4], e[5] = f * w0, f * w1, f * w2
     elif orient == 2:
-        # log of R_t R^T (world frame): from its skew part and trace
+        # log of R_t R^T (world frame)
         M = np.empty((3, 3))
         for i in range(3):
             for j in range(3):
                 M[i, j] = R_t[i, 0] * R[j, 0] + R_t[i, 1] * R[j, 1] + R_t[i, 2] * R[j, 2]
-        w0 = 0.5 * (M[2, 1] - M[1, 2])
-        w1 = 0.5 * (M[0, 2] - M[2, 0])
-        w2 = 0.5 * (M[1, 0] - M[0, 1])
-        s = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-        c = 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0)
-        ang = math.atan2(s, c)
-        if s > 1e-12:
-            f = ORIENTATION_LENGTH * ang / s
-            e[3], e[4], e[5] = f * w0, f * w1, f * w2
-        elif c < 0.0:
-            # a half turn: any axis of M + I
-            best = 0
-            for i in range(3):
-                if M[i, i] > M[best, best]:
-                    best = i
-            v = np.empty(3)
-            for i in range(3):
-                v[i] = M[i, best] + (1.0 if i == best else 0.0)
-            nv = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-            for i in range(3):
-                e[3 + i] = ORIENTATION_LENGTH * math.pi * v[i] / nv
+        rotation_log(M, ORIENTATION_LENGTH, e, 3)
 
 
 @jit

@@ -25,7 +25,7 @@ from drake_snake.solvers.kinematics import bend_straight, task_errors
 from drake_snake.solvers.pointing import POINT_FRAME, POINT_NONE, POINT_ROTATE
 from drake_snake.solvers.reaching import reach_loop
 from drake_snake.solvers.refine import level, refine, straighten
-from drake_snake.solvers.types import Status
+from drake_snake.solvers.types import IkResult, Status
 from drake_snake.solvers.virtual_arm import (
     WINDING_EVALS_MAX,
     WINDING_MAX,
@@ -208,6 +208,38 @@ def decide_status(e_p, e_o, clearance, tol_p, tol_o, margin, method_status, unre
     return MAX_ITERATIONS
 
 
+_new = object.__new__
+
+
+def ik_result(q, code, e_p, e_o, iterations, mode, method, clearance, q_raw=None):
+    """The IkResult of configuration q, its status code (:func:`decide_status`), its
+    FK-measured errors and clearance: what every solver, the insertion planner and a
+    held tracking waypoint return (the fields set directly: the frozen dataclass's
+    __init__ costs a few us a call)."""
+    r = _new(IkResult)
+    r.__dict__.update(
+        q=q,
+        status=STATUS_OF_CODE[code],
+        position_error=e_p,
+        orientation_error=e_o,
+        iterations=iterations,
+        mode=mode,
+        method=method,
+        clearance=clearance,
+        q_raw=q_raw,
+    )
+    return r
+
+
+def decided_result(q, e_p, e_o, clearance, tol_p, tol_o, margin, method_status, unreachable,
+                   iterations, mode, method, q_raw=None):  # fmt: skip
+    """:func:`ik_result` with the status :func:`decide_status` gives q's FK-measured
+    errors and exact clearance (a Python caller's measure: the baselines', a held
+    waypoint's)."""
+    code = decide_status(e_p, e_o, clearance, tol_p, tol_o, margin, method_status, unreachable)
+    return ik_result(q, code, e_p, e_o, iterations, mode, method, clearance, q_raw)
+
+
 @jit
 def measure(q, a, target, R_t, orient):
     """Position and orientation errors of q by the arm's forward kinematics."""
@@ -261,6 +293,35 @@ def off_the_wall(q, a, lo, hi, target, R_t, orient, cons, clearance, margin, bud
         q[:] = qt
         e_p, e_o, c = tp, to, ct
     return used, e_p, e_o, c
+
+
+@jit
+def _clipped_start(q_start, lo, hi):
+    """The start clipped into the limits, and whether it is a warm start (not the
+    straight arm)."""
+    q0 = np.empty(q_start.shape[0])
+    for k in range(q0.shape[0]):
+        q0[k] = min(hi[k], max(lo[k], q_start[k]))
+    warm = False
+    for j in range(q0.shape[0]):
+        if q0[j] != 0.0:
+            warm = True
+    return q0, warm
+
+
+@jit
+def _levelled(q, q0, warm, clearance, a, lo, hi, target, R_t, orient, steps, tol_p, tol_o,
+              cons, margin):  # fmt: skip
+    """Shape where it matters (§5.3): the converged, clear answer q (of exact clearance
+    ``clearance``) levelled by Eq. 6 in at most ``steps`` steps (refine.level), within
+    LEVEL_BOX of a warm start, in place. Returns (iterations, clearance)."""
+    if steps <= 0:
+        return 0, clearance
+    box = LEVEL_BOX if warm else 0.0
+    return level(
+        q, q0, box, clearance, a, lo, hi, target, R_t, orient, steps, LEVEL_GAIN,
+        LEVEL_MIN_DROP, tol_p, tol_o, cons, margin, LEVEL_HOLD_OFF,
+    )  # fmt: skip
 
 
 @jit
@@ -415,16 +476,10 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
     """
     target = X_BT[:3, 3].copy()
     R_t = X_BT[:3, :3].copy()
-    q0 = np.empty(q_start.shape[0])
-    for k in range(q0.shape[0]):
-        q0[k] = min(hi[k], max(lo[k], q_start[k]))
+    q0, warm = _clipped_start(q_start, lo, hi)
     tol_p, tol_o, margin, radius = fp[F_TOL_P], fp[F_TOL_O], fp[F_MARGIN], fp[F_RADIUS]
     budget, orient, constrained = ip[I_BUDGET], ip[I_ORIENT], ip[I_CONSTRAINED] != 0
     nq = q0.shape[0]
-    warm = False
-    for j in range(nq):
-        if q0[j] != 0.0:
-            warm = True
     # shape control pulls towards the straight arm, or, when warm-started, towards the
     # start (continuity along a path); tracking's last resort keeps the converged answer
     # nearest q0, and a cold start in a pipe the straightest (the slack can be taken up
@@ -477,16 +532,13 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
         if score <= 1.0 and clear and not (continuity or best_shape):
             break
     if have_clear and s_clear <= 1.0 and constrained and ip[I_BEST_SHAPE] != 0 and not continuity:
-        # shape where it matters (§5.3): the converged, clear answer levelled by Eq. 6
         steps = ip[I_LEVEL_WARM] if warm else ip[I_LEVEL_COLD]
         steps = min(steps, (budget - used) // STRAIGHTEN_STEP_COST)
-        if steps > 0:
-            box = LEVEL_BOX if warm else 0.0
-            it, c_clear = level(
-                q_clear, q0, box, c_clear, a, lo, hi, target, R_t, orient, steps, LEVEL_GAIN,
-                LEVEL_MIN_DROP, tol_p, tol_o, cons, margin, LEVEL_HOLD_OFF,
-            )  # fmt: skip
-            used += it
+        it, c_clear = _levelled(
+            q_clear, q0, warm, c_clear, a, lo, hi, target, R_t, orient, steps, tol_p, tol_o,
+            cons, margin,
+        )  # fmt: skip
+        used += it
     e_p, e_o, clearance, status = _settle(
         q_out, q_clear, have_clear, c_clear, s_clear, q_any, s_any, q0, a, lo, hi, target, R_t,
         orient, cons, constrained, tol_p, tol_o, margin, unreachable,

@@ -48,10 +48,7 @@ METHODS = {
     "drake_ik_lean": "drake_snake.solvers.baselines.drake_ik_lean:solve_drake_ik_lean",
 }
 
-#: Status by the kernels' status code
-_STATUS = _sc.STATUS_OF_CODE
 _LAST_ROW = (0.0, 0.0, 0.0, 1.0)
-_new = object.__new__
 #: tolerance of the target's orthonormality and last row
 POSE_TOL = 1e-6
 #: target check codes of :func:`check_target`
@@ -416,21 +413,11 @@ class Solver:
         return self._result(q_out, status, e_p, e_o, used, clearance)
 
     def _result(self, q_out, status, e_p, e_o, used, clearance):
-        """The IkResult of a compiled SCFABRIK call."""
-        # the fields set directly: the frozen dataclass's __init__ costs a few us a call
-        r = _new(IkResult)
-        r.__dict__.update(
-            q=q_out,
-            status=_STATUS[status],
-            position_error=e_p,
-            orientation_error=e_o,
-            iterations=used,
-            mode=self._mode,
-            method="scfabrik",
-            clearance=clearance,
-            q_raw=q_out.copy(),  # the kernel's own answer (it clips nothing afterwards)
+        """The IkResult of a compiled SCFABRIK call (q_raw: the kernel's own answer; it
+        clips nothing afterwards)."""
+        return _sc.ik_result(
+            q_out, status, e_p, e_o, used, self._mode, "scfabrik", clearance, q_out.copy()
         )
-        return r
 
     def _solve_chain(self, X, q, warm, obs):
         """SCFABRIK on a SerialChain (:func:`drake_snake.solvers.chain_ik.solve_chain`)."""
@@ -540,21 +527,14 @@ def finish(problem: Problem, out: MethodOutput, method: str) -> IkResult:
     }
     method_status = known.get(out.status, _sc.NO_STATUS)
     unreachable = math.hypot(*target.tolist()) > arm.length  # scaled: no overflow
-    code = _sc.decide_status(
-        e_p, e_o, clearance, problem.tol_position, problem.tol_orientation,
-        problem.clearance_margin, method_status, unreachable,
+    return cast(
+        IkResult,
+        _sc.decided_result(
+            q, e_p, e_o, clearance, problem.tol_position, problem.tol_orientation,
+            problem.clearance_margin, method_status, unreachable, int(out.iterations),
+            problem.mode, method, q_raw,
+        ),
     )  # fmt: skip
-    return IkResult(
-        q=q,
-        status=_STATUS[code],
-        position_error=e_p,
-        orientation_error=e_o,
-        iterations=int(out.iterations),
-        mode=problem.mode,
-        method=method,
-        clearance=clearance,
-        q_raw=q_raw,
-    )
 
 
 def solve(
