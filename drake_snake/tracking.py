@@ -105,18 +105,13 @@ class TrackResult:
 def interpolate_pose(X_a: np.ndarray, X_b: np.ndarray, s: float) -> np.ndarray:
     """The pose a fraction s of the way from X_a to X_b (straight line, geodesic rotation)."""
     R_rel = X_a[:3, :3].T @ X_b[:3, :3]
-    c = np.clip(0.5 * (np.trace(R_rel) - 1.0), -1.0, 1.0)
-    angle = float(np.arccos(c))
+    w = np.empty(3)
+    angle = rotation_log(np.ascontiguousarray(R_rel), 1.0, w, 0)
     X = np.eye(4)
     X[:3, 3] = (1.0 - s) * X_a[:3, 3] + s * X_b[:3, 3]
     if angle < 1e-12:
         X[:3, :3] = X_a[:3, :3]
         return X
-    w = np.array([R_rel[2, 1] - R_rel[1, 2], R_rel[0, 2] - R_rel[2, 0], R_rel[1, 0] - R_rel[0, 1]])
-    if np.linalg.norm(w) < 1e-9:
-        # a half turn: axis from the symmetric part
-        k = int(np.argmax(np.diag(R_rel)))
-        w = R_rel[:, k] + np.eye(3)[k]
     X[:3, :3] = X_a[:3, :3] @ axis_angle_matrix(w, s * angle)
     return X
 
