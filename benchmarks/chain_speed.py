@@ -57,7 +57,7 @@ def run(arm, mode, count, seed, plant=None, instance=None):
     """(success fraction, false successes, median us, p95 us) of cold solves."""
     from drake_snake.solvers.kinematics import orientation_error
 
-    solver = Solver(arm, mode)
+    solver = Solver(arm, mode=mode)
     rng = np.random.default_rng(seed)
     Xs = [arm.fk(rng.uniform(arm.q_lower, arm.q_upper)) for _ in range(count)]
     for X in Xs[:3]:

@@ -82,7 +82,7 @@ def one_call_part(arm, count):
     warm_targets = walk(arm, count, 4)
     rows = []
     for mode in ("position", "pointing", "pose"):
-        solver = Solver(arm, mode)
+        solver = Solver(arm, mode=mode)
         for kind, Xs in (("cold", cold_targets), ("warm", warm_targets)):
             warm = kind == "warm"
             # the first answer of a warm walk from the straight arm, then warm
@@ -90,9 +90,9 @@ def one_call_part(arm, count):
             t_obj, t_fn = [], []
             for X in Xs:
                 t0 = time.perf_counter()
-                r_obj = solver.solve(X, q_obj)
+                r_obj = solver.solve(X, q0=q_obj)
                 t1 = time.perf_counter()
-                r_fn = solve(arm, X, mode, q0=q_fn)
+                r_fn = solve(arm, X, mode=mode, q0=q_fn)
                 t2 = time.perf_counter()
                 t_obj.append(t1 - t0)
                 t_fn.append(t2 - t1)
@@ -203,7 +203,7 @@ def main(argv=None):
     for mode in modes:
         insert(arm, pipes[0][1], [0.0, 0.5, 1.0], mode=mode, clearance_margin=MARGIN[mode])
     for mode in ("position", "pointing", "pose"):
-        Solver(arm, mode).solve(arm.fk(np.full(arm.nq, 0.1)))
+        Solver(arm, mode=mode).solve(arm.fk(np.full(arm.nq, 0.1)))
     out = {"load_before": os.getloadavg()}
     print(f"load before: {os.getloadavg()}", flush=True)
     if not args.skip_solve:

@@ -60,7 +60,7 @@ def main(argv=None):
     print(f"load before: {os.getloadavg()}")
     for k, mode in enumerate(args.modes.split(",")):
         Xs = targets(arm, args.count, 100 + k)
-        ours = Solver(arm, mode)
+        ours = Solver(arm, mode=mode)
         ours.solve(Xs[0])  # compile or cache load
         cpu = []
         res, t = timed(ours, Xs, cpu=cpu)
@@ -74,7 +74,7 @@ def main(argv=None):
         )
         print(line, flush=True)
         if m > 0:
-            drake = Solver(arm, mode, method="drake_ik_snopt")
+            drake = Solver(arm, mode=mode, method="drake_ik_snopt")
             drake.solve(Xs[0])
             dcpu, cpu_same = [], []
             dres, dt = timed(drake, Xs[:m], cpu=dcpu)
@@ -94,7 +94,7 @@ def main(argv=None):
     phase, freq = rng.uniform(0, 2 * np.pi, arm.nq), rng.uniform(0.5, 1.5, arm.nq)
     amp = 0.6 * arm.q_upper
     path = [arm.fk(amp * np.sin(freq * s + phase)) for s in np.linspace(0, 2 * np.pi, 300)]
-    ours = Solver(arm, "pose")
+    ours = Solver(arm, mode="pose")
     cpu = []
     res, t = timed(ours, path, warm=True, cpu=cpu)
     step = np.degrees(np.max(np.abs(np.diff([r.q for r in res], axis=0))))
@@ -106,7 +106,7 @@ def main(argv=None):
     med = {}
     for n in (10, 100):
         a = scaling_arm(n)
-        s = Solver(a, "pose")
+        s = Solver(a, mode="pose")
         Xs = targets(a, 100, 5)
         s.solve(Xs[0])
         res, t = timed(s, Xs)

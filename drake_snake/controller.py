@@ -523,9 +523,9 @@ class ScfabrikController(_CommandSystem):
         # built (and validated) once; every update solves with it
         self._solver = Solver(
             arm,
-            params.mode,
-            params.method,
-            self._solver_pipe,
+            mode=params.mode,
+            method=params.method,
+            pipe=self._solver_pipe,
             tol_position=params.tol_position,
             tol_orientation=params.tol_orientation,
             clearance_margin=params.clearance_margin,

@@ -862,6 +862,7 @@ def insert(
     arm: SnakeArm,
     pipe: Pipe,
     depths: ArrayLike,
+    *,
     mode: str = "position",
     roll: ArrayLike | None = None,
     clearance_margin: float = 0.0,

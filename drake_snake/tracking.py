@@ -132,10 +132,10 @@ def _solver(arm, mode, pipe, method, clearance_margin, kwargs):
         raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
     return Solver(
         arm,
-        mode,
-        method,
-        pipe,
-        options_for(method, None, **opts),
+        mode=mode,
+        method=method,
+        pipe=pipe,
+        options=options_for(method, None, **opts),
         tol_position=kwargs.get("tol_position", DEFAULT_TOL_POSITION),
         tol_orientation=kwargs.get("tol_orientation", DEFAULT_TOL_ORIENTATION),
         clearance_margin=clearance_margin,
@@ -146,6 +146,7 @@ def _solver(arm, mode, pipe, method, clearance_margin, kwargs):
 def track(
     arm: SnakeArm,
     X_BT_targets: Any,
+    *,
     mode: str = "pose",
     pipe: Pipe | None = None,
     q0: np.ndarray | None = None,

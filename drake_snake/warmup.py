@@ -77,14 +77,14 @@ def _exercise_arm(arm):
     beyond = np.eye(4)
     beyond[:3, 3] = [2.0, 0.0, 0.0]
     for mode in ("position", "pointing", "pose"):
-        free = Solver(arm, mode, clearance_margin=0.002)
+        free = Solver(arm, mode=mode, clearance_margin=0.002)
         free.solve(X_far)
         free.solve(beyond)
         free.solve(X_far, q0=np.zeros(arm.nq), obstacles=obstacles)
         solver_step(free, X_far, np.zeros(arm.nq), X_near, obstacles)
         track(arm, [X_near, X_far], mode=mode)
         track(arm, path, mode=mode, pipe=pipe, clearance_margin=0.002)
-        in_pipe = Solver(arm, mode, pipe=pipe, clearance_margin=0.002)
+        in_pipe = Solver(arm, mode=mode, pipe=pipe, clearance_margin=0.002)
         in_pipe.solve(path[0], obstacles=obstacles)
         solver_step(in_pipe, path[2], in_pipe.solve(path[0]).q, path[0])
         # the last fallbacks (a clear joint-space move, a waypoint held where the arm

@@ -477,11 +477,11 @@ def test_hot_loop_uses_a_solver_object_built_once(monkeypatch):
     real = drake_snake.Solver
 
     class CountingSolver(real):
-        def __init__(self, arm, mode, method):
+        def __init__(self, arm, *, mode, method):
             calls.append(("build", mode, method))
             super().__init__(arm, mode=mode, method=method)
 
-        def solve(self, X_BT, q0=None, obstacles=None):
+        def solve(self, X_BT, *, q0=None, obstacles=None):
             calls.append(("solve", q0 is None))
             return super().solve(X_BT, q0=q0, obstacles=obstacles)
 

@@ -46,7 +46,7 @@ def cases(certified):
     out = []
     for i, gp in enumerate(certified["pipes"][:PIPES]):
         pipe = gp.pipe()
-        solver = Solver(arm, "pose", pipe=pipe, clearance_margin=margin)
+        solver = Solver(arm, mode="pose", pipe=pipe, clearance_margin=margin)
         ip = solver._ip_env.copy()
         ip[sc.I_LEVEL_COLD] = 0
         ip[sc.I_BUDGET] = BUDGET

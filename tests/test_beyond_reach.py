@@ -16,7 +16,7 @@ DIRECTIONS = np.array([[1.0, 0.0, 0.0], [0.8, 0.6, 0.0], [0.6, -0.3, 0.74], [0.9
 @pytest.mark.parametrize("mode", ["position", "pointing", "pose"])
 def test_a_warm_start_beyond_reach_stretches_at_least_as_far_as_a_cold_one(mode, rng):
     arm = SnakeArm.paper()
-    solver = Solver(arm, mode)
+    solver = Solver(arm, mode=mode)
     length = float(np.sum(arm.link_lengths))
     for d in DIRECTIONS:
         d = d / np.linalg.norm(d)

@@ -86,7 +86,7 @@ def test_scfabrik_solves_fk_random_targets_on_every_corpus_model(corpus, mode):
     """>= 99 % (pose) / 99.5 % of FK-random targets within the limits, each success
     confirmed by the plant's own FK; never a false success."""
     name, plant, instance, arm = corpus
-    solver = Solver(arm, mode)
+    solver = Solver(arm, mode=mode)
     rng = np.random.default_rng(11)
     n, ok = 200, 0
     X_BW = np.linalg.inv(arm.X_WB)
@@ -130,7 +130,7 @@ def test_a_z_forward_tool_points_along_z():
     P = arm.joint_points(np.zeros(arm.nq))
     d = P[-1] - P[-2]
     np.testing.assert_allclose(arm.fk(np.zeros(arm.nq))[:3, 2], d / np.linalg.norm(d), atol=1e-5)
-    solver = Solver(arm, "pointing")
+    solver = Solver(arm, mode="pointing")
     X = arm.fk(np.random.default_rng(2).uniform(arm.q_lower, arm.q_upper))
     res = solver.solve(X)
     assert res.status.name == "CONVERGED"
@@ -254,7 +254,7 @@ def test_a_chain_solve_with_an_obstacle_plane_stays_clear():
     _, plant, sg, instance = load("alternating_snake_16.urdf")
     arm = chain_from_plant(plant, instance, scene_graph=sg)
     rng = np.random.default_rng(5)
-    solver = Solver(arm, "position", clearance_margin=0.005)
+    solver = Solver(arm, mode="position", clearance_margin=0.005)
     checked = 0
     for _ in range(30):
         q = rng.uniform(arm.q_lower, arm.q_upper) * 0.6
@@ -275,13 +275,13 @@ def test_a_chain_solve_with_an_obstacle_plane_stays_clear():
 def test_bad_input_to_a_chain_is_a_value_error():
     _, plant, sg, instance = load("cad_arm_7.sdf")
     arm = chain_from_plant(plant, instance, scene_graph=sg)
-    solver = Solver(arm, "pose")
+    solver = Solver(arm, mode="pose")
     with pytest.raises(ValueError, match="NaN"):
         solver.solve(np.full((4, 4), np.nan))
     with pytest.raises(ValueError, match="q0 must have shape"):
         solver.solve(np.eye(4), q0=np.zeros(3))
     with pytest.raises(ValueError, match="serves SnakeArm's Hooke modules only"):
-        Solver(arm, "pose", method="dls")
+        Solver(arm, mode="pose", method="dls")
     far = np.eye(4)
     far[:3, 3] = (5.0, 0.0, 0.0)
     res = solver.solve(far)

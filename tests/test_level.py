@@ -29,7 +29,7 @@ def arm():
 def _cold(arm, pipe, X, mode, monkeypatch=None, steps=None):
     if monkeypatch is not None:
         monkeypatch.setattr(sc, "LEVEL_STEPS_COLD", steps)
-    return Solver(arm, mode, pipe=pipe, clearance_margin=MARGIN).solve(X)
+    return Solver(arm, mode=mode, pipe=pipe, clearance_margin=MARGIN).solve(X)
 
 
 def _first_certified_waypoints(certified, mode):

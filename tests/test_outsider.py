@@ -123,7 +123,7 @@ def test_odd_arms_solve_to_a_sensible_answer(arm_rng, mode, where):
     q0 = rng.uniform(arm.q_lower, arm.q_upper) if rng.uniform() < 0.5 else None
     res = timed(solve, arm, X, mode=mode, q0=q0)
     check_result(arm, res, X, mode)
-    assert res.iterations <= Solver(arm, mode).max_iterations
+    assert res.iterations <= Solver(arm, mode=mode).max_iterations
     if where == "far":
         assert res.status is Status.UNREACHABLE
 
@@ -676,4 +676,4 @@ def test_a_number_given_as_text_is_a_value_error_naming_it(text):
     with pytest.raises(ValueError, match="radius must be a number"):
         Pipe([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], text)
     with pytest.raises(ValueError, match="clearance_margin"):
-        Solver(SnakeArm.paper(), "pose", clearance_margin=text)
+        Solver(SnakeArm.paper(), mode="pose", clearance_margin=text)

@@ -189,7 +189,7 @@ def warm_fallbacks(arm, pipe, margin):
     a short warm-up track may never reach, so that no timed step compiles them (the
     paper arm's, or a SerialChain's through its Solver's clearance measure)."""
     if not hasattr(arm, "link_lengths"):
-        measure = Solver(arm, "pose", pipe=pipe, clearance_margin=margin).clearance_measure()
+        measure = Solver(arm, mode="pose", pipe=pipe, clearance_margin=margin).clearance_measure()
         c = measure(np.zeros(arm.nq))
         arm.fk(np.zeros(arm.nq))
         decide_status(0.0, 0.0, c, 1e-4, 1e-3, margin, NO_STATUS, False)

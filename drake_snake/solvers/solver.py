@@ -185,11 +185,11 @@ class Solver:
     def __init__(
         self,
         arm: SnakeArm | SerialChain,
+        *,
         mode: str = "pose",
         method: str = "scfabrik",
         pipe: Pipe | None = None,
         options: MethodOptions | None = None,
-        *,
         tol_position: float = DEFAULT_TOL_POSITION,
         tol_orientation: float = DEFAULT_TOL_ORIENTATION,
         clearance_margin: float = 0.0,
@@ -351,10 +351,10 @@ class Solver:
         if hit is None:
             hit = self._variants[options] = Solver(
                 self._arm,
-                self._mode,
-                self._method,
-                self._pipe,
-                options,
+                mode=self._mode,
+                method=self._method,
+                pipe=self._pipe,
+                options=options,
                 tol_position=self._tol_p,
                 tol_orientation=self._tol_o,
                 clearance_margin=self._margin,
@@ -364,7 +364,7 @@ class Solver:
 
     # ------------------------------------------------------------------ the hot path
     def solve(
-        self, X_BT: Any, q0: np.ndarray | None = None, obstacles: Obstacles | None = None
+        self, X_BT: Any, *, q0: np.ndarray | None = None, obstacles: Obstacles | None = None
     ) -> IkResult:
         """Solve for the tool target X_BT (4x4 or RigidTransform; a 3-vector in position
         mode) in the base frame B, from q0 (None: the straight arm), with the
@@ -560,6 +560,7 @@ def finish(problem: Problem, out: MethodOutput, method: str) -> IkResult:
 def solve(
     arm: SnakeArm | SerialChain,
     X_BT_target: Any,
+    *,
     mode: str = "pose",
     q0: np.ndarray | None = None,
     method: str = "scfabrik",
@@ -597,9 +598,9 @@ def solve(
         raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
     solver = solver_for(
         arm,
-        mode,
-        method,
-        pipe,
+        mode=mode,
+        method=method,
+        pipe=pipe,
         tol_position=tol_position,
         tol_orientation=tol_orientation,
         clearance_margin=clearance_margin,
@@ -641,10 +642,10 @@ _SOLVERS = _CACHE_PREFIX + "solvers"
 
 def solver_for(
     arm: SnakeArm | SerialChain,
+    *,
     mode: str = "pose",
     method: str = "scfabrik",
     pipe: Pipe | None = None,
-    *,
     tol_position: float = DEFAULT_TOL_POSITION,
     tol_orientation: float = DEFAULT_TOL_ORIENTATION,
     clearance_margin: float = 0.0,
@@ -671,10 +672,10 @@ def solver_for(
         return hit
     solver = Solver(
         arm,
-        mode,
-        method,
-        pipe,
-        options_for(method, None, **options),
+        mode=mode,
+        method=method,
+        pipe=pipe,
+        options=options_for(method, None, **options),
         tol_position=tol_position,
         tol_orientation=tol_orientation,
         clearance_margin=clearance_margin,
