@@ -54,7 +54,7 @@ WORKLOAD = textwrap.dedent(
     obs = Obstacles(np.array([[0.0, 0.3, 0.0]]), np.array([[0.0, -1.0, 0.0]]))
     for mode in ("pose", "pointing", "position"):
         solve(arm, X, mode=mode, obstacles=obs, clearance_margin=0.004)
-        solver = Solver(arm, mode, pipe=pipe, clearance_margin=0.005)
+        solver = Solver(arm, mode=mode, pipe=pipe, clearance_margin=0.005)
         solver_step(solver, path[-1], solver.solve(path[0]).q, path[0], obs)
     g = load_certified()["pipes"][0]
     gp = g.pipe()

@@ -127,7 +127,7 @@ def solver_for(arm, mode, method):
 def run_set(arm, targets, mode, method, warm=False, progress=None):
     """Solve each target (warm: from the previous solution); (results, wall seconds per
     solve, process CPU seconds per solve)."""
-    fn = solver_for(arm, mode=mode, method=method)
+    fn = solver_for(arm, mode, method)
     results, times, cpu = [], [], []
     q_prev = None
     for X in targets:
@@ -165,7 +165,7 @@ def warm_up(bench, scenarios):
     for m in methods:
         t0 = time.perf_counter()
         for mode in MODES:
-            fn = solver_for(arm, mode=mode, method=m)
+            fn = solver_for(arm, mode, m)
             for X in easy + hard:
                 r = bench.guarded(f"warm-up {m} {mode}", fn, X)
                 if r is not None:
