@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -18,6 +18,11 @@ from drake_snake.validation import (
     finite_scalar,
 )
 
+if TYPE_CHECKING:
+    from pydrake.geometry import SceneGraph
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import ModelInstanceIndex
+
 __all__ = ["SnakeArm", "as_pose_matrix", "check_finite_array", "finite_scalar"]
 
 #: Segment-length tolerance (m) accepted by :meth:`SnakeArm.angles_from_points`.
@@ -25,7 +30,7 @@ POINTS_LENGTH_TOL = 1e-6
 
 
 @jit
-def link_frames_into(q, a, out):
+def link_frames_into(q: np.ndarray, a: np.ndarray, out: np.ndarray) -> None:
     """out[k] = X_BL_k (4x4) for every link, by the kinematics of :class:`SnakeArm`."""
     r00, r01, r02 = 1.0, 0.0, 0.0
     r10, r11, r12 = 0.0, 1.0, 0.0
@@ -57,7 +62,7 @@ def link_frames_into(q, a, out):
         out[k, 3, 0], out[k, 3, 1], out[k, 3, 2], out[k, 3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
-def _broadcast(name, value, n, positive=False):
+def _broadcast(name: str, value: ArrayLike, n: int, positive: bool = False) -> np.ndarray:
     arr = check_finite_array(name, value)
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
@@ -115,7 +120,7 @@ class SnakeArm(JointSpace):
         for arr in (self._a, self._r, self._lo, self._hi, self._X_WB):
             arr.setflags(write=False)
 
-    def _joint_array(self, name, value):
+    def _joint_array(self, name: str, value: ArrayLike) -> np.ndarray:
         arr = check_finite_array(name, value)
         nq = 2 * self._n
         if arr.ndim == 0:
@@ -168,7 +173,7 @@ class SnakeArm(JointSpace):
     def __repr__(self) -> str:
         return f"SnakeArm(n_modules={self._n}, length={self.length:.4g} m, {self._limits_text()})"
 
-    def __eq__(self, other):
+    def __eq__(self, other: object) -> bool:
         if not isinstance(other, SnakeArm):
             return NotImplemented
         return (
@@ -186,7 +191,7 @@ class SnakeArm(JointSpace):
             )
         )
 
-    def __hash__(self):
+    def __hash__(self) -> int:
         return hash((self._n, self._a.tobytes(), self._feed_range, self._X_WB.tobytes()))
 
     # ------------------------------------------------------------------ kinematics
@@ -251,8 +256,13 @@ class SnakeArm(JointSpace):
 
     @classmethod
     def from_plant(
-        cls, plant, model_instance, link_radius=None, scene_graph=None, tool_frame="tool"
-    ):
+        cls,
+        plant: MultibodyPlant,
+        model_instance: ModelInstanceIndex,
+        link_radius: ArrayLike | None = None,
+        scene_graph: SceneGraph | None = None,
+        tool_frame: str = "tool",
+    ) -> SnakeArm:
         """The arm of ``model_instance`` in a finalized MultibodyPlant: base pose (the weld,
         or the default context), link lengths, joint order and limits, checked against
         the plant's kinematics (:func:`drake_snake.model.arm_from_plant`)."""

@@ -28,7 +28,7 @@ AXIS_NORM_TOL = 1e-6
 
 
 @jit
-def _rotate_about(M, w, U, k, c, s):
+def _rotate_about(M: np.ndarray, w: np.ndarray, U: np.ndarray, k: int, c: float, s: float) -> None:
     """M <- M R(u, angle) in place for the unit u = U[k], with w = M u and (c, s) the
     angle's cosine and sine: M R = c M + s M [u]x + (1 - c) w u^T (Rodrigues)."""
     t = 1.0 - c
@@ -42,7 +42,7 @@ def _rotate_about(M, w, U, k, c, s):
 
 
 @jit
-def _advance(M, p, X, k):
+def _advance(M: np.ndarray, p: np.ndarray, X: np.ndarray, k: int) -> None:
     """(M, p) <- (M, p) X[k] in place, for the rigid transforms X (m, 4, 4) (indexed,
     not sliced: a view per call costs reference counting in the inner loops)."""
     for i in range(3):
@@ -54,14 +54,22 @@ def _advance(M, p, X, k):
 
 
 @jit
-def _axis_in(M, U, k, w):
+def _axis_in(M: np.ndarray, U: np.ndarray, k: int, w: np.ndarray) -> None:
     """w = M U[k]: joint k's axis in the frame M is expressed in."""
     for i in range(3):
         w[i] = M[i, 0] * U[k, 0] + M[i, 1] * U[k, 1] + M[i, 2] * U[k, 2]
 
 
 @jit
-def chain_fk_into(q, X_PJ, axes, X_JT, P, W, R):
+def chain_fk_into(
+    q: np.ndarray,
+    X_PJ: np.ndarray,
+    axes: np.ndarray,
+    X_JT: np.ndarray,
+    P: np.ndarray,
+    W: np.ndarray,
+    R: np.ndarray,
+) -> None:
     """Forward kinematics of the chain into preallocated arrays: P (n+1, 3) the joint
     origins and the tool origin in B, W (n, 3) the joint axes in B, R (3, 3) the tool
     rotation R_BT. X_PJ[j] is joint j's frame in the frame of joint j-1 after its
@@ -103,7 +111,9 @@ def chain_fk_into(q, X_PJ, axes, X_JT, P, W, R):
 
 
 @jit
-def chain_frames_into(q, X_PJ, axes, X_JT, out):
+def chain_frames_into(
+    q: np.ndarray, X_PJ: np.ndarray, axes: np.ndarray, X_JT: np.ndarray, out: np.ndarray
+) -> None:
     """out[k] = X_BJ_k (4x4): joint k's frame after its rotation, for every joint; out[n]
     is the tool X_BT (X_JT of shape (1, 4, 4))."""
     n = q.shape[0]
@@ -125,7 +135,7 @@ def chain_frames_into(q, X_PJ, axes, X_JT, out):
         out[k, 3, 3] = 1.0
 
 
-def _per_joint(name, value, n, positive=False):
+def _per_joint(name: str, value: ArrayLike, n: int, positive: bool = False) -> np.ndarray:
     arr = check_finite_array(name, value)
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
@@ -136,7 +146,7 @@ def _per_joint(name, value, n, positive=False):
     return np.array(arr, dtype=np.float64, order="C")
 
 
-def _frozen(arr):
+def _frozen(arr: ArrayLike) -> np.ndarray:
     arr = np.array(arr, dtype=np.float64, order="C")
     arr.setflags(write=False)
     return arr
@@ -290,7 +300,7 @@ class SerialChain(JointSpace):
     def __repr__(self) -> str:
         return f"SerialChain(n_joints={self._n}, reach={self._reach:.4g} m, {self._limits_text()})"
 
-    def _key(self):
+    def _key(self) -> tuple[Any, ...]:
         return (
             self._n, self._feed_range, self._names, self._X_PJ.tobytes(), self._axes.tobytes(),
             self._X_JT.tobytes(), self._r.tobytes(), self._lo.tobytes(), self._hi.tobytes(),
@@ -333,7 +343,7 @@ class SerialChain(JointSpace):
         return chain_from_plant(plant, model_instance, **kwargs)
 
 
-def _frame_with_x(u):
+def _frame_with_x(u: np.ndarray) -> np.ndarray:
     """A rotation whose x column is the unit u (the identity when u is x)."""
     if np.allclose(u, (1.0, 0.0, 0.0), atol=0.0, rtol=0.0):
         return np.eye(3)

@@ -11,16 +11,21 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from drake_snake.arm import SnakeArm
 from drake_snake.resources import PACKAGE_NAME, add_package, models_dir
 
 if TYPE_CHECKING:
+    from pydrake.geometry import SceneGraph
     from pydrake.multibody.plant import MultibodyPlant
-    from pydrake.multibody.tree import ModelInstanceIndex
+    from pydrake.multibody.tree import Frame, Joint, ModelInstanceIndex, RigidBody
+    from pydrake.systems.framework import Context
+
+    from drake_snake.chain import SerialChain
 
 __all__ = [
     "BASE_MASS",
@@ -60,12 +65,12 @@ _COLOURS = ("0.93 0.55 0.13 1", "0.18 0.29 0.45 1")
 _GROUP = "arm_self"
 
 
-def _f(x):
+def _f(x: float) -> str:
     """Shortest exact text of a float, so the generated file is reproducible bit for bit."""
     return repr(float(x))
 
 
-def joint_names(arm):
+def joint_names(arm: SnakeArm) -> list[str]:
     """Joint names in SnakeArm's q order: yaw_0, pitch_0, yaw_1, ... (without the feed)."""
     _check_arm(arm)
     return [f"{axis}_{k}" for k in range(arm.n_modules) for axis in ("yaw", "pitch")]
@@ -76,25 +81,27 @@ FEED_JOINT = "feed"
 RAIL_BODY = "rail"
 
 
-def link_names(arm):
+def link_names(arm: SnakeArm) -> list[str]:
     """Names of the link bodies, base to tip."""
     _check_arm(arm)
     return [f"link_{k}" for k in range(arm.n_modules)]
 
 
-def _check_arm(arm):
+def _check_arm(arm: Any) -> None:
     if not isinstance(arm, SnakeArm):
         raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
 
 
-def _check_model_name(argument, name):
+def _check_model_name(argument: str, name: Any) -> None:
     if not isinstance(name, str) or not name or any(c in name for c in "<>&\"'"):
         raise ValueError(f"{argument} must be a non-empty XML-safe string, got {name!r}")
     if "::" in name:
         raise ValueError(f"{argument} must not contain '::' (Drake's scope separator): {name!r}")
 
 
-def _inertia_block(mass, ixx, iyy, izz, com_x, indent):
+def _inertia_block(
+    mass: float, ixx: float, iyy: float, izz: float, com_x: float, indent: int
+) -> list[str]:
     pad = " " * indent
     return [
         f"{pad}<inertial>",
@@ -112,7 +119,9 @@ def _inertia_block(mass, ixx, iyy, izz, com_x, indent):
     ]
 
 
-def _capsule(tag, name, length, radius, colour=None):
+def _capsule(
+    tag: str, name: str, length: float, radius: float, colour: str | None = None
+) -> list[str]:
     # an SDF capsule's axis is its z; pitch by pi/2 lays it along the link's +x, from
     # the joint (x = 0) to the next joint (x = length): the same swept segment of
     # radius link_radius that the solvers and Obstacles use
@@ -131,7 +140,15 @@ def _capsule(tag, name, length, radius, colour=None):
     return lines
 
 
-def _joint(name, parent, child, axis, lower, upper, kind="revolute"):
+def _joint(
+    name: str,
+    parent: str,
+    child: str,
+    axis: str,
+    lower: float,
+    upper: float,
+    kind: str = "revolute",
+) -> list[str]:
     return [
         f'    <joint name="{name}" type="{kind}">',
         f"      <parent>{parent}</parent>",
@@ -144,7 +161,7 @@ def _joint(name, parent, child, axis, lower, upper, kind="revolute"):
     ]
 
 
-def arm_sdf(arm, name=PAPER_MODEL_NAME):
+def arm_sdf(arm: SnakeArm, name: str = PAPER_MODEL_NAME) -> str:
     """SDFormat 1.9 text of ``arm``: bodies ``base``, ``cross_k``, ``link_k``; frame ``tool``.
 
     Every revolute joint gets a Drake actuator (the parser adds one per joint whose
@@ -171,7 +188,7 @@ def arm_sdf(arm, name=PAPER_MODEL_NAME):
     rb = float(r[0])
     disc = (BASE_MASS * rb**2 / 4, BASE_MASS * rb**2 / 4, BASE_MASS * rb**2 / 2)
     if arm.has_feed:
-        lo_f, hi_f = arm.feed_range
+        lo_f, hi_f = cast("tuple[float, float]", arm.feed_range)
         out.append(f'    <link name="{RAIL_BODY}">')
         out += _inertia_block(BASE_MASS, *disc, 0.0, 6)
         out.append("    </link>")
@@ -222,12 +239,12 @@ def arm_sdf(arm, name=PAPER_MODEL_NAME):
     return "\n".join(out)
 
 
-def paper_sdf_path():
+def paper_sdf_path() -> Path:
     """The committed SDF of the paper arm (models/snake_arm.sdf)."""
     return models_dir() / PAPER_SDF_FILENAME
 
 
-def write_paper_sdf(path=None):
+def write_paper_sdf(path: str | Path | None = None) -> Path:
     """Regenerate models/snake_arm.sdf from ``SnakeArm.paper()``; returns the path written."""
     path = paper_sdf_path() if path is None else Path(path)
     path.write_text(arm_sdf(SnakeArm.paper()), encoding="utf-8")
@@ -278,7 +295,9 @@ def add_arm(
 FROM_PLANT_TOL = 1e-9
 
 
-def _link_radius_from_geometry(plant, body, scene_graph):
+def _link_radius_from_geometry(
+    plant: MultibodyPlant, body: RigidBody, scene_graph: SceneGraph
+) -> float:
     from pydrake.geometry import Capsule, Cylinder, Sphere
 
     inspector = scene_graph.model_inspector()
@@ -295,7 +314,7 @@ def _link_radius_from_geometry(plant, body, scene_graph):
     return max(radii)
 
 
-def check_plant_instance(plant, model_instance):
+def check_plant_instance(plant: Any, model_instance: Any) -> None:
     """ValueError unless ``plant`` is a finalized MultibodyPlant and ``model_instance`` a
     ModelInstanceIndex of it."""
     from pydrake.multibody.plant import MultibodyPlant
@@ -313,7 +332,13 @@ def check_plant_instance(plant, model_instance):
         raise ValueError(f"model_instance {model_instance} is not in the plant")
 
 
-def arm_from_plant(plant, model_instance, link_radius=None, scene_graph=None, tool_frame="tool"):
+def arm_from_plant(
+    plant: MultibodyPlant,
+    model_instance: ModelInstanceIndex,
+    link_radius: ArrayLike | None = None,
+    scene_graph: SceneGraph | None = None,
+    tool_frame: str = "tool",
+) -> SnakeArm:
     """The :class:`SnakeArm` of ``model_instance`` in a finalized MultibodyPlant.
 
     Reads the joints in the plant's position order (revolute joints, two per module,
@@ -349,7 +374,13 @@ def arm_from_plant(plant, model_instance, link_radius=None, scene_graph=None, to
         ) from None
 
 
-def _snake_arm_from_plant(plant, model_instance, link_radius, scene_graph, tool_frame):
+def _snake_arm_from_plant(
+    plant: MultibodyPlant,
+    model_instance: ModelInstanceIndex,
+    link_radius: ArrayLike | None,
+    scene_graph: SceneGraph | None,
+    tool_frame: str,
+) -> SnakeArm:
     """The SnakeArm reading itself (see :func:`arm_from_plant`)."""
     from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
 
@@ -400,7 +431,7 @@ def _snake_arm_from_plant(plant, model_instance, link_radius, scene_graph, tool_
         feed.set_translation(ctx, 0.0)
     world = plant.world_frame()
 
-    def pose(frame):
+    def pose(frame: Frame) -> np.ndarray:
         return plant.CalcRelativeTransform(ctx, world, frame).GetAsMatrix4()
 
     points, axes = [], []
@@ -447,7 +478,7 @@ def _snake_arm_from_plant(plant, model_instance, link_radius, scene_graph, tool_
             joint.set_angle(ctx, qi)
         f = 0.0
         if feed is not None and trial > 0:
-            f = float(rng.uniform(*feed_range))
+            f = float(rng.uniform(*cast("tuple[float, float]", feed_range)))
             feed.set_translation(ctx, f)
         X_plant = pose(tool)
         X_arm = arm.X_WB @ arm.fk(q, feed=f)
@@ -463,7 +494,7 @@ def _snake_arm_from_plant(plant, model_instance, link_radius, scene_graph, tool_
     return arm
 
 
-def _feed_range_of(plant, feed, first):
+def _feed_range_of(plant: MultibodyPlant, feed: Joint, first: Joint) -> tuple[float, float]:
     """(lo, hi) of the feed joint; ValueError unless it carries the first module."""
     if feed.child_body().index() != first.parent_body().index():
         raise ValueError(
@@ -476,7 +507,7 @@ def _feed_range_of(plant, feed, first):
     return (lo, hi)
 
 
-def arm_differences(arm, plant_arm, tol=FROM_PLANT_TOL):
+def arm_differences(arm: SnakeArm, plant_arm: SnakeArm, tol: float = FROM_PLANT_TOL) -> list[str]:
     """What differs between ``arm`` and the arm read from a plant (:func:`arm_from_plant`):
     a list of sentences, empty when the arm's kinematics are the plant's and its joint
     limits lie within the plant's."""
@@ -506,7 +537,8 @@ def arm_differences(arm, plant_arm, tol=FROM_PLANT_TOL):
         else:
             out.append("feed_range: the arm has no base feed, the plant's arm has one")
     elif arm.has_feed:
-        (lo, hi), (plo, phi) = arm.feed_range, plant_arm.feed_range
+        lo, hi = cast("tuple[float, float]", arm.feed_range)
+        plo, phi = cast("tuple[float, float]", plant_arm.feed_range)
         if plo - lo > tol or hi - phi > tol:
             out.append(
                 f"feed_range: the arm allows [{lo:.6g}, {hi:.6g}] m, the plant "
@@ -530,7 +562,7 @@ def arm_differences(arm, plant_arm, tol=FROM_PLANT_TOL):
 CHAIN_FK_TOL = 1e-10
 
 
-def _joint_kind(joint):
+def _joint_kind(joint: Joint) -> str:
     """'revolute', 'universal', 'prismatic', 'weld', or the joint's own type name."""
     from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, UniversalJoint, WeldJoint
 
@@ -545,7 +577,7 @@ def _joint_kind(joint):
     return joint.type_name()
 
 
-def _inboard_joints(plant, model_instance):
+def _inboard_joints(plant: MultibodyPlant, model_instance: ModelInstanceIndex) -> dict[int, Joint]:
     """body index -> the joint whose child it is, over every joint of the plant."""
     from pydrake.multibody.tree import JointIndex
 
@@ -556,7 +588,9 @@ def _inboard_joints(plant, model_instance):
     return inboard
 
 
-def _path_to_root(plant, model_instance, body):
+def _path_to_root(
+    plant: MultibodyPlant, model_instance: ModelInstanceIndex, body: RigidBody
+) -> list[Joint]:
     """The joints from the root (a world weld, or a floating base) down to ``body``,
     root first."""
     inboard = _inboard_joints(plant, model_instance)
@@ -571,7 +605,12 @@ def _path_to_root(plant, model_instance, body):
     return path
 
 
-def _tool_of(plant, model_instance, tool_frame, moving):
+def _tool_of(
+    plant: MultibodyPlant,
+    model_instance: ModelInstanceIndex,
+    tool_frame: str | None,
+    moving: list[Joint],
+) -> Frame:
     """The tool frame by name; without one, the body frame of the chain's tip body: the
     child of the last moving joint, or the one body welded below it at the far end."""
     if tool_frame is not None and plant.HasFrameNamed(tool_frame, model_instance):
@@ -597,7 +636,7 @@ def _tool_of(plant, model_instance, tool_frame, moving):
     return body.body_frame()
 
 
-def _check_no_loops(plant, allow_constraints):
+def _check_no_loops(plant: MultibodyPlant, allow_constraints: bool) -> None:
     """ValueError when the plant holds constraints (ball, distance, weld, coupler) and
     the caller has not said that none of them closes a loop through the arm (pydrake
     does not tell which bodies a constraint joins)."""
@@ -610,7 +649,9 @@ def _check_no_loops(plant, allow_constraints):
         )
 
 
-def _collision_radius(plant, bodies, scene_graph):
+def _collision_radius(
+    plant: MultibodyPlant, bodies: list[RigidBody], scene_graph: SceneGraph
+) -> float | None:
     """The largest radius of the capsule, cylinder or sphere collision shapes of the
     bodies (a box: half its smallest side); None when they have none."""
     from pydrake.geometry import Box, Capsule, Cylinder, Sphere
@@ -630,14 +671,14 @@ def _collision_radius(plant, bodies, scene_graph):
 def chain_from_plant(
     plant: MultibodyPlant,
     model_instance: ModelInstanceIndex,
-    link_radius=None,
-    scene_graph=None,
+    link_radius: ArrayLike | None = None,
+    scene_graph: SceneGraph | None = None,
     tool_frame: str | None = "tool",
     feed_joint: str = FEED_JOINT,
-    pointing_axis=None,
-    default_limits=None,
-    allow_constraints=False,
-):
+    pointing_axis: ArrayLike | None = None,
+    default_limits: ArrayLike | None = None,
+    allow_constraints: bool = False,
+) -> SerialChain:
     """The :class:`drake_snake.SerialChain` of ``model_instance`` in a finalized plant.
 
     The chain is the path of joints from the instance's root (welded to the world, or
@@ -765,8 +806,18 @@ def chain_from_plant(
     )  # fmt: skip
 
 
-def _chain_from_joints(plant, model_instance, chain, feed, tool, link_radius, scene_graph,
-                       pointing_axis, limits, SerialChain):  # fmt: skip
+def _chain_from_joints(
+    plant: MultibodyPlant,
+    model_instance: ModelInstanceIndex,
+    chain: list[Joint],
+    feed: Joint | None,
+    tool: Frame,
+    link_radius: ArrayLike | None,
+    scene_graph: SceneGraph | None,
+    pointing_axis: ArrayLike | None,
+    limits: dict[int, tuple[np.ndarray, np.ndarray]],
+    SerialChain: type[SerialChain],
+) -> SerialChain:
     """The SerialChain of the joints ``chain`` (base to tool), read at q = 0."""
     ctx = plant.CreateDefaultContext()
     q_inst = plant.GetPositions(ctx, model_instance)
@@ -776,7 +827,7 @@ def _chain_from_joints(plant, model_instance, chain, feed, tool, link_radius, sc
     plant.SetPositions(ctx, model_instance, q_inst)
     world = plant.world_frame()
 
-    def pose(frame):
+    def pose(frame: Frame) -> np.ndarray:
         return plant.CalcRelativeTransform(ctx, world, frame).GetAsMatrix4()
 
     # the DOFs: (frame on parent pose in W at q = 0, axis in that frame, name, lo, hi)
@@ -834,7 +885,7 @@ def _chain_from_joints(plant, model_instance, chain, feed, tool, link_radius, sc
     return arm
 
 
-def _instance_start(plant, model_instance):
+def _instance_start(plant: MultibodyPlant, model_instance: ModelInstanceIndex) -> int:
     """The first plant position of the instance (its positions are contiguous)."""
     starts = [
         plant.get_joint(j).position_start()
@@ -844,7 +895,7 @@ def _instance_start(plant, model_instance):
     return min(starts)
 
 
-def _rigid(X):
+def _rigid(X: ArrayLike) -> np.ndarray:
     """X with its rotation re-orthonormalised (SVD) against accumulated round-off."""
     X = np.array(X, float)
     U, _, Vt = np.linalg.svd(X[:3, :3])
@@ -853,7 +904,7 @@ def _rigid(X):
     return X
 
 
-def _frame_with_first_axis(x, R_hint):
+def _frame_with_first_axis(x: np.ndarray, R_hint: np.ndarray) -> np.ndarray:
     """A rotation with x as its x axis, its y axis as near R_hint's y as x allows."""
     y = R_hint[:, 1] - (R_hint[:, 1] @ x) * x
     if np.linalg.norm(y) < 1e-9:
@@ -862,7 +913,15 @@ def _frame_with_first_axis(x, R_hint):
     return np.column_stack([x, y, np.cross(x, y)])
 
 
-def _segment_radii(plant, model_instance, chain, dofs, tool, link_radius, scene_graph):
+def _segment_radii(
+    plant: MultibodyPlant,
+    model_instance: ModelInstanceIndex,
+    chain: list[Joint],
+    dofs: list[tuple[Any, ...]],
+    tool: Frame,
+    link_radius: ArrayLike | None,
+    scene_graph: SceneGraph | None,
+) -> Any:
     """One radius per segment (joint origin to the next): given, or read from the
     collision shapes of the bodies each segment spans."""
     n = len(dofs)
@@ -875,7 +934,7 @@ def _segment_radii(plant, model_instance, chain, dofs, tool, link_radius, scene_
         )
     from pydrake.multibody.tree import WeldJoint
 
-    def welded_group(body):
+    def welded_group(body: RigidBody) -> list[RigidBody]:
         """body and every body welded below it, not past the next moving joint."""
         out = [body]
         frontier = [body]
@@ -892,7 +951,7 @@ def _segment_radii(plant, model_instance, chain, dofs, tool, link_radius, scene_
     owners = []
     for joint in chain:
         owners += [joint] * joint.num_positions()
-    radii = []
+    radii: list[float | None] = []
     for k in range(n):
         last_of_joint = k + 1 == n or owners[k + 1] is not owners[k]
         if not last_of_joint:
@@ -911,7 +970,15 @@ def _segment_radii(plant, model_instance, chain, dofs, tool, link_radius, scene_
             for i in range(n)]  # fmt: skip
 
 
-def _check_chain_fk(plant, model_instance, ctx, arm, chain, feed, tool):
+def _check_chain_fk(
+    plant: MultibodyPlant,
+    model_instance: ModelInstanceIndex,
+    ctx: Context,
+    arm: SerialChain,
+    chain: list[Joint],
+    feed: Joint | None,
+    tool: Frame,
+) -> None:
     """ValueError unless the chain's FK is the plant's at q = 0 and at random q."""
     world = plant.world_frame()
     start = _instance_start(plant, model_instance)
@@ -919,7 +986,11 @@ def _check_chain_fk(plant, model_instance, ctx, arm, chain, feed, tool):
     q_inst = plant.GetPositions(ctx, model_instance)
     for trial in range(4):
         q = np.zeros(arm.nq) if trial == 0 else rng.uniform(arm.q_lower, arm.q_upper)
-        f = 0.0 if (feed is None or trial == 0) else float(rng.uniform(*arm.feed_range))
+        f = (
+            0.0
+            if (feed is None or trial == 0)
+            else float(rng.uniform(*cast("tuple[float, float]", arm.feed_range)))
+        )
         i = 0
         for joint in chain:
             s = joint.position_start() - start
@@ -940,8 +1011,16 @@ def _check_chain_fk(plant, model_instance, ctx, arm, chain, feed, tool):
             )
 
 
-def read_arm(plant, model_instance, link_radius=None, scene_graph=None, tool_frame="tool",
-             feed_joint=FEED_JOINT, default_limits=None, allow_constraints=False):  # fmt: skip
+def read_arm(
+    plant: MultibodyPlant,
+    model_instance: ModelInstanceIndex,
+    link_radius: ArrayLike | None = None,
+    scene_graph: SceneGraph | None = None,
+    tool_frame: str | None = "tool",
+    feed_joint: str = FEED_JOINT,
+    default_limits: ArrayLike | None = None,
+    allow_constraints: bool = False,
+) -> SnakeArm | SerialChain:
     """The arm of a plant's model instance as the solvers take it: a :class:`SnakeArm`
     when the plant's chain follows SnakeArm's kinematics exactly (the fast Hooke
     kernels), else the :class:`drake_snake.SerialChain` of :func:`chain_from_plant`."""
@@ -956,7 +1035,9 @@ def read_arm(plant, model_instance, link_radius=None, scene_graph=None, tool_fra
     )  # fmt: skip
 
 
-def segment_bodies(plant, model_instance, chain):
+def segment_bodies(
+    plant: MultibodyPlant, model_instance: ModelInstanceIndex, chain: SerialChain
+) -> list[list[RigidBody]]:
     """For each segment of a :class:`drake_snake.SerialChain` read from this plant (its
     joint names), the bodies it spans: the child body of the segment's joint and the
     bodies welded below it (a universal joint's first axis spans none)."""
@@ -964,7 +1045,7 @@ def segment_bodies(plant, model_instance, chain):
 
     joints = [plant.get_joint(j) for j in plant.GetJointIndices(model_instance)]
     by_name = {j.name(): j for j in joints}
-    out = []
+    out: list[list[RigidBody]] = []
     for k, name in enumerate(chain.joint_names):
         base = name.split("[")[0]
         joint = by_name.get(base)
@@ -984,7 +1065,13 @@ def segment_bodies(plant, model_instance, chain):
     return out
 
 
-def chain_differences(arm, plant, model_instance, tool_frame="tool", feed_joint=FEED_JOINT):
+def chain_differences(
+    arm: SerialChain,
+    plant: MultibodyPlant,
+    model_instance: ModelInstanceIndex,
+    tool_frame: str | None = "tool",
+    feed_joint: str = FEED_JOINT,
+) -> list[str]:
     """What differs between the SerialChain ``arm`` and the chain the plant's model
     instance holds (:func:`chain_from_plant`): a list of sentences, empty when the two
     put the tool at the same world pose for random q (and feeds) and the arm's joint
@@ -1024,7 +1111,8 @@ def chain_differences(arm, plant, model_instance, tool_frame="tool", feed_joint=
             f"[{plant_arm.q_lower[i]:.6g}, {plant_arm.q_upper[i]:.6g}] rad"
         )
     if arm.has_feed and plant_arm.has_feed:
-        (lo, hi), (plo, phi) = arm.feed_range, plant_arm.feed_range
+        lo, hi = cast("tuple[float, float]", arm.feed_range)
+        plo, phi = cast("tuple[float, float]", plant_arm.feed_range)
         if plo - lo > 1e-9 or hi - phi > 1e-9:
             out.append(
                 f"feed_range: the arm allows [{lo:.6g}, {hi:.6g}] m, the plant "
@@ -1033,7 +1121,13 @@ def chain_differences(arm, plant, model_instance, tool_frame="tool", feed_joint=
     return out
 
 
-def add_arm_model(plant, model, root="base", X_W_root=None, model_name=None):
+def add_arm_model(
+    plant: MultibodyPlant,
+    model: str,
+    root: str = "base",
+    X_W_root: Any = None,
+    model_name: str | None = None,
+) -> ModelInstanceIndex:
     """Add the robot of the URDF / SDFormat file or ``package://`` URL ``model`` to
     ``plant`` (not yet finalized), its body ``root`` welded to the world at ``X_W_root``
     (4x4 or RigidTransform; None: the origin); returns its ModelInstanceIndex. The

@@ -53,7 +53,7 @@ _MAX_TURN = math.pi - 1e-6
 _MIN_TURN = 1e-12
 
 
-def _readonly(arr):
+def _readonly(arr: ArrayLike) -> np.ndarray:
     arr = np.ascontiguousarray(arr, dtype=float)
     arr.setflags(write=False)
     return arr
@@ -126,7 +126,9 @@ class Pipe:
 
     # ------------------------------------------------------------------ construction
     @staticmethod
-    def _build_primitives(pts, dirs, seg_len, turns, blend):
+    def _build_primitives(
+        pts: np.ndarray, dirs: np.ndarray, seg_len: np.ndarray, turns: np.ndarray, blend: float
+    ) -> list[dict[str, Any]]:
         """The smooth centerline as lines and arcs (an arc per corner when blending)."""
         k = pts.shape[0]
         # tangent length of the arc at each interior vertex: R tan(turn / 2)
@@ -179,7 +181,7 @@ class Pipe:
                 start = end
         return prims
 
-    def _sample_primitives(self):
+    def _sample_primitives(self) -> np.ndarray:
         """The polyline used for distances: line ends and inscribed arc samples."""
         tol = self._chord_tolerance
         first = self._primitives[0]
@@ -207,14 +209,14 @@ class Pipe:
         return np.array(verts)
 
     @staticmethod
-    def _arc_point(prim, a):
+    def _arc_point(prim: dict[str, Any], a: float) -> tuple[np.ndarray, np.ndarray]:
         c, s = math.cos(a), math.sin(a)
         R = prim["radius"]
         p = prim["center"] + R * (c * prim["e1"] + s * prim["e2"])
         t = -s * prim["e1"] + c * prim["e2"]
         return p, t
 
-    def __setstate__(self, state):
+    def __setstate__(self, state: dict[str, Any]) -> None:
         # unpickled (in a worker process), the arrays are read-only again: the
         # compiled kernels see the types they were compiled for in the parent
         self.__dict__.update(state)
@@ -283,7 +285,7 @@ class Pipe:
         (0 and :attr:`length` included), read-only."""
         return self._prim_s
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return (
             f"Pipe(radius={self._radius:.4g} m, length={self._length:.4g} m, "
             f"{self._input_points.shape[0]} points, blend_radius={self._blend_radius:.4g} m)"
@@ -319,7 +321,7 @@ class Pipe:
         out._primitives = moved
         return out
 
-    def primitive_table(self):
+    def primitive_table(self) -> tuple[np.ndarray, np.ndarray]:
         """The smooth centerline for compiled code: (kinds (m,) int64, 0 a line and 1 an
         arc; data (m, 11): a line's start, direction, length; an arc's center, e1, e2
         (its start radius and tangent directions), radius, angle), cached, read-only."""
@@ -367,7 +369,7 @@ class Pipe:
         P = np.asarray(P, dtype=float)
         return (P - self._entry_point) @ self._entry_normal
 
-    def _closest_on_polyline(self, P):
+    def _closest_on_polyline(self, P: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """For points (N, 3): (distance (N,), closest point (N, 3))."""
         P = np.array(P, dtype=float, order="C")
         D, C = np.empty(P.shape[0]), np.empty((P.shape[0], 3))
@@ -489,7 +491,7 @@ class Pipe:
         return per_link, float(np.min(per_link))
 
     # ------------------------------------------------------------------ the exact max-min
-    def _segment_distances(self, A, B):
+    def _segment_distances(self, A: ArrayLike, B: ArrayLike) -> np.ndarray:
         """Exact max over each segment (A[i], B[i]), clipped at the entry plane, of the
         distance to the polyline; -inf for segments entirely before the plane."""
         return segment_max_distances(
@@ -503,7 +505,7 @@ class Pipe:
         )
 
 
-def _points(name, P):
+def _points(name: str, P: ArrayLike) -> np.ndarray:
     P = check_finite_array(name, P)
     if P.ndim == 1:
         P = P[None, :]
@@ -515,7 +517,7 @@ def _points(name, P):
 _finite_scalar = finite_scalar
 
 
-def _positive(name, value):
+def _positive(name: str, value: Any) -> float:
     v = _finite_scalar(name, value)
     if v <= 0.0:
         raise ValueError(f"{name} must be positive, got {value!r}")

@@ -279,7 +279,7 @@ def _model_arm(config: ArmConfig) -> SnakeArm | SerialChain:
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-    instance = add_arm_model(plant, config.model, config.root, config.base_pose())
+    instance = add_arm_model(plant, typing.cast(str, config.model), config.root, config.base_pose())
     plant.Finalize()
     return read_arm(plant, instance, scene_graph=scene_graph, tool_frame=config.tool_frame)
 
@@ -536,7 +536,7 @@ class Scenario:
 
         d = self.make_depths()
         _, roll = self.insertion_mode()
-        path = SweptPath(self.make_pipe())
+        path = SweptPath(typing.cast(Pipe, self.make_pipe()))  # SweptPath names a missing one
         X_WB = self.arm.base_pose()
         return np.array([X_WB @ path.frame(float(di), roll) for di in d])
 

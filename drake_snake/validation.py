@@ -48,7 +48,7 @@ def check_finite_array(name: str, value: Any, shape: tuple | None = None) -> np.
     return arr
 
 
-def _det3(R):
+def _det3(R: np.ndarray) -> float:
     (a, b, c), (d, e, f), (g, h, i) = R.tolist()
     return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
 
