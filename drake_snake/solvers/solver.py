@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import importlib
 import math
+from collections.abc import Callable
 from typing import Any, cast
 
 import numpy as np
@@ -64,7 +65,7 @@ _TARGET_ERRORS = {
 
 
 @jit
-def check_target(X, orient, out):
+def check_target(X: np.ndarray, orient: int, out: np.ndarray) -> int:
     """Validate a 4x4 target for the orientation measure ``orient`` into out: 0 when
     valid, else the code of _TARGET_ERRORS. Position (0): finite, only the translation
     kept. Pointing (1): a non-zero x axis, the frame re-orthonormalised about it (the
@@ -121,7 +122,7 @@ def check_target(X, orient, out):
     return 0
 
 
-def _positive(name, value):
+def _positive(name: str, value: Any) -> float:
     if isinstance(value, bool):
         raise ValueError(f"{name} must be a positive finite number, got {value!r}")
     try:
@@ -133,7 +134,7 @@ def _positive(name, value):
     return v
 
 
-def _obstacles(arm, obstacles):
+def _obstacles(arm: SnakeArm | SerialChain, obstacles: Any) -> Obstacles | None:
     if obstacles is None or isinstance(obstacles, Obstacles):
         obs = obstacles
     else:
@@ -143,17 +144,17 @@ def _obstacles(arm, obstacles):
             raise ValueError("obstacles must be an Obstacles or a (points, normals) pair") from None
         obs = Obstacles(points, normals)
     n_links = len(arm.link_radii)
-    if obs is not None and len(obs) and np.max(obs.links) >= n_links:
+    if obs is not None and len(obs) and np.max(cast(np.ndarray, obs.links)) >= n_links:
         raise ValueError(f"obstacles.links must name links 0..{n_links - 1} (or -1)")
     return obs
 
 
-def _check_arm(arm):
+def _check_arm(arm: Any) -> None:
     if not isinstance(arm, (SnakeArm, SerialChain)):
         raise ValueError(f"arm must be a SnakeArm or a SerialChain, got {type(arm).__name__}")
 
 
-def _aligned(X, align):
+def _aligned(X: np.ndarray, align: np.ndarray) -> np.ndarray:
     """X @ align where X is finite (else X itself: check_target names the NaN)."""
     if not np.all(np.isfinite(X)):
         return X
@@ -163,7 +164,7 @@ def _aligned(X, align):
 _LOADED: dict[str, Any] = {}
 
 
-def _load_method(method):
+def _load_method(method: str) -> Any:
     fn = _LOADED.get(method)
     if fn is None:
         module_name, fn_name = METHODS[method].split(":")
@@ -327,7 +328,9 @@ class Solver:
     def max_iterations(self) -> int:
         return self._max_iterations
 
-    def clearance_measure(self, obstacles: Obstacles | None = None) -> Any:
+    def clearance_measure(
+        self, obstacles: Obstacles | None = None
+    ) -> Callable[[np.ndarray], float]:
         """q -> the exact clearance (m) of configuration q to the pipe wall and the
         half-space ``obstacles`` by the arm's own FK (+inf with neither)."""
         obs = _obstacles(self._arm, obstacles) if obstacles is not None else None
@@ -372,7 +375,7 @@ class Solver:
         pair). Returns an :class:`IkResult`; a bad target or q0 is a ValueError."""
         return self._solve(X_BT, q0, obstacles, "X_BT")
 
-    def _solve(self, X_BT, q0, obstacles, name):
+    def _solve(self, X_BT: Any, q0: Any, obstacles: Any, name: str) -> IkResult:
         X = self._target(X_BT, name)
         nq = self._arm.nq
         if q0 is None:
@@ -399,7 +402,7 @@ class Solver:
             ip = self._ip_env
         attempts = self._attempts
         seeds = self._no_seeds
-        if self._pipe is not None and not self._options.local_only:
+        if self._pipe is not None and not cast(ScfabrikOptions, self._options).local_only:
             seeds = self._centerline_seeds(X[:3, 3], cons)
         q_out = np.empty(nq)
         if ip is self._ip_free:
@@ -415,7 +418,9 @@ class Solver:
             )  # fmt: skip
         return self._result(q_out, status, e_p, e_o, used, clearance)
 
-    def _result(self, q_out, status, e_p, e_o, used, clearance):
+    def _result(
+        self, q_out: np.ndarray, status: int, e_p: float, e_o: float, used: int, clearance: float
+    ) -> IkResult:
         """The IkResult of a compiled SCFABRIK call."""
         # the fields set directly: the frozen dataclass's __init__ costs a few us a call
         r = _new(IkResult)
@@ -432,7 +437,9 @@ class Solver:
         )
         return r
 
-    def _solve_chain(self, X, q, warm, obs):
+    def _solve_chain(
+        self, X: np.ndarray, q: np.ndarray, warm: bool, obs: Obstacles | None
+    ) -> IkResult:
         """SCFABRIK on a SerialChain (:func:`drake_snake.solvers.chain_ik.solve_chain`)."""
         cons = self._cons
         if obs is not None:
@@ -446,7 +453,7 @@ class Solver:
         )  # fmt: skip
         return self._result(q_out, status, e_p, e_o, used, clearance)
 
-    def _centerline_seeds(self, p_BT, cons):
+    def _centerline_seeds(self, p_BT: np.ndarray, cons: tuple[Any, ...]) -> np.ndarray:
         """The starts of the FOLLOW and FOLLOW_OTHER_WAY attempts for a tool at p_BT: the
         arm wound along the centerline behind it, one way and the other (a (2, nq)
         array for the kernel)."""
@@ -459,7 +466,7 @@ class Solver:
             ]
         )
 
-    def _target(self, X_BT, name):
+    def _target(self, X_BT: Any, name: str) -> np.ndarray:
         if type(X_BT) is np.ndarray and X_BT.dtype == np.float64 and X_BT.shape == (4, 4):
             X = np.empty((4, 4))  # the common case first: a float 4x4 array
             if self._align is not None:
@@ -495,14 +502,14 @@ class Solver:
             raise ValueError(_TARGET_ERRORS[code].format(name))
         return X
 
-    def _solve_baseline(self, X, q0, obs):
+    def _solve_baseline(self, X: np.ndarray, q0: np.ndarray, obs: Obstacles | None) -> IkResult:
         cons = (
             self._cons
             if obs is None
             else pack_constraints(self._arm, self._pipe, obs, self._margin)
         )
         problem = Problem(
-            arm=self._arm,
+            arm=cast(SnakeArm, self._arm),  # a SerialChain is refused for the baselines
             X_BT=X,
             mode=self._mode,
             q0=q0,
@@ -618,7 +625,7 @@ class _ArmCache(dict):
     """What is kept on an arm; pickled and copied empty (a worker process or a deep
     copy of the arm builds its own)."""
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type[_ArmCache], tuple[()]]:
         return (_ArmCache, ())
 
 

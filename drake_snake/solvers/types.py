@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -81,7 +81,7 @@ class Obstacles:
     def __len__(self) -> int:
         return self.points.shape[0]
 
-    def signed_distances(self, P, radii):
+    def signed_distances(self, P: np.ndarray, radii: np.ndarray) -> np.ndarray:
         """For each link k (segment P[k], P[k+1], radius radii[k]): min over rows of
         the surface-to-link signed distance; +inf where there is no row."""
         n_links = P.shape[0] - 1
@@ -91,7 +91,8 @@ class Obstacles:
             raise ValueError(f"obstacles.links names a link beyond the arm's {n_links}")
         h = (P @ self.normals.T) - np.sum(self.normals * self.points, axis=1)  # (npts, m)
         seg = np.minimum(h[:-1], h[1:])  # a segment's lowest point is an end point
-        binds = (self.links[None, :] < 0) | (self.links[None, :] == np.arange(n_links)[:, None])
+        links = cast(np.ndarray, self.links)  # an array after __post_init__
+        binds = (links[None, :] < 0) | (links[None, :] == np.arange(n_links)[:, None])
         seg = np.where(binds, seg, np.inf)
         return np.min(seg, axis=1) - radii
 

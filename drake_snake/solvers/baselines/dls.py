@@ -11,11 +11,16 @@ the limits.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from drake_snake.solvers.kinematics import as_c, bend_straight, orientation_error
 from drake_snake.solvers.types import MethodOutput, Problem
+
+if TYPE_CHECKING:
+    from drake_snake.arm import SnakeArm
 
 __all__ = ["geometric_jacobian", "solve_dls"]
 
@@ -35,7 +40,7 @@ STALL_RATIO = 0.5
 RESTART_SPREAD = 0.5
 
 
-def _kinematics(arm, q):
+def _kinematics(arm: SnakeArm, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Link frames, joint points, and the yaw/pitch axes, all in the base frame B."""
     frames = arm.link_frames(q)
     n = arm.n_modules
@@ -54,21 +59,21 @@ def _kinematics(arm, q):
     return frames[-1], axes, points
 
 
-def geometric_jacobian(arm, q):
+def geometric_jacobian(arm: SnakeArm, q: ArrayLike) -> np.ndarray:
     """The tool's geometric Jacobian in B, shape (6, nq): rows [linear velocity; angular]."""
     q = arm.check_q(q)
     X_BT, axes, points = _kinematics(arm, q)
     return _jacobian(X_BT, axes, points)
 
 
-def _jacobian(X_BT, axes, points):
+def _jacobian(X_BT: np.ndarray, axes: np.ndarray, points: np.ndarray) -> np.ndarray:
     J = np.empty((6, axes.shape[0]))
     J[:3] = np.cross(axes, X_BT[:3, 3] - points).T
     J[3:] = axes.T
     return J
 
 
-def _rotation_log(R):
+def _rotation_log(R: np.ndarray) -> np.ndarray:
     """Axis-angle vector w of a rotation matrix R (so R = exp([w]x)), robust near 0 and pi."""
     v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
     s = 0.5 * np.linalg.norm(v)
@@ -88,7 +93,9 @@ def _rotation_log(R):
     return angle * a
 
 
-def _residual(problem, X_BT, J, length_scale):
+def _residual(
+    problem: Problem, X_BT: np.ndarray, J: np.ndarray, length_scale: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Weighted error e and Jacobian rows A with A dq ~ e, for the problem's mode."""
     e_p = problem.p_target - X_BT[:3, 3]
     # a residual longer than the arm cannot be closed by one step: capped at twice the
@@ -120,13 +127,13 @@ def _residual(problem, X_BT, J, length_scale):
     return e, A
 
 
-def _errors(problem, X_BT):
+def _errors(problem: Problem, X_BT: np.ndarray) -> tuple[float, float]:
     pos = math.hypot(*(X_BT[:3, 3] - problem.p_target).tolist())
     ori = orientation_error(problem.mode, X_BT[:3, :3], problem.X_BT[:3, :3])
     return pos, ori
 
 
-def _start(problem):
+def _start(problem: Problem) -> np.ndarray:
     q = problem.q0.copy()
     if problem.mode != "position":
         # the straight arm is singular for the roll and poorly conditioned for pointing
@@ -134,7 +141,9 @@ def _start(problem):
     return q
 
 
-def _damped_step(A, e, lam, q, lo, hi):
+def _damped_step(
+    A: np.ndarray, e: np.ndarray, lam: float, q: np.ndarray, lo: np.ndarray, hi: np.ndarray
+) -> np.ndarray:
     """LM step J^T (J J^T + lam I)^-1 e, dropping joints at a limit that it pushes outward."""
     free = np.ones(A.shape[1], dtype=bool)
     at_lo = q <= lo + 1e-12
@@ -177,12 +186,12 @@ def solve_dls(problem: Problem) -> MethodOutput:
     length_scale = arm.length / arm.n_modules if opts.length_scale is None else opts.length_scale
     rng = np.random.default_rng(int(opts.seed))
 
-    def evaluate(q):
+    def evaluate(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
         X_BT, axes, points = _kinematics(arm, q)
         e, A = _residual(problem, X_BT, _jacobian(X_BT, axes, points), length_scale)
         return e, A, float(e @ e), X_BT
 
-    def converged(X_BT):
+    def converged(X_BT: np.ndarray) -> bool:
         pos, ori = _errors(problem, X_BT)
         return pos <= problem.tol_position and ori <= problem.tol_orientation
 

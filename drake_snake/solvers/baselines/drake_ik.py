@@ -8,7 +8,10 @@ method; plants are cached per arm, the MathematicalProgram is built per solve.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.plant import MultibodyPlant
@@ -58,7 +61,7 @@ SNOPT_OPTIONS = {"Major step limit": 0.2}
 class ArmPlant:
     """A finalized MultibodyPlant of one arm, its tool frame, and the q permutation."""
 
-    def __init__(self, arm):
+    def __init__(self, arm: SnakeArm) -> None:
         plant = MultibodyPlant(time_step=0.0)
         # the base is welded at the origin: the IK is posed in B, whatever arm.X_WB is
         arm_B = SnakeArm(arm.n_modules, arm.link_lengths, arm.link_radii, arm.q_lower, arm.q_upper)
@@ -74,22 +77,22 @@ class ArmPlant:
         if plant.num_positions() != arm.nq or sorted(self.index) != list(range(arm.nq)):
             raise RuntimeError("the arm plant's positions do not match SnakeArm's joints")
 
-    def to_plant(self, q):
+    def to_plant(self, q: ArrayLike) -> np.ndarray:
         q_plant = np.empty(len(self.index))
         q_plant[self.index] = q
         return q_plant
 
-    def from_plant(self, q_plant):
+    def from_plant(self, q_plant: ArrayLike) -> np.ndarray:
         return np.asarray(q_plant, dtype=float)[self.index]
 
-    def X_BT(self, q, context=None):
+    def X_BT(self, q: ArrayLike, context: Any = None) -> np.ndarray:
         """Tool pose (4x4) in B by the plant's kinematics, for checks against SnakeArm.fk."""
         context = self.plant.CreateDefaultContext() if context is None else context
         self.plant.SetPositions(context, self.to_plant(q))
         return self.tool.CalcPoseInWorld(context).GetAsMatrix4()
 
 
-def _key(arm):
+def _key(arm: SnakeArm) -> tuple[Any, ...]:
     return (
         arm.n_modules,
         arm.link_lengths.tobytes(),
@@ -104,7 +107,7 @@ _plants = {}
 MAX_CACHED_PLANTS = 16
 
 
-def arm_plant(arm):
+def arm_plant(arm: SnakeArm) -> ArmPlant:
     """The cached :class:`ArmPlant` of ``arm`` (keyed by its parameters, not identity)."""
     if not isinstance(arm, SnakeArm):
         raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
@@ -116,12 +119,12 @@ def arm_plant(arm):
     return _plants[key]
 
 
-def _start(problem):
+def _start(problem: Problem) -> np.ndarray:
     # the straight arm is a singular point of the orientation constraints
     return bend_straight(as_c(problem.q0), as_c(problem.arm.q_lower), as_c(problem.arm.q_upper))
 
 
-def _add_target(ik, ap, problem, formulation):
+def _add_target(ik: InverseKinematics, ap: ArmPlant, problem: Problem, formulation: str) -> None:
     """Add the position and orientation terms of the target in the chosen formulation."""
     world = ap.plant.world_frame()
     p = problem.p_target
@@ -163,7 +166,7 @@ def _add_target(ik, ap, problem, formulation):
             ik.AddAngleBetweenVectorsCost(world, R_t[:, 0], ap.tool, x, ORIENTATION_COST)
 
 
-def _merit(problem, q):
+def _merit(problem: Problem, q: np.ndarray) -> float:
     """The larger of the position and orientation errors, each over its tolerance."""
     X = problem.arm.fk(q)
     pos = float(np.linalg.norm(X[:3, 3] - problem.p_target))
@@ -171,7 +174,15 @@ def _merit(problem, q):
     return max(pos / problem.tol_position, ori / problem.tol_orientation)
 
 
-def _solve_once(problem, solver, ap, formulation, q_guess, weight, options):
+def _solve_once(
+    problem: Problem,
+    solver: SnoptSolver | IpoptSolver,
+    ap: ArmPlant,
+    formulation: str,
+    q_guess: np.ndarray,
+    weight: float,
+    options: SolverOptions,
+) -> np.ndarray | None:
     ik = InverseKinematics(ap.plant, with_joint_limits=True)
     _add_target(ik, ap, problem, formulation)
     prog = ik.prog()
@@ -186,7 +197,7 @@ def _solve_once(problem, solver, ap, formulation, q_guess, weight, options):
     return np.clip(q, problem.arm.q_lower, problem.arm.q_upper) if np.all(np.isfinite(q)) else None
 
 
-def _solve(problem, solver):
+def _solve(problem: Problem, solver: SnoptSolver | IpoptSolver) -> MethodOutput:
     opts = problem.options
     formulation = opts.formulation
     weight = float(opts.regularization)

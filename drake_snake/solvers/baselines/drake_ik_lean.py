@@ -14,6 +14,8 @@ the small bend every solver here adds to it, when cold).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 from pydrake.math import RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
@@ -22,6 +24,10 @@ from pydrake.solvers import SnoptSolver, SolverOptions
 from drake_snake.solvers.baselines.drake_ik import arm_plant
 from drake_snake.solvers.kinematics import as_c, bend_straight
 from drake_snake.solvers.types import MethodOutput, Problem
+
+if TYPE_CHECKING:
+    from drake_snake.arm import SnakeArm
+    from drake_snake.solvers.options import DrakeIkLeanOptions
 
 __all__ = ["LeanProgram", "program_for", "solve_drake_ik_lean"]
 
@@ -36,7 +42,9 @@ class LeanProgram:
     """The InverseKinematics program of one arm and mode, built once; :meth:`solve`
     updates the target and runs one SNOPT solve."""
 
-    def __init__(self, arm, mode, tol_orientation, options):
+    def __init__(
+        self, arm: SnakeArm, mode: str, tol_orientation: float, options: DrakeIkLeanOptions
+    ) -> None:
         if not SnoptSolver().available():
             raise RuntimeError("SNOPT is not available in this pydrake build")
         self.arm = arm
@@ -58,7 +66,7 @@ class LeanProgram:
             sid, "Major feasibility tolerance", float(options.major_feasibility_tolerance)
         )
 
-    def set_target(self, X_BT):
+    def set_target(self, X_BT: np.ndarray) -> None:
         """Point the program at the target pose X_BT (4x4, in B)."""
         p = np.ascontiguousarray(X_BT[:3, 3])
         self.position.evaluator().set_bounds(p, p)
@@ -76,7 +84,7 @@ class LeanProgram:
                 self.world, R[:, 0].copy(), self.ap.tool, X_AXIS, 0.0, self.angle_bound
             )
 
-    def solve(self, X_BT, q_start):
+    def solve(self, X_BT: np.ndarray, q_start: np.ndarray) -> np.ndarray | None:
         """One SNOPT solve toward X_BT from q_start; q within the limits, or None when
         SNOPT hands back no finite q."""
         self.set_target(X_BT)
@@ -89,7 +97,9 @@ class LeanProgram:
         return np.clip(q, self.arm.q_lower, self.arm.q_upper)
 
 
-def _key(arm, mode, tol_orientation, options):
+def _key(
+    arm: SnakeArm, mode: str, tol_orientation: float, options: DrakeIkLeanOptions
+) -> tuple[Any, ...]:
     return (
         arm.n_modules,
         arm.link_lengths.tobytes(),
@@ -108,7 +118,9 @@ _programs: dict = {}
 MAX_CACHED_PROGRAMS = 16
 
 
-def program_for(arm, mode, tol_orientation, options):
+def program_for(
+    arm: SnakeArm, mode: str, tol_orientation: float, options: DrakeIkLeanOptions
+) -> LeanProgram:
     """The cached :class:`LeanProgram` of ``arm`` (keyed by its parameters) and mode."""
     key = _key(arm, mode, tol_orientation, options)
     prog = _programs.get(key)

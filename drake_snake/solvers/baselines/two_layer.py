@@ -79,11 +79,11 @@ def solve_two_layer(problem: Problem) -> MethodOutput:
     v3 = np.empty((6, 3))
     m33 = np.empty((3, 3, 3))
 
-    def inner(limit):
+    def inner(limit: int) -> int:
         it, _, _ = reach_loop(q, a, lo, hi, target, R_t, POINT_ALIGN, 1, cons, limit, tol_p, tol_o)
         return it
 
-    def measure():
+    def measure() -> tuple[float, float]:
         chain_from_q(q, a, P, R)
         e_p = float(np.linalg.norm(P[n] - target))
         score = max(e_p / tol_p, rotation_angle(R, R_t) / tol_o)
