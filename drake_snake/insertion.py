@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -63,7 +64,7 @@ class SweptPath:
     the centerline without twisting (double reflection), level with B's y at the mouth.
     """
 
-    def __init__(self, pipe, back=0.0):
+    def __init__(self, pipe: Pipe, back: float = 0.0) -> None:
         if not isinstance(pipe, Pipe):
             raise ValueError(f"pipe must be a Pipe, got {type(pipe).__name__}")
         back = finite_scalar("back", back)
@@ -94,12 +95,12 @@ class SweptPath:
             np.asarray(pipe.piece_lengths),
         )
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type[SweptPath], tuple[Pipe, float]]:
         # built again where it is unpickled (a worker process): a fraction of a
         # millisecond, and its arrays are then the kernels' own types
         return (SweptPath, (self.pipe, self._back))
 
-    def check_feed_axis(self):
+    def check_feed_axis(self) -> None:
         """ValueError unless the mouth lies on the feed axis (B's x axis)."""
         if self.mouth_off_axis > MOUTH_AXIS_TOL * max(1.0, abs(self.mouth_x)):
             raise ValueError(
@@ -108,14 +109,14 @@ class SweptPath:
                 "the swept path"
             )
 
-    def point_at(self, depth):
+    def point_at(self, depth: float) -> tuple[np.ndarray, np.ndarray]:
         """(point, unit tangent) of the smooth centerline at arc length ``depth`` (the
         pipe's :meth:`Pipe.point_at`, compiled)."""
         p, t = np.empty(3), np.empty(3)
         _point_at(self._kinds, self._data, self._prim_s, self.length, float(depth), p, t)
         return p, t
 
-    def frame(self, depth, roll=0.0):
+    def frame(self, depth: float, roll: float = 0.0) -> np.ndarray:
         """The tool target at ``depth``: on the centerline, x along the tangent, rolled
         by ``roll`` (rad) about it from the transported normal (the roll reference)."""
         X = np.empty((4, 4))
@@ -125,11 +126,11 @@ class SweptPath:
         )  # fmt: skip
         return X
 
-    def index(self, s):
+    def index(self, s: float) -> int:
         """The index j of the piece [s_j, s_j+1] that holds arc length s."""
         return int(_index(self.s, float(s)))
 
-    def deviation(self, P, s_max, end=None):
+    def deviation(self, P: ArrayLike, s_max: float, end: ArrayLike | None = None) -> np.ndarray:
         """Distance (m) of each point of P (N, 3) to the path up to arc length s_max
         (``end``: the path's point there, when the caller has it)."""
         P = np.array(P, dtype=float, order="C")
@@ -146,7 +147,15 @@ class SweptPath:
 
 
 @jit_leaf
-def _point_at(kinds, data, prim_s, length, s, p, t):
+def _point_at(
+    kinds: np.ndarray,
+    data: np.ndarray,
+    prim_s: np.ndarray,
+    length: float,
+    s: float,
+    p: np.ndarray,
+    t: np.ndarray,
+) -> None:
     """:meth:`Pipe.point_at` on the primitive table (point into p, tangent into t)."""
     s = min(max(s, 0.0), length)
     lo, hi = 0, prim_s.shape[0]
@@ -171,7 +180,15 @@ def _point_at(kinds, data, prim_s, length, s, p, t):
 
 
 @jit
-def _sample_path(kinds, data, prim_s, length, mouth, back, tol):
+def _sample_path(
+    kinds: np.ndarray,
+    data: np.ndarray,
+    prim_s: np.ndarray,
+    length: float,
+    mouth: np.ndarray,
+    back: float,
+    tol: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The swept path's samples (s, points, tangents) and transported normals: the
     straight piece behind the mouth, lines as they are, arcs within ``tol``."""
     m = kinds.shape[0]
@@ -214,7 +231,7 @@ def _sample_path(kinds, data, prim_s, length, mouth, back, tol):
 
 
 @jit
-def _transport(P, T):
+def _transport(P: np.ndarray, T: np.ndarray) -> np.ndarray:
     """Rotation-minimising normals along the samples (Wang et al.'s double reflection)."""
     n = P.shape[0]
     out = np.empty((n, 3))
@@ -247,7 +264,7 @@ def _transport(P, T):
     return out
 
 
-def _pieces(V):
+def _pieces(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     d = np.diff(V, axis=0)
     lens = np.linalg.norm(d, axis=1)
     dirs = np.divide(d, lens[:, None], out=np.zeros_like(d), where=lens[:, None] > 0.0)
@@ -255,7 +272,7 @@ def _pieces(V):
 
 
 @jit_leaf
-def _index(S, s):
+def _index(S: np.ndarray, s: float) -> int:
     """The index j of the piece [S[j], S[j+1]] that holds s (clamped to the pieces)."""
     lo, hi = 0, S.shape[0]
     while lo < hi:  # the first sample > s
@@ -268,7 +285,17 @@ def _index(S, s):
 
 
 @jit
-def _frame_into(kinds, data, prim_s, length, S, normals, depth, roll, X):
+def _frame_into(
+    kinds: np.ndarray,
+    data: np.ndarray,
+    prim_s: np.ndarray,
+    length: float,
+    S: np.ndarray,
+    normals: np.ndarray,
+    depth: float,
+    roll: float,
+    X: np.ndarray,
+) -> None:
     """:meth:`SweptPath.frame` into X (4x4)."""
     p = np.empty(3)
     x = np.empty(3)
@@ -290,7 +317,17 @@ def _frame_into(kinds, data, prim_s, length, S, normals, depth, roll, X):
 
 
 @jit_leaf
-def _last_piece_d2(px, py, pz, V, j, ex, ey, ez, last):
+def _last_piece_d2(
+    px: float,
+    py: float,
+    pz: float,
+    V: np.ndarray,
+    j: int,
+    ex: float,
+    ey: float,
+    ez: float,
+    last: float,
+) -> float:
     """Squared distance of the point to the segment V[j] -> V[j] + (ex, ey, ez) of
     length ``last``."""
     wx, wy, wz = px - V[j, 0], py - V[j, 1], pz - V[j, 2]
@@ -302,7 +339,17 @@ def _last_piece_d2(px, py, pz, V, j, ex, ey, ez, last):
 
 
 @jit_leaf
-def _deviation(V, dirs, lens, S, s_max, end, P, hint, out):
+def _deviation(
+    V: np.ndarray,
+    dirs: np.ndarray,
+    lens: np.ndarray,
+    S: np.ndarray,
+    s_max: float,
+    end: np.ndarray,
+    P: np.ndarray,
+    hint: np.ndarray,
+    out: np.ndarray,
+) -> None:
     """out[i] = the distance of P[i] to the path V up to arc length s_max (the pieces
     before the one holding s_max, then that piece's part up to ``end``). hint[i] >= 0
     names the piece P[i] was put on (the last one: the part up to ``end``): when P[i]
@@ -331,7 +378,9 @@ def _deviation(V, dirs, lens, S, s_max, end, P, hint, out):
 
 
 @jit_leaf
-def _walk_back(V, j, tip, a, P, J):
+def _walk_back(
+    V: np.ndarray, j: int, tip: np.ndarray, a: np.ndarray, P: np.ndarray, J: np.ndarray
+) -> int:
     """The follow-the-leader points: P[n] = tip on piece j of V, each earlier point the
     first point of the path, going back, at distance a[k] from the next; J[k] the piece
     of P[k]. Returns the index of the piece holding P[0], or -1 when the path runs out
@@ -367,7 +416,7 @@ def _walk_back(V, j, tip, a, P, J):
 
 
 @jit
-def _shape_angles(P, q):
+def _shape_angles(P: np.ndarray, q: np.ndarray) -> None:
     """The paper's Shape2angle (Alg. 1, line 7) of joint points P (n+1, 3) into q: each
     link direction in the previous link's frame as (cos y cos p, sin y cos p, -sin p),
     as :meth:`SnakeArm.angles_from_points` (the yaw 0 at the pitch singularity)."""
@@ -388,7 +437,22 @@ def _shape_angles(P, q):
 
 
 @jit
-def _measure_at(q, f, a, radii, X_t, orient, bore, entry, normal, verts, dirs, lens, margin, P):
+def _measure_at(
+    q: np.ndarray,
+    f: float,
+    a: np.ndarray,
+    radii: np.ndarray,
+    X_t: np.ndarray,
+    orient: int,
+    bore: float,
+    entry: np.ndarray,
+    normal: np.ndarray,
+    verts: np.ndarray,
+    dirs: np.ndarray,
+    lens: np.ndarray,
+    margin: float,
+    P: np.ndarray,
+) -> tuple[int, float, float, float]:
     """The whole arm at (q, feed f): its joint points in B into P, then (status code,
     position error, orientation error (orient 0 none, 1 pointing, 2 rotation), pipe
     clearance) against the target X_t, by the arm's forward kinematics."""
@@ -410,7 +474,16 @@ def _measure_at(q, f, a, radii, X_t, orient, bore, entry, normal, verts, dirs, l
 
 
 @jit
-def _clearance(P, radii, bore, entry, normal, verts, dirs, lens):
+def _clearance(
+    P: np.ndarray,
+    radii: np.ndarray,
+    bore: float,
+    entry: np.ndarray,
+    normal: np.ndarray,
+    verts: np.ndarray,
+    dirs: np.ndarray,
+    lens: np.ndarray,
+) -> float:
     """:meth:`Pipe.clearance_of_points` (the smallest over the links)."""
     n = P.shape[0] - 1
     far = segment_max_distances(P[:n], P[1:], entry, normal, verts, dirs, lens)
@@ -421,7 +494,18 @@ def _clearance(P, radii, bore, entry, normal, verts, dirs, lens):
 
 
 @jit
-def _clearance_at(q, f, a, radii, bore, entry, normal, verts, dirs, lens):
+def _clearance_at(
+    q: np.ndarray,
+    f: float,
+    a: np.ndarray,
+    radii: np.ndarray,
+    bore: float,
+    entry: np.ndarray,
+    normal: np.ndarray,
+    verts: np.ndarray,
+    dirs: np.ndarray,
+    lens: np.ndarray,
+) -> float:
     """The pipe clearance (m) of the whole arm at (q, feed f), by its forward kinematics."""
     n = a.shape[0]
     P = np.empty((n + 1, 3))
@@ -433,7 +517,22 @@ def _clearance_at(q, f, a, radii, bore, entry, normal, verts, dirs, lens):
 
 
 @jit
-def _exact_position(path, depth, a, lo, hi, lo_f, hi_f, margin, radii, pipe, q, P, J, out):
+def _exact_position(
+    path: tuple[Any, ...],
+    depth: float,
+    a: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    lo_f: float,
+    hi_f: float,
+    margin: float,
+    radii: np.ndarray,
+    pipe: tuple[Any, ...],
+    q: np.ndarray,
+    P: np.ndarray,
+    J: np.ndarray,
+    out: np.ndarray,
+) -> int:
     """The follow-the-leader shape at ``depth``, position mode. Returns 0 when it is the
     answer (within the limits, the feed range and the bore; q, P (joint points in B),
     out = [feed, clearance, deviation, tip]), 1 when it exists but is not (q its
@@ -475,7 +574,16 @@ def _exact_position(path, depth, a, lo, hi, lo_f, hi_f, margin, radii, pipe, q, 
 
 
 @jit
-def _max_deviation(V, vdirs, vlens, S, depth, tip, P, J):
+def _max_deviation(
+    V: np.ndarray,
+    vdirs: np.ndarray,
+    vlens: np.ndarray,
+    S: np.ndarray,
+    depth: float,
+    tip: np.ndarray,
+    P: np.ndarray,
+    J: np.ndarray,
+) -> float:
     dev = np.empty(P.shape[0])
     _deviation(V, vdirs, vlens, S, depth, tip, P, J, dev)
     return dev.max()
@@ -483,8 +591,23 @@ def _max_deviation(V, vdirs, vlens, S, depth, tip, P, J):
 
 @jit
 def _exact_pointing(
-    path, depth, X_t, orient, a, lo, hi, lo_f, hi_f, margin, radii, pipe, q, P, J, out
-):
+    path: tuple[Any, ...],
+    depth: float,
+    X_t: np.ndarray,
+    orient: int,
+    a: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    lo_f: float,
+    hi_f: float,
+    margin: float,
+    radii: np.ndarray,
+    pipe: tuple[Any, ...],
+    q: np.ndarray,
+    P: np.ndarray,
+    J: np.ndarray,
+    out: np.ndarray,
+) -> int:
     """The follow-the-leader shape at ``depth`` with the last link along the target's
     x axis: the last joint at tip - a_n x, the path walked back from there. Returns 0
     when it meets the target X_t (pointing: orient 1) within the limits, the feed range
@@ -522,7 +645,9 @@ def _exact_pointing(
     return 0
 
 
-def follow_the_leader(arm, path, depth, tip=None):
+def follow_the_leader(
+    arm: SnakeArm, path: SweptPath, depth: float, tip: ArrayLike | None = None
+) -> tuple[float | None, np.ndarray | None]:
     """The exact follow-the-leader shape at tip depth ``depth`` (m of centerline).
 
     Returns (feed, P) with P (n_modules + 1, 3) the joint points on ``path`` (a
@@ -542,7 +667,7 @@ def follow_the_leader(arm, path, depth, tip=None):
     return (float(P[0, 0]) if j == 0 else None), P
 
 
-def tangent_frame(pipe, depth, roll=0.0):
+def tangent_frame(pipe: Pipe | SweptPath, depth: float, roll: float = 0.0) -> np.ndarray:
     """:meth:`SweptPath.frame` of a Pipe (or of a SweptPath, which is faster when
     called many times): the tool on the centerline along the tangent, rolled by
     ``roll`` from the roll reference transported along the centerline."""
@@ -576,28 +701,28 @@ class InsertionResult:
     inspection: IkResult | None = None
 
     @property
-    def success(self):
+    def success(self) -> bool:
         """Every depth converged (tip within 0.01 mm, orientation as the mode asks, clear)."""
         return all(s is Status.CONVERGED for s in self.status)
 
     @property
-    def max_deviation(self):
+    def max_deviation(self) -> float:
         return float(np.max(self.deviation)) if self.deviation.size else 0.0
 
     @property
-    def min_clearance(self):
+    def min_clearance(self) -> float:
         return float(np.min(self.clearance)) if self.clearance.size else float("inf")
 
     @property
-    def max_joint_step(self):
+    def max_joint_step(self) -> float:
         """Largest change of any joint between consecutive depths (rad)."""
         if self.q.shape[0] < 2:
             return 0.0
         return float(np.max(np.abs(np.diff(self.q, axis=0))))
 
 
-def _feed_bounds(arm, path):
-    lo, hi = arm.feed_range if arm.has_feed else (0.0, 0.0)
+def _feed_bounds(arm: SnakeArm, path: SweptPath) -> tuple[float, float]:
+    lo, hi = cast("tuple[float, float]", arm.feed_range) if arm.has_feed else (0.0, 0.0)
     # the base may come up to the mouth's plane, not through it
     hi = min(hi, path.mouth_x)
     if lo > hi:
@@ -612,7 +737,7 @@ def _feed_bounds(arm, path):
 KEPT_PIPES = 64
 
 
-def _keep(cache, key, value):
+def _keep(cache: dict[Any, Any], key: Any, value: Any) -> Any:
     """cache[key] = value, the moved pipes dropped first when there are too many."""
     if len(cache) > KEPT_PIPES:
         bore = cache.get("bore")
@@ -623,7 +748,7 @@ def _keep(cache, key, value):
     return value
 
 
-def _shift(pipe, feed, cache):
+def _shift(pipe: Pipe, feed: float, cache: dict[Any, Any]) -> Pipe:
     """The pipe in the frame of the base at ``feed`` (cached per feed value)."""
     if feed == 0.0:
         return pipe
@@ -635,9 +760,9 @@ def _shift(pipe, feed, cache):
     return p
 
 
-def _sub_arm(arm, m):
+def _sub_arm(arm: SnakeArm, m: int) -> SnakeArm:
     """The last m modules of ``arm`` as an arm of their own (kept by the arm)."""
-    kept = arm_cache(arm, "distal_arms")
+    kept = cast("dict[int, SnakeArm]", arm_cache(arm, "distal_arms"))  # a SnakeArm keeps one
     sub = kept.get(m)
     if sub is None:
         n = arm.n_modules
@@ -651,7 +776,7 @@ def _sub_arm(arm, m):
     return sub
 
 
-def _arm_arrays(arm):
+def _arm_arrays(arm: SnakeArm) -> tuple[np.ndarray, ...]:
     """(link lengths, link radii, q_lower, q_upper) of ``arm`` as writable C arrays (the
     kernels' one signature; kept by the arm)."""
     kept = arm_cache(arm, "insertion")
@@ -666,7 +791,7 @@ def _arm_arrays(arm):
     return arrays
 
 
-def _inv(X):
+def _inv(X: np.ndarray) -> np.ndarray:
     out = np.eye(4)
     R = X[:3, :3]
     out[:3, :3] = R.T
@@ -677,7 +802,7 @@ def _inv(X):
 _ORIENT = {"position": 0, "pointing": 1, "pose": 2}
 
 
-def _bore(pipe):
+def _bore(pipe: Pipe) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The pipe as the clearance kernel takes it."""
     return (
         float(pipe.radius),
@@ -689,7 +814,18 @@ def _bore(pipe):
     )
 
 
-def _measure(arm, q, feed, pipe, X_target, mode, margin, iterations, method, bore=None):
+def _measure(
+    arm: SnakeArm,
+    q: np.ndarray,
+    feed: float,
+    pipe: Pipe,
+    X_target: ArrayLike,
+    mode: str,
+    margin: float,
+    iterations: int,
+    method: str,
+    bore: tuple[Any, ...] | None = None,
+) -> tuple[IkResult, np.ndarray]:
     """(IkResult of the whole arm at (q, feed), its joint points in B): errors by FK in
     B, the clearance against ``pipe`` (``bore``: its :func:`_bore`, when known)."""
     bore = _bore(pipe) if bore is None else bore
@@ -712,7 +848,18 @@ def _measure(arm, q, feed, pipe, X_target, mode, margin, iterations, method, bor
     return r, P
 
 
-def _distal_solve(arm, pipe, q, feed, X_target, mode, m, margin, cache, free=False):
+def _distal_solve(
+    arm: SnakeArm,
+    pipe: Pipe,
+    q: ArrayLike,
+    feed: float,
+    X_target: np.ndarray,
+    mode: str,
+    m: int,
+    margin: float,
+    cache: dict[Any, Any],
+    free: bool = False,
+) -> tuple[np.ndarray, IkResult, np.ndarray]:
     """Re-aim the last m modules at X_target (in B) from the frame of module n - m,
     the proximal modules keeping q; returns (q_full, IkResult of the whole arm, its
     joint points). ``free``: the distal modules solved without the pipe and only from
@@ -752,7 +899,7 @@ def _distal_solve(arm, pipe, q, feed, X_target, mode, m, margin, cache, free=Fal
     return q_full, r, P
 
 
-def _check_depths(depths, pipe):
+def _check_depths(depths: ArrayLike, pipe: Pipe) -> np.ndarray:
     d = check_finite_array("depths", depths)
     if d.ndim == 0:
         d = d[None]
@@ -763,7 +910,7 @@ def _check_depths(depths, pipe):
     return d.copy()
 
 
-def _check_modules(name, value, n):
+def _check_modules(name: str, value: Any, n: int) -> int:
     """``value`` as an int in [1, n], else a ValueError naming ``name``."""
     ok = isinstance(value, (int, np.integer)) or (
         isinstance(value, (float, np.floating)) and math.isfinite(value) and int(value) == value
@@ -773,7 +920,7 @@ def _check_modules(name, value, n):
     return int(value)
 
 
-def _check_roll(roll, n, mode):
+def _check_roll(roll: ArrayLike | None, n: int, mode: str) -> np.ndarray:
     if roll is None:
         return np.zeros(n)
     if mode != "pose":
@@ -811,7 +958,14 @@ class DepthPlanner:
     mode and margin, validated and packed once (the swept path built once): what
     :func:`insert` and the Drake ``InsertionController`` call per depth."""
 
-    def __init__(self, arm, pipe, mode="position", clearance_margin=0.0, path=None):
+    def __init__(
+        self,
+        arm: SnakeArm,
+        pipe: Pipe,
+        mode: str = "position",
+        clearance_margin: float = 0.0,
+        path: SweptPath | None = None,
+    ) -> None:
         if not isinstance(arm, SnakeArm):
             raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
         if mode not in MODES:
@@ -832,14 +986,14 @@ class DepthPlanner:
         self._ctx = _Context(arm, path, self.feed_lo, self.feed_hi, margin)
         self._cache = {"bore": path._bore}
 
-    def clearance(self, q, feed):
+    def clearance(self, q: ArrayLike, feed: float) -> float:
         """The pipe clearance (m) of the whole arm at (q, feed): bore radius - link radius
         - the largest distance of a link from the centerline (:meth:`Pipe.clearance`)."""
         ctx = self._ctx
         q = np.ascontiguousarray(q, dtype=np.float64)
         return float(_clearance_at(q, float(feed), ctx.a, ctx.radii, *ctx.bore))
 
-    def plan(self, depth, roll=0.0, q_prev=None):
+    def plan(self, depth: float, roll: float = 0.0, q_prev: np.ndarray | None = None) -> DepthPlan:
         """The :class:`DepthPlan` of ``depth`` (m of centerline; the caller checks its
         range), the tool rolled by ``roll`` (rad, pose mode), SCFABRIK's fallback also
         started from ``q_prev`` (the last depth's q, or None)."""
@@ -973,16 +1127,18 @@ def insert(
     )
 
 
-def _back_length(arm, pipe):
+def _back_length(arm: SnakeArm, pipe: Pipe) -> float:
     # enough straight path behind the mouth for the whole arm at any feed
-    lo = arm.feed_range[0] if arm.has_feed else 0.0
+    lo = cast("tuple[float, float]", arm.feed_range)[0] if arm.has_feed else 0.0
     return max(arm.length, float(pipe.entry_point[0]) - lo) + arm.length + 1.0
 
 
 class _Context:
     """What every depth of one :func:`insert` call shares, packed for the kernels."""
 
-    def __init__(self, arm, path, lo_f, hi_f, margin):
+    def __init__(
+        self, arm: SnakeArm, path: SweptPath, lo_f: float, hi_f: float, margin: float
+    ) -> None:
         self.arm, self.path, self.pipe = arm, path, path.pipe
         self.lo_f, self.hi_f, self.margin = float(lo_f), float(hi_f), float(margin)
         self.a, self.radii, self.lo, self.hi = _arm_arrays(arm)
@@ -992,7 +1148,7 @@ class _Context:
         )  # fmt: skip
         self.bore = path._bore
 
-    def buffers(self):
+    def buffers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         n = self.arm.n_modules
         return (
             np.empty(2 * n),
@@ -1002,7 +1158,9 @@ class _Context:
         )
 
 
-def _position_step(ctx, depth, q_prev, cache):
+def _position_step(
+    ctx: _Context, depth: float, q_prev: np.ndarray | None, cache: dict[Any, Any]
+) -> tuple[float, np.ndarray, Status, bool, np.ndarray, float, float | None, np.ndarray]:
     """(feed, q, status, exact, joint points, clearance, deviation or None, tip) at one
     depth in position mode: the exact shape in one compiled call, else SCFABRIK."""
     q, P, J, out = ctx.buffers()
@@ -1020,7 +1178,15 @@ def _position_step(ctx, depth, q_prev, cache):
     return f, q, status, False, P, c, None, tip
 
 
-def _off_path(ctx, depth, tip, f, q_ftl, q_prev, cache):
+def _off_path(
+    ctx: _Context,
+    depth: float,
+    tip: np.ndarray,
+    f: float,
+    q_ftl: np.ndarray | None,
+    q_prev: np.ndarray | None,
+    cache: dict[Any, Any],
+) -> tuple[float, np.ndarray, Status, np.ndarray, float]:
     """SCFABRIK with the pipe at feed f, from the clipped follow-the-leader shape
     ``q_ftl`` (None: there is none) and from the previous depth's answer: (feed, q,
     status, joint points, clearance) of the converged, clear answer nearest the path."""
@@ -1048,7 +1214,7 @@ def _off_path(ctx, depth, tip, f, q_ftl, q_prev, cache):
         score = (*_rank(res, margin)[:2], dev if res.success else res.position_error)
         if best is None or score < best[0]:
             best = (score, res)
-    res = best[1]
+    res = cast("tuple[Any, IkResult]", best)[1]  # starts holds one at least
     P = arm.joint_points(res.q, f)
     # the clearance measured again, independently of the solver's report, in B
     c = float(pipe.clearance_of_points(P, arm.link_radii)[1])
@@ -1059,7 +1225,14 @@ def _off_path(ctx, depth, tip, f, q_ftl, q_prev, cache):
     return f, res.q, status, P, c
 
 
-def _pointing_step(ctx, depth, X_t, mode, q_prev, cache):
+def _pointing_step(
+    ctx: _Context,
+    depth: float,
+    X_t: np.ndarray,
+    mode: str,
+    q_prev: np.ndarray | None,
+    cache: dict[Any, Any],
+) -> tuple[float, np.ndarray, Status, bool, np.ndarray, float, int, float | None]:
     """(feed, q, status, on_path, joint points, clearance, distal modules, deviation or
     None) at one depth in pointing or pose mode.
 
@@ -1085,12 +1258,14 @@ def _pointing_step(ctx, depth, X_t, mode, q_prev, cache):
     return f, q_new, res.status, False, Pq, res.clearance, m, None
 
 
-def _rank(res, margin):
+def _rank(res: IkResult, margin: float) -> tuple[bool, bool, float]:
     """Sort key of candidate results: converged, then clear, then the smaller error."""
     return (not res.success, res.clearance < margin - 1e-9, res.position_error)
 
 
-def _aim(ctx, q, f, X_t, mode, cache):
+def _aim(
+    ctx: _Context, q: np.ndarray, f: float, X_t: np.ndarray, mode: str, cache: dict[Any, Any]
+) -> tuple[np.ndarray, IkResult, int, np.ndarray]:
     """Point (and roll) the tool along X_t with the fewest distal modules that can;
     returns (q, IkResult of the whole arm, modules used, joint points). Each count of
     modules is solved first locally without the pipe (its answer kept when the whole
@@ -1104,8 +1279,7 @@ def _aim(ctx, q, f, X_t, mode, cache):
     best = None
     in_pipe = []
     tol_o = TOL_ORIENTATION if mode != "position" else math.inf
-    for m in [(m, True) for m in counts] + [(m, False) for m in counts]:
-        m, free = m
+    for m, free in [(m, True) for m in counts] + [(m, False) for m in counts]:
         if not free and m in in_pipe:
             continue
         q_new, res, P = _distal_solve(arm, pipe, q, f, X_t, mode, m, margin, cache, free)
@@ -1121,19 +1295,19 @@ def _aim(ctx, q, f, X_t, mode, cache):
                 best = (q_new, res, m, P)
             if res.success:
                 return best
-    return best
+    return cast("tuple[np.ndarray, IkResult, int, np.ndarray]", best)  # counts is not empty
 
 
 def inspect(
-    arm,
-    pipe,
-    q,
-    feed,
-    X_BT_target,
-    mode="pose",
-    n_distal=None,
-    clearance_margin=0.0,
-):
+    arm: SnakeArm,
+    pipe: Pipe,
+    q: ArrayLike,
+    feed: float,
+    X_BT_target: Any,
+    mode: str = "pose",
+    n_distal: int | None = None,
+    clearance_margin: float = 0.0,
+) -> IkResult:
     """An inspection pose off the centerline: the last ``n_distal`` modules reach
     ``X_BT_target`` (in B) by SCFABRIK with the pipe, from the frame of the proximal
     body, which keeps (q, feed). ``n_distal=None`` tries the mode's default and then
@@ -1159,7 +1333,7 @@ def inspect(
         counts = sorted({m0, min(n, m0 + 1), min(n, m0 + 2)})
     else:
         counts = [_check_modules("n_distal", n_distal, n)]
-    cache = {}
+    cache: dict[Any, Any] = {}
     best = None
     for m in counts:
         _, res, _ = _distal_solve(arm, pipe, q, f, X, mode, m, margin, cache)
@@ -1170,4 +1344,4 @@ def inspect(
             best = res
         if res.success:
             break
-    return best
+    return cast(IkResult, best)  # counts is not empty

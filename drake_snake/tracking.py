@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, cast
 
@@ -125,7 +126,14 @@ def interpolate_pose(X_a: np.ndarray, X_b: np.ndarray, s: float) -> np.ndarray:
 _SOLVER_KEYS = ("tol_position", "tol_orientation", "max_iterations")
 
 
-def _solver(arm, mode, pipe, method, clearance_margin, kwargs):
+def _solver(
+    arm: SnakeArm | SerialChain,
+    mode: str,
+    pipe: Pipe | None,
+    method: str,
+    clearance_margin: float,
+    kwargs: dict[str, Any],
+) -> Solver:
     """One Solver for a whole run: the Solver's own keywords, the rest the method's options."""
     opts = {k: v for k, v in kwargs.items() if k not in _SOLVER_KEYS}
     if not isinstance(method, str) or method not in METHODS:
@@ -144,7 +152,7 @@ def _solver(arm, mode, pipe, method, clearance_margin, kwargs):
 
 
 def track(
-    arm: SnakeArm,
+    arm: SnakeArm | SerialChain,
     X_BT_targets: Any,
     *,
     mode: str = "pose",
@@ -229,7 +237,7 @@ def track(
     )
 
 
-def _local_variant(solver):
+def _local_variant(solver: Solver) -> Solver:
     """The solver's local-step variant (itself for a method without a local step)."""
     opts = solver.options
     if not opts.has_local_step:
@@ -237,7 +245,9 @@ def _local_variant(solver):
     return solver.with_options(cast(ScfabrikOptions, opts).local_step())
 
 
-def _settled(solver, X, res, obstacles, local):
+def _settled(
+    solver: Solver, X: np.ndarray, res: IkResult, obstacles: Obstacles | None, local: Solver
+) -> tuple[IkResult, list[np.ndarray], int]:
     """A cold start in a pipe settled at its target: up to SETTLE_SOLVES warm local
     solves at X, each from the last q (whose straightening leans the shape towards less
     Eq. 6 variance), kept while converged, clear, within MAX_JOINT_STEP of the one
@@ -261,13 +271,20 @@ def _settled(solver, X, res, obstacles, local):
     return res, seq, used
 
 
-def _joint_step(q_a, q_b):
+def _joint_step(q_a: Any, q_b: Any) -> float:
     if type(q_a) is not np.ndarray or type(q_b) is not np.ndarray:
         q_a, q_b = np.asarray(q_a), np.asarray(q_b)
     return float(np.abs(q_b - q_a).max())
 
 
-def _bounded_step(solver, X_a, X_b, q_a, obstacles, sub):
+def _bounded_step(
+    solver: Solver,
+    X_a: Any,
+    X_b: np.ndarray,
+    q_a: np.ndarray,
+    obstacles: Obstacles | None,
+    sub: Solver,
+) -> tuple[IkResult, str, list[np.ndarray], int]:
     """Alg. 4's continuity guarantee for one waypoint: (result, event, dense q's, solves
     beyond the first).
 
@@ -312,7 +329,9 @@ def _bounded_step(solver, X_a, X_b, q_a, obstacles, sub):
     return _fallback(solver, X_b, moves, best, obstacles, used)
 
 
-def _continued(local, X_a, X_b, q_a, obstacles):
+def _continued(
+    local: Solver, X_a: np.ndarray, X_b: np.ndarray, q_a: np.ndarray, obstacles: Obstacles | None
+) -> tuple[IkResult | None, list[np.ndarray], int]:
     """The tool move X_a -> X_b in local sub-steps from q_a: each sub-step a converged,
     clear q within MAX_JOINT_STEP of the one before; a sub-step that is not is halved
     (down to 1 / 2**MAX_STEP_SUBDIVISIONS of the move), one that is lets the next be
@@ -337,7 +356,14 @@ def _continued(local, X_a, X_b, q_a, obstacles):
     return None, seq, used
 
 
-def _reshaped(local, X_a, X_b, q_a, q_goal, obstacles):
+def _reshaped(
+    local: Solver,
+    X_a: np.ndarray,
+    X_b: np.ndarray,
+    q_a: np.ndarray,
+    q_goal: np.ndarray,
+    obstacles: Obstacles | None,
+) -> tuple[IkResult | None, list[np.ndarray], int]:
     """Reshape towards q_goal (a converged answer at X_b) while the tool follows the
     path: each local solve starts from the last q moved straight towards q_goal by a
     fraction of MAX_JOINT_STEP (RESHAPE_STEP at most, halved where a sub-step fails
@@ -370,7 +396,14 @@ def _reshaped(local, X_a, X_b, q_a, q_goal, obstacles):
     return None, seq, used
 
 
-def _fallback(solver, X_b, moves, best, obstacles, used):
+def _fallback(
+    solver: Solver,
+    X_b: np.ndarray,
+    moves: list[tuple[np.ndarray, list[np.ndarray], IkResult]],
+    best: IkResult,
+    obstacles: Obstacles | None,
+    used: int,
+) -> tuple[IkResult, str, list[np.ndarray], int]:
     """A waypoint the sub-steps did not reach. ``moves``: (start q, the dense path to
     it, a result) in order of preference; the first converged result reachable from its
     start by a bounded clear joint-space move is taken ("off_path"); else ``best`` when
@@ -395,12 +428,14 @@ def _fallback(solver, X_b, moves, best, obstacles, used):
 CLEARANCE_SLACK = 1e-9
 
 
-def _clearance_measure(solver, obstacles):
+def _clearance_measure(
+    solver: Solver, obstacles: Obstacles | None
+) -> Callable[[np.ndarray], float]:
     """q -> the exact pipe/obstacle clearance of configuration q (m; +inf in free space)."""
     return solver.clearance_measure(obstacles)
 
 
-def _held(solver, X, q, clearance):
+def _held(solver: Solver, X: np.ndarray, q: np.ndarray, clearance: float) -> IkResult:
     """The IkResult of keeping configuration q for target X: its FK-measured errors
     and the status :func:`decide_status` gives them (the event says it was held)."""
     T = solver.arm.fk(q)
@@ -423,7 +458,9 @@ def _held(solver, X, q, clearance):
     )
 
 
-def _joint_space_move(q_a, q_b, clearance, margin):
+def _joint_space_move(
+    q_a: np.ndarray, q_b: np.ndarray, clearance: Callable[[np.ndarray], float], margin: float
+) -> list[np.ndarray] | None:
     """q_a -> q_b in straight joint-space increments of at most MAX_JOINT_STEP, every
     one clear by the margin; the increments, or None."""
     n = max(1, int(np.ceil(_joint_step(q_a, q_b) / MAX_JOINT_STEP)))
@@ -437,7 +474,11 @@ def _joint_space_move(q_a, q_b, clearance, margin):
 
 
 def tracking_step(
-    arm: SnakeArm, X_BT: Any, q0: np.ndarray, X_prev: np.ndarray | None = None, **solve_kwargs: Any
+    arm: SnakeArm | SerialChain,
+    X_BT: Any,
+    q0: np.ndarray,
+    X_prev: np.ndarray | None = None,
+    **solve_kwargs: Any,
 ) -> tuple[IkResult, int]:
     """One step of Alg. 4 from the last solution q0 (reached for the last target X_prev),
     with the keyword arguments of :func:`drake_snake.solve`: :func:`solver_step` with a
@@ -481,7 +522,14 @@ def solver_step(
     return (retry if _score(retry) < _score(res) else res), used + 1
 
 
-def _subdivided(solver, X_a, X_b, q_a, first: IkResult, obstacles):
+def _subdivided(
+    solver: Solver,
+    X_a: Any,
+    X_b: Any,
+    q_a: np.ndarray,
+    first: IkResult,
+    obstacles: Obstacles | None,
+) -> tuple[IkResult, int]:
     """Re-solve the move X_a -> X_b in 2, 4, 8 ... sub-steps; the best final result."""
     best, used = first, 0
     X_b = _matrix(X_b)
@@ -502,17 +550,17 @@ def _subdivided(solver, X_a, X_b, q_a, first: IkResult, obstacles):
     return best, used
 
 
-def _matrix(X):
+def _matrix(X: Any) -> np.ndarray:
     """A target as a 4x4 array (a RigidTransform's matrix)."""
     return X.GetAsMatrix4() if hasattr(X, "GetAsMatrix4") else np.asarray(X, dtype=float)
 
 
-def _score(res):
+def _score(res: IkResult) -> tuple[bool, float]:
     """Preference between results: success first, then the smaller task error."""
     return (not res.success, res.position_error / 1e-5 + res.orientation_error / 1e-4)
 
 
-def _target(name, X, mode):
+def _target(name: str, X: Any, mode: str) -> np.ndarray:
     """A target as a validated 4x4 pose; in position mode a 3-vector is the point, as for
     :meth:`drake_snake.Solver.solve`."""
     if mode == "position" and not hasattr(X, "GetAsMatrix4") and _shape(X) == (3,):
@@ -522,14 +570,14 @@ def _target(name, X, mode):
     return as_pose_matrix(name, X)
 
 
-def _shape(X):
+def _shape(X: Any) -> tuple[int, ...] | None:
     try:
         return np.shape(X)
     except ValueError:  # ragged: as_pose_matrix names it
         return None
 
 
-def _as_list(X_BT_targets, mode):
+def _as_list(X_BT_targets: Any, mode: str) -> list[Any]:
     if isinstance(X_BT_targets, np.ndarray):
         arr = check_finite_array("X_BT_targets", X_BT_targets)
         if mode == "position" and arr.ndim == 2 and arr.shape[1] == 3:
