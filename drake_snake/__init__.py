@@ -7,6 +7,7 @@ Drake block (``ScfabrikController``, ``MakeSnakeStation``, ``Scenario``,
 """
 
 import importlib
+from typing import Any
 
 from drake_snake.arm import SnakeArm
 from drake_snake.chain import SerialChain
@@ -72,7 +73,7 @@ __all__ = [
 __version__ = "0.1.0"
 
 
-def __getattr__(name):
+def __getattr__(name: str) -> Any:
     if name in _LAZY:
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'drake_snake' has no attribute {name!r}")

@@ -13,6 +13,7 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 
 #: the modules a user calls, checked strictly
 STRICT = {
+    "drake_snake",
     "drake_snake.arm",
     "drake_snake.chain",
     "drake_snake.cli",
@@ -25,6 +26,7 @@ STRICT = {
     "drake_snake.resources",
     "drake_snake.rotation",
     "drake_snake.scenario",
+    "drake_snake.solvers",
     "drake_snake.solvers.baselines.*",
     "drake_snake.solvers.options",
     "drake_snake.solvers.solver",
