@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import importlib
 import math
+from collections.abc import Callable
 from typing import Any, cast
 
 import numpy as np
@@ -61,7 +62,7 @@ _TARGET_ERRORS = {
 
 
 @jit
-def check_target(X, orient, out):
+def check_target(X: np.ndarray, orient: int, out: np.ndarray) -> int:
     """Validate a 4x4 target for the orientation measure ``orient`` into out: 0 when
     valid, else the code of _TARGET_ERRORS. Position (0): finite, only the translation
     kept. Pointing (1): a non-zero x axis, the frame re-orthonormalised about it (the
@@ -118,7 +119,7 @@ def check_target(X, orient, out):
     return 0
 
 
-def _positive(name, value):
+def _positive(name: str, value: Any) -> float:
     if isinstance(value, bool):
         raise ValueError(f"{name} must be a positive finite number, got {value!r}")
     try:
@@ -130,7 +131,7 @@ def _positive(name, value):
     return v
 
 
-def _obstacles(arm, obstacles):
+def _obstacles(arm: SnakeArm | SerialChain, obstacles: Any) -> Obstacles | None:
     if obstacles is None or isinstance(obstacles, Obstacles):
         obs = obstacles
     else:
@@ -140,17 +141,17 @@ def _obstacles(arm, obstacles):
             raise ValueError("obstacles must be an Obstacles or a (points, normals) pair") from None
         obs = Obstacles(points, normals)
     n_links = len(arm.link_radii)
-    if obs is not None and len(obs) and np.max(obs.links) >= n_links:
+    if obs is not None and len(obs) and np.max(cast(np.ndarray, obs.links)) >= n_links:
         raise ValueError(f"obstacles.links must name links 0..{n_links - 1} (or -1)")
     return obs
 
 
-def _check_arm(arm):
+def _check_arm(arm: Any) -> None:
     if not isinstance(arm, (SnakeArm, SerialChain)):
         raise ValueError(f"arm must be a SnakeArm or a SerialChain, got {type(arm).__name__}")
 
 
-def _aligned(X, align):
+def _aligned(X: np.ndarray, align: np.ndarray) -> np.ndarray:
     """X @ align where X is finite (else X itself: check_target names the NaN)."""
     if not np.all(np.isfinite(X)):
         return X
@@ -160,7 +161,7 @@ def _aligned(X, align):
 _LOADED: dict[str, Any] = {}
 
 
-def _load_method(method):
+def _load_method(method: str) -> Any:
     fn = _LOADED.get(method)
     if fn is None:
         module_name, fn_name = METHODS[method].split(":")
@@ -182,11 +183,11 @@ class Solver:
     def __init__(
         self,
         arm: SnakeArm | SerialChain,
+        *,
         mode: str = "pose",
         method: str = "scfabrik",
         pipe: Pipe | None = None,
         options: MethodOptions | None = None,
-        *,
         tol_position: float = DEFAULT_TOL_POSITION,
         tol_orientation: float = DEFAULT_TOL_ORIENTATION,
         clearance_margin: float = 0.0,
@@ -324,7 +325,9 @@ class Solver:
     def max_iterations(self) -> int:
         return self._max_iterations
 
-    def clearance_measure(self, obstacles: Obstacles | None = None) -> Any:
+    def clearance_measure(
+        self, obstacles: Obstacles | None = None
+    ) -> Callable[[np.ndarray], float]:
         """q -> the exact clearance (m) of configuration q to the pipe wall and the
         half-space ``obstacles`` by the arm's own FK (+inf with neither)."""
         obs = _obstacles(self._arm, obstacles) if obstacles is not None else None
@@ -348,10 +351,10 @@ class Solver:
         if hit is None:
             hit = self._variants[options] = Solver(
                 self._arm,
-                self._mode,
-                self._method,
-                self._pipe,
-                options,
+                mode=self._mode,
+                method=self._method,
+                pipe=self._pipe,
+                options=options,
                 tol_position=self._tol_p,
                 tol_orientation=self._tol_o,
                 clearance_margin=self._margin,
@@ -361,7 +364,7 @@ class Solver:
 
     # ------------------------------------------------------------------ the hot path
     def solve(
-        self, X_BT: Any, q0: np.ndarray | None = None, obstacles: Obstacles | None = None
+        self, X_BT: Any, *, q0: np.ndarray | None = None, obstacles: Obstacles | None = None
     ) -> IkResult:
         """Solve for the tool target X_BT (4x4 or RigidTransform; a 3-vector in position
         mode) in the base frame B, from q0 (None: the straight arm), with the
@@ -369,7 +372,7 @@ class Solver:
         pair). Returns an :class:`IkResult`; a bad target or q0 is a ValueError."""
         return self._solve(X_BT, q0, obstacles, "X_BT")
 
-    def _solve(self, X_BT, q0, obstacles, name):
+    def _solve(self, X_BT: Any, q0: Any, obstacles: Any, name: str) -> IkResult:
         X = self._target(X_BT, name)
         nq = self._arm.nq
         if q0 is None:
@@ -396,7 +399,7 @@ class Solver:
             ip = self._ip_env
         attempts = self._attempts
         seeds = self._no_seeds
-        if self._pipe is not None and not self._options.local_only:
+        if self._pipe is not None and not cast(ScfabrikOptions, self._options).local_only:
             seeds = self._centerline_seeds(X[:3, 3], cons)
         q_out = np.empty(nq)
         if ip is self._ip_free:
@@ -412,14 +415,18 @@ class Solver:
             )  # fmt: skip
         return self._result(q_out, status, e_p, e_o, used, clearance)
 
-    def _result(self, q_out, status, e_p, e_o, used, clearance):
+    def _result(
+        self, q_out: np.ndarray, status: int, e_p: float, e_o: float, used: int, clearance: float
+    ) -> IkResult:
         """The IkResult of a compiled SCFABRIK call (q_raw: the kernel's own answer; it
         clips nothing afterwards)."""
         return _sc.ik_result(
             q_out, status, e_p, e_o, used, self._mode, "scfabrik", clearance, q_out.copy()
         )
 
-    def _solve_chain(self, X, q, warm, obs):
+    def _solve_chain(
+        self, X: np.ndarray, q: np.ndarray, warm: bool, obs: Obstacles | None
+    ) -> IkResult:
         """SCFABRIK on a SerialChain (:func:`drake_snake.solvers.chain_ik.solve_chain`)."""
         cons = self._cons
         if obs is not None:
@@ -433,7 +440,7 @@ class Solver:
         )  # fmt: skip
         return self._result(q_out, status, e_p, e_o, used, clearance)
 
-    def _centerline_seeds(self, p_BT, cons):
+    def _centerline_seeds(self, p_BT: np.ndarray, cons: tuple[Any, ...]) -> np.ndarray:
         """The starts of the FOLLOW and FOLLOW_OTHER_WAY attempts for a tool at p_BT: the
         arm wound along the centerline behind it, one way and the other (a (2, nq)
         array for the kernel)."""
@@ -446,7 +453,7 @@ class Solver:
             ]
         )
 
-    def _target(self, X_BT, name):
+    def _target(self, X_BT: Any, name: str) -> np.ndarray:
         if type(X_BT) is np.ndarray and X_BT.dtype == np.float64 and X_BT.shape == (4, 4):
             X = np.empty((4, 4))  # the common case first: a float 4x4 array
             if self._align is not None:
@@ -482,14 +489,14 @@ class Solver:
             raise ValueError(_TARGET_ERRORS[code].format(name))
         return X
 
-    def _solve_baseline(self, X, q0, obs):
+    def _solve_baseline(self, X: np.ndarray, q0: np.ndarray, obs: Obstacles | None) -> IkResult:
         cons = (
             self._cons
             if obs is None
             else pack_constraints(self._arm, self._pipe, obs, self._margin)
         )
         problem = Problem(
-            arm=self._arm,
+            arm=cast(SnakeArm, self._arm),  # a SerialChain is refused for the baselines
             X_BT=X,
             mode=self._mode,
             q0=q0,
@@ -540,6 +547,7 @@ def finish(problem: Problem, out: MethodOutput, method: str) -> IkResult:
 def solve(
     arm: SnakeArm | SerialChain,
     X_BT_target: Any,
+    *,
     mode: str = "pose",
     q0: np.ndarray | None = None,
     method: str = "scfabrik",
@@ -577,9 +585,9 @@ def solve(
         raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
     solver = solver_for(
         arm,
-        mode,
-        method,
-        pipe,
+        mode=mode,
+        method=method,
+        pipe=pipe,
         tol_position=tol_position,
         tol_orientation=tol_orientation,
         clearance_margin=clearance_margin,
@@ -597,7 +605,7 @@ class _ArmCache(dict):
     """What is kept on an arm; pickled and copied empty (a worker process or a deep
     copy of the arm builds its own)."""
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type[_ArmCache], tuple[()]]:
         return (_ArmCache, ())
 
 
@@ -621,10 +629,10 @@ _SOLVERS = _CACHE_PREFIX + "solvers"
 
 def solver_for(
     arm: SnakeArm | SerialChain,
+    *,
     mode: str = "pose",
     method: str = "scfabrik",
     pipe: Pipe | None = None,
-    *,
     tol_position: float = DEFAULT_TOL_POSITION,
     tol_orientation: float = DEFAULT_TOL_ORIENTATION,
     clearance_margin: float = 0.0,
@@ -651,10 +659,10 @@ def solver_for(
         return hit
     solver = Solver(
         arm,
-        mode,
-        method,
-        pipe,
-        options_for(method, None, **options),
+        mode=mode,
+        method=method,
+        pipe=pipe,
+        options=options_for(method, None, **options),
         tol_position=tol_position,
         tol_orientation=tol_orientation,
         clearance_margin=clearance_margin,
