@@ -26,7 +26,8 @@ from drake_snake.arm import SnakeArm
 from drake_snake.chain import SerialChain
 from drake_snake.pipe import Pipe
 from drake_snake.scenario import ControllerParams
-from drake_snake.scene import EnvironmentQuery, arm_geometry_ids, arm_link_of_geometry
+from drake_snake.environment import EnvironmentQuery
+from drake_snake.scene import arm_geometry_ids, arm_link_of_geometry
 from drake_snake.solvers import Obstacles, Solver, Status, orientation_error
 from drake_snake.tracking import interpolate_pose, solver_step
 from drake_snake.warmup import warm_up
@@ -152,7 +153,7 @@ _CARRIED = np.array(
 
 
 def half_spaces(pairs, X_BW, link_of, skip=frozenset()):
-    """SceneGraph pairs (:class:`drake_snake.scene.EnvironmentPair`) as base-frame
+    """SceneGraph pairs (:class:`drake_snake.environment.EnvironmentPair`) as base-frame
     :class:`Obstacles` rows, each binding the link it was measured for; pairs with a
     geometry in ``skip`` are left out. None when no row remains."""
     rows = [e for e in pairs if e.other_id not in skip]

@@ -21,7 +21,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from drake_snake.controller import STATUS_INDEX
 from drake_snake.progress import Progress
-from drake_snake.scene import clearances_from_query
+from drake_snake.environment import clearances_from_query
 from drake_snake.solvers import orientation_error
 from drake_snake.station import MakeSnakeStation
 from drake_snake.visualization import (

@@ -49,7 +49,8 @@ from pydrake.visualization import ApplyVisualizationConfig
 from drake_snake.controller import InsertionController, ScfabrikController, half_spaces
 from drake_snake.resources import add_package
 from drake_snake.scenario import Scenario
-from drake_snake.scene import add_scene, arm_link_of_geometry, environment_pairs
+from drake_snake.environment import environment_pairs
+from drake_snake.scene import add_scene, arm_link_of_geometry
 from drake_snake.solvers import solve
 from drake_snake.visualization import TargetTriadPublisher, draw_path, set_camera
 

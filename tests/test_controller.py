@@ -26,7 +26,8 @@ from drake_snake.controller import (
 )
 from drake_snake.model import add_arm, arm_sdf
 from drake_snake.pipe import Pipe
-from drake_snake.scene import add_scene, environment_pairs
+from drake_snake.environment import environment_pairs
+from drake_snake.scene import add_scene
 from drake_snake.tracking import tracking_step
 
 TIME_STEP = 0.01

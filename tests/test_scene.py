@@ -13,14 +13,12 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_snake import SnakeArm
 from drake_snake.pipe import Pipe
+from drake_snake.environment import EnvironmentQuery, clearance_from_query, environment_pairs
 from drake_snake.scene import (
     CONTACT_CHORD,
     CONTACT_PIECES,
     WALL_PIECES,
-    EnvironmentQuery,
     add_scene,
-    clearance_from_query,
-    environment_pairs,
     pipe_wall_boxes,
     tube_mesh,
     wall_excess,
