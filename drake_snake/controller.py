@@ -24,9 +24,9 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from drake_snake.arm import SnakeArm
 from drake_snake.chain import SerialChain
+from drake_snake.environment import EnvironmentQuery
 from drake_snake.pipe import Pipe
 from drake_snake.scenario import ControllerParams
-from drake_snake.environment import EnvironmentQuery
 from drake_snake.scene import arm_geometry_ids, arm_link_of_geometry
 from drake_snake.solvers import Obstacles, Solver, Status, orientation_error
 from drake_snake.tracking import interpolate_pose, solver_step

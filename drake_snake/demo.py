@@ -14,14 +14,18 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, NamedTuple
 
 import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import QueryObject
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import LogVectorOutput
 
 from drake_snake.controller import STATUS_INDEX
-from drake_snake.progress import Progress
 from drake_snake.environment import clearances_from_query
+from drake_snake.progress import Progress
 from drake_snake.solvers import orientation_error
 from drake_snake.station import MakeSnakeStation
 from drake_snake.visualization import (
@@ -60,6 +64,254 @@ def _sample_times(duration: float, period: float, extra: Any) -> np.ndarray:
     return np.unique(np.round(t, 12))
 
 
+class _ClearanceProbe(LeafSystem):
+    """[wall, obstacles]: SceneGraph's minimum signed distance (m) from the arm to the
+    pipe wall pieces and to the obstacles of a station's queried scene, within
+    :data:`CLEARANCE_PROBE` (+inf when nothing is nearer), computed when read."""
+
+    def __init__(self, scene: Any) -> None:
+        super().__init__()
+        self._arm = frozenset(scene.arm_geometry_ids)
+        self._groups = {
+            "wall": frozenset(scene.pipe_geometry_ids),
+            "obstacles": frozenset(scene.obstacle_geometry_ids),
+        }
+        self._query = self.DeclareAbstractInputPort(
+            "query_object", AbstractValue.Make(QueryObject())
+        )
+        self.DeclareVectorOutputPort("clearance", 2, self._calc)
+
+    def _calc(self, context: Any, output: Any) -> None:
+        c = clearances_from_query(
+            self._query.Eval(context), self._arm, self._groups, CLEARANCE_PROBE
+        )
+        output.SetFromVector([c["wall"], c["obstacles"]])
+
+
+class _Run(NamedTuple):
+    """A station in a diagram with the run's loggers, and its simulator."""
+
+    station: Any
+    simulator: Any
+    loggers: dict[str, Any]
+
+
+def _build_run(scenario: Any, meshcat: Any, options: dict[str, Any], probe: bool) -> _Run:
+    """The station beside loggers of its ``arm_state``, ``q_commanded`` and
+    ``controller_status`` (and, with ``probe``, SceneGraph's clearances), each sampled
+    every controller period, and the simulator of the two (``scenario.simulator_config``)."""
+    builder = DiagramBuilder()
+    station = builder.AddSystem(MakeSnakeStation(scenario, meshcat, **options))
+    period = scenario.controller_period
+    loggers = {
+        name: LogVectorOutput(station.GetOutputPort(name), builder, publish_period=period)
+        for name in ("arm_state", "q_commanded", "controller_status")
+    }
+    if probe:
+        clearance = builder.AddSystem(_ClearanceProbe(station.scene))
+        builder.Connect(station.GetOutputPort("query_object"), clearance.get_input_port())
+        loggers["clearance"] = LogVectorOutput(
+            clearance.get_output_port(), builder, publish_period=period
+        )
+    simulator = Simulator(builder.Build())
+    ApplySimulatorConfig(scenario.simulator_config, simulator)
+    return _Run(station, simulator, loggers)
+
+
+def _advance(simulator: Any, t: float) -> None:
+    """``simulator.AdvanceTo(t)``; SAP's stall named with its cure."""
+    try:
+        simulator.AdvanceTo(t)
+    except RuntimeError as exc:
+        if "SAP solver failed to converge" not in str(exc):
+            raise
+        # at rest the station's preload (station.PD_PRELOAD_ULPS) keeps SAP
+        # converging; what is left is a stiff contact or a diverging command
+        raise RuntimeError(
+            f"the plant's SAP solver stalled at t = {simulator.get_mutable_context().get_time():.3f} "
+            "s; softer joint gains may cure it, e.g. run_scenario(..., station_options="
+            "{'pd_bandwidth': 60.0})"
+        ) from exc
+
+
+def _sample_now(run: _Run) -> dict[str, np.ndarray]:
+    """What the loggers record, read at the simulator's time (an instant off their grid)."""
+    context = run.simulator.get_mutable_context()
+    out = {}
+    for name, logger in run.loggers.items():
+        port = logger.get_input_port()
+        out[name] = np.array(port.Eval(logger.GetMyContextFromRoot(context)), dtype=float)
+    return out
+
+
+def _simulate(run: _Run, scenario: Any, duration: float, bar: Progress) -> tuple[dict, list]:
+    """Run to ``duration``: the logged samples every controller period (and at the
+    waypoint times and the end, when off that grid) as arrays by logger, in time order
+    (key "t" the times), and at the end of each waypoint's hold the tracking: (i, the
+    plant tool's position and rotation error against waypoint i, the status's
+    position_error, orientation_error and motion)."""
+    station, simulator = run.station, run.simulator
+    source = station.target_source()
+    wp_times = {round(source.waypoint_time(i), 12): i for i in range(source.waypoints.shape[0])}
+    times = _sample_times(duration, scenario.controller_period, wp_times)
+    period = scenario.controller_period
+    ticks = np.arange(1, int(math.floor(duration / period + 1e-9)) + 1) * period
+    grid = set(np.round(ticks, 12).tolist())
+    # read here too (the loggers may lack an instant of the grid's that ends the run)
+    read = {t for t in times if t not in grid or t in wp_times} | {times[-1]}
+    # the progress bar's stops, on the grid (a simulation of a discrete system does not
+    # depend on where AdvanceTo stops)
+    every = max(1, len(grid) // 100)
+    stops = sorted(read | {t for t in times[every - 1 :: every] if t in grid})
+    context = simulator.get_mutable_context()
+    status_port = station.GetOutputPort("controller_status")
+    extra_t, extra, track = [], [], []
+    wall_start = time.perf_counter()
+    for t in stops:
+        _advance(simulator, float(t))
+        if t in read:
+            extra_t.append(float(t))
+            extra.append(_sample_now(run))
+        i = wp_times.get(t)
+        if i is not None:
+            X = station.tool_pose(context)
+            Xd = source.waypoints[i]
+            status = status_port.Eval(station.GetMyContextFromRoot(context))
+            track.append(
+                (
+                    i,
+                    float(np.linalg.norm(X[:3, 3] - Xd[:3, 3])),
+                    orientation_error("pose", X[:3, :3], Xd[:3, :3]),
+                    float(status[STATUS_INDEX["position_error"]]),
+                    float(status[STATUS_INDEX["orientation_error"]]),
+                    float(status[STATUS_INDEX["motion"]]),
+                )
+            )
+        if bar.active:
+            rtf = t / max(time.perf_counter() - wall_start, 1e-9)
+            bar.update(float(t), f"t = {t:6.2f} s  real-time x{rtf:4.1f}")
+    return _merged_logs(run, duration, extra_t, extra), track
+
+
+def _merged_logs(
+    run: _Run, duration: float, extra_t: list[float], extra: list[dict[str, np.ndarray]]
+) -> dict[str, np.ndarray]:
+    """Each logger's samples in (0, duration] with the ones read off their grid, in
+    time order; key "t" the times."""
+    context = run.simulator.get_mutable_context()
+    logs = {name: logger.FindLog(context) for name, logger in run.loggers.items()}
+    t = next(iter(logs.values())).sample_times()
+    keep = (t > 0.0) & (t <= duration + 1e-12)
+    # the instants read off the loggers' grid (what they logged is theirs)
+    logged = set(np.round(t[keep], 12).tolist())
+    off = [k for k, tk in enumerate(extra_t) if float(np.round(tk, 12)) not in logged]
+    times = np.concatenate([t[keep], [extra_t[k] for k in off]])
+    order = np.argsort(times, kind="stable")
+    out = {"t": times[order]}
+    for name, log in logs.items():
+        rows = log.data().T[keep]
+        if off:
+            rows = np.vstack([rows, [extra[k][name] for k in off]])
+        out[name] = rows[order]
+    return out
+
+
+def _summary(
+    scenario: Any,
+    station: Any,
+    logs: dict[str, np.ndarray],
+    track: list[tuple[Any, ...]],
+    measured_by_controller: bool,
+) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """The run's figures from its logs (see :func:`format_summary`), and the series
+    (the summary's ``_log``) without the wall and CPU times, the meshcat and the files."""
+    arm = station.arm
+    # an arm on a base feed: the plant's positions are [feed, q]
+    nf = 1 if arm.has_feed else 0
+    nx = logs["q_commanded"].shape[1]
+    q_all, qc_all, status = (
+        logs["arm_state"][:, :nx],
+        logs["q_commanded"],
+        logs["controller_status"],
+    )
+    Q, QC = q_all[:, nf:], qc_all[:, nf:]
+    if measured_by_controller:
+        # the controller queried SceneGraph at its last update: no second query
+        wall_c = status[:, STATUS_INDEX["min_wall_clearance"]]
+        obs_c = status[:, STATUS_INDEX["min_obstacle_clearance"]]
+    else:
+        wall_c, obs_c = logs["clearance"][:, 0], logs["clearance"][:, 1]
+    tr = np.array(track) if track else np.zeros((0, 6))
+    feed, feed_c = (q_all[:, 0], qc_all[:, 0]) if nf else (np.zeros(0), np.zeros(0))
+    source = station.target_source()
+    summary = {
+        "scenario": scenario.name or "scenario",  # a Scenario built in code may have none
+        "method": scenario.controller.method,
+        "samples": int(logs["t"].size),
+        "waypoints_measured": int(tr.shape[0]),
+        "waypoints_total": int(source.waypoints.shape[0]),
+        "first_waypoint_time_s": float(source.waypoint_time(0)),
+        "max_tool_position_error_m": float(tr[:, 1].max()) if tr.size else math.nan,
+        "max_tool_orientation_error_rad": float(tr[:, 2].max()) if tr.size else math.nan,
+        "max_solver_position_error_m": float(tr[:, 3].max()) if tr.size else math.nan,
+        "max_solver_orientation_error_rad": float(tr[:, 4].max()) if tr.size else math.nan,
+        # waypoints whose measurement found the command still on its way (the status's
+        # motion not "on_target": rate-limited at max_joint_speed, or held)
+        "rate_limited_waypoints": [int(i) for i in tr[tr[:, 5] != 0.0, 0]],
+        "segment_duration_s": float(scenario.segment_duration),
+        "max_joint_speed_rad_s": float(scenario.controller.max_joint_speed),
+        "min_wall_clearance_m": float(wall_c.min()) if wall_c.size else math.inf,
+        "min_obstacle_clearance_m": float(obs_c.min()) if obs_c.size else math.inf,
+        "wall_penetration": bool(np.any(wall_c < 0.0)),
+        "obstacle_penetration": bool(np.any(obs_c < 0.0)),
+        "max_abs_q_rad": float(np.abs(Q).max()),
+        "joint_limit_rad": float(np.min(np.minimum(-arm.q_lower, arm.q_upper))),
+        "max_command_tracking_rad": float(np.abs(Q - QC).max()),
+        "converged_fraction": float(np.mean(status[:, STATUS_INDEX["converged"]])),
+        "feed_range_m": arm.feed_range,
+        "feed_min_m": float(np.min(feed)) if feed.size else math.nan,
+        "feed_max_m": float(np.max(feed)) if feed.size else math.nan,
+        "clearance_probe_m": (
+            scenario.controller.influence_distance if measured_by_controller else CLEARANCE_PROBE
+        ),
+    }
+    series = {
+        "t": logs["t"],
+        "q": Q,
+        "q_commanded": QC,
+        "wall_clearance": wall_c,
+        "obstacle_clearance": obs_c,
+        "tracking": tr,
+        "feed": feed,
+        "feed_commanded": feed_c,
+    }
+    return summary, series
+
+
+def _write_files(
+    meshcat: Any,
+    html_path: str | Path | None,
+    png_path: str | Path | None,
+    arm: Any,
+    summary: dict[str, Any],
+    series: dict[str, np.ndarray],
+) -> dict[str, str]:
+    """The recorded replay (``html_path``) and the plot of the plant's joint angles
+    (``png_path``) of a run, when asked for: {kind: path written}."""
+    files = {}
+    if html_path is not None:
+        stop_recording(meshcat)
+        files["html"] = str(write_html(meshcat, html_path))
+    if png_path is not None:
+        files["png"] = str(
+            plot_joint_angles(
+                series["t"], series["q"], png_path, limits=(arm.q_lower, arm.q_upper),
+                title=f"{summary['scenario']}: plant joint angles",
+            )
+        )  # fmt: skip
+    return files
+
+
 def run_scenario(
     scenario: Any,
     duration: float | None = None,
@@ -82,12 +334,14 @@ def run_scenario(
     (``target_realtime_rate`` > 0); an unpaced run is recorded only, and the replay is
     published to the Meshcat (under Animations) when the run ends.
 
-    Measurements, taken every controller period: the plant's q, SceneGraph's minimum
-    signed distance from the arm to the pipe wall and to the obstacles. With the
-    controller's ``geometry_query`` connected these are the distances it measured at
-    each update (within ``influence_distance``); otherwise the run queries SceneGraph
-    itself (within :data:`CLEARANCE_PROBE`). Tracking: at the end of every waypoint's hold (see
-    :class:`drake_snake.station.TargetSource`) the plant's tool pose against that
+    Measurements, logged every controller period by ``LogVectorOutput`` sinks (and read
+    at the waypoint times and the end when those are off that grid): the plant's q,
+    the commanded q, SceneGraph's minimum signed distance from the arm to the pipe wall
+    and to the obstacles. With the controller's ``geometry_query`` connected these are
+    the distances it measured at its last update (within ``influence_distance``);
+    otherwise the run queries SceneGraph itself (within :data:`CLEARANCE_PROBE`).
+    Tracking: at the end of every waypoint's hold (see
+    :class:`drake_snake.sources.TargetSource`) the plant's tool pose against that
     waypoint, position (m) and full rotation angle (rad).
     """
     if duration is None:
@@ -100,128 +354,31 @@ def run_scenario(
         meshcat = None
     if html_path is not None and meshcat is None:
         raise ValueError("html_path needs a Meshcat (meshcat=True or a Meshcat instance)")
-
-    station = MakeSnakeStation(scenario, meshcat, **(station_options or {}))
-    plant = station.plant()
-    scene = station.scene
-    source = station.target_source()
-    arm = station.arm
-    simulator = Simulator(station)
-    ApplySimulatorConfig(scenario.simulator_config, simulator)
-    context = simulator.get_mutable_context()
-    recording = html_path is not None
-    if recording:
+    options = dict(station_options or {})
+    measured_by_controller = bool(options.get("connect_geometry_query", True))
+    run = _build_run(scenario, meshcat, options, probe=not measured_by_controller)
+    if html_path is not None:
         # one replay frame per visualizer publish (the scenario's visualization.publish_period);
         # the open Meshcat follows the run live only when it is paced to be watched (every
         # live transform is a message to the server thread: a tenth of an unpaced run)
         start_recording(
             meshcat,
             fps=1.0 / scenario.visualization.publish_period,
-            live=simulator.get_target_realtime_rate() > 0.0,
+            live=run.simulator.get_target_realtime_rate() > 0.0,
         )
-    simulator.Initialize()
-
-    n_wp = source.waypoints.shape[0]
-    wp_times = {round(source.waypoint_time(i), 12): i for i in range(n_wp)}
-    times = _sample_times(duration, scenario.controller_period, wp_times)
-    plant_context = plant.GetMyContextFromRoot(context)
-    status_port = station.GetOutputPort("controller_status")
-    query_port = station.GetOutputPort("query_object")
-    pipe_ids = frozenset(scene.pipe_geometry_ids)
-    obstacle_ids = frozenset(scene.obstacle_geometry_ids)
-    arm_ids = frozenset(scene.arm_geometry_ids)
-    controller = station.controller()
-    measured_by_controller = station.geometry_query_connected
-    probe = scenario.controller.influence_distance if measured_by_controller else CLEARANCE_PROBE
-    log_t, log_q, log_qc, log_wall, log_obs, log_conv = [], [], [], [], [], []
-    # an arm on a base feed: the plant's positions are [feed, q]
-    nf = 1 if arm.has_feed else 0
-    log_feed, log_feed_c = [], []
-    track = []
-    name = scenario.name or "scenario"  # a Scenario built in code may have none
+    run.simulator.Initialize()
     bar = Progress("drake-snake", enabled=progress)
-    bar.start(name, duration, percent=True)
-    wall_start = time.perf_counter()
-    cpu_start = time.process_time()
-    for t in times:
-        try:
-            simulator.AdvanceTo(float(t))
-        except RuntimeError as exc:
-            if "SAP solver failed to converge" not in str(exc):
-                raise
-            # at rest the station's preload (station.PD_PRELOAD_ULPS) keeps SAP
-            # converging; what is left is a stiff contact or a diverging command
-            raise RuntimeError(
-                f"the plant's SAP solver stalled at t = {context.get_time():.3f} s; softer "
-                "joint gains may cure it, e.g. run_scenario(..., station_options="
-                "{'pd_bandwidth': 60.0})"
-            ) from exc
-        q = plant.GetPositions(plant_context, scene.arm_instance)
-        status = status_port.Eval(context)
-        qc = controller.GetPositions(controller.GetMyContextFromRoot(context))
-        log_t.append(t)
-        log_q.append(q[nf:])
-        log_qc.append(qc[nf:])
-        if nf:
-            log_feed.append(q[0])
-            log_feed_c.append(qc[0])
-        if measured_by_controller:
-            # the controller queried SceneGraph at its last update: no second query
-            log_wall.append(status[STATUS_INDEX["min_wall_clearance"]])
-            log_obs.append(status[STATUS_INDEX["min_obstacle_clearance"]])
-        else:
-            c = clearances_from_query(
-                query_port.Eval(context),
-                arm_ids,
-                {"wall": pipe_ids, "obstacles": obstacle_ids},
-                CLEARANCE_PROBE,
-            )
-            log_wall.append(c["wall"])
-            log_obs.append(c["obstacles"])
-        log_conv.append(status[STATUS_INDEX["converged"]])
-        i = wp_times.get(round(float(t), 12))
-        if i is not None:
-            X = station.tool_pose(context)
-            Xd = source.waypoints[i]
-            track.append(
-                (
-                    i,
-                    float(np.linalg.norm(X[:3, 3] - Xd[:3, 3])),
-                    orientation_error("pose", X[:3, :3], Xd[:3, :3]),
-                    float(status[STATUS_INDEX["position_error"]]),
-                    float(status[STATUS_INDEX["orientation_error"]]),
-                    float(status[STATUS_INDEX["motion"]]),
-                )
-            )
-        if bar.active:
-            rtf = t / max(time.perf_counter() - wall_start, 1e-9)
-            bar.update(float(t), f"t = {t:6.2f} s  real-time x{rtf:4.1f}")
-    wall = time.perf_counter() - wall_start
-    cpu = time.process_time() - cpu_start
+    bar.start(scenario.name or "scenario", duration, percent=True)
+    wall_start, cpu_start = time.perf_counter(), time.process_time()
+    logs, track = _simulate(run, scenario, duration, bar)
+    wall, cpu = time.perf_counter() - wall_start, time.process_time() - cpu_start
     bar.finish()
-
-    files = {}
-    if html_path is not None:
-        stop_recording(meshcat)
-        files["html"] = str(write_html(meshcat, html_path))
-    Q = np.array(log_q)
-    if png_path is not None:
-        files["png"] = str(
-            plot_joint_angles(
-                np.array(log_t),
-                Q,
-                png_path,
-                limits=(arm.q_lower, arm.q_upper),
-                title=f"{name}: plant joint angles",
-            )
-        )
-    tr = np.array(track) if track else np.zeros((0, 6))
-    wall_c = np.array(log_wall)
-    obs_c = np.array(log_obs)
-    summary = {
-        "scenario": name,
-        "method": scenario.controller.method,
-        "target_realtime_rate": float(simulator.get_target_realtime_rate()),
+    summary, series = _summary(scenario, run.station, logs, track, measured_by_controller)
+    files = _write_files(meshcat, html_path, png_path, run.station.arm, summary, series)
+    return {
+        "scenario": summary.pop("scenario"),
+        "method": summary.pop("method"),
+        "target_realtime_rate": float(run.simulator.get_target_realtime_rate()),
         "duration_s": float(duration),
         "wall_time_s": wall,
         "real_time_factor": float(duration / wall) if wall > 0 else math.inf,
@@ -229,45 +386,11 @@ def run_scenario(
         # shared machine is (the wall-clock one does)
         "cpu_time_s": cpu,
         "real_time_factor_cpu": float(duration / cpu) if cpu > 0 else math.inf,
-        "samples": len(log_t),
-        "waypoints_measured": int(tr.shape[0]),
-        "waypoints_total": n_wp,
-        "first_waypoint_time_s": float(source.waypoint_time(0)),
-        "max_tool_position_error_m": float(tr[:, 1].max()) if tr.size else math.nan,
-        "max_tool_orientation_error_rad": float(tr[:, 2].max()) if tr.size else math.nan,
-        "max_solver_position_error_m": float(tr[:, 3].max()) if tr.size else math.nan,
-        "max_solver_orientation_error_rad": float(tr[:, 4].max()) if tr.size else math.nan,
-        # waypoints whose measurement found the command still on its way (the status's
-        # motion not "on_target": rate-limited at max_joint_speed, or held)
-        "rate_limited_waypoints": [int(i) for i in tr[tr[:, 5] != 0.0, 0]],
-        "segment_duration_s": float(scenario.segment_duration),
-        "max_joint_speed_rad_s": float(scenario.controller.max_joint_speed),
-        "min_wall_clearance_m": float(wall_c.min()) if wall_c.size else math.inf,
-        "min_obstacle_clearance_m": float(obs_c.min()) if obs_c.size else math.inf,
-        "wall_penetration": bool(np.any(wall_c < 0.0)),
-        "obstacle_penetration": bool(np.any(obs_c < 0.0)),
-        "max_abs_q_rad": float(np.abs(Q).max()),
-        "joint_limit_rad": float(np.min(np.minimum(-arm.q_lower, arm.q_upper))),
-        "max_command_tracking_rad": float(np.abs(Q - np.array(log_qc)).max()),
-        "converged_fraction": float(np.mean(log_conv)),
-        "feed_range_m": arm.feed_range,
-        "feed_min_m": float(np.min(log_feed)) if log_feed else math.nan,
-        "feed_max_m": float(np.max(log_feed)) if log_feed else math.nan,
-        "clearance_probe_m": probe,
+        **summary,
         "meshcat_url": meshcat.web_url() if meshcat is not None else None,
         "files": files,
+        "_log": series,
     }
-    summary["_log"] = {
-        "t": np.array(log_t),
-        "q": Q,
-        "q_commanded": np.array(log_qc),
-        "wall_clearance": wall_c,
-        "obstacle_clearance": obs_c,
-        "tracking": tr,
-        "feed": np.array(log_feed),
-        "feed_commanded": np.array(log_feed_c),
-    }
-    return summary
 
 
 def _mm(x: float) -> str:

@@ -45,7 +45,7 @@ class EnvironmentPair(NamedTuple):
     arm_id: object  # GeometryId of the arm's geometry
 
 
-def _segment_bound(shape):
+def _segment_bound(shape: Any) -> tuple[float, float] | None:
     """(half length of a core segment along the frame's z, radius) of a capsule that
     contains ``shape``; None for shapes without a bound here (always queried)."""
     if isinstance(shape, (Capsule, Cylinder)):
@@ -56,7 +56,7 @@ def _segment_bound(shape):
     return None if h is None else (0.0, float(np.linalg.norm(h)))
 
 
-def _box_bound(shape):
+def _box_bound(shape: Any) -> np.ndarray | None:
     """Half sizes (3,) of a box about the frame's origin, aligned with its axes, that
     contains ``shape``; None for shapes without a bound here."""
     if isinstance(shape, Box):
@@ -73,7 +73,7 @@ def _box_bound(shape):
 
 
 @jit
-def _point_box_distance(x, y, z, hx, hy, hz):
+def _point_box_distance(x: float, y: float, z: float, hx: float, hy: float, hz: float) -> float:
     dx = max(abs(x) - hx, 0.0)
     dy = max(abs(y) - hy, 0.0)
     dz = max(abs(z) - hz, 0.0)
@@ -81,7 +81,69 @@ def _point_box_distance(x, y, z, hx, hy, hz):
 
 
 @jit
-def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, rows, cols, bounds):
+def _segment_box_distance(
+    ax: float, ay: float, az: float, bx: float, by: float, bz: float,
+    hx: float, hy: float, hz: float,
+) -> float:  # fmt: skip
+    """The distance from the segment a b to the box |x| <= h (both in the box's frame),
+    minimised along the segment (a convex function there) by golden section until the
+    bracket's span is within CANDIDATE_SLACK: then at most half the slack above the
+    minimum (the distance is 1-Lipschitz along the segment)."""
+    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    seg = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
+    lo, hi = 0.0, 1.0
+    for _ in range(GOLDEN_ITERATIONS):
+        if (hi - lo) * seg <= CANDIDATE_SLACK:
+            break
+        t1 = hi - g * (hi - lo)
+        t2 = lo + g * (hi - lo)
+        f1 = _point_box_distance(
+            ax + t1 * (bx - ax), ay + t1 * (by - ay), az + t1 * (bz - az), hx, hy, hz
+        )
+        f2 = _point_box_distance(
+            ax + t2 * (bx - ax), ay + t2 * (by - ay), az + t2 * (bz - az), hx, hy, hz
+        )
+        if f1 <= f2:
+            hi = t2
+        else:
+            lo = t1
+    t = 0.5 * (lo + hi)
+    return _point_box_distance(
+        ax + t * (bx - ax), ay + t * (by - ay), az + t * (bz - az), hx, hy, hz
+    )
+
+
+@jit
+def _entry_depth(
+    ax: float, ay: float, az: float, bx: float, by: float, bz: float,
+    hx: float, hy: float, hz: float, r: float,
+) -> float:  # fmt: skip
+    """A bound of how deep a capsule (core segment a b, radius r) that may enter the box
+    |x| <= h can penetrate it: the two shapes' widths along the box's thinnest axis,
+    plus CANDIDATE_SLACK."""
+    if hx <= hy and hx <= hz:
+        width = 2.0 * hx + abs(bx - ax)
+    elif hy <= hz:
+        width = 2.0 * hy + abs(by - ay)
+    else:
+        width = 2.0 * hz + abs(bz - az)
+    return width + 2.0 * r + CANDIDATE_SLACK
+
+
+@jit
+def _near_pairs(
+    A: np.ndarray,
+    B: np.ndarray,
+    r_arm: np.ndarray,
+    R: np.ndarray,
+    p: np.ndarray,
+    h: np.ndarray,
+    allowed: np.ndarray,
+    max_distance: float,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    bounds: np.ndarray,
+) -> int:
     """The pairs (capsule i: segment A[i] B[i], radius r_arm[i]; the shape inside box
     j: pose R[j], p[j], half sizes h[j]) that may lie within max_distance +
     CANDIDATE_SLACK, in row-major order: returns their count n and writes rows[:n],
@@ -93,7 +155,6 @@ def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, rows, cols, bounds)
     sizes) get -inf (always asked). A pair whose bounding spheres (the segment's
     middle and half length plus the radius; the box's centre and half diagonal) are
     farther apart than that is left out first."""
-    g = 0.5 * (math.sqrt(5.0) - 1.0)
     n = 0
     for i in range(A.shape[0]):
         mx = 0.5 * (A[i, 0] + B[i, 0])
@@ -137,43 +198,12 @@ def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, rows, cols, bounds)
                 continue
             if min(az, bz) - hz > reach or -hz - max(az, bz) > reach:
                 continue
-            # golden section until the bracket's span along the segment is within the
-            # slack: d then exceeds the minimum by at most half the slack (d is
-            # 1-Lipschitz along the segment), so d - CANDIDATE_SLACK stays a lower bound
-            seg = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
-            lo, hi = 0.0, 1.0
-            for _ in range(GOLDEN_ITERATIONS):
-                if (hi - lo) * seg <= CANDIDATE_SLACK:
-                    break
-                t1 = hi - g * (hi - lo)
-                t2 = lo + g * (hi - lo)
-                f1 = _point_box_distance(
-                    ax + t1 * (bx - ax), ay + t1 * (by - ay), az + t1 * (bz - az), hx, hy, hz
-                )
-                f2 = _point_box_distance(
-                    ax + t2 * (bx - ax), ay + t2 * (by - ay), az + t2 * (bz - az), hx, hy, hz
-                )
-                if f1 <= f2:
-                    hi = t2
-                else:
-                    lo = t1
-            t = 0.5 * (lo + hi)
-            d = _point_box_distance(
-                ax + t * (bx - ax), ay + t * (by - ay), az + t * (bz - az), hx, hy, hz
-            )
+            d = _segment_box_distance(ax, ay, az, bx, by, bz, hx, hy, hz)
             if d > reach:
                 continue
             bound = d - r_arm[i] - CANDIDATE_SLACK
             if d <= 0.5 * CANDIDATE_SLACK:
-                # the core segment may enter the box: the penetration depth is at most
-                # the two shapes' widths along the box's thinnest axis
-                if hx <= hy and hx <= hz:
-                    width = 2.0 * hx + abs(bx - ax)
-                elif hy <= hz:
-                    width = 2.0 * hy + abs(by - ay)
-                else:
-                    width = 2.0 * hz + abs(bz - az)
-                bound = -width - 2.0 * r_arm[i] - CANDIDATE_SLACK
+                bound = -_entry_depth(ax, ay, az, bx, by, bz, hx, hy, hz, r_arm[i])
             rows[n], cols[n], bounds[n] = i, j, bound
             n += 1
     return n
@@ -198,7 +228,7 @@ class EnvironmentQuery:
         self._version = None
         self._count = -1
 
-    def _index(self, query_object):
+    def _index(self, query_object: Any) -> None:
         inspector = query_object.inspector()
         version = inspector.geometry_version()
         count = inspector.num_geometries()
@@ -246,7 +276,7 @@ class EnvironmentQuery:
         self._bounds = np.zeros(allowed.size)
         self._version = version
         self._count = count
-        self._member_set = None
+        self._member_set: Collection[Any] | None = None
 
     def candidates(self, query_object: Any, max_distance: float) -> list[tuple[Any, Any, float]]:
         """(arm_id, other_id, lower bound of their distance) for the pairs that may lie
@@ -258,7 +288,9 @@ class EnvironmentQuery:
             for i, j, b in zip(rows.tolist(), cols.tolist(), bounds.tolist(), strict=True)
         ]
 
-    def _candidate_arrays(self, query_object, max_distance):
+    def _candidate_arrays(
+        self, query_object: Any, max_distance: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The candidate pairs as (rows, cols, bounds): indices into the arm's and the
         environment's geometries (in id order) and the lower bounds of their distances."""
         self._index(query_object)
@@ -288,7 +320,7 @@ class EnvironmentQuery:
         )
         return self._rows[:n], self._cols[:n], self._bounds[:n]
 
-    def _members(self, ids):
+    def _members(self, ids: Collection[Any]) -> np.ndarray:
         """Whether each environment geometry (in id order) is in ``ids`` (kept for the
         last set asked about, until the geometry index is rebuilt)."""
         if self._member_set is not ids:
@@ -337,7 +369,14 @@ class EnvironmentQuery:
         return out
 
     @staticmethod
-    def _ask(query_object, arm, other, max_distance, distance_only, out):
+    def _ask(
+        query_object: Any,
+        arm: Any,
+        other: Any,
+        max_distance: float,
+        distance_only: Collection[Any],
+        out: list[EnvironmentPair],
+    ) -> EnvironmentPair | None:
         pair = query_object.ComputeSignedDistancePairClosestPoints(arm, other)
         distance = float(pair.distance)
         if distance > max_distance:

@@ -127,17 +127,26 @@ def default_feed_range(arm: SnakeArm, pipe: Pipe) -> tuple[float, float]:
     return (min(0.0, mouth - arm.length), mouth)
 
 
-def _fixed_arm(arm):
+def _fixed_arm(arm: SnakeArm) -> SnakeArm:
     return arm.with_feed_range(None) if arm.has_feed else arm
 
 
-def _roll_of(X, X_ref):
+def _roll_of(X: np.ndarray, X_ref: np.ndarray) -> float:
     """The roll (rad) of tool pose X about X_ref's x axis, from X_ref's y axis."""
     y = X[:3, 1]
     return math.atan2(float(y @ X_ref[:3, 2]), float(y @ X_ref[:3, 1]))
 
 
-def _sweep(arm, pipe, path, depth, rolls, q_start, X_shift, margin):
+def _sweep(
+    arm: SnakeArm,
+    pipe: Pipe,
+    path: Any,
+    depth: float,
+    rolls: np.ndarray,
+    q_start: np.ndarray,
+    X_shift: np.ndarray,
+    margin: float,
+) -> np.ndarray:
     """Cells reached by continuation: from the start shape's own roll, the tool turns
     each way, one roll of the grid at a time, each pose solved by SCFABRIK from the
     previous answer; a way ends at its first roll not found."""
@@ -183,7 +192,7 @@ def pipe_at(pipe: Pipe, X_shift: Any) -> Pipe:
     return p
 
 
-def _depth_task(args):
+def _depth_task(args: tuple[Any, ...]) -> tuple[np.ndarray, np.ndarray | None, float]:
     """One row of the map: (fixed row, fed row, feed) at one depth."""
     arm, pipe, fed_arm, path, depth, rolls, margin, seed, index = args
     rng = np.random.default_rng([seed, index])
@@ -231,7 +240,7 @@ def _depth_task(args):
     return fixed, fed, f
 
 
-def _warm_free_space(arm):
+def _warm_free_space(arm: SnakeArm) -> None:
     """Compile (or load) the free-space solver kernels here: the distal modules of a
     pointing plan are re-aimed without the pipe first, which the first depth may not
     need but a later one, in a worker, would."""
@@ -240,16 +249,26 @@ def _warm_free_space(arm):
         solve(arm, X, mode=mode)
 
 
+def _warm_position_plan(
+    fed_arm: SnakeArm | None, pipe: Pipe, path: Any, depth: float, margin: float
+) -> None:
+    """Compile (or load) the position-mode plan's kernels here: a pointing plan whose
+    exact shape does not fit falls back on the position-mode follow-the-leader step,
+    which the first depth may not need but a later one, in every worker, would."""
+    if fed_arm is not None:
+        DepthPlanner(fed_arm, pipe, "position", margin, path).plan(depth)
+
+
 class _Progress:
     """A one-line progress bar on stderr, drawn only when stderr is a terminal."""
 
-    def __init__(self, total, enabled=None, stream=None):
+    def __init__(self, total: int, enabled: bool | None = None, stream: Any = None) -> None:
         self.stream = sys.stderr if stream is None else stream
         tty = getattr(self.stream, "isatty", lambda: False)()
         self.enabled = tty if enabled is None else bool(enabled) and tty
         self.total, self.done, self.t0 = total, 0, time.perf_counter()
 
-    def step(self):
+    def step(self) -> None:
         self.done += 1
         if not self.enabled:
             return
@@ -265,10 +284,62 @@ class _Progress:
         self.stream.flush()
 
 
-def _count(name, value, minimum=1):
+def _count(name: str, value: Any, minimum: int = 1) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
     return int(value)
+
+
+def _grid(pipe: Pipe, depths: Any, rolls: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The map's depths (m) and rolls (rad) from counts or values (see :func:`reach_map`)."""
+    if isinstance(depths, (int, np.integer)) and not isinstance(depths, bool):
+        d = np.linspace(0.0, pipe.length, _count("depths", depths, 2))
+    else:
+        d = np.asarray(depths, dtype=float)
+        if d.ndim != 1 or d.size == 0 or not np.all(np.isfinite(d)):
+            raise ValueError("depths must be a count or a non-empty 1-D array of finite depths")
+        if np.any(d < 0.0) or np.any(d > pipe.length):
+            raise ValueError(f"depths must lie in [0, {pipe.length:.6g}] m")
+    if isinstance(rolls, (int, np.integer)) and not isinstance(rolls, bool):
+        r = np.arange(_count("rolls", rolls)) * (2.0 * math.pi / int(rolls))
+    else:
+        r = np.asarray(rolls, dtype=float)
+        if r.ndim != 1 or r.size == 0 or not np.all(np.isfinite(r)):
+            raise ValueError("rolls must be a count or a non-empty 1-D array of finite angles")
+    return d, r
+
+
+def _rows(tasks: list[Any], workers: int, bar: Any) -> list[Any]:
+    """The rows of the map (:func:`_depth_task` of each task, in task order), in this
+    process or over ``workers`` processes."""
+    rows = []
+    if workers == 1:
+        for t in tasks:
+            rows.append(_depth_task(t))
+            bar.step()
+    else:
+        # the first row here, before the workers start: it compiles the kernels into
+        # the on-disk cache once, which every worker then loads (else each would
+        # compile its own)
+        if not _jit.in_disk_cache(scfabrik_kernel):
+            print(
+                f"drake-snake reach: compiling the kernels in this process before starting "
+                f"{workers} workers (they load them from the cache)",
+                file=sys.stderr,
+                flush=True,
+            )
+        fixed_arm, pipe, fed_arm, path, depth, _, margin, _, _ = tasks[0]
+        _warm_free_space(fixed_arm)
+        _warm_position_plan(fed_arm, pipe, path, depth, margin)
+        rows.append(_depth_task(tasks[0]))
+        bar.step()
+        if len(tasks) > 1:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                # map() yields in task order, so the map is the same for any worker count
+                for row in pool.map(_depth_task, tasks[1:], chunksize=1):
+                    rows.append(row)
+                    bar.step()
+    return rows
 
 
 def reach_map(
@@ -302,20 +373,7 @@ def reach_map(
     if margin < 0.0:
         raise ValueError(f"clearance_margin must be >= 0, got {clearance_margin!r}")
     pipe.check_arm(arm, margin)
-    if isinstance(depths, (int, np.integer)) and not isinstance(depths, bool):
-        d = np.linspace(0.0, pipe.length, _count("depths", depths, 2))
-    else:
-        d = np.asarray(depths, dtype=float)
-        if d.ndim != 1 or d.size == 0 or not np.all(np.isfinite(d)):
-            raise ValueError("depths must be a count or a non-empty 1-D array of finite depths")
-        if np.any(d < 0.0) or np.any(d > pipe.length):
-            raise ValueError(f"depths must lie in [0, {pipe.length:.6g}] m")
-    if isinstance(rolls, (int, np.integer)) and not isinstance(rolls, bool):
-        r = np.arange(_count("rolls", rolls)) * (2.0 * math.pi / int(rolls))
-    else:
-        r = np.asarray(rolls, dtype=float)
-        if r.ndim != 1 or r.size == 0 or not np.all(np.isfinite(r)):
-            raise ValueError("rolls must be a count or a non-empty 1-D array of finite angles")
+    d, r = _grid(pipe, depths, rolls)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     if isinstance(feed_range, str):
@@ -335,32 +393,7 @@ def reach_map(
         (fixed_arm, pipe, fed_arm, path, float(depth), r, margin, int(seed), i)
         for i, depth in enumerate(d)
     ]
-    bar = _Progress(len(tasks), enabled=progress)
-    rows = []
-    if workers == 1:
-        for t in tasks:
-            rows.append(_depth_task(t))
-            bar.step()
-    else:
-        # the first row here, before the workers start: it compiles the kernels into
-        # the on-disk cache once, which every worker then loads (else each would
-        # compile its own)
-        if not _jit.in_disk_cache(scfabrik_kernel):
-            print(
-                f"drake-snake reach: compiling the kernels in this process before starting "
-                f"{workers} workers (they load them from the cache)",
-                file=sys.stderr,
-                flush=True,
-            )
-        _warm_free_space(fixed_arm)
-        rows.append(_depth_task(tasks[0]))
-        bar.step()
-        if len(tasks) > 1:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                # map() yields in task order, so the map is the same for any worker count
-                for row in pool.map(_depth_task, tasks[1:], chunksize=1):
-                    rows.append(row)
-                    bar.step()
+    rows = _rows(tasks, workers, _Progress(len(tasks), enabled=progress))
     fixed = np.array([row[0] for row in rows])
     fed = None if fed_arm is None else np.array([row[1] for row in rows])
     feed = None if fed_arm is None else np.array([row[2] for row in rows])

@@ -106,13 +106,13 @@ def wall_excess(radius: float, pieces: int = WALL_PIECES) -> float:
     return radius * (1.0 / math.cos(math.pi / pieces) - 1.0)
 
 
-def _perpendicular(t):
+def _perpendicular(t: np.ndarray) -> np.ndarray:
     trial = np.array([0.0, 0.0, 1.0]) if abs(t[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
     e = trial - np.dot(trial, t) * t
     return e / np.linalg.norm(e)
 
 
-def _segment_frames(vertices):
+def _segment_frames(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Unit tangents and rotation-minimising normals e1 of each segment of a polyline."""
     d = np.diff(vertices, axis=0)
     lengths = np.linalg.norm(d, axis=1)
@@ -130,7 +130,7 @@ def _segment_frames(vertices):
     return t, lengths, e1
 
 
-def _miters(t):
+def _miters(t: np.ndarray) -> np.ndarray:
     """Miter-plane normals at every vertex (the entry and exit planes at the ends)."""
     m = np.empty((len(t) + 1, 3))
     m[0], m[-1] = t[0], t[-1]
@@ -143,7 +143,7 @@ def _miters(t):
     return m
 
 
-def _check_vertices(vertices, radius):
+def _check_vertices(vertices: Any, radius: float) -> np.ndarray:
     V = check_finite_array("vertices", vertices, (None, 3))
     if V.shape[0] < 2:
         raise ValueError("a pipe needs at least 2 vertices")
@@ -242,13 +242,13 @@ def tube_mesh(vertices: Any, radius: float, sides: int = 32) -> tuple[np.ndarray
     return points, np.array(faces, dtype=np.int32)
 
 
-def _obj_text(points, faces):
+def _obj_text(points: np.ndarray, faces: np.ndarray) -> str:
     lines = [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in points]
     lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
     return "\n".join(lines) + "\n"
 
 
-def _to_world(V_B, X_WB):
+def _to_world(V_B: np.ndarray, X_WB: Any) -> np.ndarray:
     return np.asarray(V_B, dtype=float) @ X_WB[:3, :3].T + X_WB[:3, 3]
 
 
@@ -305,7 +305,7 @@ def add_pipe_illustration(plant: Any, pipe: Pipe, X_WB: Any = None, name: str = 
     )
 
 
-def _segment_distance(p, a, b):
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     """Distance from point p to the segment a-b."""
     d = b - a
     dd = float(d @ d)
@@ -348,7 +348,7 @@ def add_pipe_contact_ring(
     return tuple(ids)
 
 
-def _obstacle_shape(shape, size):
+def _obstacle_shape(shape: str, size: Any) -> Any:
     size = check_finite_array("obstacle size", size, (None,))
     if np.any(size <= 0.0):
         raise ValueError(f"obstacle size must be positive, got {size.tolist()}")

@@ -1,10 +1,14 @@
-"""MakeSnakeStation: the one place that wires the Drake systems together.
+"""The station of a scenario, on manipulation's ``MakeHardwareStation`` pattern (§5.3-5.4).
 
-Target source -> ScfabrikController -> the plant's built-in joint PD (desired state
-[q; v], rate-limited) -> MultibodyPlant/SceneGraph -> (geometry_query) back to the
-controller, and MeshcatVisualizer when a Meshcat is passed. An arm on a base feed:
-InsertionSource (tip depths) -> InsertionController -> the PD of the feed and the
-joints ([feed, q]), the rest alike.
+:func:`MakeSnakePlantStation` wires the plant side into a plain Diagram whose ports
+are exported by name (``snake_arm.desired_state``, ``snake_arm.state_estimated``,
+``query_object`` and the plant's own outputs); :func:`AddSnakeController` adds the
+scenario's controller beside it; :func:`MakeSnakeStation` closes the loop: target
+source -> ScfabrikController -> the plant's built-in joint PD (desired state [q; v],
+rate-limited) -> MultibodyPlant/SceneGraph -> (geometry_query) back to the controller,
+and MeshcatVisualizer when a Meshcat is passed. An arm on a base feed: InsertionSource
+(tip depths) -> InsertionController -> the PD of the feed and the joints ([feed, q]),
+the rest alike.
 
 Two SceneGraphs: the plant's own carries the arm, the obstacles and the pipe wall as
 a coarse contact ring (the physics); a second one, posed from the plant's state by
@@ -20,14 +24,13 @@ the IK and the loop, not a gravity sag that a feed-forward term would have to ca
 
 from __future__ import annotations
 
-import bisect
 import dataclasses
 import math
 import numbers
-from typing import NamedTuple
+from dataclasses import dataclass
+from typing import Any, NamedTuple, cast
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.geometry import (
     Meshcat,
     MeshcatVisualizer,
@@ -36,25 +39,25 @@ from pydrake.geometry import (
     SceneGraph,
 )
 from pydrake.lcm import DrakeLcm
-from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import Adder, ConstantVectorSource, SharedPointerSystem
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
-from pydrake.trajectories import PiecewisePolynomial, PiecewisePose
 from pydrake.visualization import ApplyVisualizationConfig
 
 from drake_snake.controller import InsertionController, ScfabrikController, half_spaces
+from drake_snake.environment import environment_pairs
 from drake_snake.resources import add_package
 from drake_snake.scenario import Scenario
-from drake_snake.environment import environment_pairs
-from drake_snake.scene import add_scene, arm_link_of_geometry
+from drake_snake.scene import SceneRecord, add_scene, arm_link_of_geometry
 from drake_snake.solvers import solve
+from drake_snake.sources import DWELL_FRACTION, InsertionSource, TargetSource
 from drake_snake.visualization import TargetTriadPublisher, draw_path, set_camera
 
 __all__ = [
+    "ARM_NAME",
     "DWELL_FRACTION",
     "FEED_STOP_MARGIN",
     "InsertionSource",
@@ -62,12 +65,17 @@ __all__ = [
     "PD_BANDWIDTH",
     "PD_DAMPING",
     "PD_PRELOAD_ULPS",
+    "AddSnakeController",
+    "MakeSnakePlantStation",
     "MakeSnakeStation",
     "SnakeStation",
+    "StationScene",
     "TargetSource",
     "add_kinematic_loop",
+    "initial_positions",
     "pd_gains",
     "pd_preload",
+    "station_scene",
 ]
 
 #: Bandwidth (rad/s) and damping ratio of every joint's PD; the gains are scaled per
@@ -101,211 +109,44 @@ JOINT_STOP_MARGIN = 0.01
 #: How far (m) the plant's feed stops sit outside the arm's feed range (for the same
 #: reason: a plan at the end of the range commands the PD to exactly the stop).
 FEED_STOP_MARGIN = 0.01
-#: Fraction of each segment that the target source holds the waypoint it reached:
-#: the PD gets that long to settle before the tracking is measured.
-DWELL_FRACTION = 0.7
+#: The name of the station's arm in its exported ports (``snake_arm.desired_state``...).
+ARM_NAME = "snake_arm"
+#: The station's system that holds its :class:`StationScene` (see :func:`station_scene`).
+SCENE_SYSTEM = "snake_scene"
 
 
-class TargetSource(LeafSystem):
-    """Plays the waypoints X_WT (N, 4, 4) over time (linear in position, slerp in rotation).
+@dataclass(frozen=True)
+class StationScene:
+    """What a station built by :func:`MakeSnakePlantStation` holds besides its systems:
+    the scenario, its arm and pipe (in B), the stepped plant and the records of its
+    scene (:class:`drake_snake.scene.SceneRecord`: ``contact_scene``, the coarse contact
+    ring), the kinematic copy of the arm that poses the queried SceneGraph and its
+    record (``scene``: the fine wall pieces), and where the plant starts."""
 
-    Holds the first waypoint until ``settle_time``; then each segment of
-    ``segment_duration`` s moves to the next waypoint during its first ``1 -
-    dwell_fraction`` and holds it for the rest, so waypoint i is held until
-    :meth:`waypoint_time` ``(i) = settle_time + i * segment_duration`` (when the
-    station measures the tracking); after the last one the target stays there. During
-    a hold the output is the waypoint itself (not the trajectory's round-off of it).
+    scenario: Scenario
+    arm: Any
+    pipe: Any
+    plant: Any
+    contact_scene: SceneRecord
+    query_plant: Any
+    scene: SceneRecord
+    q_initial: np.ndarray
 
-    .. pydrake_system::
 
-        name: TargetSource
-        output_ports:
-        - X_WT
-    """
+class _SceneHolder(LeafSystem):
+    """A system without ports that keeps a station's :class:`StationScene` in it."""
 
-    def __init__(self, waypoints, settle_time, segment_duration, dwell_fraction=DWELL_FRACTION):
+    def __init__(self, held: StationScene) -> None:
         super().__init__()
-        W = np.asarray(waypoints, dtype=float)
-        if W.ndim != 3 or W.shape[1:] != (4, 4) or W.shape[0] < 1:
-            raise ValueError(f"waypoints must have shape (N, 4, 4), N >= 1, got {W.shape}")
-        for name, value in (("settle_time", settle_time), ("segment_duration", segment_duration)):
-            if not math.isfinite(value) or value < 0.0:
-                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
-        if W.shape[0] > 1 and segment_duration <= 0.0:
-            raise ValueError("segment_duration must be positive when there are several waypoints")
-        if not (0.0 <= dwell_fraction < 1.0):
-            raise ValueError(f"dwell_fraction must be in [0, 1), got {dwell_fraction!r}")
-        self._waypoints = W
-        self._settle = float(settle_time)
-        self._segment = float(segment_duration)
-        poses = [RigidTransform(W[0])]
-        times = [self._settle]
-        move = (1.0 - dwell_fraction) * self._segment
-        for i in range(1, W.shape[0]):
-            t0 = self._settle + (i - 1) * self._segment
-            times.append(t0 + move)
-            poses.append(RigidTransform(W[i]))
-            if dwell_fraction > 0.0:
-                times.append(t0 + self._segment)
-                poses.append(RigidTransform(W[i]))
-        if len(poses) == 1:
-            times.append(self._settle + 1.0)
-            poses.append(poses[0])
-        self._trajectory = PiecewisePose.MakeLinear(times, poses)
-        # the holds [start, end], where the target is the waypoint itself (the
-        # trajectory there is the waypoint up to round-off)
-        n = W.shape[0]
-        self._held = [RigidTransform(W[i]) for i in range(n)]
-        self._hold_start = [-math.inf] + [
-            self._settle + (i - 1) * self._segment + move for i in range(1, n)
-        ]
-        self._hold_end = [self._settle + i * self._segment for i in range(n - 1)] + [math.inf]
-        self.DeclareAbstractOutputPort(
-            "X_WT",
-            lambda: AbstractValue.Make(RigidTransform()),
-            self._calc,
-            prerequisites_of_calc={self.time_ticket()},
-        )
-
-    @property
-    def waypoints(self):
-        return self._waypoints
-
-    @property
-    def end_time(self):
-        """When the last waypoint's hold ends (s)."""
-        return self.waypoint_time(self._waypoints.shape[0] - 1)
-
-    def waypoint_time(self, i):
-        """The end of waypoint i's hold (s)."""
-        return self._settle + self._segment * i
-
-    def pose(self, t):
-        """The target X_WT (RigidTransform) at time t (clamped to the trajectory's span);
-        during a hold the waypoint itself."""
-        return RigidTransform(self._pose(t))
-
-    def _pose(self, t):
-        i = bisect.bisect_right(self._hold_start, t) - 1
-        if i >= 0 and t <= self._hold_end[i]:
-            return self._held[i]
-        return self._trajectory.GetPose(t)
-
-    def _calc(self, context, output):
-        output.set_value(self._pose(context.get_time()))
+        self.held = held
 
 
-class InsertionSource(LeafSystem):
-    """Plays the tip depths (m, along the pipe's centerline from its mouth) over time,
-    with the timing of :class:`TargetSource`: the first depth until ``settle_time``,
-    then each segment moves to the next depth (linearly) during its first ``1 -
-    dwell_fraction`` and holds it for the rest.
-
-    Outputs ``depth`` (1) for :class:`drake_snake.controller.InsertionController` and
-    ``X_WT`` (abstract RigidTransform), the tip target at that depth: on the centerline,
-    x along its tangent (:meth:`drake_snake.insertion.SweptPath.frame`, rolled by
-    ``roll`` rad) in the world. ``pipe`` is in the arm's base frame B, which ``X_WB``
-    places in the world.
-
-    .. pydrake_system::
-
-        name: InsertionSource
-        output_ports:
-        - depth
-        - X_WT
-    """
-
-    def __init__(
-        self,
-        depths,
-        pipe,
-        X_WB,
-        settle_time,
-        segment_duration,
-        dwell_fraction=DWELL_FRACTION,
-        roll=0.0,
-    ):
-        super().__init__()
-        from drake_snake.insertion import SweptPath
-
-        d = np.asarray(depths, dtype=float).reshape(-1)
-        if d.size < 1 or not np.all(np.isfinite(d)):
-            raise ValueError(f"depths must be a non-empty list of finite depths, got {depths!r}")
-        if np.any(d < 0.0) or np.any(d > pipe.length):
-            raise ValueError(f"depths must lie in [0, {pipe.length:.6g}] m")
-        for name, value in (("settle_time", settle_time), ("segment_duration", segment_duration)):
-            if not math.isfinite(value) or value < 0.0:
-                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
-        if d.size > 1 and segment_duration <= 0.0:
-            raise ValueError("segment_duration must be positive when there are several depths")
-        if not (0.0 <= dwell_fraction < 1.0):
-            raise ValueError(f"dwell_fraction must be in [0, 1), got {dwell_fraction!r}")
-        self._depths = d
-        self._path = SweptPath(pipe)
-        self._X_WB = np.asarray(X_WB, dtype=float)
-        self._settle = float(settle_time)
-        self._segment = float(segment_duration)
-        times, values = [0.0, self._settle], [d[0], d[0]]
-        move = (1.0 - dwell_fraction) * self._segment
-        for i in range(1, d.size):
-            t0 = self._settle + (i - 1) * self._segment
-            times += [t0 + move, t0 + self._segment]
-            values += [d[i], d[i]]
-        if self._settle == 0.0:
-            times, values = times[1:], values[1:]
-        if len(times) == 1:
-            times, values = [0.0, 1.0], [d[0], d[0]]
-        self._trajectory = PiecewisePolynomial.FirstOrderHold(
-            np.array(times), np.array(values)[None, :]
-        )
-        if not math.isfinite(roll):
-            raise ValueError(f"roll must be finite, got {roll!r}")
-        self._roll = float(roll)
-        self._waypoints = np.array(
-            [self._X_WB @ self._path.frame(float(di), self._roll) for di in d]
-        )
-        self.DeclareVectorOutputPort(
-            "depth", 1, self._calc_depth, prerequisites_of_calc={self.time_ticket()}
-        )
-        self.DeclareAbstractOutputPort(
-            "X_WT",
-            lambda: AbstractValue.Make(RigidTransform()),
-            self._calc_pose,
-            prerequisites_of_calc={self.time_ticket()},
-        )
-
-    @property
-    def depths(self):
-        return self._depths.copy()
-
-    @property
-    def waypoints(self):
-        """The tip targets X_WT at the depths, (N, 4, 4)."""
-        return self._waypoints
-
-    @property
-    def end_time(self):
-        """When the last depth's hold ends (s)."""
-        return self.waypoint_time(self._depths.size - 1)
-
-    def waypoint_time(self, i):
-        """The end of depth i's hold (s)."""
-        return self._settle + self._segment * i
-
-    def depth(self, t):
-        """The depth (m) at time t (held after the last one)."""
-        t = min(max(float(t), self._trajectory.start_time()), self._trajectory.end_time())
-        return float(self._trajectory.value(t)[0, 0])
-
-    def pose(self, t):
-        """The tip target X_WT (RigidTransform) at time t."""
-        return RigidTransform(self._X_WB @ self._path.frame(self.depth(t), self._roll))
-
-    def _calc_depth(self, context, output):
-        output.SetAtIndex(0, self.depth(context.get_time()))
-
-    def _calc_pose(self, context, output):
-        output.set_value(self.pose(context.get_time()))
+def station_scene(station: Diagram) -> StationScene:
+    """The :class:`StationScene` of a station built by :func:`MakeSnakePlantStation`."""
+    holder = station.GetSubsystemByName(SCENE_SYSTEM)
+    if not isinstance(holder, _SceneHolder):
+        raise ValueError(f"{station.get_name()!r} is not a station of MakeSnakePlantStation")
+    return holder.held
 
 
 class KinematicLoop(NamedTuple):
@@ -316,7 +157,46 @@ class KinematicLoop(NamedTuple):
     scene_graph: SceneGraph
 
 
-def add_kinematic_loop(builder, arm, pipe, time_step, params=None, q_initial=None):
+def _add_posed_scene(
+    builder: Any, arm: Any, pipe: Any, name: str, scenario: Scenario | None = None
+) -> tuple[Any, Any, Any, SceneRecord]:
+    """A SceneGraph (``name``) of the arm, the fine wall pieces and, given ``scenario``,
+    its obstacles and directives' models (obstacles to the controller), posed by a
+    ``MultibodyPositionToGeometryPose`` of a plant that is never stepped; returns
+    (plant, scene_graph, to_pose, record). ``to_pose``'s input is left to connect."""
+    scene_graph = builder.AddNamedSystem(name, SceneGraph())
+    plant = MultibodyPlant(0.0)
+    plant.set_name(name.replace("scene_graph", "plant"))
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    if scenario is None:
+        record = add_scene(plant, arm, pipe)
+    else:
+        record = add_scene(
+            plant, arm, pipe, scenario.obstacles, pipe_wall="fine", arm_model=_arm_model(scenario)
+        )
+        # the directives' models in the plant's order (the same state layout)
+        directive_ids = _add_directives(plant, scenario)
+        if directive_ids:
+            record = dataclasses.replace(
+                record, obstacle_geometry_ids=record.obstacle_geometry_ids + directive_ids
+            )
+    plant.Finalize()
+    to_pose = MultibodyPositionToGeometryPose(plant, input_multibody_state=scenario is not None)
+    builder.AddNamedSystem(name.replace("scene_graph", "poses"), to_pose)
+    builder.Connect(
+        to_pose.get_output_port(), scene_graph.get_source_pose_port(plant.get_source_id())
+    )
+    return plant, scene_graph, to_pose, record
+
+
+def add_kinematic_loop(
+    builder: Any,
+    arm: Any,
+    pipe: Any,
+    time_step: float,
+    params: Any = None,
+    q_initial: Any = None,
+) -> KinematicLoop:
     """Add a ScfabrikController that closes its loop through SceneGraph on its own
     command: the arm, its pipe wall pieces (:func:`drake_snake.scene.add_scene`) in a
     plant that is never stepped, posed from ``q_commanded`` by
@@ -324,12 +204,9 @@ def add_kinematic_loop(builder, arm, pipe, time_step, params=None, q_initial=Non
     ``geometry_query``. So every update queries the geometry where it was commanded,
     with no dynamics in between. ``X_WT_desired`` (and ``state``) are left for the
     caller to connect. Returns a :class:`KinematicLoop`."""
-    scene_graph = builder.AddSystem(SceneGraph())
-    plant = MultibodyPlant(0.0)
-    plant.RegisterAsSourceForSceneGraph(scene_graph)
-    record = add_scene(plant, arm, pipe)
-    plant.Finalize()
-    to_pose = builder.AddSystem(MultibodyPositionToGeometryPose(plant))
+    plant, scene_graph, to_pose, record = _add_posed_scene(
+        builder, arm, pipe, f"kinematic_scene_graph_{builder.num_systems()}"
+    )
     controller = builder.AddSystem(
         ScfabrikController(
             arm,
@@ -343,14 +220,11 @@ def add_kinematic_loop(builder, arm, pipe, time_step, params=None, q_initial=Non
         )
     )
     builder.Connect(controller.get_q_commanded_output_port(), to_pose.get_input_port())
-    builder.Connect(
-        to_pose.get_output_port(), scene_graph.get_source_pose_port(plant.get_source_id())
-    )
     builder.Connect(scene_graph.get_query_output_port(), controller.get_geometry_query_input_port())
     return KinematicLoop(controller, plant, scene_graph)
 
 
-def _check_gains(**values):
+def _check_gains(**values: Any) -> None:
     for name, value in values.items():
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise ValueError(f"{name} must be a number, got {value!r}")
@@ -358,7 +232,13 @@ def _check_gains(**values):
             raise ValueError(f"{name} must be positive and finite, got {value!r}")
 
 
-def pd_gains(plant, plant_context, model_instance, bandwidth=PD_BANDWIDTH, damping=PD_DAMPING):
+def pd_gains(
+    plant: Any,
+    plant_context: Any,
+    model_instance: Any,
+    bandwidth: float = PD_BANDWIDTH,
+    damping: float = PD_DAMPING,
+) -> tuple[np.ndarray, np.ndarray]:
     """(kp, kd) per joint of ``model_instance``: m_j w^2 and 2 zeta m_j w.
 
     m_j is row j's sum of ``|M|`` at the context's q (a Gershgorin bound of the inertia
@@ -377,7 +257,9 @@ def pd_gains(plant, plant_context, model_instance, bandwidth=PD_BANDWIDTH, dampi
     return m * bandwidth**2, 2.0 * damping * m * bandwidth
 
 
-def pd_preload(plant, model_instance, kp, ulps=PD_PRELOAD_ULPS):
+def pd_preload(
+    plant: Any, model_instance: Any, kp: np.ndarray, ulps: float = PD_PRELOAD_ULPS
+) -> np.ndarray:
     """The constant joint torques (N m, or N on a prismatic feed) that the station's PD
     holds at rest, ``kp * ulps * ulp(q_max)`` per actuated joint, q_max the largest
     ``|q|`` within the joint's position limits (see :data:`PD_PRELOAD_ULPS`)."""
@@ -392,115 +274,7 @@ def pd_preload(plant, model_instance, kp, ulps=PD_PRELOAD_ULPS):
     return np.array(out)
 
 
-class _PreloadedSetPoint(LeafSystem):
-    """[q_d - preload / kp; v_d]: the PD set point that puts the equilibrium under the
-    constant preload torque on the commanded q_d."""
-
-    def __init__(self, shift):
-        super().__init__()
-        n = shift.shape[0]
-        self._shift = np.concatenate([np.asarray(shift, dtype=float), np.zeros(n)])
-        self._buffer = np.empty(2 * n)
-        self._in = self.DeclareVectorInputPort("desired_state", 2 * n)
-        self.DeclareVectorOutputPort("preloaded_state", 2 * n, self._calc)
-
-    def _calc(self, context, output):
-        out = self._buffer
-        np.subtract(self._in.Eval(context), self._shift, out=out)
-        output.SetFromVector(out)
-
-
-class SnakeStation(Diagram):
-    """The station Diagram, with handles to its parts (built by :func:`MakeSnakeStation`).
-
-    Exported ports: outputs ``X_WT_target`` (abstract RigidTransform; absent when built
-    with ``target_source=False``, which exports the input ``X_WT_desired`` instead),
-    ``q_commanded`` (nq), ``desired_state`` (2 nq), ``controller_status`` (see
-    :data:`drake_snake.controller.STATUS_FIELDS`), ``arm_state`` (the plant's [q; v],
-    2 nq) and ``query_object`` (the QueryObject of the queried SceneGraph: arm,
-    obstacles and the fine wall pieces, posed from the plant's state).
-
-    An arm on a base feed (an "insertion" scenario) is driven by
-    :class:`drake_snake.controller.InsertionController` from an :class:`InsertionSource`:
-    ``q_commanded`` is then [feed, q] (nq + 1), ``desired_state`` and ``arm_state``
-    2 (nq + 1), ``X_WT_target`` the tip target on the centerline, and
-    ``depth_commanded`` (1) is exported too; ``target_source=False`` exports the
-    input ``depth_desired`` instead.
-    """
-
-    def __init__(self):
-        Diagram.__init__(self)
-
-    def plant(self):
-        return self._plant
-
-    def scene_graph(self):
-        return self._scene_graph
-
-    def controller(self):
-        return self._controller
-
-    def target_source(self):
-        return self._target_source
-
-    @property
-    def scene(self):
-        """The :class:`drake_snake.scene.SceneRecord` of the queried scene (arm instance,
-        geometry ids in ``query_object``'s SceneGraph: the fine wall pieces)."""
-        return self._scene
-
-    @property
-    def contact_scene(self):
-        """The :class:`drake_snake.scene.SceneRecord` of the plant's own scene (the
-        coarse contact ring in ``pipe_geometry_ids``)."""
-        return self._contact_scene
-
-    def query_scene_graph(self):
-        """The SceneGraph that the controller and the measurements query."""
-        return self._query_graph
-
-    def query_plant(self):
-        """The kinematic copy of the arm that poses ``query_scene_graph`` (never stepped)."""
-        return self._query_plant
-
-    @property
-    def arm(self):
-        return self._arm
-
-    @property
-    def pipe(self):
-        return self._pipe
-
-    @property
-    def scenario(self):
-        return self._scenario
-
-    @property
-    def q_initial(self):
-        """The q that the plant and the controller start from (IK of the first waypoint;
-        for an arm on a base feed, [feed, q] of the first depth's insertion plan)."""
-        return self._q_initial.copy()
-
-    @property
-    def geometry_query_connected(self):
-        """Whether the controller reads SceneGraph's distances (its status then reports
-        them at every update)."""
-        return self._geometry_query_connected
-
-    @property
-    def visualizer(self):
-        """The MeshcatVisualizer, or None."""
-        return self._visualizer
-
-    def tool_pose(self, root_context):
-        """The plant's tool pose X_WT (4x4) in ``root_context``."""
-        plant = self._plant
-        ctx = plant.GetMyContextFromRoot(root_context)
-        X_WT = plant.CalcRelativeTransform(ctx, plant.world_frame(), self._tool_frame)
-        return X_WT.GetAsMatrix4()
-
-
-def _widen_joint_stops(plant, instance, margin=JOINT_STOP_MARGIN):
+def _widen_joint_stops(plant: Any, instance: Any, margin: float = JOINT_STOP_MARGIN) -> None:
     """Move the plant's joint stops ``margin`` rad outside the arm's limits.
 
     The solver returns q clipped into the limits, so a joint the IK drives to its
@@ -520,7 +294,7 @@ def _widen_joint_stops(plant, instance, margin=JOINT_STOP_MARGIN):
         )
 
 
-def _arm_model(scenario):
+def _arm_model(scenario: Scenario) -> tuple[Any, Any, Any] | None:
     """``add_scene``'s arm_model for a scenario whose arm is a robot model file, else None."""
     cfg = scenario.arm
     if cfg.model is None:
@@ -528,7 +302,7 @@ def _arm_model(scenario):
     return (cfg.model, cfg.root, cfg.base_pose())
 
 
-def _add_directives(plant, scenario):
+def _add_directives(plant: Any, scenario: Scenario) -> tuple[Any, ...]:
     """Add the scenario's ``directives`` (Drake's ModelDirectives) to ``plant``; returns
     the collision GeometryIds of the models they added (obstacles to the controller).
 
@@ -549,7 +323,14 @@ def _add_directives(plant, scenario):
 INITIAL_ROUNDS = 8
 
 
-def _initial_q(scenario, arm, pipe, params, X_WT0, use_scene_graph=True):
+def _initial_q(
+    scenario: Scenario,
+    arm: Any,
+    pipe: Any,
+    params: Any,
+    X_WT0: np.ndarray,
+    use_scene_graph: bool = True,
+) -> np.ndarray:
     """Where plant and controller start: the IK of the first waypoint from the straight
     arm, re-solved against SceneGraph's obstacle half-spaces at the current q until
     they stop changing the answer (what the controller would do over its first
@@ -589,6 +370,375 @@ def _initial_q(scenario, arm, pipe, params, X_WT0, use_scene_graph=True):
     return q
 
 
+def _add_plant(
+    builder: Any, scenario: Scenario, arm: Any, pipe: Any
+) -> tuple[Any, Any, SceneRecord]:
+    """The stepped plant (``scenario.plant_config``, gravity off) and its SceneGraph: the
+    arm, the obstacles, the directives' models and the pipe wall as the coarse contact
+    ring (:func:`drake_snake.scene.add_scene`), the joint stops widened; finalized."""
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    plant.set_name("plant")
+    scene_graph.set_name("scene_graph")
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    contact_scene = add_scene(
+        plant, arm, pipe, scenario.obstacles, pipe_wall="contact", arm_model=_arm_model(scenario)
+    )
+    _add_directives(plant, scenario)
+    _widen_joint_stops(plant, contact_scene.arm_instance)
+    plant.Finalize()
+    return plant, scene_graph, contact_scene
+
+
+def _add_joint_drive(
+    builder: Any, plant: Any, instance: Any, q_initial: np.ndarray, bandwidth: float, damping: float
+) -> Any:
+    """The plant starting at ``q_initial``, every joint on the plant's built-in PD
+    (:func:`pd_gains` there) with its preload (:data:`PD_PRELOAD_ULPS`): an external
+    torque, the PD's set point moved by preload / kp so the equilibrium stays the
+    command. Returns the set point's input, the desired state [q; v] of the arm."""
+    plant.SetDefaultPositions(instance, q_initial)
+    kp, kd = pd_gains(plant, plant.CreateDefaultContext(), instance, bandwidth, damping)
+    actuators = plant.GetJointActuatorIndices(instance)
+    for a, p, d in zip(actuators, kp, kd, strict=True):
+        plant.get_joint_actuator(a).set_controller_gains(PdControllerGains(p=p, d=d))
+    preload = pd_preload(plant, instance, kp)
+    n = kp.shape[0]
+    set_point = builder.AddNamedSystem("pd_set_point", Adder(2, 2 * n))
+    shift = builder.AddNamedSystem(
+        "pd_set_point_shift",
+        ConstantVectorSource(np.concatenate([-(preload / kp), np.zeros(n)])),
+    )
+    builder.Connect(shift.get_output_port(), set_point.get_input_port(1))
+    builder.Connect(set_point.get_output_port(), plant.get_desired_state_input_port(instance))
+    # (an external generalized force: the actuation input would be part of the PD
+    # constraint's own impulse, which is zero at rest)
+    tau = np.zeros(plant.num_velocities())
+    tau[[plant.get_joint_actuator(a).joint().velocity_start() for a in actuators]] = preload
+    preload_source = builder.AddNamedSystem("pd_preload", ConstantVectorSource(tau))
+    builder.Connect(
+        preload_source.get_output_port(), plant.get_applied_generalized_force_input_port()
+    )
+    return set_point.get_input_port(0)
+
+
+def _add_visualization(
+    builder: Any, scenario: Scenario, plant: Any, scene_graph: Any, query_graph: Any, meshcat: Any
+) -> None:
+    """The visualizers of ``scenario.visualization`` (Drake's ``ApplyVisualizationConfig``)
+    on ``meshcat``; with ``publish_proximity`` also the geometry the clearances are
+    measured on (the query graph's fine wall and the arm's capsules), hidden until
+    toggled, under /drake/clearance. The LCM visualizers publish to a null bus, kept
+    alive with the station."""
+    lcm = DrakeLcm("memq://null")
+    builder.AddNamedSystem("null_lcm", SharedPointerSystem(lcm))
+    ApplyVisualizationConfig(
+        scenario.visualization, builder, plant=plant, scene_graph=scene_graph,
+        meshcat=meshcat, lcm=lcm,
+    )  # fmt: skip
+    if scenario.visualization.publish_proximity:
+        MeshcatVisualizer.AddToBuilder(
+            builder,
+            query_graph,
+            meshcat,
+            MeshcatVisualizerParams(
+                role=Role.kProximity,
+                prefix="clearance",
+                visible_by_default=False,
+                publish_period=scenario.visualization.publish_period,
+            ),
+        )
+
+
+def initial_positions(scenario: Scenario, use_scene_graph: bool = True) -> np.ndarray:
+    """Where a station of ``scenario`` starts: the IK of the first waypoint from the
+    straight arm, settled among the obstacles (``use_scene_graph``); for an arm on a
+    base feed, [feed, q] of the first depth's follow-the-leader plan (what
+    :class:`drake_snake.controller.InsertionController` starts from)."""
+    return _start(scenario, scenario.make_arm(), scenario.make_pipe(), use_scene_graph)
+
+
+def _start(scenario: Scenario, arm: Any, pipe: Any, use_scene_graph: bool) -> np.ndarray:
+    if arm.has_feed and scenario.targets.kind != "insertion":
+        raise ValueError("an arm with arm.feed_range needs targets.kind 'insertion'")
+    if scenario.targets.kind != "insertion":
+        X_WT0 = np.asarray(scenario.make_targets(), dtype=float)[0]
+        return _initial_q(scenario, arm, pipe, scenario.controller, X_WT0, use_scene_graph)
+    from drake_snake.insertion import DepthPlanner
+
+    mode, roll = scenario.insertion_mode()
+    planner = DepthPlanner(arm, pipe, mode, scenario.controller.clearance_margin)
+    step = planner.plan(float(scenario.make_depths()[0]), roll)
+    return np.concatenate([[step.feed], step.q])
+
+
+def MakeSnakePlantStation(
+    scenario: Scenario,
+    meshcat: Meshcat | None = None,
+    *,
+    q_initial: Any = None,
+    pd_bandwidth: float = PD_BANDWIDTH,
+    pd_damping: float = PD_DAMPING,
+) -> Diagram:
+    """The plant side of a scenario as a plain Diagram, on manipulation's
+    ``MakeHardwareStation`` pattern: the stepped plant (see the module docstring) of
+    the arm, the pipe wall's contact ring, the obstacles and the models of
+    ``scenario.directives``, every joint on the plant's PD (:func:`pd_gains` at the
+    start ``q_initial``, by default :func:`initial_positions`; the preload of
+    :data:`PD_PRELOAD_ULPS`), the queried SceneGraph posed from the plant's state (the
+    fine wall), and the visualizers of ``scenario.visualization`` when ``meshcat`` is
+    given. A controller is added by the caller, or by :func:`AddSnakeController`.
+
+    Exported ports, named as HardwareStation names them: input
+    ``snake_arm.desired_state`` ([q; v] of the arm, [feed, q; v] on a base feed); outputs
+    ``snake_arm.state_estimated`` (the plant's [q; v] of the arm), ``query_object``
+    (the queried SceneGraph's QueryObject: arm, obstacles and the fine wall pieces) and
+    every output port of the plant by its own name. :func:`station_scene` gives the
+    scenario, the plants and the scene records.
+    """
+    _check_gains(pd_bandwidth=pd_bandwidth, pd_damping=pd_damping)
+    arm, pipe = scenario.make_arm(), scenario.make_pipe()
+    if q_initial is None:
+        q0 = _start(scenario, arm, pipe, True)
+    else:
+        if arm.has_feed and scenario.targets.kind != "insertion":
+            raise ValueError("an arm with arm.feed_range needs targets.kind 'insertion'")
+        q0 = np.asarray(q_initial, dtype=float)
+    builder = DiagramBuilder()
+    plant, scene_graph, contact_scene = _add_plant(builder, scenario, arm, pipe)
+    # what the controller and the measurements query: the fine wall, posed from the
+    # plant's state (the arm is the plant's only moving model)
+    query_plant, query_graph, to_pose, scene = _add_posed_scene(
+        builder, arm, pipe, "query_scene_graph", scenario
+    )
+    builder.Connect(plant.get_state_output_port(), to_pose.get_input_port())
+    instance = contact_scene.arm_instance
+    desired_state = _add_joint_drive(builder, plant, instance, q0, pd_bandwidth, pd_damping)
+    if meshcat is not None:
+        _add_visualization(builder, scenario, plant, scene_graph, query_graph, meshcat)
+    builder.ExportInput(desired_state, f"{ARM_NAME}.desired_state")
+    builder.ExportOutput(plant.get_state_output_port(instance), f"{ARM_NAME}.state_estimated")
+    builder.ExportOutput(query_graph.get_query_output_port(), "query_object")
+    for i in range(plant.num_output_ports()):
+        port = plant.get_output_port(i)
+        builder.ExportOutput(port, port.get_name())
+    held = StationScene(scenario, arm, pipe, plant, contact_scene, query_plant, scene, q0.copy())
+    builder.AddNamedSystem(SCENE_SYSTEM, _SceneHolder(held))
+    diagram = builder.Build()
+    diagram.set_name("station")
+    return cast(Diagram, diagram)
+
+
+def AddSnakeController(
+    builder: Any, station: Diagram, params: Any = None, *, connect_geometry_query: bool = True
+) -> Any:
+    """Add the scenario's controller to ``builder`` for ``station`` (a
+    :func:`MakeSnakePlantStation` Diagram already in ``builder``), named "controller":
+    :class:`drake_snake.controller.ScfabrikController` every ``scenario.controller_period``
+    s, or on a base feed :class:`drake_snake.controller.InsertionController`, with
+    ``params`` (default ``scenario.controller``), starting where the station does. Its
+    ``desired_state`` drives ``snake_arm.desired_state``; the station's ``query_object``
+    feeds its ``geometry_query`` unless ``connect_geometry_query=False``. Its target
+    input (``X_WT_desired``, or ``depth_desired``) is left to the caller. Returns it."""
+    held = station_scene(station)
+    sc = held.scenario
+    params = sc.controller if params is None else params
+    common = dict(
+        plant=held.query_plant,
+        model_instance=held.scene.arm_instance,
+        pipe_geometry_ids=held.scene.pipe_geometry_ids,
+    )
+    if sc.targets.kind == "insertion":
+        mode, roll = sc.insertion_mode()
+        controller = InsertionController(
+            held.arm, held.pipe, sc.controller_period, params,
+            depth_initial=float(sc.make_depths()[0]), mode=mode, roll=roll, **common,
+        )  # fmt: skip
+        if not np.array_equal(controller.x_initial, held.q_initial):
+            raise ValueError(
+                f"the station starts at {held.q_initial}, the controller's plan of the first "
+                f"depth at {controller.x_initial}"
+            )
+    else:
+        controller = ScfabrikController(
+            held.arm, sc.controller_period, params, pipe=held.pipe,
+            q_initial=held.q_initial, **common,
+        )  # fmt: skip
+    builder.AddNamedSystem("controller", controller)
+    builder.Connect(
+        controller.get_desired_state_output_port(),
+        station.GetInputPort(f"{ARM_NAME}.desired_state"),
+    )
+    if connect_geometry_query:
+        builder.Connect(
+            station.GetOutputPort("query_object"), controller.get_geometry_query_input_port()
+        )
+    return controller
+
+
+class SnakeStation(Diagram):
+    """The closed loop of a scenario (built by :func:`MakeSnakeStation`): the station
+    (:func:`MakeSnakePlantStation`, the subsystem "station"), its controller
+    (:func:`AddSnakeController`, "controller") and the target source, with handles to
+    their parts.
+
+    Exported ports: outputs ``X_WT_target`` (abstract RigidTransform; absent when built
+    with ``target_source=False``, which exports the input ``X_WT_desired`` instead),
+    ``q_commanded`` (nq), ``desired_state`` (2 nq), ``controller_status`` (see
+    :data:`drake_snake.controller.STATUS_FIELDS`), ``arm_state`` (the plant's [q; v],
+    2 nq) and ``query_object`` (the QueryObject of the queried SceneGraph: arm,
+    obstacles and the fine wall pieces, posed from the plant's state).
+
+    An arm on a base feed (an "insertion" scenario) is driven by
+    :class:`drake_snake.controller.InsertionController` from an :class:`InsertionSource`:
+    ``q_commanded`` is then [feed, q] (nq + 1), ``desired_state`` and ``arm_state``
+    2 (nq + 1), ``X_WT_target`` the tip target on the centerline, and
+    ``depth_commanded`` (1) is exported too; ``target_source=False`` exports the
+    input ``depth_desired`` instead.
+    """
+
+    def __init__(
+        self,
+        builder: Any,
+        station: Diagram,
+        controller: Any,
+        target_source: Any,
+        geometry_query_connected: bool,
+    ) -> None:
+        Diagram.__init__(self)
+        builder.BuildInto(self)
+        self.set_name("snake_station")
+        self._station = station
+        self._held = station_scene(station)
+        self._controller = controller
+        self._target_source = target_source
+        self._geometry_query_connected = geometry_query_connected
+        self._tool_frame = self._held.plant.GetFrameByName(
+            "tool", self._held.contact_scene.arm_instance
+        )
+
+    def station(self) -> Diagram:
+        """The plant side (:func:`MakeSnakePlantStation`), the subsystem "station"."""
+        return self._station
+
+    def plant(self) -> Any:
+        return self._held.plant
+
+    def scene_graph(self) -> Any:
+        return self._station.GetSubsystemByName("scene_graph")
+
+    def controller(self) -> Any:
+        return self._controller
+
+    def target_source(self) -> Any:
+        return self._target_source
+
+    @property
+    def scene(self) -> SceneRecord:
+        """The :class:`drake_snake.scene.SceneRecord` of the queried scene (arm instance,
+        geometry ids in ``query_object``'s SceneGraph: the fine wall pieces)."""
+        return self._held.scene
+
+    @property
+    def contact_scene(self) -> SceneRecord:
+        """The :class:`drake_snake.scene.SceneRecord` of the plant's own scene (the
+        coarse contact ring in ``pipe_geometry_ids``)."""
+        return self._held.contact_scene
+
+    def query_scene_graph(self) -> Any:
+        """The SceneGraph that the controller and the measurements query."""
+        return self._station.GetSubsystemByName("query_scene_graph")
+
+    def query_plant(self) -> Any:
+        """The kinematic copy of the arm that poses ``query_scene_graph`` (never stepped)."""
+        return self._held.query_plant
+
+    @property
+    def arm(self) -> Any:
+        return self._held.arm
+
+    @property
+    def pipe(self) -> Any:
+        return self._held.pipe
+
+    @property
+    def scenario(self) -> Scenario:
+        return self._held.scenario
+
+    @property
+    def q_initial(self) -> np.ndarray:
+        """The q that the plant and the controller start from (IK of the first waypoint;
+        for an arm on a base feed, [feed, q] of the first depth's insertion plan)."""
+        return self._held.q_initial.copy()
+
+    @property
+    def geometry_query_connected(self) -> bool:
+        """Whether the controller reads SceneGraph's distances (its status then reports
+        them at every update)."""
+        return self._geometry_query_connected
+
+    @property
+    def visualizer(self) -> Any:
+        """The MeshcatVisualizer of the illustration, or None."""
+        return next(
+            (
+                s
+                for s in self._station.GetSystems()
+                if isinstance(s, MeshcatVisualizer) and "illustration" in s.get_name()
+            ),
+            None,
+        )
+
+    def tool_pose(self, root_context: Any) -> np.ndarray:
+        """The plant's tool pose X_WT (4x4) in ``root_context``."""
+        plant = self._held.plant
+        ctx = plant.GetMyContextFromRoot(root_context)
+        X_WT = plant.CalcRelativeTransform(ctx, plant.world_frame(), self._tool_frame)
+        return cast(np.ndarray, X_WT.GetAsMatrix4())
+
+
+def _add_target_source(
+    builder: Any, held: StationScene, controller: Any, dwell_fraction: float
+) -> Any:
+    """The scenario's target source (an :class:`InsertionSource` of its depths on a
+    base feed, else a :class:`TargetSource` of its waypoints) on the controller's target
+    input, its ``X_WT`` exported as ``X_WT_target``."""
+    sc = held.scenario
+    if sc.targets.kind == "insertion":
+        _, roll = sc.insertion_mode()
+        source = InsertionSource(
+            sc.make_depths(), held.pipe, held.arm.X_WB, sc.settle_time, sc.segment_duration,
+            dwell_fraction, roll=roll,
+        )  # fmt: skip
+        builder.AddNamedSystem("target_source", source)
+        builder.Connect(source.GetOutputPort("depth"), controller.get_depth_desired_input_port())
+    else:
+        targets = np.asarray(sc.make_targets(), dtype=float)
+        source = TargetSource(targets, sc.settle_time, sc.segment_duration, dwell_fraction)
+        builder.AddNamedSystem("target_source", source)
+        builder.Connect(source.get_output_port(), controller.get_X_WT_desired_input_port())
+    builder.ExportOutput(source.GetOutputPort("X_WT"), "X_WT_target")
+    return source
+
+
+def _add_target_display(builder: Any, held: StationScene, meshcat: Any, source: Any) -> None:
+    """The target path and the camera on ``meshcat``, and the target triad on the
+    target source's pose (or the exported ``X_WT_desired`` without one)."""
+    sc, arm, pipe = held.scenario, held.arm, held.pipe
+    targets = np.asarray(sc.make_targets(), dtype=float)
+    draw_path(meshcat, targets[:, :3, 3])
+    seen = [arm.X_WB[:3, 3][None, :], targets[:, :3, 3]]
+    if pipe is not None:
+        seen.append(pipe.vertices @ arm.X_WB[:3, :3].T + arm.X_WB[:3, 3])
+    set_camera(meshcat, np.vstack(seen))
+    triad = builder.AddNamedSystem(
+        "target_triad", TargetTriadPublisher(meshcat, period=sc.visualization.publish_period)
+    )
+    if source is not None:
+        builder.Connect(source.GetOutputPort("X_WT"), triad.get_input_port())
+    elif sc.targets.kind != "insertion":
+        builder.ConnectInput("X_WT_desired", triad.get_input_port())
+
+
 def MakeSnakeStation(
     scenario: Scenario,
     meshcat: Meshcat | None = None,
@@ -598,19 +748,16 @@ def MakeSnakeStation(
     dwell_fraction: float = DWELL_FRACTION,
     connect_geometry_query: bool = True,
 ) -> SnakeStation:
-    """Build the closed-loop station Diagram of a :class:`drake_snake.scenario.Scenario`.
-
-    A discrete plant (``scenario.plant_config``, gravity off, see the module
-    docstring) of the arm, the pipe wall, the obstacles and the models of
-    ``scenario.directives`` (whose collision geometry counts as obstacles); each joint
-    PD-controlled by the plant's built-in PD on ``controller.desired_state``; the controller every
-    ``scenario.controller_period`` s with SceneGraph's query port connected; a
-    :class:`TargetSource` playing ``scenario.make_targets()``; the visualizers of
-    ``scenario.visualization`` (Drake's ``ApplyVisualizationConfig``: illustration,
-    proximity, ...), the target path and the target triad only when ``meshcat`` is
-    given. The plant and
-    the controller start at the IK solution of the first waypoint. Returns a
-    :class:`SnakeStation`.
+    """The closed loop of a :class:`drake_snake.scenario.Scenario`: its station
+    (:func:`MakeSnakePlantStation`: the plant, gravity off, see the module docstring;
+    the pipe wall, the obstacles and the models of ``scenario.directives``, whose
+    collision geometry counts as obstacles; each joint on the plant's built-in PD; the
+    queried SceneGraph; the visualizers of ``scenario.visualization`` when ``meshcat``
+    is given), its controller every ``scenario.controller_period`` s
+    (:func:`AddSnakeController`, SceneGraph's query port connected), a
+    :class:`TargetSource` playing ``scenario.make_targets()`` and, with ``meshcat``,
+    the target path and triad. The plant and the controller start at the IK solution
+    of the first waypoint. Returns a :class:`SnakeStation`.
 
     Options: ``target_source=False`` exports the controller's ``X_WT_desired`` input
     instead of playing the waypoints; ``pd_bandwidth`` / ``pd_damping`` shape the joint
@@ -619,210 +766,33 @@ def MakeSnakeStation(
     starting q) blind to SceneGraph (the analytic pipe still constrains it), to show
     what the obstacle distances buy.
     """
-    arm = scenario.make_arm()
-    pipe = scenario.make_pipe()
-    targets = np.asarray(scenario.make_targets(), dtype=float)
-    params = scenario.controller
-    # an arm on a base feed is driven by depths (targets.kind "insertion")
     insertion = scenario.targets.kind == "insertion"
-    if arm.has_feed and not insertion:
-        raise ValueError("an arm with arm.feed_range needs targets.kind 'insertion'")
     _check_gains(pd_bandwidth=pd_bandwidth, pd_damping=pd_damping)
-
+    q_initial = None if connect_geometry_query else initial_positions(scenario, False)
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
-    plant.set_name("plant")
-    scene_graph.set_name("scene_graph")
-    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
-    # the plant's contact with the wall: the coarse ring (drake_snake.scene)
-    arm_model = _arm_model(scenario)
-    contact_scene = add_scene(
-        plant, arm, pipe, scenario.obstacles, pipe_wall="contact", arm_model=arm_model
-    )
-    _add_directives(plant, scenario)
-    _widen_joint_stops(plant, contact_scene.arm_instance)
-    plant.Finalize()
-    # what the controller and the measurements query: the fine wall, posed from the
-    # plant's state (the arm is the plant's only moving model)
-    query_graph = builder.AddNamedSystem("query_scene_graph", SceneGraph())
-    query_plant = MultibodyPlant(0.0)
-    query_plant.set_name("query_plant")
-    query_plant.RegisterAsSourceForSceneGraph(query_graph)
-    scene = add_scene(
-        query_plant, arm, pipe, scenario.obstacles, pipe_wall="fine", arm_model=arm_model
-    )
-    # the directives' models in the same order as in the plant (the same state layout);
-    # what they add is an obstacle to the controller
-    directive_ids = _add_directives(query_plant, scenario)
-    if directive_ids:
-        scene = dataclasses.replace(
-            scene, obstacle_geometry_ids=scene.obstacle_geometry_ids + directive_ids
-        )
-    query_plant.Finalize()
-    to_pose = builder.AddNamedSystem(
-        "query_poses", MultibodyPositionToGeometryPose(query_plant, input_multibody_state=True)
-    )
-    builder.Connect(plant.get_state_output_port(), to_pose.get_input_port())
-    builder.Connect(
-        to_pose.get_output_port(), query_graph.get_source_pose_port(query_plant.get_source_id())
-    )
-
-    if insertion:
-        depths = scenario.make_depths()
-        tool_mode, tool_roll = scenario.insertion_mode()
-        controller_system = InsertionController(
-            arm,
-            pipe,
-            scenario.controller_period,
-            params,
-            plant=query_plant,
-            model_instance=scene.arm_instance,
-            pipe_geometry_ids=scene.pipe_geometry_ids,
-            depth_initial=depths[0],
-            mode=tool_mode,
-            roll=tool_roll,
-        )
-        # the plant's positions [feed, q]: the plan of the first depth
-        q_initial = controller_system.x_initial
-    else:
-        q_initial = _initial_q(scenario, arm, pipe, params, targets[0], connect_geometry_query)
-    instance = contact_scene.arm_instance
-    plant.SetDefaultPositions(instance, q_initial)
-    gain_context = plant.CreateDefaultContext()
-    kp, kd = pd_gains(plant, gain_context, instance, pd_bandwidth, pd_damping)
-    for a, p, d in zip(plant.GetJointActuatorIndices(instance), kp, kd, strict=True):
-        plant.get_joint_actuator(a).set_controller_gains(PdControllerGains(p=p, d=d))
-    preload = pd_preload(plant, instance, kp)
-    actuators = plant.GetJointActuatorIndices(instance)
-
-    if not insertion:
-        controller_system = ScfabrikController(
-            arm,
-            scenario.controller_period,
-            params,
-            plant=query_plant,
-            model_instance=scene.arm_instance,
-            pipe=pipe,
-            pipe_geometry_ids=scene.pipe_geometry_ids,
-            q_initial=q_initial,
-        )
-    controller = builder.AddNamedSystem("controller", controller_system)
-    if connect_geometry_query:
-        builder.Connect(
-            query_graph.get_query_output_port(), controller.get_geometry_query_input_port()
-        )
-    # the PD holds a constant preload (PD_PRELOAD_ULPS): an external torque, the set
-    # point moved by preload / kp so the equilibrium stays the command
-    set_point = builder.AddNamedSystem("pd_set_point", _PreloadedSetPoint(preload / kp))
-    builder.Connect(controller.get_desired_state_output_port(), set_point.get_input_port())
-    builder.Connect(set_point.get_output_port(), plant.get_desired_state_input_port(instance))
-    # (an external generalized force: the actuation input would be part of the PD
-    # constraint's own impulse, which is zero at rest)
-    tau_W = np.zeros(plant.num_velocities())
-    tau_W[[plant.get_joint_actuator(a).joint().velocity_start() for a in actuators]] = preload
-    preload_source = builder.AddNamedSystem("pd_preload", ConstantVectorSource(tau_W))
-    builder.Connect(
-        preload_source.get_output_port(), plant.get_applied_generalized_force_input_port()
-    )
-
+    station = builder.AddNamedSystem(
+        "station",
+        MakeSnakePlantStation(
+            scenario, meshcat, q_initial=q_initial, pd_bandwidth=pd_bandwidth,
+            pd_damping=pd_damping,
+        ),
+    )  # fmt: skip
+    held = station_scene(station)
+    controller = AddSnakeController(builder, station, connect_geometry_query=connect_geometry_query)
     source = None
-    if insertion and target_source:
-        source = builder.AddNamedSystem(
-            "target_source",
-            InsertionSource(
-                depths,
-                pipe,
-                arm.X_WB,
-                scenario.settle_time,
-                scenario.segment_duration,
-                dwell_fraction,
-                roll=tool_roll,
-            ),
-        )
-        builder.Connect(source.GetOutputPort("depth"), controller.get_depth_desired_input_port())
-        builder.ExportOutput(source.GetOutputPort("X_WT"), "X_WT_target")
+    if target_source:
+        source = _add_target_source(builder, held, controller, dwell_fraction)
     elif insertion:
         builder.ExportInput(controller.get_depth_desired_input_port(), "depth_desired")
-    elif target_source:
-        source = builder.AddNamedSystem(
-            "target_source",
-            TargetSource(targets, scenario.settle_time, scenario.segment_duration, dwell_fraction),
-        )
-        builder.Connect(source.get_output_port(), controller.get_X_WT_desired_input_port())
-        builder.ExportOutput(source.get_output_port(), "X_WT_target")
     else:
         builder.ExportInput(controller.get_X_WT_desired_input_port(), "X_WT_desired")
-
-    visualizer = None
-    lcm = None
     if meshcat is not None:
-        # Meshcat only: the LCM visualizers publish to a null bus
-        lcm = DrakeLcm("memq://null")
-        ApplyVisualizationConfig(
-            scenario.visualization, builder, plant=plant, scene_graph=scene_graph,
-            meshcat=meshcat, lcm=lcm,
-        )  # fmt: skip
-        if scenario.visualization.publish_proximity:
-            # the geometry the clearances are measured on (the query graph's fine wall
-            # and the arm's capsules), hidden until toggled, under /drake/clearance
-            MeshcatVisualizer.AddToBuilder(
-                builder,
-                query_graph,
-                meshcat,
-                MeshcatVisualizerParams(
-                    role=Role.kProximity,
-                    prefix="clearance",
-                    visible_by_default=False,
-                    publish_period=scenario.visualization.publish_period,
-                ),
-            )
-        visualizer = next(
-            (
-                system
-                for system in builder.GetSystems()
-                if isinstance(system, MeshcatVisualizer) and "illustration" in system.get_name()
-            ),
-            None,
-        )
-        draw_path(meshcat, targets[:, :3, 3])
-        seen = [arm.X_WB[:3, 3][None, :], targets[:, :3, 3]]
-        if pipe is not None:
-            seen.append(pipe.vertices @ arm.X_WB[:3, :3].T + arm.X_WB[:3, 3])
-        set_camera(meshcat, np.vstack(seen))
-        triad = builder.AddNamedSystem(
-            "target_triad",
-            TargetTriadPublisher(meshcat, period=scenario.visualization.publish_period),
-        )
-        if source is not None:
-            builder.Connect(source.GetOutputPort("X_WT"), triad.get_input_port())
-        elif not insertion:
-            builder.ConnectInput("X_WT_desired", triad.get_input_port())
-
+        _add_target_display(builder, held, meshcat, source)
     builder.ExportOutput(controller.get_q_commanded_output_port(), "q_commanded")
     builder.ExportOutput(controller.get_desired_state_output_port(), "desired_state")
     builder.ExportOutput(controller.get_status_output_port(), "controller_status")
-    builder.ExportOutput(plant.get_state_output_port(instance), "arm_state")
+    builder.ExportOutput(station.GetOutputPort(f"{ARM_NAME}.state_estimated"), "arm_state")
     if insertion:
         builder.ExportOutput(controller.get_depth_commanded_output_port(), "depth_commanded")
-    builder.ExportOutput(query_graph.get_query_output_port(), "query_object")
-
-    station = SnakeStation()
-    builder.BuildInto(station)
-    station.set_name("snake_station")
-    station._plant = plant
-    station._scene_graph = scene_graph
-    station._controller = controller
-    station._target_source = source
-    station._scene = scene
-    station._contact_scene = contact_scene
-    station._query_plant = query_plant
-    station._query_graph = query_graph
-    station._arm = arm
-    station._pipe = pipe
-    station._scenario = scenario
-    station._q_initial = q_initial
-    station._visualizer = visualizer
-    station._lcm = lcm  # kept alive as long as the station that publishes to it
-    station._tool_frame = plant.GetFrameByName("tool", instance)
-    station._geometry_query_connected = bool(connect_geometry_query)
-    return station
+    builder.ExportOutput(station.GetOutputPort("query_object"), "query_object")
+    return SnakeStation(builder, station, controller, source, bool(connect_geometry_query))

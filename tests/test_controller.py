@@ -24,9 +24,9 @@ from drake_snake.controller import (
     rate_limited_step,
     status_as_dict,
 )
+from drake_snake.environment import environment_pairs
 from drake_snake.model import add_arm, arm_sdf
 from drake_snake.pipe import Pipe
-from drake_snake.environment import environment_pairs
 from drake_snake.scene import add_scene
 from drake_snake.tracking import tracking_step
 

@@ -12,8 +12,8 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_snake import SnakeArm
-from drake_snake.pipe import Pipe
 from drake_snake.environment import EnvironmentQuery, clearance_from_query, environment_pairs
+from drake_snake.pipe import Pipe
 from drake_snake.scene import (
     CONTACT_CHORD,
     CONTACT_PIECES,

@@ -31,10 +31,10 @@ from drake_snake.controller import (
     ScfabrikController,
     rate_limited_step,
 )
+from drake_snake.environment import clearance_from_query, clearances_from_query
 from drake_snake.insertion import DISTAL_MODULES, insert, inspect
 from drake_snake.model import add_arm, arm_sdf
 from drake_snake.reachability import default_feed_range, reach_map
-from drake_snake.environment import clearance_from_query, clearances_from_query
 from drake_snake.scene import add_scene
 from drake_snake.solvers import Obstacles
 
