@@ -27,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, NamedTuple, cast
 
@@ -41,7 +42,7 @@ from pydrake.geometry import (
 from pydrake.lcm import DrakeLcm
 from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
-from pydrake.multibody.tree import PdControllerGains
+from pydrake.multibody.tree import BodyIndex, PdControllerGains
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Adder, ConstantVectorSource, SharedPointerSystem
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
@@ -158,10 +159,16 @@ class KinematicLoop(NamedTuple):
 
 
 def _add_posed_scene(
-    builder: Any, arm: Any, pipe: Any, name: str, scenario: Scenario | None = None
+    builder: Any,
+    arm: Any,
+    pipe: Any,
+    name: str,
+    scenario: Scenario | None = None,
+    callback: Any = None,
 ) -> tuple[Any, Any, Any, SceneRecord]:
     """A SceneGraph (``name``) of the arm, the fine wall pieces and, given ``scenario``,
-    its obstacles and directives' models (obstacles to the controller), posed by a
+    its obstacles, directives' models and what ``callback`` adds (obstacles to the
+    controller), posed by a
     ``MultibodyPositionToGeometryPose`` of a plant that is never stepped; returns
     (plant, scene_graph, to_pose, record). ``to_pose``'s input is left to connect."""
     scene_graph = builder.AddNamedSystem(name, SceneGraph())
@@ -175,7 +182,7 @@ def _add_posed_scene(
             plant, arm, pipe, scenario.obstacles, pipe_wall="fine", arm_model=_arm_model(scenario)
         )
         # the directives' models in the plant's order (the same state layout)
-        directive_ids = _add_directives(plant, scenario)
+        directive_ids = _add_directives(plant, scenario) + _call_parser_callback(plant, callback)
         if directive_ids:
             record = dataclasses.replace(
                 record, obstacle_geometry_ids=record.obstacle_geometry_ids + directive_ids
@@ -302,6 +309,23 @@ def _arm_model(scenario: Scenario) -> tuple[Any, Any, Any] | None:
     return (cfg.model, cfg.root, cfg.base_pose())
 
 
+def _collision_ids(plant: Any) -> set[Any]:
+    bodies = (plant.get_body(BodyIndex(b)) for b in range(plant.num_bodies()))
+    return {g for body in bodies for g in plant.GetCollisionGeometriesForBody(body)}
+
+
+def _call_parser_callback(plant: Any, callback: Any) -> tuple[Any, ...]:
+    """Call ``callback`` (if any) with a Parser of ``plant`` that knows package
+    ``drake_snake``; returns the collision GeometryIds it added, in id order."""
+    if callback is None:
+        return ()
+    before = _collision_ids(plant)
+    parser = Parser(plant)
+    add_package(parser.package_map())
+    callback(parser)
+    return tuple(sorted(_collision_ids(plant) - before, key=lambda g: g.get_value()))
+
+
 def _add_directives(plant: Any, scenario: Scenario) -> tuple[Any, ...]:
     """Add the scenario's ``directives`` (Drake's ModelDirectives) to ``plant``; returns
     the collision GeometryIds of the models they added (obstacles to the controller).
@@ -371,11 +395,12 @@ def _initial_q(
 
 
 def _add_plant(
-    builder: Any, scenario: Scenario, arm: Any, pipe: Any
+    builder: Any, scenario: Scenario, arm: Any, pipe: Any, callback: Any = None
 ) -> tuple[Any, Any, SceneRecord]:
     """The stepped plant (``scenario.plant_config``, gravity off) and its SceneGraph: the
     arm, the obstacles, the directives' models and the pipe wall as the coarse contact
-    ring (:func:`drake_snake.scene.add_scene`), the joint stops widened; finalized."""
+    ring (:func:`drake_snake.scene.add_scene`), what ``callback`` adds, the joint stops
+    widened; finalized."""
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     plant.set_name("plant")
     scene_graph.set_name("scene_graph")
@@ -384,6 +409,7 @@ def _add_plant(
         plant, arm, pipe, scenario.obstacles, pipe_wall="contact", arm_model=_arm_model(scenario)
     )
     _add_directives(plant, scenario)
+    _call_parser_callback(plant, callback)
     _widen_joint_stops(plant, contact_scene.arm_instance)
     plant.Finalize()
     return plant, scene_graph, contact_scene
@@ -478,6 +504,7 @@ def MakeSnakePlantStation(
     q_initial: Any = None,
     pd_bandwidth: float = PD_BANDWIDTH,
     pd_damping: float = PD_DAMPING,
+    parser_prefinalize_callback: Callable[[Any], None] | None = None,
 ) -> Diagram:
     """The plant side of a scenario as a plain Diagram, on manipulation's
     ``MakeHardwareStation`` pattern: the stepped plant (see the module docstring) of
@@ -487,6 +514,10 @@ def MakeSnakePlantStation(
     :data:`PD_PRELOAD_ULPS`), the queried SceneGraph posed from the plant's state (the
     fine wall), and the visualizers of ``scenario.visualization`` when ``meshcat`` is
     given. A controller is added by the caller, or by :func:`AddSnakeController`.
+    ``parser_prefinalize_callback`` is called, as in ``MakeHardwareStation``, with a
+    Parser of the plant before it is finalized (after the scene and the directives),
+    and with one of the queried plant alike (the same models in both: the same state),
+    where the collision geometry it adds counts as an obstacle.
 
     Exported ports, named as HardwareStation names them: input
     ``snake_arm.desired_state`` ([q; v] of the arm, [feed, q; v] on a base feed); outputs
@@ -504,11 +535,12 @@ def MakeSnakePlantStation(
             raise ValueError("an arm with arm.feed_range needs targets.kind 'insertion'")
         q0 = np.asarray(q_initial, dtype=float)
     builder = DiagramBuilder()
-    plant, scene_graph, contact_scene = _add_plant(builder, scenario, arm, pipe)
+    callback = parser_prefinalize_callback
+    plant, scene_graph, contact_scene = _add_plant(builder, scenario, arm, pipe, callback)
     # what the controller and the measurements query: the fine wall, posed from the
     # plant's state (the arm is the plant's only moving model)
     query_plant, query_graph, to_pose, scene = _add_posed_scene(
-        builder, arm, pipe, "query_scene_graph", scenario
+        builder, arm, pipe, "query_scene_graph", scenario, callback
     )
     builder.Connect(plant.get_state_output_port(), to_pose.get_input_port())
     instance = contact_scene.arm_instance

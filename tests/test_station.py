@@ -118,6 +118,52 @@ def test_station_without_target_source_exports_the_target_input():
     assert np.linalg.norm(X[:3, 3] - W0[:3, 3]) < 1e-3
 
 
+def test_the_plant_station_exports_hardware_station_ports_and_takes_a_controller(curved):
+    """MakeSnakePlantStation is a plain Diagram with HardwareStation's port names;
+    AddSnakeController closes the loop on them, as MakeSnakeStation does; a parser
+    callback's collision geometry is in both plants and an obstacle to the controller."""
+    from pydrake.geometry import Sphere
+    from pydrake.math import RigidTransform as X
+    from pydrake.multibody.plant import CoulombFriction
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_snake.station import AddSnakeController, MakeSnakePlantStation, station_scene
+
+    scenario, closed = curved
+    nq = closed.arm.nq
+
+    def add_ball(parser):
+        plant = parser.plant()
+        plant.RegisterCollisionGeometry(
+            plant.world_body(), X([0.0, 0.0, -2.0]), Sphere(0.05), "ball", CoulombFriction()
+        )
+
+    builder = DiagramBuilder()
+    station = builder.AddSystem(
+        MakeSnakePlantStation(scenario, parser_prefinalize_callback=add_ball)
+    )
+    assert station.GetInputPort("snake_arm.desired_state").size() == 2 * nq
+    assert station.GetOutputPort("snake_arm.state_estimated").size() == 2 * nq
+    plant = station.GetSubsystemByName("plant")
+    for i in range(plant.num_output_ports()):
+        name = plant.get_output_port(i).get_name()
+        assert station.GetOutputPort(name).size() == plant.get_output_port(i).size()
+    held = station_scene(station)
+    np.testing.assert_array_equal(held.q_initial, closed.q_initial)
+    assert len(held.scene.obstacle_geometry_ids) == len(closed.scene.obstacle_geometry_ids) + 1
+    controller = AddSnakeController(builder, station)
+    W0 = scenario.make_targets()[0]
+    builder.ExportInput(controller.get_X_WT_desired_input_port(), "X_WT_desired")
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    diagram.GetInputPort("X_WT_desired").FixValue(ctx, RigidTransform(W0))
+    sim.AdvanceTo(0.05)
+    q = plant.GetPositions(plant.GetMyContextFromRoot(ctx))
+    qc = controller.get_q_commanded_output_port().Eval(controller.GetMyContextFromRoot(ctx))
+    assert np.max(np.abs(q - qc)) < 1e-3
+
+
 @pytest.fixture(scope="module")
 def curved_run():
     scenario = load_scenario("curved_pipe")

@@ -179,11 +179,8 @@ def test_the_preload_gives_the_plant_step_a_scale_and_keeps_the_rest_on_the_comm
     scenario, station, simulator = _station("curved_pipe")
     context = _hold(station, simulator, _value(scenario, 40), 3.0)
     plant = station.plant()
-    tau = (
-        station.GetSubsystemByName("pd_preload")
-        .get_output_port()
-        .Eval(station.GetSubsystemByName("pd_preload").GetMyContextFromRoot(context))
-    )
+    preload = station.station().GetSubsystemByName("pd_preload")
+    tau = preload.get_output_port().Eval(preload.GetMyContextFromRoot(context))
     assert tau.shape == (plant.num_velocities(),)
     assert np.all(tau > 0.0)
     q = plant.GetPositions(plant.GetMyContextFromRoot(context))
