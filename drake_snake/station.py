@@ -212,7 +212,7 @@ def add_kinematic_loop(
     with no dynamics in between. ``X_WT_desired`` (and ``state``) are left for the
     caller to connect. Returns a :class:`KinematicLoop`."""
     plant, scene_graph, to_pose, record = _add_posed_scene(
-        builder, arm, pipe, f"kinematic_scene_graph_{builder.num_systems()}"
+        builder, arm, pipe, f"kinematic_scene_graph_{len(builder.GetSystems())}"
     )
     controller = builder.AddSystem(
         ScfabrikController(
