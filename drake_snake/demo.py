@@ -127,10 +127,10 @@ def _advance(simulator: Any, t: float) -> None:
             raise
         # at rest the station's preload (station.PD_PRELOAD_ULPS) keeps SAP
         # converging; what is left is a stiff contact or a diverging command
+        t_now = simulator.get_mutable_context().get_time()
         raise RuntimeError(
-            f"the plant's SAP solver stalled at t = {simulator.get_mutable_context().get_time():.3f} "
-            "s; softer joint gains may cure it, e.g. run_scenario(..., station_options="
-            "{'pd_bandwidth': 60.0})"
+            f"the plant's SAP solver stalled at t = {t_now:.3f} s; softer joint gains may "
+            "cure it, e.g. run_scenario(..., station_options={'pd_bandwidth': 60.0})"
         ) from exc
 
 
