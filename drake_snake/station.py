@@ -483,9 +483,13 @@ def initial_positions(scenario: Scenario, use_scene_graph: bool = True) -> np.nd
     return _start(scenario, scenario.make_arm(), scenario.make_pipe(), use_scene_graph)
 
 
-def _start(scenario: Scenario, arm: Any, pipe: Any, use_scene_graph: bool) -> np.ndarray:
+def _check_feed(scenario: Scenario, arm: Any) -> None:
     if arm.has_feed and scenario.targets.kind != "insertion":
         raise ValueError("an arm with arm.feed_range needs targets.kind 'insertion'")
+
+
+def _start(scenario: Scenario, arm: Any, pipe: Any, use_scene_graph: bool) -> np.ndarray:
+    _check_feed(scenario, arm)
     if scenario.targets.kind != "insertion":
         X_WT0 = np.asarray(scenario.make_targets(), dtype=float)[0]
         return _initial_q(scenario, arm, pipe, scenario.controller, X_WT0, use_scene_graph)
@@ -528,12 +532,8 @@ def MakeSnakePlantStation(
     """
     _check_gains(pd_bandwidth=pd_bandwidth, pd_damping=pd_damping)
     arm, pipe = scenario.make_arm(), scenario.make_pipe()
-    if q_initial is None:
-        q0 = _start(scenario, arm, pipe, True)
-    else:
-        if arm.has_feed and scenario.targets.kind != "insertion":
-            raise ValueError("an arm with arm.feed_range needs targets.kind 'insertion'")
-        q0 = np.asarray(q_initial, dtype=float)
+    _check_feed(scenario, arm)
+    q0 = _start(scenario, arm, pipe, True) if q_initial is None else np.asarray(q_initial, float)
     builder = DiagramBuilder()
     callback = parser_prefinalize_callback
     plant, scene_graph, contact_scene = _add_plant(builder, scenario, arm, pipe, callback)
