@@ -41,7 +41,6 @@ bends in the base's x-y plane this is the frame a yaw-only arm would have.
 import collections.abc
 import dataclasses
 import math
-import numbers
 import re
 import types
 import typing
@@ -59,9 +58,12 @@ from pydrake.visualization import VisualizationConfig
 
 from drake_snake.arm import SnakeArm, check_finite_array, finite_scalar
 from drake_snake.chain import SerialChain
+from drake_snake.command import ControllerParams
 from drake_snake.pipe import Pipe
 from drake_snake.resources import diagrams_dir
 from drake_snake.rotation import pose_from_xyz_rpy, rot_x, smallest_rotation
+from drake_snake.validation import check_angle
+from drake_snake.validation import is_real as _real
 
 __all__ = [
     "ArmConfig",
@@ -88,29 +90,6 @@ SNAKE_KEY = "drake_snake"
 _STATION_CONFIGS = ("plant_config", "simulator_config", "visualization")
 #: The obstacle shapes and how many numbers each one's ``size`` holds.
 OBSTACLE_SHAPES = {"box": 3, "sphere": 1, "cylinder": 2}
-
-
-def _radians_hint(name: str, value: float, deg_field: bool) -> str:
-    """The hint for an angle that reads like degrees."""
-    hint = f"{name} is in radians: did you mean {value:g} deg = {math.radians(value):.3g}?"
-    return hint + (f" (or give {name}_deg: {value:g})" if deg_field else "")
-
-
-def check_angle(
-    name: str, value: Any, upper: float, lower: float | None = None, deg_field: bool = True
-) -> float:
-    """``value`` as a float in [lower, upper] rad (lower defaults to -upper); out of
-    range, a ValueError naming ``name`` and, when the value reads as degrees, the
-    radians it would be (and, with ``deg_field``, the scenario's ``<name>_deg``)."""
-    v = _number(name, value)
-    lo = -upper if lower is None else lower
-    if lo <= v <= upper:
-        return v
-    in_range = lo <= math.radians(v) <= upper
-    hint = _radians_hint(name, v, deg_field) if in_range else ""
-    raise ValueError(
-        f"{name} must lie in [{lo:.6g}, {upper:.6g}] rad, got {v!r}" + (f"; {hint}" if hint else "")
-    )
 
 
 def transform_matrix(name: str, transform: Transform) -> np.ndarray:
@@ -319,77 +298,6 @@ class TargetsConfig:
     poses: list[Transform] = field(default_factory=list)
     depths: list[float] = field(default_factory=list)
     mode: str = "position"
-
-
-@dataclass
-class ControllerParams:
-    """Parameters of ScfabrikController: the solve() arguments it uses, the SceneGraph
-    obstacle query distance, whether it warm-starts from measured q (drake#9773:
-    by default it warm-starts from its own state) and uses the analytic pipe, and the
-    joint speed limit of its commands (rad/s: each update moves every commanded joint
-    by at most ``max_joint_speed * time_step``) and, for an arm with a base feed, the
-    feed's speed limit (m/s, ``max_feed_speed``). ``tol_orientation`` is at most pi
-    (no rotation is farther); a scenario may give it and the joint speed in degrees
-    (``tol_orientation_deg``, ``max_joint_speed_deg`` in deg/s).
-
-    The controller validates and copies them when it is built; to change them, build a
-    new controller."""
-
-    method: str = "scfabrik"
-    mode: str = "pose"
-    tol_position: float = 1e-5
-    tol_orientation: float = 1.7453292519943296e-4
-    max_iterations: int = 400
-    clearance_margin: float = 0.005
-    influence_distance: float = 0.05
-    use_q_measured: bool = False
-    use_pipe: bool = True
-    max_joint_speed: float = 1.0
-    max_feed_speed: float = 0.1
-
-    def validate(self, prefix: str = "controller") -> None:
-        """ValueError naming the first bad parameter as ``prefix.name`` (the scenario's
-        ``controller.tol_position``; the controllers say ``params.tol_position``).
-        numpy scalars count as numbers."""
-        from drake_snake.solvers import METHODS, MODES
-
-        if not isinstance(self.method, str) or self.method not in METHODS:
-            raise ValueError(
-                f"{prefix}.method must be one of {sorted(METHODS)}, got {self.method!r}"
-            )
-        if not isinstance(self.mode, str) or self.mode not in MODES:
-            raise ValueError(f"{prefix}.mode must be one of {MODES}, got {self.mode!r}")
-        for name in (
-            "tol_position",
-            "tol_orientation",
-            "influence_distance",
-            "max_joint_speed",
-            "max_feed_speed",
-        ):
-            value = getattr(self, name)
-            if not _real(value) or not math.isfinite(value) or value <= 0.0:
-                raise ValueError(f"{prefix}.{name} must be a positive finite number, got {value!r}")
-        check_angle(
-            f"{prefix}.tol_orientation",
-            self.tol_orientation,
-            math.pi,
-            0.0,
-            deg_field=prefix == "controller",
-        )
-        m = self.clearance_margin
-        if not _real(m) or not math.isfinite(m) or m < 0.0:
-            raise ValueError(f"{prefix}.clearance_margin must be finite and >= 0, got {m!r}")
-        it = self.max_iterations
-        if isinstance(it, bool) or not isinstance(it, numbers.Integral) or it < 1:
-            raise ValueError(f"{prefix}.max_iterations must be a positive integer, got {it!r}")
-        for name in ("use_q_measured", "use_pipe"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{prefix}.{name} must be a bool, got {getattr(self, name)!r}")
-
-
-def _real(value: Any) -> bool:
-    """A real number (numpy scalars too), not a bool or a string."""
-    return not isinstance(value, bool) and isinstance(value, numbers.Real)
 
 
 def _default_plant_config() -> MultibodyPlantConfig:

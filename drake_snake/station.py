@@ -46,11 +46,11 @@ from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.trajectories import PiecewisePolynomial, PiecewisePose
 from pydrake.visualization import ApplyVisualizationConfig
 
+from drake_snake.command import ScfabrikCommand
 from drake_snake.controller import InsertionController, ScfabrikController, half_spaces
 from drake_snake.resources import add_package
 from drake_snake.scenario import Scenario
 from drake_snake.scene import add_scene, arm_link_of_geometry, environment_pairs
-from drake_snake.solvers import solve
 from drake_snake.visualization import TargetTriadPublisher, draw_path, set_camera
 
 __all__ = [
@@ -551,21 +551,21 @@ INITIAL_ROUNDS = 8
 def _initial_q(scenario, arm, pipe, params, X_WT0, use_scene_graph=True):
     """Where plant and controller start: the IK of the first waypoint from the straight
     arm, re-solved against SceneGraph's obstacle half-spaces at the current q until
-    they stop changing the answer (what the controller would do over its first
-    updates, done before t = 0 so that the arm does not start inside an obstacle)."""
-    X_BT = np.linalg.inv(arm.X_WB) @ X_WT0
-    kwargs = dict(
-        mode=params.mode,
-        method=params.method,
-        tol_position=params.tol_position,
-        tol_orientation=params.tol_orientation,
-        max_iterations=params.max_iterations,
-        pipe=pipe if params.use_pipe else None,
-        clearance_margin=params.clearance_margin,
-    )
-    q = solve(arm, X_BT, q0=np.zeros(arm.nq), **kwargs).q
+    they are clear by the margin (:meth:`drake_snake.command.ScfabrikCommand.settle`,
+    with the controller's own parameters and solver), before t = 0 so that the arm does
+    not start inside an obstacle."""
+    command = ScfabrikCommand(arm, params, pipe, scenario.controller_period)
+    X_BT = command.X_BW @ X_WT0
+    q = command.solver.solve(X_BT, q0=np.zeros(arm.nq)).q
     if not (scenario.obstacles or scenario.directives) or not use_scene_graph:
         return q
+    return command.settle(X_BT, q, _obstacle_probe(scenario, arm, params), INITIAL_ROUNDS)
+
+
+def _obstacle_probe(scenario, arm, params):
+    """q -> (SceneGraph's half-spaces at q in the base frame, their smallest distance):
+    the scenario's obstacles and directives in a plant of their own (the station's is
+    not built yet)."""
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     scene = add_scene(plant, arm, None, scenario.obstacles, arm_model=_arm_model(scenario))
@@ -577,15 +577,15 @@ def _initial_q(scenario, arm, pipe, params, X_WT0, use_scene_graph=True):
     sg_ctx = scene_graph.GetMyContextFromRoot(ctx)
     link_of = arm_link_of_geometry(plant, scene.arm_instance, arm)
     X_BW = np.linalg.inv(arm.X_WB)
-    for _ in range(INITIAL_ROUNDS):
+
+    def probe(q):
         plant.SetPositions(plant_ctx, scene.arm_instance, q)
         query = scene_graph.get_query_output_port().Eval(sg_ctx)
         pairs = environment_pairs(query, scene.arm_geometry_ids, params.influence_distance)
-        if min((e.distance for e in pairs), default=np.inf) >= params.clearance_margin:
-            break
-        res = solve(arm, X_BT, q0=q, obstacles=half_spaces(pairs, X_BW, link_of), **kwargs)
-        q = res.q
-    return q
+        distance = min((e.distance for e in pairs), default=np.inf)
+        return half_spaces(pairs, X_BW, link_of), distance
+
+    return probe
 
 
 def MakeSnakeStation(

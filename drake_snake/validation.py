@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any
 
 import numpy as np
@@ -10,9 +11,11 @@ import numpy as np
 __all__ = [
     "JointSpace",
     "as_pose_matrix",
+    "check_angle",
     "check_feed_range",
     "check_finite_array",
     "finite_scalar",
+    "is_real",
 ]
 
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
@@ -157,3 +160,31 @@ class JointSpace:
     def clip(self, q: Any) -> np.ndarray:
         """q clipped into the joint limits."""
         return np.clip(self.check_q(q), self._lo, self._hi)
+
+
+def is_real(value: Any) -> bool:
+    """A real number (numpy scalars too), not a bool or a string."""
+    return not isinstance(value, bool) and isinstance(value, numbers.Real)
+
+
+def _radians_hint(name: str, value: float, deg_field: bool) -> str:
+    """The hint for an angle that reads like degrees."""
+    hint = f"{name} is in radians: did you mean {value:g} deg = {math.radians(value):.3g}?"
+    return hint + (f" (or give {name}_deg: {value:g})" if deg_field else "")
+
+
+def check_angle(
+    name: str, value: Any, upper: float, lower: float | None = None, deg_field: bool = True
+) -> float:
+    """``value`` as a float in [lower, upper] rad (lower defaults to -upper); out of
+    range, a ValueError naming ``name`` and, when the value reads as degrees, the
+    radians it would be (and, with ``deg_field``, the scenario's ``<name>_deg``)."""
+    v = finite_scalar(name, value)
+    lo = -upper if lower is None else lower
+    if lo <= v <= upper:
+        return v
+    in_range = lo <= math.radians(v) <= upper
+    hint = _radians_hint(name, v, deg_field) if in_range else ""
+    raise ValueError(
+        f"{name} must lie in [{lo:.6g}, {upper:.6g}] rad, got {v!r}" + (f"; {hint}" if hint else "")
+    )
