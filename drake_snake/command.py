@@ -542,6 +542,8 @@ class InsertionCommand:
         if roll != 0.0 and mode != "pose":
             raise ValueError(f"roll is only used in pose mode, got mode {mode!r}")
         self.arm, self.pipe, self.mode, self.roll = arm, pipe, mode, float(roll)
+        if arm.feed_range is None:
+            raise ValueError("arm must have a base feed (feed_range)")
         lo, hi = arm.feed_range
         if lo > min(hi, float(pipe.entry_point[0])):
             raise ValueError(

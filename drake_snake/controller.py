@@ -565,6 +565,7 @@ class ScfabrikController(_CommandSystem):
         scene_graph: SceneGraph | None = None,
     ) -> None:
         super().__init__()
+        self._command: ScfabrikCommand
         arm = resolve_arm(arm, plant, model_instance, scene_graph)
         if arm.has_feed:
             raise ValueError("arm has a base feed: drive it by depths with InsertionController")
@@ -687,8 +688,9 @@ class ScfabrikController(_CommandSystem):
                 status.iterations = 0.0
                 status.max_joint_step = 0.0
             return self._write(discrete_state, q_cmd, q_cmd, status)
-        res = u.result
-        discrete_state.get_mutable_vector(self._target_index).SetFromVector(u.X_BT[:3].reshape(-1))
+        res, X_BT = u.result, u.X_BT
+        assert X_BT is not None  # solved: the target was a rigid transform
+        discrete_state.get_mutable_vector(self._target_index).SetFromVector(X_BT[:3].reshape(-1))
         status.converged = 1.0 if (u.motion == ON_TARGET and res.success) else 0.0
         status.iterations = res.iterations
         status.position_error = u.position_error
@@ -781,11 +783,13 @@ class InsertionController(_CommandSystem):
         roll: float = 0.0,
     ) -> None:
         super().__init__()
+        self._command: InsertionCommand
         arm = resolve_arm(arm, plant, model_instance, scene_graph)
         if not arm.has_feed:
             raise ValueError("arm must have a base feed (feed_range); see ScfabrikController")
         self._arm, self._pipe = arm, pipe
         self._command = command = InsertionCommand(arm, pipe, params, time_step, mode, roll)
+        self._pipe_length = float(pipe.length)
         if plant is not None:
             assert model_instance is not None
             check_against_plant(arm, plant, model_instance)
@@ -850,7 +854,7 @@ class InsertionController(_CommandSystem):
 
     def _checked_depth(self, name: str, depth: Any) -> float:
         d = float(np.asarray(depth, dtype=float).reshape(-1)[0]) if np.size(depth) == 1 else None
-        length = self._command.pipe.length
+        length = self._pipe_length
         if d is None or not math.isfinite(d) or not 0.0 <= d <= length:
             raise ValueError(f"{name} must be a depth in [0, {length:.6g}] m, got {depth!r}")
         return d
