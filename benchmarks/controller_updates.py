@@ -1,11 +1,12 @@
-"""The time of every controller update over a closed-loop run (the demo's curved pipe
-and a gauntlet path by default), measured around each periodic update.
+"""The time of every controller update over a closed-loop run (the demo's curved pipe,
+a gauntlet path and the two insertion scenarios, position and pose, by default),
+measured around each periodic update of ScfabrikController and InsertionController.
 
     python benchmarks/controller_updates.py [scenario ...] [--no-warm-up]
 
 ``--no-warm-up`` builds the controllers without :func:`drake_snake.warmup.warm_up`
 (what the first update of a fallback then costs). Prints per scenario the number of
-updates, their median, p99 and maximum (ms, wall clock and the thread's CPU time: on a
+updates, their median, p95, p99 and maximum (ms, wall clock and the thread's CPU time: on a
 busy machine the wall clock also counts the time the thread waited for a core) and
 when the slowest one ran.
 """
@@ -26,7 +27,11 @@ from drake_snake.station import MakeSnakeStation
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("scenarios", nargs="*", default=["curved_pipe", "gauntlet_helix"])
+    ap.add_argument(
+        "scenarios",
+        nargs="*",
+        default=["curved_pipe", "gauntlet_helix", "insertion", "insertion_pose"],
+    )
     ap.add_argument("--no-warm-up", action="store_true")
     args = ap.parse_args(argv)
     if args.no_warm_up:
@@ -57,7 +62,8 @@ def main(argv=None):
             worst = int(np.argmax(dt))
             print(
                 f"{name} ({label}): built in {build:.2f} s; {dt.size} updates, median "
-                f"{np.median(dt):.3f} ms, p99 {np.percentile(dt, 99):.3f} ms, max "
+                f"{np.median(dt):.3f} ms, p95 {np.percentile(dt, 95):.3f} ms, "
+                f"p99 {np.percentile(dt, 99):.3f} ms, max "
                 f"{dt[worst]:.3f} ms (t = {times[worst][1]:.2f} s)",
                 flush=True,
             )

@@ -32,7 +32,10 @@ from drake_snake.tracking import TrackResult, track
 _LAZY = {
     "ScfabrikController": "drake_snake.controller",
     "InsertionController": "drake_snake.controller",
-    "ControllerParams": "drake_snake.scenario",
+    "ControllerParams": "drake_snake.command",
+    "ControllerStatus": "drake_snake.controller",
+    "InsertionParams": "drake_snake.command",
+    "ScfabrikParams": "drake_snake.command",
     "MakeSnakeStation": "drake_snake.station",
     "Scenario": "drake_snake.scenario",
     "load_scenario": "drake_snake.scenario",
@@ -42,6 +45,7 @@ _LAZY = {
 
 __all__ = [
     "ControllerParams",
+    "ControllerStatus",
     "DlsOptions",
     "DrakeIkLeanOptions",
     "DrakeIkOptions",
@@ -49,6 +53,7 @@ __all__ = [
     "IkResult",
     "ImprovedOptions",
     "InsertionController",
+    "InsertionParams",
     "InsertionResult",
     "MakeSnakeStation",
     "Obstacles",
@@ -56,6 +61,7 @@ __all__ = [
     "Scenario",
     "ScfabrikController",
     "ScfabrikOptions",
+    "ScfabrikParams",
     "SerialChain",
     "SnakeArm",
     "Solver",

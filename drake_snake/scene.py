@@ -535,20 +535,78 @@ def _point_box_distance(x, y, z, hx, hy, hz):
 
 
 @jit
-def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, rows, cols, bounds):
+def _golden_distance(ax, ay, az, bx, by, bz, hx, hy, hz):
+    """The distance of the segment (a, b) to the box of half sizes h about the origin
+    (the segment in the box's frame), by golden section until the bracket's span
+    along the segment is within CANDIDATE_SLACK: it exceeds the minimum by at most
+    half the slack (the distance is 1-Lipschitz along the segment)."""
+    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    seg = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
+    lo, hi = 0.0, 1.0
+    for _ in range(GOLDEN_ITERATIONS):
+        if (hi - lo) * seg <= CANDIDATE_SLACK:
+            break
+        t1 = hi - g * (hi - lo)
+        t2 = lo + g * (hi - lo)
+        f1 = _point_box_distance(
+            ax + t1 * (bx - ax), ay + t1 * (by - ay), az + t1 * (bz - az), hx, hy, hz
+        )
+        f2 = _point_box_distance(
+            ax + t2 * (bx - ax), ay + t2 * (by - ay), az + t2 * (bz - az), hx, hy, hz
+        )
+        if f1 <= f2:
+            hi = t2
+        else:
+            lo = t1
+    t = 0.5 * (lo + hi)
+    return _point_box_distance(
+        ax + t * (bx - ax), ay + t * (by - ay), az + t * (bz - az), hx, hy, hz
+    )
+
+
+@jit
+def _deep_bound(ax, ay, az, bx, by, bz, hx, hy, hz, r):
+    """The bound of a capsule whose core segment may enter the box: minus the two
+    shapes' widths along the box's thinnest axis (the deepest it can then penetrate),
+    less CANDIDATE_SLACK."""
+    if hx <= hy and hx <= hz:
+        width = 2.0 * hx + abs(bx - ax)
+    elif hy <= hz:
+        width = 2.0 * hy + abs(by - ay)
+    else:
+        width = 2.0 * hz + abs(bz - az)
+    return -width - 2.0 * r - CANDIDATE_SLACK
+
+
+@jit
+def _near_pairs(
+    A, B, r_arm, R, p, h, allowed, max_distance, rows, cols, bounds, lazy, arm_exact, exact,
+    ends, cheap,
+):  # fmt: skip
     """The pairs (capsule i: segment A[i] B[i], radius r_arm[i]; the shape inside box
     j: pose R[j], p[j], half sizes h[j]) that may lie within max_distance +
     CANDIDATE_SLACK, in row-major order: returns their count n and writes rows[:n],
     cols[:n] and bounds[:n], a lower bound of each pair's distance: the segment's
     distance to the box (a convex function along the segment, minimised by golden
     section) less the radius, less CANDIDATE_SLACK; a segment that may enter the
-    box gets minus the two shapes' widths along the box's thinnest axis (the deepest
-    the capsule can then penetrate), less CANDIDATE_SLACK. Unbounded shapes (inf
-    sizes) get -inf (always asked). A pair whose bounding spheres (the segment's
-    middle and half length plus the radius; the box's centre and half diagonal) are
-    farther apart than that is left out first."""
-    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    box gets :func:`_deep_bound`. Unbounded shapes (inf sizes) get -inf (always
+    asked). A pair whose bounding spheres (the segment's middle and half length plus
+    the radius; the box's centre and half diagonal) are farther apart than that is
+    left out first.
+
+    The pairs of the boxes j with ``lazy[j]`` (those of which only the nearest is
+    asked about) come after the others, and only those that can be the nearest: a
+    first bound from the separation along the box's axes (no larger than the
+    golden-section bound) is kept for each (in ``ends`` and ``cheap``), and the
+    pairs whose first bound exceeds an upper bound of the nearest one's distance (the
+    distance of the segment's middle to a box that is the shape, ``exact[j]``, less
+    the radius of a capsule or sphere, ``arm_exact[i]``, where that is within
+    max_distance), by more than CANDIDATE_SLACK, are left out before their golden
+    section: a pair asked about in the order of the bounds until one exceeds the
+    smallest distance found could not be one of them."""
     n = 0
+    m = 0  # lazy pairs, their first bounds in cheap[:m]
+    upper = math.inf
     for i in range(A.shape[0]):
         mx = 0.5 * (A[i, 0] + B[i, 0])
         my = 0.5 * (A[i, 1] + B[i, 1])
@@ -561,8 +619,12 @@ def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, rows, cols, bounds)
                 continue
             hx, hy, hz = h[j, 0], h[j, 1], h[j, 2]
             if not (math.isfinite(hx + hy + hz) and math.isfinite(r_arm[i])):
-                rows[n], cols[n], bounds[n] = i, j, -math.inf
-                n += 1
+                if lazy[j]:
+                    ends[m, 0], ends[m, 1], cheap[m] = i, j, -math.inf
+                    m += 1
+                else:
+                    rows[n], cols[n], bounds[n] = i, j, -math.inf
+                    n += 1
                 continue
             # bounding spheres: their gap bounds the distance from below
             far = (
@@ -585,51 +647,64 @@ def _near_pairs(A, B, r_arm, R, p, h, allowed, max_distance, rows, cols, bounds)
                 bz += R[j, k, 2] * db
             reach = max_distance + r_arm[i] + CANDIDATE_SLACK
             # separation along the box's axes: a lower bound of the distance
-            if min(ax, bx) - hx > reach or -hx - max(ax, bx) > reach:
+            sx = max(min(ax, bx) - hx, -hx - max(ax, bx))
+            sy = max(min(ay, by) - hy, -hy - max(ay, by))
+            sz = max(min(az, bz) - hz, -hz - max(az, bz))
+            if sx > reach or sy > reach or sz > reach:
                 continue
-            if min(ay, by) - hy > reach or -hy - max(ay, by) > reach:
-                continue
-            if min(az, bz) - hz > reach or -hz - max(az, bz) > reach:
-                continue
-            # golden section until the bracket's span along the segment is within the
-            # slack: d then exceeds the minimum by at most half the slack (d is
-            # 1-Lipschitz along the segment), so d - CANDIDATE_SLACK stays a lower bound
-            seg = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
-            lo, hi = 0.0, 1.0
-            for _ in range(GOLDEN_ITERATIONS):
-                if (hi - lo) * seg <= CANDIDATE_SLACK:
-                    break
-                t1 = hi - g * (hi - lo)
-                t2 = lo + g * (hi - lo)
-                f1 = _point_box_distance(
-                    ax + t1 * (bx - ax), ay + t1 * (by - ay), az + t1 * (bz - az), hx, hy, hz
-                )
-                f2 = _point_box_distance(
-                    ax + t2 * (bx - ax), ay + t2 * (by - ay), az + t2 * (bz - az), hx, hy, hz
-                )
-                if f1 <= f2:
-                    hi = t2
+            if lazy[j]:
+                sep = max(sx, sy, sz, 0.0)
+                if sep <= 0.5 * CANDIDATE_SLACK:
+                    b0 = _deep_bound(ax, ay, az, bx, by, bz, hx, hy, hz, r_arm[i])
                 else:
-                    lo = t1
-            t = 0.5 * (lo + hi)
-            d = _point_box_distance(
-                ax + t * (bx - ax), ay + t * (by - ay), az + t * (bz - az), hx, hy, hz
-            )
+                    b0 = sep - r_arm[i] - CANDIDATE_SLACK
+                if exact[j] and arm_exact[i]:
+                    u = (
+                        _point_box_distance(
+                            0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz), hx, hy, hz
+                        )
+                        - r_arm[i]
+                    )
+                    if u <= max_distance and u < upper:
+                        upper = u
+                ends[m, 0], ends[m, 1], cheap[m] = i, j, b0
+                m += 1
+                continue
+            d = _golden_distance(ax, ay, az, bx, by, bz, hx, hy, hz)
             if d > reach:
                 continue
             bound = d - r_arm[i] - CANDIDATE_SLACK
             if d <= 0.5 * CANDIDATE_SLACK:
-                # the core segment may enter the box: the penetration depth is at most
-                # the two shapes' widths along the box's thinnest axis
-                if hx <= hy and hx <= hz:
-                    width = 2.0 * hx + abs(bx - ax)
-                elif hy <= hz:
-                    width = 2.0 * hy + abs(by - ay)
-                else:
-                    width = 2.0 * hz + abs(bz - az)
-                bound = -width - 2.0 * r_arm[i] - CANDIDATE_SLACK
+                bound = _deep_bound(ax, ay, az, bx, by, bz, hx, hy, hz, r_arm[i])
             rows[n], cols[n], bounds[n] = i, j, bound
             n += 1
+    for k in range(m):
+        i, j = ends[k, 0], ends[k, 1]
+        if cheap[k] > upper + CANDIDATE_SLACK:
+            continue
+        if cheap[k] == -math.inf:
+            rows[n], cols[n], bounds[n] = i, j, -math.inf
+            n += 1
+            continue
+        hx, hy, hz = h[j, 0], h[j, 1], h[j, 2]
+        ax = ay = az = bx = by = bz = 0.0
+        for c in range(3):
+            da = A[i, c] - p[j, c]
+            db = B[i, c] - p[j, c]
+            ax += R[j, c, 0] * da
+            ay += R[j, c, 1] * da
+            az += R[j, c, 2] * da
+            bx += R[j, c, 0] * db
+            by += R[j, c, 1] * db
+            bz += R[j, c, 2] * db
+        d = _golden_distance(ax, ay, az, bx, by, bz, hx, hy, hz)
+        if d > max_distance + r_arm[i] + CANDIDATE_SLACK:
+            continue
+        bound = d - r_arm[i] - CANDIDATE_SLACK
+        if d <= 0.5 * CANDIDATE_SLACK:
+            bound = _deep_bound(ax, ay, az, bx, by, bz, hx, hy, hz, r_arm[i])
+        rows[n], cols[n], bounds[n] = i, j, bound
+        n += 1
     return n
 
 
@@ -670,19 +745,27 @@ class EnvironmentQuery:
         self._env = env
         self._arm_half = np.zeros(len(arm))
         self._arm_r = np.full(len(arm), np.inf)
+        # whether the shape is its bounding capsule (a ball about its middle lies inside)
+        self._arm_exact = np.zeros(len(arm), dtype=bool)
         for i, g in enumerate(arm):
-            b = _segment_bound(inspector.GetShape(g))
+            shape = inspector.GetShape(g)
+            b = _segment_bound(shape)
             if b is not None:
                 self._arm_half[i], self._arm_r[i] = b
+            self._arm_exact[i] = isinstance(shape, (Capsule, Sphere))
         world = inspector.world_frame_id()
         self._env_h = np.full((len(env), 3), np.inf)
         self._env_R = np.tile(np.eye(3), (len(env), 1, 1))
         self._env_p = np.zeros((len(env), 3))
         self._env_dynamic = []
+        # whether the shape is its bounding box
+        self._env_exact = np.zeros(len(env), dtype=bool)
         for j, g in enumerate(env):
-            h = _box_bound(inspector.GetShape(g))
+            shape = inspector.GetShape(g)
+            h = _box_bound(shape)
             if h is not None:
                 self._env_h[j] = h
+            self._env_exact[j] = isinstance(shape, Box)
             if inspector.GetFrameId(g) == world:
                 X = query_object.GetPoseInWorld(g)
                 self._env_R[j] = X.rotation().matrix()
@@ -698,6 +781,9 @@ class EnvironmentQuery:
         self._rows = np.zeros(allowed.size, dtype=np.int64)
         self._cols = np.zeros(allowed.size, dtype=np.int64)
         self._bounds = np.zeros(allowed.size)
+        self._ends = np.zeros((allowed.size, 2), dtype=np.int64)
+        self._cheap = np.zeros(allowed.size)
+        self._no_lazy = np.zeros(len(env), dtype=bool)
         self._version = version
         self._count = count
         self._member_set = None
@@ -712,9 +798,11 @@ class EnvironmentQuery:
             for i, j, b in zip(rows.tolist(), cols.tolist(), bounds.tolist(), strict=True)
         ]
 
-    def _candidate_arrays(self, query_object, max_distance):
+    def _candidate_arrays(self, query_object, max_distance, nearest=frozenset()):
         """The candidate pairs as (rows, cols, bounds): indices into the arm's and the
-        environment's geometries (in id order) and the lower bounds of their distances."""
+        environment's geometries (in id order) and the lower bounds of their distances;
+        of the pairs with a geometry in ``nearest``, only those that can be the nearest
+        of them (after the others, see :func:`_near_pairs`)."""
         self._index(query_object)
         if not self._arm or not self._env:
             return self._rows[:0], self._cols[:0], self._bounds[:0]
@@ -739,6 +827,11 @@ class EnvironmentQuery:
             self._rows,
             self._cols,
             self._bounds,
+            self._members(nearest) if nearest else self._no_lazy,
+            self._arm_exact,
+            self._env_exact,
+            self._ends,
+            self._cheap,
         )
         return self._rows[:n], self._cols[:n], self._bounds[:n]
 
@@ -766,7 +859,9 @@ class EnvironmentQuery:
         if not math.isfinite(max_distance) or max_distance < 0.0:
             raise ValueError(f"max_distance must be finite and >= 0, got {max_distance!r}")
         out: list[EnvironmentPair] = []
-        rows, cols, bounds = self._candidate_arrays(query_object, max_distance)
+        rows, cols, bounds = self._candidate_arrays(
+            query_object, max_distance, distance_only if nearest_only else frozenset()
+        )
         if not rows.size:
             return out
         arm, env = self._arm, self._env
