@@ -662,7 +662,9 @@ class InsertionCommand:
         f_sol, q_sol, st_sol, c_sol = self.plan(d_des)
         X_t = self.target(d_des)
         X_cmd = self.arm.fk(x_next[1:], x_next[0])
-        X_sol = self.arm.fk(q_sol, f_sol)
+        # on the plan of the desired depth (the usual case): the same FK
+        same = x_next[0] == f_sol and np.array_equal(x_next[1:], q_sol)
+        X_sol = X_cmd if same else self.arm.fk(q_sol, f_sol)
         return InsertionUpdate(
             x_next,
             d_next,
