@@ -21,9 +21,12 @@ from numpy.typing import ArrayLike
 
 from drake_snake._jit import announce_compile, jit, jit_leaf
 from drake_snake.arm import SnakeArm, as_pose_matrix, check_finite_array, finite_scalar
+from drake_snake.chain import SerialChain
 from drake_snake.pipe import Pipe
 from drake_snake.pipe_clearance import piece_projection, segment_max_distances
 from drake_snake.solvers import IkResult, Status, solve
+from drake_snake.solvers.chain_fit import FIT_ITERATIONS, fit_points
+from drake_snake.solvers.chain_ik import measure as chain_measure
 from drake_snake.solvers.kinematics import advance_frame, chain_from_q, task_errors
 from drake_snake.solvers.scfabrik import CONVERGED, NO_STATUS, STATUS_OF_CODE, decide_status
 from drake_snake.solvers.solver import arm_cache
@@ -809,11 +812,14 @@ class DepthPlan:
 class DepthPlanner:
     """The plan of one depth at a time as :func:`insert` makes it, for one arm, pipe,
     mode and margin, validated and packed once (the swept path built once): what
-    :func:`insert` and the Drake ``InsertionController`` call per depth."""
+    :func:`insert` and the Drake ``InsertionController`` call per depth. A
+    :class:`drake_snake.SerialChain` is planned by fitting its joints to the
+    follow-the-leader points (exact where they all stay on the path), else by SCFABRIK
+    on the chain in the pipe warm-started from the fit."""
 
     def __init__(self, arm, pipe, mode="position", clearance_margin=0.0, path=None):
-        if not isinstance(arm, SnakeArm):
-            raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+        if not isinstance(arm, (SnakeArm, SerialChain)):
+            raise ValueError(f"arm must be a SnakeArm or a SerialChain, got {type(arm).__name__}")
         if mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
         margin = finite_scalar("clearance_margin", clearance_margin)
@@ -829,12 +835,19 @@ class DepthPlanner:
         path.check_feed_axis()
         self.arm, self.pipe, self.path, self.mode, self.margin = arm, pipe, path, mode, margin
         self.feed_lo, self.feed_hi = _feed_bounds(arm, path)
-        self._ctx = _Context(arm, path, self.feed_lo, self.feed_hi, margin)
         self._cache = {"bore": path._bore}
+        #: a SerialChain's plans (None for a SnakeArm)
+        self._chain = None
+        if isinstance(arm, SerialChain):
+            self._chain = _ChainPlanner(arm, path, mode, self.feed_lo, self.feed_hi, margin)
+            return
+        self._ctx = _Context(arm, path, self.feed_lo, self.feed_hi, margin)
 
     def clearance(self, q, feed):
         """The pipe clearance (m) of the whole arm at (q, feed): bore radius - link radius
         - the largest distance of a link from the centerline (:meth:`Pipe.clearance`)."""
+        if self._chain is not None:
+            return self._chain.clearance(q, feed)
         ctx = self._ctx
         q = np.ascontiguousarray(q, dtype=np.float64)
         return float(_clearance_at(q, float(feed), ctx.a, ctx.radii, *ctx.bore))
@@ -844,6 +857,8 @@ class DepthPlanner:
         range), the tool rolled by ``roll`` (rad, pose mode), SCFABRIK's fallback also
         started from ``q_prev`` (the last depth's q, or None)."""
         depth = float(depth)
+        if self._chain is not None:
+            return self._chain.plan(depth, float(roll), q_prev, self._cache)
         if self.mode == "position":
             f, q, status, exact, P, c, dev, tip = _position_step(
                 self._ctx, depth, q_prev, self._cache
@@ -882,13 +897,19 @@ def insert(
     ``roll``, rad, a scalar or one per depth, from the roll reference of
     :meth:`SweptPath.frame`; None is 0).
 
+    ``arm`` may be a :class:`drake_snake.SerialChain` (its feed along B's x): the
+    follow-the-leader points are then fitted by the chain's joints, exact where the
+    chain's geometry lets every point lie on the path, else SCFABRIK on the chain with
+    the pipe, warm-started from the fit, holds the tool (position, pointing or pose:
+    the whole chain is solved, ``distal`` is 0); see :class:`DepthPlanner`.
+
     ``inspection`` (a 4x4 X_BT) is reached at the deepest depth by the distal
     ``inspection_modules`` (default: as for the mode, more when needed) with SCFABRIK,
     the proximal body staying on the path; see :func:`inspect`.
     Returns an :class:`InsertionResult`; bad input is a ValueError.
     """
-    if not isinstance(arm, SnakeArm):
-        raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+    if not isinstance(arm, (SnakeArm, SerialChain)):
+        raise ValueError(f"arm must be a SnakeArm or a SerialChain, got {type(arm).__name__}")
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     margin = finite_scalar("clearance_margin", clearance_margin)
@@ -899,6 +920,11 @@ def insert(
     pipe.check_arm(arm, margin)
     d = _check_depths(depths, pipe)
     rolls = _check_roll(roll, d.size, mode)
+    if inspection is not None and isinstance(arm, SerialChain):
+        raise ValueError(
+            "inspection poses are made by a SnakeArm's distal modules; on a SerialChain, "
+            "solve the inspection pose with solve(chain, X, pipe=...) at the last feed"
+        )
     if inspection is not None:
         # checked before planning, and named as insert() calls them
         if inspection_mode not in ("pointing", "pose"):
@@ -1170,3 +1196,183 @@ def inspect(
         if res.success:
             break
     return best
+
+
+# ---------------------------------------------------------------------- on a SerialChain
+#: weight of the tool origin (and, in pointing and pose modes, of the last joint's
+#: origin) in the follow-the-leader fit of a SerialChain, against 1 for the other points
+CHAIN_TIP_WEIGHT = 10.0
+#: ... and in the fit's second stage, which holds the tool on its target
+CHAIN_HOLD_WEIGHT = 1e8
+#: pull of the fit towards the last depth's angles (1/m^2 per rad^2): it decides what
+#: the points do not (an axis through the later points) without moving the fit
+CHAIN_FIT_REGULARISATION = 1e-4
+#: a fitted point this near (m) its place on the path counts as on it
+CHAIN_ON_PATH_TOL = 1e-6
+#: where SCFABRIK does not hold the tool at the fitted feed, the feed is increased by
+#: these fractions of a mean segment in turn (a kinked body needs slack to bend its tool)
+CHAIN_FEED_SLACK = (0.125, 0.25, 0.5)
+
+
+class _ChainPlanner:
+    """:class:`DepthPlanner`'s work on a :class:`drake_snake.SerialChain`.
+
+    The follow-the-leader points (the joint origins and the tool origin, walked back
+    along the swept path from the tool at the chain's segment lengths; in pointing and
+    pose modes from the last joint's origin that the tool frame fixes) are fitted by
+    the chain's joint angles (:func:`drake_snake.solvers.chain_fit.fit_points`, the
+    feed putting the first joint on its point). Where the fit puts every point on the
+    path and meets the target within the limits, the feed range and the bore (a chain
+    whose joints come in coincident pairs, e.g. universal joints), it is the exact
+    shape; otherwise (single-axis joints with links between them cannot keep every
+    point on a bent path) SCFABRIK on the chain with the pipe, warm-started from the
+    fit (its local refinement, then its straightening back towards the fit), then from
+    the last depth's answer, then cold, makes the answer, the
+    first converged, clear answer kept (else the best by status and error).
+    """
+
+    def __init__(self, chain, path, mode, lo_f, hi_f, margin):
+        self.chain, self.path, self.pipe, self.mode = chain, path, path.pipe, mode
+        self.lo_f, self.hi_f, self.margin = float(lo_f), float(hi_f), float(margin)
+        c = np.ascontiguousarray
+        self.kin = (c(chain.joint_poses), c(chain.axes), c(chain.kernel_tool_pose[None]))
+        self.lo, self.hi = c(chain.q_lower), c(chain.q_upper)
+        self.seg = c(chain.segment_lengths)
+        self.radii = c(chain.link_radii)
+        self.p0 = np.array(chain.joint_poses[0, :3, 3])
+        n = chain.n_joints
+        self.w = np.ones(n + 1)
+        self.w[n] = CHAIN_TIP_WEIGHT
+        if mode != "position":
+            self.w[n - 1] = CHAIN_TIP_WEIGHT
+        self.w_hold = self.w.copy()
+        self.w_hold[self.w > 1.0] = CHAIN_HOLD_WEIGHT
+        self.R_TK = np.array(chain.tool_alignment)
+        X_JT = chain.tool_pose
+        self.t_JT = np.array(X_JT[:3, 3])
+        self.R_JT = np.array(X_JT[:3, :3])
+        # the pointing axis in the last joint's frame: the last joint's origin is fixed
+        # by a pointing target when the tool sits on that axis
+        u_J = self.R_JT @ chain.pointing_axis
+        along = float(self.t_JT @ u_J)
+        off = float(np.linalg.norm(self.t_JT - along * u_J))
+        self.point_along = along if off <= 1e-12 * max(1.0, abs(along)) else None
+        self.orient = _ORIENT[mode]
+
+    def clearance(self, q, feed):
+        P = self.chain.joint_points(q, feed)
+        return float(_clearance(P, self.radii, *self.path._bore))
+
+    def _walk(self, depth, X_t):
+        """The follow-the-leader points (n + 1, 3) in B for the tool target X_t, or None
+        when the path behind the mouth is too short."""
+        path, n = self.path, self.chain.n_joints
+        P = np.empty((n + 1, 3))
+        J = np.empty(n + 1, dtype=np.int64)
+        tip = np.ascontiguousarray(X_t[:3, 3])
+        last = None
+        if self.mode == "pose":
+            last = tip - X_t[:3, :3] @ (self.R_JT.T @ self.t_JT)
+        elif self.mode == "pointing" and self.point_along is not None:
+            last = tip - self.point_along * X_t[:3, 0]
+        if last is None:
+            jj = _walk_back(path.points, path.index(depth), tip, self.seg, P, J)
+        else:
+            # the walk starts on the piece nearest the last joint's origin (behind the
+            # tool's piece, it may be off the path by the bend)
+            j = _nearest_piece(path, last, depth)
+            jj = _walk_back(path.points, j, np.ascontiguousarray(last), self.seg[: n - 1],
+                            P[:n], J[:n])  # fmt: skip
+            P[n] = tip
+        return None if jj < 0 else P
+
+    def _target_at(self, X_t, f):
+        """The tool target in the frame of the base at feed f, turned to the kernels'
+        tool frame: (point, rotation)."""
+        p = X_t[:3, 3] - np.array([f, 0.0, 0.0])
+        return np.ascontiguousarray(p), np.ascontiguousarray(X_t[:3, :3] @ self.R_TK)
+
+    def plan(self, depth, roll, q_prev, cache):
+        chain, path, pipe, margin, n = self.chain, self.path, self.pipe, self.margin, self.chain.nq
+        if self.mode == "position":
+            tip = path.point_at(depth)[0]
+            X_t = np.eye(4)
+            X_t[:3, 3] = tip
+        else:
+            X_t = path.frame(depth, roll)
+            tip = X_t[:3, 3].copy()
+        Pf = self._walk(depth, X_t)
+        q_ref = np.zeros(n) if q_prev is None else chain.clip(q_prev)
+        q_fit = None
+        if Pf is not None:
+            # the feed is fitted with the joints: a kinked body is shorter along the
+            # path than its segments, and the feed makes up the difference
+            feed = np.array([Pf[0, 0] - self.p0[0]])
+            q_fit = q_ref.copy()
+            fit_points(q_fit, self.kin, self.lo, self.hi, Pf, self.w, q_ref,
+                       CHAIN_FIT_REGULARISATION, FIT_ITERATIONS, feed, self.lo_f,
+                       self.hi_f)  # fmt: skip
+            # then the tool's points held harder: the fit meets the tool target where
+            # the chain and the feed can (what is left, SCFABRIK closes)
+            fit_points(q_fit, self.kin, self.lo, self.hi, Pf, self.w_hold, q_ref,
+                       CHAIN_FIT_REGULARISATION, FIT_ITERATIONS, feed, self.lo_f,
+                       self.hi_f)  # fmt: skip
+            f = float(feed[0])
+            P = chain.joint_points(q_fit, f)
+            target, R_t = self._target_at(X_t, f)
+            e_p, e_o = chain_measure(q_fit, self.kin, target, R_t, self.orient)
+            c = self.clearance(q_fit, f)
+            if e_p <= TOL_POSITION and e_o <= TOL_ORIENTATION and c >= margin - 1e-9:
+                on_path = float(np.max(np.linalg.norm(P - Pf, axis=1))) <= CHAIN_ON_PATH_TOL
+                dev = float(np.max(path.deviation(P, depth, tip)))
+                return DepthPlan(f, q_fit, Status.CONVERGED, on_path, P, c, 0, dev, tip, X_t)
+        else:
+            # the path behind the mouth is too short for the chain: the base held back
+            f = self.lo_f
+        starts = [q for q in (q_fit, None if q_prev is None else q_ref) if q is not None]
+        # the fitted feed first, then more of it (the slack a bend of the tool needs:
+        # CHAIN_FEED_SLACK of a mean segment), each from the fit and the last answer;
+        # a cold start last
+        step = float(np.mean(self.seg))
+        feeds = [f] + [min(f + k * step, self.hi_f) for k in CHAIN_FEED_SLACK if f < self.hi_f]
+        tries = [(fk, q0) for fk in dict.fromkeys(feeds) for q0 in starts] + [(f, None)]
+        best = None
+        for fk, q0 in tries:
+            X_F = np.eye(4)
+            X_F[0, 3] = -fk
+            target = X_F @ X_t
+            res = solve(
+                chain,
+                target[:3, 3] if self.mode == "position" else target,
+                mode=self.mode,
+                q0=q0,
+                pipe=_shift(pipe, fk, cache),
+                clearance_margin=margin,
+                tol_position=TOL_POSITION * 0.5,
+            )
+            dev = float(np.max(path.deviation(chain.joint_points(res.q, fk), depth, tip)))
+            score = (*_rank(res, margin)[:2], dev if res.success else res.position_error)
+            if best is None or score < best[0]:
+                best = (score, res, fk)
+            if res.success:
+                break
+        _, res, f = best
+        P = chain.joint_points(res.q, f)
+        # measured again, independently of the solver's report, in B
+        c = float(pipe.clearance_of_points(P, chain.link_radii)[1])
+        err = float(np.linalg.norm(P[-1] - tip))
+        status = res.status
+        if status is Status.CONVERGED and (err > TOL_POSITION or c < margin - 1e-9):
+            status = Status.MAX_ITERATIONS if err > TOL_POSITION else Status.OBSTRUCTED
+        return DepthPlan(f, res.q, status, False, P, c, 0, None, tip, X_t)
+
+
+def _nearest_piece(path, p, s_max):
+    """The piece of ``path``'s sampling polyline, up to arc length s_max, nearest p."""
+    j_max = path.index(s_max)
+    A = path.points[: j_max + 1]
+    d = path.dirs[: j_max + 1]
+    L = path.lens[: j_max + 1]
+    t = np.clip(np.einsum("ij,ij->i", p - A, d), 0.0, L)
+    r = p - (A + t[:, None] * d)
+    return int(np.argmin(np.einsum("ij,ij->i", r, r)))

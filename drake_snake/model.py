@@ -988,7 +988,16 @@ def chain_differences(arm, plant, model_instance, tool_frame="tool", feed_joint=
     """What differs between the SerialChain ``arm`` and the chain the plant's model
     instance holds (:func:`chain_from_plant`): a list of sentences, empty when the two
     put the tool at the same world pose for random q (and feeds) and the arm's joint
-    limits and feed range lie within the plant's."""
+    limits and feed range lie within the plant's. An arm with a feed is compared with
+    the plant's one prismatic joint when the instance has none named ``feed_joint``."""
+    if arm.has_feed and not plant.HasJointNamed(feed_joint, model_instance):
+        sliding = [
+            plant.get_joint(j).name()
+            for j in plant.GetJointIndices(model_instance)
+            if plant.get_joint(j).type_name() == "prismatic"
+        ]
+        if len(sliding) == 1:
+            feed_joint = sliding[0]
     try:
         plant_arm = chain_from_plant(
             plant, model_instance, link_radius=arm.link_radii, tool_frame=tool_frame,

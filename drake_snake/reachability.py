@@ -23,6 +23,7 @@ import numpy as np
 
 from drake_snake import _jit, track
 from drake_snake.arm import SnakeArm, finite_scalar
+from drake_snake.chain import SerialChain
 from drake_snake.insertion import DepthPlanner, SweptPath, _back_length
 from drake_snake.pipe import Pipe
 from drake_snake.solvers import solve
@@ -121,7 +122,7 @@ class ReachMap:
         return path
 
 
-def default_feed_range(arm: SnakeArm, pipe: Pipe) -> tuple[float, float]:
+def default_feed_range(arm: SnakeArm | SerialChain, pipe: Pipe) -> tuple[float, float]:
     """From the whole arm behind the mouth to the base at the mouth (m)."""
     mouth = float(pipe.entry_point[0])
     return (min(0.0, mouth - arm.length), mouth)
@@ -272,7 +273,7 @@ def _count(name, value, minimum=1):
 
 
 def reach_map(
-    arm: SnakeArm,
+    arm: SnakeArm | SerialChain,
     pipe: Pipe,
     depths: Any = 100,
     rolls: Any = 72,
@@ -294,8 +295,8 @@ def reach_map(
     ``workers``: processes (default: the machine's cores; 1 runs in this process).
     ``progress``: None draws a bar on stderr when it is a terminal, False never.
     """
-    if not isinstance(arm, SnakeArm):
-        raise ValueError(f"arm must be a SnakeArm, got {type(arm).__name__}")
+    if not isinstance(arm, (SnakeArm, SerialChain)):
+        raise ValueError(f"arm must be a SnakeArm or a SerialChain, got {type(arm).__name__}")
     if not isinstance(pipe, Pipe):
         raise ValueError(f"pipe must be a Pipe, got {type(pipe).__name__}")
     margin = finite_scalar("clearance_margin", clearance_margin)
