@@ -38,6 +38,10 @@ _LAZY = {
     "load_scenario": "drake_snake.scenario",
     "add_arm": "drake_snake.model",
     "read_arm": "drake_snake.model",
+    # behind SnakeArm.from_plant and SerialChain.from_plant (reading a plant is
+    # model.py's alone: the arm models import no Drake and not model.py)
+    "arm_from_plant": "drake_snake.model",
+    "chain_from_plant": "drake_snake.model",
 }
 
 __all__ = [
@@ -63,6 +67,8 @@ __all__ = [
     "TrackResult",
     "TwoLayerOptions",
     "add_arm",
+    "arm_from_plant",
+    "chain_from_plant",
     "insert",
     "load_scenario",
     "read_arm",

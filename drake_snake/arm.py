@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+import drake_snake
 from drake_snake._jit import jit
 from drake_snake.rotation import rot_y, rot_z
 from drake_snake.validation import (
@@ -255,7 +256,8 @@ class SnakeArm(JointSpace):
     ):
         """The arm of ``model_instance`` in a finalized MultibodyPlant: base pose (the weld,
         or the default context), link lengths, joint order and limits, checked against
-        the plant's kinematics (:func:`drake_snake.model.arm_from_plant`)."""
-        from drake_snake.model import arm_from_plant
-
-        return arm_from_plant(plant, model_instance, link_radius, scene_graph, tool_frame)
+        the plant's kinematics (:func:`drake_snake.model.arm_from_plant`, which the
+        package serves with its Drake side on first use: this module imports neither)."""
+        return drake_snake.arm_from_plant(
+            plant, model_instance, link_radius, scene_graph, tool_frame
+        )

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+import drake_snake
 from drake_snake._jit import jit
 from drake_snake.validation import JointSpace, as_pose_matrix, check_feed_range, check_finite_array
 
@@ -327,10 +328,9 @@ class SerialChain(JointSpace):
     @classmethod
     def from_plant(cls, plant: Any, model_instance: Any, **kwargs: Any) -> SerialChain:
         """The chain of ``model_instance`` in a finalized MultibodyPlant, read by
-        :func:`drake_snake.model.chain_from_plant` (its keyword arguments)."""
-        from drake_snake.model import chain_from_plant
-
-        return chain_from_plant(plant, model_instance, **kwargs)
+        :func:`drake_snake.model.chain_from_plant` (its keyword arguments), which the
+        package serves with its Drake side on first use: this module imports neither."""
+        return drake_snake.chain_from_plant(plant, model_instance, **kwargs)
 
 
 def _frame_with_x(u):
