@@ -12,7 +12,9 @@ joint fewer), 0.1 m links and +-45 deg, on its own FK-random targets, timed in t
 run; and Drake's InverseKinematics + SNOPT on the model's own plant (the first
 --drake-count of the same targets, from the straight arm slightly bent as ours, at half
 the tolerances with the settings of the package's lean Drake IK baseline, judged by the
-plant's FK at our tolerances): success and median beside ours. Cold starts, fixed seeds.
+plant's FK at our tolerances): success and median beside ours; and damped least
+squares on the chain's own Jacobian (method "dls", the first --dls-count targets,
+confirmed by the plant's FK). Cold starts, fixed seeds.
 """
 
 from __future__ import annotations
@@ -53,11 +55,11 @@ def load(name, kwargs):
     return plant, instance, read_arm(plant, instance, scene_graph=scene_graph, **kwargs)
 
 
-def run(arm, mode, count, seed, plant=None, instance=None):
+def run(arm, mode, count, seed, plant=None, instance=None, method="scfabrik"):
     """(success fraction, false successes, median us, p95 us) of cold solves."""
     from drake_snake.solvers.kinematics import orientation_error
 
-    solver = Solver(arm, mode)
+    solver = Solver(arm, mode, method)
     rng = np.random.default_rng(seed)
     Xs = [arm.fk(rng.uniform(arm.q_lower, arm.q_upper)) for _ in range(count)]
     for X in Xs[:3]:
@@ -149,13 +151,15 @@ def main():
     ap.add_argument("--count", type=int, default=300, help="targets per model and mode")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--drake-count", type=int, default=50, help="targets per row for Drake IK")
+    ap.add_argument("--dls-count", type=int, default=50, help="targets per row for DLS")
     args = ap.parse_args()
     print(f"load {os.getloadavg()[0]:.1f}, {args.count} targets per row, cold starts")
     print(
         "| model | joints | mode | success | false | median us | p95 us | "
-        "Hooke arm, same joints: median us | ratio | Drake IK success | Drake IK median us |"
+        "Hooke arm, same joints: median us | ratio | Drake IK success | Drake IK median us | "
+        "DLS success | DLS false | DLS median us |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     hooke_cache = {}
     for name, kwargs in CORPUS.items():
         plant, instance, arm = load(name, kwargs)
@@ -170,10 +174,14 @@ def main():
             rng = np.random.default_rng(args.seed)
             Xs = [arm.fk(rng.uniform(arm.q_lower, arm.q_upper)) for _ in range(args.drake_count)]
             d_rate, d_med = drake_ik(plant, instance, arm, mode, Xs)
+            l_rate, l_false, l_med, _ = run(
+                arm, mode, args.dls_count, args.seed, plant, instance, method="dls"
+            )
             print(
                 f"| {name} | {arm.nq} | {mode} | {100 * rate:.1f} % | {false} | {med:.0f} | "
                 f"{p95:.0f} | {ref:.0f} ({2 * n_mod} joints) | {med / ref:.2f} | "
-                f"{100 * d_rate:.0f} % | {d_med:.0f} |",
+                f"{100 * d_rate:.0f} % | {d_med:.0f} | {100 * l_rate:.0f} % | {l_false} | "
+                f"{l_med:.0f} |",
                 flush=True,
             )
 

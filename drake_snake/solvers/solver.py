@@ -48,6 +48,10 @@ METHODS = {
     "drake_ik_lean": "drake_snake.solvers.baselines.drake_ik_lean:solve_drake_ik_lean",
 }
 
+#: the methods that serve a SerialChain (the others are written for Hooke modules):
+#: SCFABRIK on the chain's own FK, and damped least squares on its Jacobian
+CHAIN_METHODS = ("scfabrik", "dls")
+
 #: Status by the kernels' status code
 _STATUS = _sc.STATUS_OF_CODE
 _LAST_ROW = (0.0, 0.0, 0.0, 1.0)
@@ -201,10 +205,10 @@ class Solver:
         if not isinstance(method, str) or method not in METHODS:
             raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
         self._general = isinstance(arm, SerialChain)
-        if self._general and method != "scfabrik":
+        if self._general and method not in CHAIN_METHODS:
             raise ValueError(
                 f"method {method!r} serves SnakeArm's Hooke modules only; a SerialChain is "
-                "solved by method 'scfabrik'"
+                f"solved by the methods {list(CHAIN_METHODS)}"
             )
         self._options = options_for(method, options)
         tol_p = _positive("tol_position", tol_position)
@@ -386,7 +390,7 @@ class Solver:
             if not math.isfinite(float(q.sum())) and not np.all(np.isfinite(q)):
                 raise ValueError("q0 contains NaN or inf")
         obs = _obstacles(self._arm, obstacles) if obstacles is not None else None
-        if self._general:
+        if self._general and self._method == "scfabrik":
             return self._solve_chain(X, q, q0 is not None, obs)
         if self._method != "scfabrik":
             return self._solve_baseline(X, np.clip(q, self._lo, self._hi), obs)
@@ -528,12 +532,18 @@ def finish(problem: Problem, out: MethodOutput, method: str) -> IkResult:
         q = problem.q0.copy()
     q_raw = q.copy()
     q = np.clip(q, arm.q_lower, arm.q_upper)
-    a = as_c(arm.link_lengths)
     orient = ORIENT[problem.mode]
     target, R_t = problem.X_BT[:3, 3].copy(), problem.X_BT[:3, :3].copy()
-    e_p, e_o = _sc.measure(q, a, target, R_t, orient)
     constrained = problem.pipe is not None or problem.obstacles is not None
-    clearance = _sc.clearance_of(q, a, problem.cons) if constrained else math.inf
+    if isinstance(arm, SerialChain):
+        # by the chain's own FK (the target's frame is the kernels' tool frame)
+        kin = (as_c(arm.joint_poses), as_c(arm.axes), as_c(arm.kernel_tool_pose[None]))
+        e_p, e_o = _chain.measure(q, kin, target, R_t, orient)
+        clearance = _chain.clearance_of(q, kin, problem.cons) if constrained else math.inf
+    else:
+        a = as_c(arm.link_lengths)
+        e_p, e_o = _sc.measure(q, a, target, R_t, orient)
+        clearance = _sc.clearance_of(q, a, problem.cons) if constrained else math.inf
     known: dict[Status | None, int] = {
         Status.UNREACHABLE: _sc.UNREACHABLE,
         Status.OBSTRUCTED: _sc.OBSTRUCTED,

@@ -35,8 +35,20 @@ STALL_RATIO = 0.5
 RESTART_SPREAD = 0.5
 
 
+def _chain_kinematics(chain, q):
+    """A SerialChain's tool pose (its x axis along the pointing axis, as the solvers'
+    targets are), joint axes and joint origins, all in B, by the chain's own FK."""
+    frames = chain.joint_frames(q)
+    X_BT = frames[-1].copy()
+    X_BT[:3, :3] = X_BT[:3, :3] @ chain.tool_alignment
+    axes = np.einsum("kij,kj->ki", frames[:-1, :3, :3], chain.axes)
+    return X_BT, axes, frames[:-1, :3, 3].copy()
+
+
 def _kinematics(arm, q):
     """Link frames, joint points, and the yaw/pitch axes, all in the base frame B."""
+    if not hasattr(arm, "link_frames"):
+        return _chain_kinematics(arm, q)
     frames = arm.link_frames(q)
     n = arm.n_modules
     R_before = np.empty((n, 3, 3))
@@ -174,7 +186,9 @@ def solve_dls(problem: Problem) -> MethodOutput:
     arm = problem.arm
     lo, hi = arm.q_lower, arm.q_upper
     opts = problem.options
-    length_scale = arm.length / arm.n_modules if opts.length_scale is None else opts.length_scale
+    # the mean link: a module's on a SnakeArm, two joints' on a SerialChain
+    modules = getattr(arm, "n_modules", max(1, arm.nq // 2))
+    length_scale = arm.length / modules if opts.length_scale is None else opts.length_scale
     rng = np.random.default_rng(int(opts.seed))
 
     def evaluate(q):
