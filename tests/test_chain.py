@@ -281,7 +281,7 @@ def test_bad_input_to_a_chain_is_a_value_error():
     with pytest.raises(ValueError, match="q0 must have shape"):
         solver.solve(np.eye(4), q0=np.zeros(3))
     with pytest.raises(ValueError, match="serves SnakeArm's Hooke modules only"):
-        Solver(arm, "pose", method="dls")
+        Solver(arm, "pose", method="fabrik")
     far = np.eye(4)
     far[:3, 3] = (5.0, 0.0, 0.0)
     res = solver.solve(far)
