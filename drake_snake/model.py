@@ -10,6 +10,7 @@ and the plant's positions all come in SnakeArm's q order.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
@@ -382,11 +383,54 @@ def _snake_arm_from_plant(
     tool_frame: str,
 ) -> SnakeArm:
     """The SnakeArm reading itself (see :func:`arm_from_plant`)."""
-    from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
-
     check_plant_instance(plant, model_instance)
     if not plant.HasModelInstanceNamed(plant.GetModelInstanceName(model_instance)):
         raise ValueError(f"model_instance {model_instance} is not in the plant")
+    joints, feed = _snake_joints(plant, model_instance)
+    nq = len(joints)
+    if not plant.HasFrameNamed(tool_frame, model_instance):
+        raise ValueError(f"the model instance has no frame {tool_frame!r} (the tool)")
+    tool = plant.GetFrameByName(tool_frame, model_instance)
+    if tool.body().index() != joints[-1].child_body().index():
+        raise ValueError(f"frame {tool_frame!r} is not on the last joint's child body")
+
+    feed_range = None
+    if feed is not None:
+        feed_range = _feed_range_of(plant, feed, joints[0])
+    ctx = plant.CreateDefaultContext()
+    for joint in joints:
+        joint.set_angle(ctx, 0.0)
+    if feed is not None:
+        feed.set_translation(ctx, 0.0)
+    world = plant.world_frame()
+
+    def pose(frame: Frame) -> np.ndarray:
+        return plant.CalcRelativeTransform(ctx, world, frame).GetAsMatrix4()
+
+    lengths, X_WB = _snake_lengths_and_base(joints, pose, tool)
+    lower, upper = _revolute_limits(joints)
+    if link_radius is None:
+        if scene_graph is None:
+            raise ValueError("link_radius is needed (or scene_graph, to read it from the links)")
+        link_radius = [
+            _link_radius_from_geometry(plant, j.child_body(), scene_graph) for j in joints[1::2]
+        ]
+    try:
+        arm = SnakeArm(
+            nq // 2, lengths, link_radius, lower, upper, X_WB=X_WB, feed_range=feed_range
+        )
+    except ValueError as exc:
+        raise ValueError(f"the plant's arm does not make a SnakeArm: {exc}") from None
+    _check_snake_fk(arm, joints, feed, feed_range, ctx, pose, tool)
+    return arm
+
+
+def _snake_joints(
+    plant: MultibodyPlant, model_instance: ModelInstanceIndex
+) -> tuple[list[Joint], Joint | None]:
+    """The arm's revolute joints in position order (a serial chain, 2 per module) and its feed."""
+    from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
+
     joints = []
     feed = None
     for j in plant.GetJointIndices(model_instance):
@@ -415,31 +459,19 @@ def _snake_arm_from_plant(
             raise ValueError(
                 f"joint {nxt.name()!r} does not follow {prev.name()!r} in a serial chain"
             )
-    if not plant.HasFrameNamed(tool_frame, model_instance):
-        raise ValueError(f"the model instance has no frame {tool_frame!r} (the tool)")
-    tool = plant.GetFrameByName(tool_frame, model_instance)
-    if tool.body().index() != joints[-1].child_body().index():
-        raise ValueError(f"frame {tool_frame!r} is not on the last joint's child body")
+    return joints, feed
 
-    feed_range = None
-    if feed is not None:
-        feed_range = _feed_range_of(plant, feed, joints[0])
-    ctx = plant.CreateDefaultContext()
-    for joint in joints:
-        joint.set_angle(ctx, 0.0)
-    if feed is not None:
-        feed.set_translation(ctx, 0.0)
-    world = plant.world_frame()
 
-    def pose(frame: Frame) -> np.ndarray:
-        return plant.CalcRelativeTransform(ctx, world, frame).GetAsMatrix4()
-
+def _snake_lengths_and_base(
+    joints: list[Joint], pose: Callable[[Frame], np.ndarray], tool: Frame
+) -> tuple[np.ndarray, np.ndarray]:
+    """The link lengths and X_WB of the snake arm at q = 0; a module's joints share a point."""
     points, axes = [], []
     for joint in joints:
         X_WF = pose(joint.frame_on_parent())
         points.append(X_WF[:3, 3])
         axes.append(X_WF[:3, :3] @ np.asarray(joint.revolute_axis()))
-    n = nq // 2
+    n = len(joints) // 2
     p_tool = pose(tool)[:3, 3]
     P = [points[2 * k] for k in range(n)] + [p_tool]
     for k in range(n):
@@ -455,25 +487,32 @@ def _snake_arm_from_plant(
     X_WB = np.eye(4)
     X_WB[:3, :3] = np.column_stack([x, np.cross(z, x), z])
     X_WB[:3, 3] = P[0]
+    return lengths, X_WB
+
+
+def _revolute_limits(joints: list[Joint]) -> tuple[np.ndarray, np.ndarray]:
+    """The joints' (lower, upper) position limits; ValueError naming one that is not finite."""
     lower = np.array([joint.position_lower_limits()[0] for joint in joints])
     upper = np.array([joint.position_upper_limits()[0] for joint in joints])
     if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
         bad = joints[int(np.argmin(np.isfinite(lower) & np.isfinite(upper)))].name()
         raise ValueError(f"joint {bad!r} has no finite position limits")
-    if link_radius is None:
-        if scene_graph is None:
-            raise ValueError("link_radius is needed (or scene_graph, to read it from the links)")
-        link_radius = [
-            _link_radius_from_geometry(plant, j.child_body(), scene_graph) for j in joints[1::2]
-        ]
-    try:
-        arm = SnakeArm(n, lengths, link_radius, lower, upper, X_WB=X_WB, feed_range=feed_range)
-    except ValueError as exc:
-        raise ValueError(f"the plant's arm does not make a SnakeArm: {exc}") from None
-    # the plant's tool against the arm's forward kinematics
+    return lower, upper
+
+
+def _check_snake_fk(
+    arm: SnakeArm,
+    joints: list[Joint],
+    feed: Joint | None,
+    feed_range: tuple[float, float] | None,
+    ctx: Context,
+    pose: Callable[[Frame], np.ndarray],
+    tool: Frame,
+) -> None:
+    """The plant's tool against the arm's forward kinematics at q = 0 and two random (q, feed)."""
     rng = np.random.default_rng(0)
     for trial in range(3):
-        q = np.zeros(nq) if trial == 0 else rng.uniform(arm.q_lower, arm.q_upper)
+        q = np.zeros(len(joints)) if trial == 0 else rng.uniform(arm.q_lower, arm.q_upper)
         for joint, qi in zip(joints, q, strict=True):
             joint.set_angle(ctx, qi)
         f = 0.0
@@ -491,7 +530,6 @@ def _snake_arm_from_plant(
                 f"{f:.4g} m, q = {np.round(q, 4).tolist()} the "
                 f"plant's tool is {dp:.3g} m / {dR:.3g} (rotation entries) from the arm's"
             )
-    return arm
 
 
 def _feed_range_of(plant: MultibodyPlant, feed: Joint, first: Joint) -> tuple[float, float]:
@@ -711,6 +749,20 @@ def chain_from_plant(
 
     check_plant_instance(plant, model_instance)
     _check_no_loops(plant, allow_constraints)
+    tool, path = _tool_and_path(plant, model_instance, tool_frame)
+    chain, feed = _chain_joints(plant, path, feed_joint)
+    limits = _chain_limits(chain, feed, default_limits)
+    _check_chain_order(chain, feed)
+    return _chain_from_joints(
+        plant, model_instance, chain, feed, tool, link_radius, scene_graph, pointing_axis,
+        limits, SerialChain,
+    )  # fmt: skip
+
+
+def _tool_and_path(
+    plant: MultibodyPlant, model_instance: ModelInstanceIndex, tool_frame: str | None
+) -> tuple[Frame, list[Joint]]:
+    """The tool frame and the joints from it to the root; ValueError for a branching tree."""
     all_moving = [
         plant.get_joint(j)
         for j in plant.GetJointIndices(model_instance)
@@ -734,6 +786,13 @@ def chain_from_plant(
                 f"{tool.name()!r}: the model is a branching tree, and a snake arm is a serial "
                 "chain (weld or remove the branch, or name the right tool_frame)"
             )
+    return tool, path
+
+
+def _chain_joints(
+    plant: MultibodyPlant, path: list[Joint], feed_joint: str
+) -> tuple[list[Joint], Joint | None]:
+    """The revolute/universal joints of ``path`` and its base feed, refusing other joints."""
     feed = None
     chain: list = []
     for joint in path:
@@ -765,6 +824,13 @@ def chain_from_plant(
                 "are revolute or universal (split it into revolute joints)"
             )
         chain.append(joint)
+    return chain, feed
+
+
+def _chain_limits(
+    chain: list[Joint], feed: Joint | None, default_limits: ArrayLike | None
+) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """(lower, upper) per joint index, ``default_limits`` for the joints the plant has none."""
     limits = {}
     if default_limits is not None:
         from drake_snake.validation import check_finite_array
@@ -790,6 +856,11 @@ def chain_from_plant(
         lo[missing] = pair[0] if np.any(missing) else 0.0
         hi[missing] = pair[1] if np.any(missing) else 0.0
         limits[int(joint.index())] = (lo, hi)
+    return limits
+
+
+def _check_chain_order(chain: list[Joint], feed: Joint | None) -> None:
+    """ValueError unless the plant's positions are the feed, then the chain, base to tool."""
     # positions: the feed, then the chain's joints, in the plant's order
     starts = [j.position_start() for j in ([feed] if feed is not None else []) + chain]
     if starts != sorted(starts) or any(
@@ -800,10 +871,6 @@ def chain_from_plant(
             "the plant's positions of the model instance are not in chain order (base to "
             "tool); a controller writes them in that order"
         )
-    return _chain_from_joints(
-        plant, model_instance, chain, feed, tool, link_radius, scene_graph, pointing_axis,
-        limits, SerialChain,
-    )  # fmt: skip
 
 
 def _chain_from_joints(
