@@ -1065,26 +1065,74 @@ def insert(
     pipe.check_arm(arm, margin)
     d = _check_depths(depths, pipe)
     rolls = _check_roll(roll, d.size, mode)
-    if inspection is not None and isinstance(arm, SerialChain):
+    X_BI = _check_inspection(arm, inspection, inspection_mode, inspection_modules)
+    planner = DepthPlanner(arm, pipe, mode, margin)
+    feeds, Q, statuses, on_path, deviation, clearance, distal, times = _plan_depths(
+        planner, d, rolls, margin
+    )
+    insp = None
+    if X_BI is not None:
+        k = int(np.argmax(d))
+        insp = inspect(
+            arm,
+            pipe,
+            Q[k],
+            feeds[k],
+            X_BI,
+            mode=inspection_mode,
+            n_distal=inspection_modules,
+            clearance_margin=margin,
+        )
+    return InsertionResult(
+        depths=d,
+        feed=feeds,
+        q=Q,
+        status=tuple(statuses),
+        on_path=on_path,
+        deviation=deviation,
+        clearance=clearance,
+        distal=distal,
+        plan_time=times,
+        mode=mode,
+        inspection=insp,
+    )
+
+
+def _check_inspection(
+    arm: SnakeArm | SerialChain,
+    inspection: ArrayLike | None,
+    inspection_mode: str,
+    inspection_modules: int | None,
+) -> np.ndarray | None:
+    """:func:`insert`'s inspection pose as a 4x4 (None for none), checked before planning."""
+    if inspection is None:
+        return None
+    if isinstance(arm, SerialChain):
         raise ValueError(
             "inspection poses are made by a SnakeArm's distal modules; on a SerialChain, "
             "solve the inspection pose with solve(chain, X, pipe=...) at the last feed"
         )
-    if inspection is not None:
-        # checked before planning, and named as insert() calls them
-        if inspection_mode not in ("pointing", "pose"):
-            raise ValueError(
-                f"inspection_mode must be 'pointing' or 'pose', got {inspection_mode!r}"
-            )
-        if inspection_mode == "pose":
-            inspection = as_pose_matrix("inspection", inspection)
-        else:
-            if hasattr(inspection, "GetAsMatrix4"):
-                inspection = inspection.GetAsMatrix4()
-            inspection = check_finite_array("inspection", inspection, (4, 4))
-        if inspection_modules is not None:
-            _check_modules("inspection_modules", inspection_modules, arm.n_modules)
-    planner = DepthPlanner(arm, pipe, mode, margin)
+    # named as insert() calls them
+    if inspection_mode not in ("pointing", "pose"):
+        raise ValueError(f"inspection_mode must be 'pointing' or 'pose', got {inspection_mode!r}")
+    if inspection_mode == "pose":
+        X_BI = as_pose_matrix("inspection", inspection)
+    else:
+        if hasattr(inspection, "GetAsMatrix4"):
+            inspection = inspection.GetAsMatrix4()
+        X_BI = check_finite_array("inspection", inspection, (4, 4))
+    if inspection_modules is not None:
+        _check_modules("inspection_modules", inspection_modules, arm.n_modules)
+    return X_BI
+
+
+def _plan_depths(
+    planner: DepthPlanner, d: np.ndarray, rolls: np.ndarray, margin: float
+) -> tuple[
+    np.ndarray, np.ndarray, list[Status], np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray
+]:
+    """Plan every depth in order, holding the last clear configuration where one is not."""
+    arm = planner.arm
     n = d.size
     feeds = np.empty(n)
     Q = np.empty((n, arm.nq))
@@ -1115,32 +1163,7 @@ def insert(
         statuses.append(status)
         q_prev = q
         times[i] = time.perf_counter() - t0
-    insp = None
-    if inspection is not None:
-        k = int(np.argmax(d))
-        insp = inspect(
-            arm,
-            pipe,
-            Q[k],
-            feeds[k],
-            inspection,
-            mode=inspection_mode,
-            n_distal=inspection_modules,
-            clearance_margin=margin,
-        )
-    return InsertionResult(
-        depths=d,
-        feed=feeds,
-        q=Q,
-        status=tuple(statuses),
-        on_path=on_path,
-        deviation=deviation,
-        clearance=clearance,
-        distal=distal,
-        plan_time=times,
-        mode=mode,
-        inspection=insp,
-    )
+    return feeds, Q, statuses, on_path, deviation, clearance, distal, times
 
 
 def _back_length(arm: SnakeArm | SerialChain, pipe: Pipe) -> float:
