@@ -127,13 +127,8 @@ def _check_rest(prefix: str, p: Any, solver: bool) -> None:
 
 
 @dataclass
-class ScfabrikParams:
-    """Parameters of :class:`ScfabrikCommand` (the ``ScfabrikController``): the
-    :func:`drake_snake.solve` arguments it uses, the SceneGraph obstacle query distance
-    (m), whether it warm-starts from the measured q (``use_q_measured``; drake#9773: by
-    default from its own command) and hands the analytic pipe to the solver
-    (``use_pipe``), and the joint speed limit of its command (rad/s: each update moves
-    every joint by at most ``max_joint_speed * time_step``)."""
+class _ScfabrikFields:
+    """The fields of :class:`ScfabrikParams`, which :class:`ControllerParams` shares."""
 
     method: str = "scfabrik"
     mode: str = "pose"
@@ -145,6 +140,16 @@ class ScfabrikParams:
     use_q_measured: bool = False
     use_pipe: bool = True
     max_joint_speed: float = 1.0
+
+
+@dataclass
+class ScfabrikParams(_ScfabrikFields):
+    """Parameters of :class:`ScfabrikCommand` (the ``ScfabrikController``): the
+    :func:`drake_snake.solve` arguments it uses, the SceneGraph obstacle query distance
+    (m), whether it warm-starts from the measured q (``use_q_measured``; drake#9773: by
+    default from its own command) and hands the analytic pipe to the solver
+    (``use_pipe``), and the joint speed limit of its command (rad/s: each update moves
+    every joint by at most ``max_joint_speed * time_step``)."""
 
     def validate(self, prefix: str = "params") -> None:
         """ValueError naming the first bad parameter as ``prefix.name``."""
@@ -179,7 +184,7 @@ _P = TypeVar("_P", ScfabrikParams, InsertionParams)
 
 
 @dataclass
-class ControllerParams:
+class ControllerParams(_ScfabrikFields):
     """The scenario's ``controller:`` block: the fields of either controller's
     parameters (:class:`ScfabrikParams` and, for an arm with a base feed,
     :class:`InsertionParams`: ``max_feed_speed``, m/s). ``tol_orientation`` is at most
@@ -191,16 +196,6 @@ class ControllerParams:
     The controller validates and copies them when it is built; to change them, build a
     new controller."""
 
-    method: str = "scfabrik"
-    mode: str = "pose"
-    tol_position: float = 1e-5
-    tol_orientation: float = 1.7453292519943296e-4
-    max_iterations: int = 400
-    clearance_margin: float = 0.005
-    influence_distance: float = 0.05
-    use_q_measured: bool = False
-    use_pipe: bool = True
-    max_joint_speed: float = 1.0
     max_feed_speed: float = 0.1
 
     def validate(self, prefix: str = "controller") -> None:

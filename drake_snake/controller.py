@@ -447,8 +447,17 @@ class _CommandSystem(LeafSystem):
     def _query_environment(self, context: Any) -> None:
         raise NotImplementedError
 
-    def _initialize(self, context: Any, discrete_state: Any) -> Any:
+    def _measured(self, context: Any) -> tuple[np.ndarray | None, bool]:
+        """(x or None, valid): the measured command-state vector, None when unconnected."""
         raise NotImplementedError
+
+    def _initialize(self, context: Any, discrete_state: Any) -> Any:
+        """Start the command at the measured configuration, and index the geometry."""
+        x, _ = self._measured(context)
+        if x is not None:
+            discrete_state.get_mutable_vector(self._command_index).SetFromVector(x)
+        self._index_geometry(context)
+        return EventStatus.Succeeded()
 
     def _update(self, context: Any, discrete_state: Any) -> Any:
         raise NotImplementedError
@@ -619,7 +628,7 @@ class ScfabrikController(_CommandSystem):
         return result
 
     # ------------------------------------------------------------------ ports
-    def _measured_q(self, context: Any) -> tuple[np.ndarray | None, bool]:
+    def _measured(self, context: Any) -> tuple[np.ndarray | None, bool]:
         """(q or None, valid): the measured q from ``q_measured`` or ``state``."""
         has_q = self._q_measured_port.HasValue(context)
         has_x = self._state_port.HasValue(context)
@@ -649,13 +658,6 @@ class ScfabrikController(_CommandSystem):
         return obstacles, _wall_and_other(pairs, self._pipe_ids)
 
     # ------------------------------------------------------------------ events
-    def _initialize(self, context: Any, discrete_state: Any) -> Any:
-        q, _ = self._measured_q(context)
-        if q is not None:
-            discrete_state.get_mutable_vector(self._q_index).SetFromVector(q)
-        self._index_geometry(context)
-        return EventStatus.Succeeded()
-
     def _query_environment(self, context: Any) -> None:
         self._environment(context)
 
@@ -669,7 +671,7 @@ class ScfabrikController(_CommandSystem):
             )
         X_WT = self._X_port.Eval(context).GetAsMatrix4()
         obstacles, (wall, other) = self._environment(context)
-        q_measured, valid = self._measured_q(context)
+        q_measured, valid = self._measured(context)
         n = 0 if obstacles is None else len(obstacles)
         status = _measured_status(wall, other, n, valid)
         use_measured = self._command.params.use_q_measured and q_measured is not None
@@ -856,7 +858,8 @@ class InsertionController(_CommandSystem):
         return d
 
     # ------------------------------------------------------------------ ports
-    def _measured_x(self, context: Any) -> tuple[np.ndarray | None, bool]:
+    def _measured(self, context: Any) -> tuple[np.ndarray | None, bool]:
+        """(x = [feed; q] or None, valid): the measured x from ``state``."""
         if not self._state_port.HasValue(context):
             return None, True
         x = np.asarray(self._state_port.Eval(context), dtype=float)[: self._arm.nq + 1]
@@ -869,13 +872,6 @@ class InsertionController(_CommandSystem):
         return (math.inf, math.inf) if pairs is None else _wall_and_other(pairs, self._pipe_ids)
 
     # ------------------------------------------------------------------ events
-    def _initialize(self, context: Any, discrete_state: Any) -> Any:
-        x, _ = self._measured_x(context)
-        if x is not None:
-            discrete_state.get_mutable_vector(self._x_index).SetFromVector(x)
-        self._index_geometry(context)
-        return EventStatus.Succeeded()
-
     def _query_environment(self, context: Any) -> None:
         self._measured_clearances(context)
 
@@ -889,7 +885,7 @@ class InsertionController(_CommandSystem):
             )
         d_des = float(self._depth_port.Eval(context)[0])
         wall, other = self._measured_clearances(context)
-        _, valid = self._measured_x(context)
+        _, valid = self._measured(context)
         status = _measured_status(wall, other, 0, valid)
         u = self._command.update(x_cmd, d_cmd, d_des)
         discrete_state.get_mutable_vector(self._d_index).SetFromVector([u.depth])
