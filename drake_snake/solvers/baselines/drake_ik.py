@@ -93,6 +93,7 @@ class ArmPlant:
 
 
 def _key(arm: SnakeArm) -> tuple[Any, ...]:
+    """The plant cache's key: the arm parameters a plant is built from."""
     return (
         arm.n_modules,
         arm.link_lengths.tobytes(),

@@ -21,6 +21,7 @@ from pydrake.math import RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import SnoptSolver, SolverOptions
 
+from drake_snake.solvers.baselines.drake_ik import _key as _arm_key
 from drake_snake.solvers.baselines.drake_ik import arm_plant
 from drake_snake.solvers.kinematics import as_c, bend_straight
 from drake_snake.solvers.types import MethodOutput, Problem
@@ -100,16 +101,8 @@ class LeanProgram:
 def _key(
     arm: SnakeArm, mode: str, tol_orientation: float, options: DrakeIkLeanOptions
 ) -> tuple[Any, ...]:
-    return (
-        arm.n_modules,
-        arm.link_lengths.tobytes(),
-        arm.link_radii.tobytes(),
-        arm.q_lower.tobytes(),
-        arm.q_upper.tobytes(),
-        mode,
-        float(tol_orientation),
-        options,
-    )
+    """The program cache's key: the plant cache's arm key, then the program's settings."""
+    return (*_arm_key(arm), mode, float(tol_orientation), options)
 
 
 #: the program cache: (arm parameters, mode, tolerance, options) -> LeanProgram, a
