@@ -56,122 +56,147 @@ def _plot_q(ax, q, label, color, style="-o"):
 
 def draw_plots(bench, out_dir):
     """The PNGs: Figs. 11, 13, 16/18-like joint-angle plots, the pipe target, scaling."""
-    written = []
-    t3 = bench.plots.get("table_iii", {})
-    # Fig. 11: traditional vs improved, position + pointing, no limits, target 1
-    if ("fabrik", "pointing", "free") in t3 and ("scfabrik", "pointing", "free") in t3:
-        fig, axes = new_figure(1, 2, figsize=(11, 4))
-        axes = axes[0]
-        for m, label in (("fabrik", "traditional FABRIK"), ("scfabrik", "SCFABRIK")):
-            q = t3[(m, "pointing", "free")][0]
-            _plot_q(axes[0], q, f"{label} (max {signed_max_angle(q):.1f} deg)", COLORS[m])
-        _joint_axes(axes[0], 20, "Fig. 11-like: position + pointing, no joint limits, target 1")
-        axes[0].legend(fontsize=8)
-        first = bench.plots.get("random_first", {})
-        for m, (q, ok) in first.items():
-            label = f"{m} ({'solved' if ok else 'not solved'})"
-            _plot_q(axes[1], q, label, COLORS[m], "-o" if m == "scfabrik" else "-.")
-        _joint_axes(axes[1], 20, "full pose, +-45 deg limits, random-set target 1")
-        axes[1].legend(fontsize=8)
-        written.append(_save(fig, out_dir / "fig11_joint_angles.png"))
-    # Fig. 13: without vs with joint-limit avoidance (§4.1, in the shared passes); the
-    # target where the traditional method without limits bends most
-    fa, fb = ("fabrik", "pointing", "free"), ("fabrik", "pointing", "+-45 deg")
-    sb = ("scfabrik", "pointing", "+-45 deg")
-    if fa in t3 and fb in t3:
-        i = int(np.argmax([np.max(np.abs(q)) for q in t3[fa]]))
-        fig, ax = new_figure(figsize=(7, 4))
-        _plot_q(ax, t3[fa][i], "traditional FABRIK, no joint limits", "tab:blue")
-        _plot_q(ax, t3[fb][i], "traditional FABRIK, +-45 deg (limit avoidance)", "tab:red")
-        if sb in t3:
-            _plot_q(ax, t3[sb][i], "SCFABRIK, +-45 deg", "0.4", "--s")
-        ax.axhspan(-45, 45, color="tab:red", alpha=0.06)
-        _joint_axes(ax, t3[fa][i].size, f"Fig. 13-like: position + pointing, target {i + 1}")
-        ax.legend(fontsize=8)
-        written.append(_save(fig, out_dir / "fig13_joint_limits.png"))
-    # Figs. 16 and 18: the roll in the pipe, before (T0, 5 DOF) and after (T1, 6 DOF)
-    roll = bench.plots.get("roll_shapes")
-    if roll and roll["q"]:
-        ms = list(roll["q"])
-        fig = Figure(figsize=(5.2 * len(ms), 4))
-        FigureCanvasAgg(fig)
-        axes = fig.subplots(1, len(ms), squeeze=False)
-        rows = {r["method"]: r for r in bench.rows.get("roll_shapes", [])}
-        for ax, m in zip(axes[0], ms, strict=True):
-            r = rows[m]
-            _plot_q(ax, roll["q0"], "T0: position + pointing (SCFABRIK)", "tab:blue")
-            _plot_q(
-                ax, roll["q"][m], f"T1: + roll {roll['roll_deg']:.0f} deg, {r['status']}", "tab:red"
-            )
-            fig_no = {"two_layer": "Fig. 16-like: ", "scfabrik": "Fig. 18-like: "}.get(m, "")
-            title = (
-                f"{fig_no}{m}, {roll['scenario']}\nlargest joint change "
-                f"{r['max_joint_change_deg']:.1f} deg, clearance {r['clearance_mm']:.1f} mm"
-            )
-            _joint_axes(ax, roll["q0"].size, title)
-            ax.legend(fontsize=8)
-        written.append(_save(fig, out_dir / "fig16_18_roll_in_pipe.png"))
-    # Table IV target: every method's joint angles
-    t4 = bench.plots.get("table_iv")
-    if t4 and t4["q"]:
-        fig, ax = new_figure(figsize=(7, 4))
-        for m, q in t4["q"].items():
-            _plot_q(
-                ax,
-                q,
-                f"{m} (var {eq6_variance(q):.1f} deg2)",
-                COLORS[m],
-                "-o" if m == "scfabrik" else "-.",
-            )
-        _joint_axes(
-            ax,
-            next(iter(t4["q"].values())).size,
-            f"Table IV target: {t4['scenario']}, last waypoint, cold start",
-        )
-        ax.legend(fontsize=8)
-        written.append(_save(fig, out_dir / "table_iv_pipe_target.png"))
+    figures = [_fig11(bench, out_dir), _fig13(bench, out_dir), _fig16_18(bench, out_dir)]
+    figures.append(_table_iv(bench, out_dir))
     worst = bench.plots.get("gauntlet", {}).get("worst")
     if worst is not None:
         g = bench.plots["gauntlet"]
-        written.append(draw_gauntlet_worst(worst, g["margin"], out_dir, g.get("certified")))
-    # scaling curve
-    rows = bench.rows.get("scaling", [])
-    if rows:
-        fig, ax = new_figure(figsize=(6.5, 4))
-        for m in SCALING_METHODS:
-            rs = [r for r in rows if r["method"] == m]
-            if not rs:
-                continue
-            n = [r["modules"] for r in rs]
-            t = [r["time_median_ms"] for r in rs]
-            ax.loglog(n, t, "-o", color=COLORS[m], label=m)
-            for x, y, r in zip(n, t, rs, strict=True):
-                ax.annotate(
-                    f"{100 * r['success']:.0f}%",
-                    (x, y),
-                    textcoords="offset points",
-                    xytext=(4, 4),
-                    fontsize=7,
-                    color=COLORS[m],
-                )
-        every = [r["time_median_ms"] for r in rows if r["time_median_ms"]]
-        ticks = [
-            t
-            for t in (0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500)
-            if min(every) / 1.5 <= t <= max(every) * 1.5
-        ]
-        ax.set_yticks(ticks)
-        ax.yaxis.set_major_formatter(ScalarFormatter())
-        ax.yaxis.set_minor_formatter(NullFormatter())
-        ax.xaxis.set_major_formatter(ScalarFormatter())
-        ax.set_xticks(list(bench.sizes.module_counts))
-        ax.set_xlabel("modules (2 joints each)")
-        ax.set_ylabel("median time per pose solve [ms]")
-        ax.set_title("Scaling, pose mode (labels: success rate)", fontsize=10)
-        ax.grid(alpha=0.3, which="both")
+        figures.append(draw_gauntlet_worst(worst, g["margin"], out_dir, g.get("certified")))
+    figures.append(_scaling(bench, out_dir))
+    return [path for path in figures if path is not None]
+
+
+def _fig11(bench, out_dir):
+    """Fig. 11-like: traditional vs improved, and the random set's first target."""
+    # traditional vs improved, position + pointing, no limits, target 1
+    t3 = bench.plots.get("table_iii", {})
+    if not (("fabrik", "pointing", "free") in t3 and ("scfabrik", "pointing", "free") in t3):
+        return None
+    fig, axes = new_figure(1, 2, figsize=(11, 4))
+    axes = axes[0]
+    for m, label in (("fabrik", "traditional FABRIK"), ("scfabrik", "SCFABRIK")):
+        q = t3[(m, "pointing", "free")][0]
+        _plot_q(axes[0], q, f"{label} (max {signed_max_angle(q):.1f} deg)", COLORS[m])
+    _joint_axes(axes[0], 20, "Fig. 11-like: position + pointing, no joint limits, target 1")
+    axes[0].legend(fontsize=8)
+    first = bench.plots.get("random_first", {})
+    for m, (q, ok) in first.items():
+        label = f"{m} ({'solved' if ok else 'not solved'})"
+        _plot_q(axes[1], q, label, COLORS[m], "-o" if m == "scfabrik" else "-.")
+    _joint_axes(axes[1], 20, "full pose, +-45 deg limits, random-set target 1")
+    axes[1].legend(fontsize=8)
+    return _save(fig, out_dir / "fig11_joint_angles.png")
+
+
+def _fig13(bench, out_dir):
+    """Fig. 13-like: without vs with joint-limit avoidance (§4.1)."""
+    # in the shared passes; the target where the traditional method without limits
+    # bends most
+    t3 = bench.plots.get("table_iii", {})
+    fa, fb = ("fabrik", "pointing", "free"), ("fabrik", "pointing", "+-45 deg")
+    sb = ("scfabrik", "pointing", "+-45 deg")
+    if not (fa in t3 and fb in t3):
+        return None
+    i = int(np.argmax([np.max(np.abs(q)) for q in t3[fa]]))
+    fig, ax = new_figure(figsize=(7, 4))
+    _plot_q(ax, t3[fa][i], "traditional FABRIK, no joint limits", "tab:blue")
+    _plot_q(ax, t3[fb][i], "traditional FABRIK, +-45 deg (limit avoidance)", "tab:red")
+    if sb in t3:
+        _plot_q(ax, t3[sb][i], "SCFABRIK, +-45 deg", "0.4", "--s")
+    ax.axhspan(-45, 45, color="tab:red", alpha=0.06)
+    _joint_axes(ax, t3[fa][i].size, f"Fig. 13-like: position + pointing, target {i + 1}")
+    ax.legend(fontsize=8)
+    return _save(fig, out_dir / "fig13_joint_limits.png")
+
+
+def _fig16_18(bench, out_dir):
+    """Figs. 16 and 18-like: the roll in the pipe, before (T0, 5 DOF) and after (T1, 6 DOF)."""
+    roll = bench.plots.get("roll_shapes")
+    if not (roll and roll["q"]):
+        return None
+    ms = list(roll["q"])
+    fig = Figure(figsize=(5.2 * len(ms), 4))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(ms), squeeze=False)
+    rows = {r["method"]: r for r in bench.rows.get("roll_shapes", [])}
+    for ax, m in zip(axes[0], ms, strict=True):
+        r = rows[m]
+        _plot_q(ax, roll["q0"], "T0: position + pointing (SCFABRIK)", "tab:blue")
+        _plot_q(
+            ax, roll["q"][m], f"T1: + roll {roll['roll_deg']:.0f} deg, {r['status']}", "tab:red"
+        )
+        fig_no = {"two_layer": "Fig. 16-like: ", "scfabrik": "Fig. 18-like: "}.get(m, "")
+        title = (
+            f"{fig_no}{m}, {roll['scenario']}\nlargest joint change "
+            f"{r['max_joint_change_deg']:.1f} deg, clearance {r['clearance_mm']:.1f} mm"
+        )
+        _joint_axes(ax, roll["q0"].size, title)
         ax.legend(fontsize=8)
-        written.append(_save(fig, out_dir / "scaling.png"))
-    return written
+    return _save(fig, out_dir / "fig16_18_roll_in_pipe.png")
+
+
+def _table_iv(bench, out_dir):
+    """The Table IV target: every method's joint angles."""
+    t4 = bench.plots.get("table_iv")
+    if not (t4 and t4["q"]):
+        return None
+    fig, ax = new_figure(figsize=(7, 4))
+    for m, q in t4["q"].items():
+        _plot_q(
+            ax,
+            q,
+            f"{m} (var {eq6_variance(q):.1f} deg2)",
+            COLORS[m],
+            "-o" if m == "scfabrik" else "-.",
+        )
+    _joint_axes(
+        ax,
+        next(iter(t4["q"].values())).size,
+        f"Table IV target: {t4['scenario']}, last waypoint, cold start",
+    )
+    ax.legend(fontsize=8)
+    return _save(fig, out_dir / "table_iv_pipe_target.png")
+
+
+def _scaling(bench, out_dir):
+    """The scaling curve: median pose-solve time per module count."""
+    rows = bench.rows.get("scaling", [])
+    if not (rows):
+        return None
+    fig, ax = new_figure(figsize=(6.5, 4))
+    for m in SCALING_METHODS:
+        rs = [r for r in rows if r["method"] == m]
+        if not rs:
+            continue
+        n = [r["modules"] for r in rs]
+        t = [r["time_median_ms"] for r in rs]
+        ax.loglog(n, t, "-o", color=COLORS[m], label=m)
+        for x, y, r in zip(n, t, rs, strict=True):
+            ax.annotate(
+                f"{100 * r['success']:.0f}%",
+                (x, y),
+                textcoords="offset points",
+                xytext=(4, 4),
+                fontsize=7,
+                color=COLORS[m],
+            )
+    every = [r["time_median_ms"] for r in rows if r["time_median_ms"]]
+    ticks = [
+        t
+        for t in (0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500)
+        if min(every) / 1.5 <= t <= max(every) * 1.5
+    ]
+    ax.set_yticks(ticks)
+    ax.yaxis.set_major_formatter(ScalarFormatter())
+    ax.yaxis.set_minor_formatter(NullFormatter())
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.set_xticks(list(bench.sizes.module_counts))
+    ax.set_xlabel("modules (2 joints each)")
+    ax.set_ylabel("median time per pose solve [ms]")
+    ax.set_title("Scaling, pose mode (labels: success rate)", fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return _save(fig, out_dir / "scaling.png")
 
 
 def draw_gauntlet_worst(worst, margin, out_dir, certified=None):
