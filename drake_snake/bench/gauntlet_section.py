@@ -232,20 +232,7 @@ def section_gauntlet(
         methods = [m for m in methods if m == "scfabrik"]
     if quick:
         methods = [m for m in methods if not m.startswith("drake_ik")]
-    # compile (or load) every kernel the methods use before anything is timed
-    first = certified_pipes(cert, "pose", 1)
-    for method in methods:
-        for mode in MODES if first else ():
-            gp = cert["pipes"][first[0]]
-            pipe = gp.pipe()
-            kw = dict(mode=mode, method=method, clearance_margin=0.0)
-            bench.guarded(f"gauntlet warm-up {method}", track, arm, gp.targets(pipe)[:2], **kw)
-            bench.guarded(
-                f"gauntlet warm-up {method} pipe", track, arm, gp.targets(pipe)[:2], pipe=pipe, **kw
-            )
-    if first:
-        gp = cert["pipes"][first[0]]
-        bench.guarded("gauntlet warm-up fallbacks", warm_fallbacks, arm, gp.pipe(), margin)
+    _warm_up(bench, cert, arm, methods, margin)
     store = bench.plots.setdefault("gauntlet", {"tracks": {}, "worst": None, "margin": margin})
     store["certified"] = cert
     for method in methods:
@@ -256,35 +243,8 @@ def section_gauntlet(
                 n_pipes = count if n_pipes is None else min(n_pipes, count)
             idx = chosen_pipes(cert, mode, n_pipes, only)
             bench.progress.start(f"gauntlet {method} {mode}", len(idx))
-            rows, tracks = [], []
             t0 = time.perf_counter()
-            wall = cpu = 0.0
-            for i in idx:
-                gp = cert["pipes"][i]
-                feas = cert[mode]["feasible"][i]
-                pipe = gp.pipe()
-                X = gp.targets(pipe)[feas]
-                w0, c0 = time.perf_counter(), time.process_time()
-                res = bench.timed(
-                    f"gauntlet {method} {mode} {gp.name}",
-                    track,
-                    arm,
-                    X,
-                    mode=mode,
-                    pipe=None if blind else pipe,
-                    method=method,
-                    clearance_margin=0.0 if blind else margin,
-                )
-                wall += time.perf_counter() - w0
-                cpu += time.process_time() - c0
-                bench.progress.step()
-                if res is None:
-                    continue
-                q_minvar = cert[mode]["q_minvar"][i][feas] if cert.get("polished", True) else None
-                fig = pipe_figures(arm, pipe, res, margin, q_minvar)
-                fig.update(pipe=gp.name, index=i, family=gp.family)
-                rows.append(fig)
-                tracks.append((i, res))
+            rows, tracks, wall, cpu = _track_pipes(bench, cert, method, mode, idx, margin)
             if not rows:
                 continue
             s = summarise_pipes(rows)
@@ -312,10 +272,67 @@ def section_gauntlet(
             bench.add("gauntlet", s)
             store["tracks"][(method, mode)] = tracks
             if method == "scfabrik":
-                w = min(range(len(rows)), key=lambda k: _worst_key(rows[k]))
-                prev = store["worst"]
-                if prev is None or _worst_key(rows[w]) < _worst_key(prev["row"]):
-                    i, res = tracks[w]
-                    store["worst"] = {"mode": mode, "row": rows[w], "res": res, "index": i}
+                _keep_worst(store, mode, rows, tracks)
             bench.progress.finish(f"tracked+clear {100 * (s['ok_frac'] or 0):.1f}%")
     return bench.rows.get("gauntlet", [])
+
+
+def _warm_up(bench, cert, arm, methods, margin):
+    """Compile (or load) every kernel the methods use before anything is timed."""
+    first = certified_pipes(cert, "pose", 1)
+    for method in methods:
+        for mode in MODES if first else ():
+            gp = cert["pipes"][first[0]]
+            pipe = gp.pipe()
+            kw = dict(mode=mode, method=method, clearance_margin=0.0)
+            bench.guarded(f"gauntlet warm-up {method}", track, arm, gp.targets(pipe)[:2], **kw)
+            bench.guarded(
+                f"gauntlet warm-up {method} pipe", track, arm, gp.targets(pipe)[:2], pipe=pipe, **kw
+            )
+    if first:
+        gp = cert["pipes"][first[0]]
+        bench.guarded("gauntlet warm-up fallbacks", warm_fallbacks, arm, gp.pipe(), margin)
+
+
+def _track_pipes(bench, cert, method, mode, idx, margin):
+    """(per-pipe figures, (index, TrackResult) pairs, wall s, CPU s) of one method and mode."""
+    arm = cert["arm"]
+    blind = method in PIPE_BLIND
+    rows, tracks = [], []
+    wall = cpu = 0.0
+    for i in idx:
+        gp = cert["pipes"][i]
+        feas = cert[mode]["feasible"][i]
+        pipe = gp.pipe()
+        X = gp.targets(pipe)[feas]
+        w0, c0 = time.perf_counter(), time.process_time()
+        res = bench.timed(
+            f"gauntlet {method} {mode} {gp.name}",
+            track,
+            arm,
+            X,
+            mode=mode,
+            pipe=None if blind else pipe,
+            method=method,
+            clearance_margin=0.0 if blind else margin,
+        )
+        wall += time.perf_counter() - w0
+        cpu += time.process_time() - c0
+        bench.progress.step()
+        if res is None:
+            continue
+        q_minvar = cert[mode]["q_minvar"][i][feas] if cert.get("polished", True) else None
+        fig = pipe_figures(arm, pipe, res, margin, q_minvar)
+        fig.update(pipe=gp.name, index=i, family=gp.family)
+        rows.append(fig)
+        tracks.append((i, res))
+    return rows, tracks, wall, cpu
+
+
+def _keep_worst(store, mode, rows, tracks):
+    """Keep SCFABRIK's worst pipe so far (by :func:`_worst_key`) in ``store["worst"]``."""
+    w = min(range(len(rows)), key=lambda k: _worst_key(rows[k]))
+    prev = store["worst"]
+    if prev is None or _worst_key(rows[w]) < _worst_key(prev["row"]):
+        i, res = tracks[w]
+        store["worst"] = {"mode": mode, "row": rows[w], "res": res, "index": i}
