@@ -40,6 +40,42 @@ def _fit_cost(P, Pf, w, q, q_ref, w_ref, f):
 
 
 @jit
+def _normal_equations(P, W, Pf, w, q, q_ref, w_ref, f, free_f, H, g, ja):
+    """The lower triangle of J^T W J into H and J^T W r + w_ref (q - q_ref) into g."""
+    nq = q.shape[0]
+    n1 = nq + 1
+    nv = H.shape[0]
+    # J^T J and J^T r of the points: dP_k/dq_j = W_j x (P_k - P_j) for j < k, and
+    # dP_k/dfeed = e_x
+    for a in range(nv):
+        g[a] = w_ref * (q[a] - q_ref[a]) if a < nq else 0.0
+        for b in range(nv):
+            H[a, b] = 0.0
+    for k in range(n1):
+        wk = w[k]
+        if wk == 0.0:
+            continue
+        r0, r1, r2 = P[k, 0] + f - Pf[k, 0], P[k, 1] - Pf[k, 1], P[k, 2] - Pf[k, 2]
+        m = min(k, nq)
+        for a in range(m):
+            d0, d1, d2 = P[k, 0] - P[a, 0], P[k, 1] - P[a, 1], P[k, 2] - P[a, 2]
+            ja[a, 0] = W[a, 1] * d2 - W[a, 2] * d1
+            ja[a, 1] = W[a, 2] * d0 - W[a, 0] * d2
+            ja[a, 2] = W[a, 0] * d1 - W[a, 1] * d0
+        for a in range(m, nq):
+            ja[a, 0], ja[a, 1], ja[a, 2] = 0.0, 0.0, 0.0
+        if free_f:
+            ja[nq, 0], ja[nq, 1], ja[nq, 2] = 1.0, 0.0, 0.0
+        for a in range(nv):
+            if a >= m and a < nq:
+                continue
+            g[a] += wk * (ja[a, 0] * r0 + ja[a, 1] * r1 + ja[a, 2] * r2)
+            for b in range(a + 1):
+                dot = ja[a, 0] * ja[b, 0] + ja[a, 1] * ja[b, 1] + ja[a, 2] * ja[b, 2]
+                H[a, b] += wk * dot
+
+
+@jit
 def fit_points(q, kin, lo, hi, Pf, w, q_ref, w_ref, max_iter, feed, f_lo, f_hi):
     """Fit the chain's body polyline (joint origins, then the tool origin, in B) to Pf
     (n + 1, 3) from q (in place, within [lo, hi]) and the base feed ``feed[0]`` (in
@@ -66,34 +102,7 @@ def fit_points(q, kin, lo, hi, Pf, w, q_ref, w_ref, max_iter, feed, f_lo, f_hi):
     cost = _fit_cost(P, Pf, w, q, q_ref, w_ref, f)
     lam = 1e-3
     for _ in range(max_iter):
-        # J^T J and J^T r of the points: dP_k/dq_j = W_j x (P_k - P_j) for j < k, and
-        # dP_k/dfeed = e_x
-        for a in range(nv):
-            g[a] = w_ref * (q[a] - q_ref[a]) if a < nq else 0.0
-            for b in range(nv):
-                H[a, b] = 0.0
-        for k in range(n1):
-            wk = w[k]
-            if wk == 0.0:
-                continue
-            r0, r1, r2 = P[k, 0] + f - Pf[k, 0], P[k, 1] - Pf[k, 1], P[k, 2] - Pf[k, 2]
-            m = min(k, nq)
-            for a in range(m):
-                d0, d1, d2 = P[k, 0] - P[a, 0], P[k, 1] - P[a, 1], P[k, 2] - P[a, 2]
-                ja[a, 0] = W[a, 1] * d2 - W[a, 2] * d1
-                ja[a, 1] = W[a, 2] * d0 - W[a, 0] * d2
-                ja[a, 2] = W[a, 0] * d1 - W[a, 1] * d0
-            for a in range(m, nq):
-                ja[a, 0], ja[a, 1], ja[a, 2] = 0.0, 0.0, 0.0
-            if free_f:
-                ja[nq, 0], ja[nq, 1], ja[nq, 2] = 1.0, 0.0, 0.0
-            for a in range(nv):
-                if a >= m and a < nq:
-                    continue
-                g[a] += wk * (ja[a, 0] * r0 + ja[a, 1] * r1 + ja[a, 2] * r2)
-                for b in range(a + 1):
-                    dot = ja[a, 0] * ja[b, 0] + ja[a, 1] * ja[b, 1] + ja[a, 2] * ja[b, 2]
-                    H[a, b] += wk * dot
+        _normal_equations(P, W, Pf, w, q, q_ref, w_ref, f, free_f, H, g, ja)
         improved = False
         fn = f
         for _attempt in range(10):
