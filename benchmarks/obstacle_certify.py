@@ -9,8 +9,9 @@ tool-fixed points seen from the target frame, as benchmarks/gauntlet_certify.py 
 them) and keeps every sampled point of every link at least its radius + the margin +
 EXTRA on the free side of the wall's plane. Feasibility decides: constraints-only SNOPT
 solves from several starts in turn (the configuration the target is the FK of, the
-free answer, the straight arm, the free answer's joint angles negated, then random perturbations), then a continuation that moves the
-wall in steps from where the generating configuration clears it. A case is certified
+free answer, the straight arm, the free answer's joint angles negated, then random
+perturbations of the first), then a continuation that moves the wall in steps from
+where the generating configuration clears it. A case is certified
 when an answer meets the target to the default tolerances (1e-5 m, 0.01 deg) by the
 arm's FK and its sampled clearance (drake_snake.obstacle_gauntlet.sampled_clearance)
 is at least the margin + EXTRA / 2 (so that the margin + 1e-6 m is feasible too);
@@ -84,8 +85,8 @@ class ObstacleCertifier(Certifier):
             ik.AddPositionConstraint(self.tool, [d, 0.0, 0.0], world, X_WA,
                                      [-2.0 * d, -w, -w], [2.0 * d, w, w])  # fmt: skip
             if mode == "pose":
-                ik.AddPositionConstraint(self.tool, [0.0, d, 0.0], world, X_WA,
-                                         [-2.0 * d, -2.0 * d, -w], [2.0 * d, 2.0 * d, w])  # fmt: skip
+                lo, hi = [-2.0 * d, -2.0 * d, -w], [2.0 * d, 2.0 * d, w]
+                ik.AddPositionConstraint(self.tool, [0.0, d, 0.0], world, X_WA, lo, hi)
         prog = ik.prog()
         qv = ik.q()
         m = len(self.radii)
