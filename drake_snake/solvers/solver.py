@@ -16,6 +16,7 @@ from drake_snake.arm import SnakeArm, check_finite_array
 from drake_snake.chain import SerialChain
 from drake_snake.pipe import Pipe
 from drake_snake.solvers import chain_ik as _chain
+from drake_snake.solvers import obstacle_retry as _retry
 from drake_snake.solvers import scfabrik as _sc
 from drake_snake.solvers.constraints import pack_constraints
 from drake_snake.solvers.kinematics import ORIENT, as_c
@@ -52,6 +53,8 @@ METHODS = {
 _STATUS = _sc.STATUS_OF_CODE
 _LAST_ROW = (0.0, 0.0, 0.0, 1.0)
 _new = object.__new__
+#: the kernel statuses after which a solve with obstacles is retried (obstacle_retry)
+_RETRIED = (_sc.MAX_ITERATIONS, _sc.OBSTRUCTED)
 #: tolerance of the target's orthonormality and last row
 POSE_TOL = 1e-6
 #: target check codes of :func:`check_target`
@@ -413,6 +416,22 @@ class Solver:
             used, e_p, e_o, clearance, status = _sc.scfabrik(
                 q, self._a, self._lo, self._hi, X, cons, attempts, seeds, self._fp, ip, q_out,
             )  # fmt: skip
+            if (
+                obs is not None
+                and status in _RETRIED
+                and self._pipe is None
+                and used < self._max_iterations
+                and len(obs)
+                and not self._options.local_only
+            ):
+                # the attempts ended short of a clear answer with iterations left:
+                # other starts within what is left (solvers/obstacle_retry.py)
+                q_r, e_pr, e_or, c_r, st_r, more = _retry.retry(
+                    self, X, cons, self._max_iterations - used
+                )
+                used += more
+                if q_r is not None:
+                    q_out, e_p, e_o, clearance, status = q_r, e_pr, e_or, c_r, st_r
         return self._result(q_out, status, e_p, e_o, used, clearance)
 
     def _result(self, q_out, status, e_p, e_o, used, clearance):
