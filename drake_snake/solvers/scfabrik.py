@@ -341,6 +341,7 @@ def scfabrik(q_start, a, lo, hi, X_BT, cons, attempts, seeds, fp, ip, q_out):
             if found:
                 q[:] = qw
             used += evals
+            geo = min(geo, budget - used)  # the sweeps within what the search left
             pointing = POINT_NONE
         it, e_p, e_o = shape_and_refine(
             q, qref, a, lo, hi, target, R_t, pointing, orient, cons, geo, budget - used,
