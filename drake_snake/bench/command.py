@@ -11,6 +11,7 @@ from drake_snake.bench import sets
 from drake_snake.bench.gauntlet_section import section_gauntlet
 from drake_snake.bench.insertion_section import section_insertion
 from drake_snake.bench.machine import load_average, machine_info
+from drake_snake.bench.obstacle_section import QUICK_CASES, section_obstacles
 from drake_snake.bench.paper_sections import (
     load_pipe_scenarios,
     section_pipe,
@@ -31,7 +32,7 @@ from drake_snake.bench.runner import (
 )
 from drake_snake.progress import Progress
 
-__all__ = ["DEFAULT_OUT", "build_parser", "main", "run", "run_pipes"]
+__all__ = ["DEFAULT_OUT", "build_parser", "main", "run", "run_obstacles", "run_pipes"]
 
 DEFAULT_OUT = Path("out") / "bench"
 
@@ -77,6 +78,13 @@ def build_parser():
         "few certified pipes, no Drake IK)",
     )
     p.add_argument(
+        "--obstacles",
+        action="store_true",
+        help="the obstacle gauntlet only: every certified helix-with-a-wall case solved by "
+        "SCFABRIK per mode at its margin and at the margin + 1e-6 m (solved clear, status "
+        f"flips, time; with --quick: the first {QUICK_CASES} cases per mode)",
+    )
+    p.add_argument(
         "--only",
         metavar="P,Q",
         default=None,
@@ -96,7 +104,8 @@ def build_parser():
         metavar="N",
         type=int,
         default=None,
-        help="with --pipes: only the first N certified pipes (of those --only names)",
+        help="with --pipes: only the first N certified pipes (of those --only names); "
+        "with --obstacles: the first N certified cases per mode",
     )
     p.add_argument("--no-plots", action="store_true", help="write tables and data only, no PNGs")
     p.add_argument(
@@ -125,6 +134,7 @@ def run(sizes, methods, progress):
     section_table_iv(bench, scenarios)
     section_scaling(bench)
     section_insertion(bench)
+    section_obstacles(bench, sizes is sets.QUICK)
     bench.notes.append(
         f"Drake IK runs on fewer targets in the all-methods tables (random: "
         f"{sizes.random_drake}, path: {sizes.path_drake_steps}, pipe: every k-th waypoint "
@@ -148,6 +158,17 @@ def run_pipes(quick, methods, progress, certified=None, only=None, count=None, m
     return bench
 
 
+def run_obstacles(quick, progress, count=None):
+    """The obstacle-gauntlet section alone (``count``: the first certified cases per
+    mode); returns the :class:`Bench` with its rows."""
+    bench = Bench(sizes=sets.QUICK if quick else sets.FULL, methods=("scfabrik",),
+                  progress=progress)  # fmt: skip
+    section_obstacles(bench, quick, count=count)
+    if not bench.rows.get("obstacles"):
+        bench.errors.append("obstacles: no row")
+    return bench
+
+
 def main(argv=None):
     """Run the benchmark; print the tables, write JSON/CSV/markdown and PNGs. Returns 0."""
     args = build_parser().parse_args(argv)
@@ -162,7 +183,13 @@ def main(argv=None):
     progress = Progress("bench", enabled=not args.no_progress)
     if args.model is not None and not args.pipes:
         raise ValueError("--model goes with --pipes (the gauntlet of a corpus model)")
-    if args.pipes:
+    if args.obstacles and (args.pipes or args.model is not None or args.only is not None):
+        raise ValueError("--obstacles goes alone (with --quick or --count)")
+    if args.obstacles:
+        if args.count is not None and args.count < 1:
+            raise ValueError(f"--count must be a positive integer, got {args.count}")
+        bench = run_obstacles(args.quick, progress, count=args.count)
+    elif args.pipes:
         only = None if args.only is None else args.only.split(",")
         if args.count is not None and args.count < 1:
             raise ValueError(f"--count must be a positive integer, got {args.count}")
@@ -172,13 +199,15 @@ def main(argv=None):
         bench = run(sizes, methods, progress)
     elapsed = time.perf_counter() - t0
     machine["load_average_end"] = load_average()
-    write_outputs(bench, out_dir, machine, elapsed, args.quick, pipes=args.pipes)
+    write_outputs(bench, out_dir, machine, elapsed, args.quick, pipes=args.pipes,
+                  obstacles=args.obstacles)  # fmt: skip
     if not args.no_plots:
         from drake_snake.bench.plots import draw_plots
 
         draw_plots(bench, out_dir)
     print(
         f"drake-snake bench{' --pipes' if args.pipes else ''}"
+        f"{' --obstacles' if args.obstacles else ''}"
         f"{' --quick' if args.quick else ''}: {elapsed:.0f} s on "
         f"{machine['cpu']} ({machine['cores']} cores, load {machine['load_average']} at the "
         f"start, {machine['load_average_end']} at the end), Python {machine['python']}, "

@@ -251,6 +251,21 @@ def tables_text(bench):
             markdown_table(R["gauntlet"], GAUNTLET_COLUMNS),
             "",
         ]
+    if R.get("obstacles"):
+        from drake_snake.bench.obstacle_section import OBSTACLE_COLUMNS
+
+        out += [
+            "### Obstacle gauntlet: one wall through the bulge of a helix-like answer",
+            "",
+            "Certified cases only (Drake IK + SNOPT with the wall on the sampled body, "
+            "`benchmarks/obstacle_certify.py`); solved clear: CONVERGED, within the "
+            "tolerances by FK and clear of the wall by the margin by dense sampling "
+            "(`obstacle_gauntlet.sampled_clearance`); flips: status changes when the margin "
+            "grows by 1e-6 m.",
+            "",
+            markdown_table(R["obstacles"], OBSTACLE_COLUMNS),
+            "",
+        ]
     comparison = paper_comparison(bench)
     if comparison:
         cols = [("claim", "claim", "s"), ("paper (MATLAB)", "paper", "s"), ("ours", "ours", "s")]
@@ -363,12 +378,13 @@ def _jsonable(v):
     return v
 
 
-def write_outputs(bench, out_dir, machine, elapsed, quick, pipes=False):
+def write_outputs(bench, out_dir, machine, elapsed, quick, pipes=False, obstacles=False):
     """bench.json (everything), bench.csv (one row per measurement), tables.md."""
     out_dir.mkdir(parents=True, exist_ok=True)
     doc = {
         "command": "drake-snake bench"
         + (" --pipes" if pipes else "")
+        + (" --obstacles" if obstacles else "")
         + (" --quick" if quick else ""),
         "quick": quick,
         "machine": machine,
