@@ -76,7 +76,14 @@ def _exercise_arm(arm):
     obstacles = Obstacles(np.array([[0.0, -0.05, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
     beyond = np.eye(4)
     beyond[:3, 3] = [2.0, 0.0, 0.0]
+    # a wall that cuts the base, so that no answer is clear: a solve among obstacles
+    # then runs every stage of its retries (solvers/obstacle_retry.py)
+    walled = Obstacles(np.array([[0.05, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0]]))
     for mode in ("position", "pointing", "pose"):
+        if hasattr(arm, "link_lengths"):  # the retries serve the Hooke arm's solver
+            Solver(arm, mode, clearance_margin=0.002, max_iterations=2000).solve(
+                X_far, obstacles=walled
+            )
         free = Solver(arm, mode, clearance_margin=0.002)
         free.solve(X_far)
         free.solve(beyond)

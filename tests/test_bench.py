@@ -294,8 +294,11 @@ def test_quick_run_has_every_section_and_method(quick_run):
     assert doc["methods"] == list(ALL_METHODS)
     assert set(doc["sections"]) == {
         "cold", "path", "random", "pipe", "table_iii", "table_iv", "roll_shapes", "scaling",
-        "insertion",
+        "insertion", "obstacles",
     }  # fmt: skip
+    assert [(r["mode"], r["cases"]) for r in doc["sections"]["obstacles"]] == [
+        (mode, 20) for mode in ("position", "pointing", "pose")
+    ]
     ins = doc["sections"]["insertion"]
     assert {(r["mode"], r["step_mm"]) for r in ins} == {
         (mode, step) for mode in MODES for step in (50.0, 5.0)

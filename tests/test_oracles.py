@@ -264,11 +264,13 @@ def test_obstacle_clearance_equals_an_independent_distance(rng):
 #: the obstacle family: helix-like targets (FK of q = [a, b] per module), one wall
 #: through the free answer's bulge at a fraction of its height, margins 2-6 mm
 OBSTACLE_FAMILY = 40
-#: the share of the family each mode must solve clear (measured 36/40 in both modes,
-#: the same with numpy's OpenBLAS on its Haswell, Sandy Bridge and Prescott kernels).
-#: Single cases flip with the last bit of the plane (one did with the BLAS kernel
-#: numpy picks for an AMD EPYC), so the test asserts a rate over the family.
-OBSTACLE_FAMILY_SOLVED = {"pose": 0.75, "position": 0.8}
+#: the share of the family each mode must solve clear (measured 40/40 in position and
+#: 39/40 in pose, the same with numpy's OpenBLAS on its Haswell, Sandy Bridge and
+#: Prescott kernels; 36/40 in both before a solve with obstacles spent its iterations
+#: left on other starts, solvers/obstacle_retry.py). Single cases flipped with the last
+#: bit of the plane (one did with the BLAS kernel numpy picks for an AMD EPYC), so the
+#: test asserts a rate over the family.
+OBSTACLE_FAMILY_SOLVED = {"pose": 0.925, "position": 0.95}
 
 
 def obstacle_family(arm, mode, count=OBSTACLE_FAMILY, seed=3):

@@ -15,6 +15,7 @@ import time
 
 from drake_snake.obstacle_gauntlet import certified_cases, evaluate, load_certified, summarise
 from drake_snake.solvers.types import MODES
+from drake_snake.warmup import warm_up
 
 __all__ = ["OBSTACLE_COLUMNS", "QUICK_CASES", "section_obstacles"]
 
@@ -39,8 +40,8 @@ def section_obstacles(bench, quick, certified=None, count=None):
     cert = load_certified() if certified is None else certified
     if quick:
         count = QUICK_CASES if count is None else min(count, QUICK_CASES)
-    # load every kernel the solves reach before anything is timed: a failing case
-    # per mode runs the retries too
+    # load every kernel the solves reach (the retries' too) before anything is timed
+    warm_up()
     for mode in MODES:
         idx = certified_cases(cert, mode)
         if len(idx):
