@@ -4,8 +4,9 @@ When a wall cuts deep through the shape the attempts converge to, every attempt 
 end against it: each shaping attempt starts from the straight arm (or the warm start),
 the reaching passes project its joint points onto the plane and the refinement slides
 them along it, so the arm stays bent towards the wall, and the attempts run out long
-before the iteration budget does (on the certified obstacle gauntlet the failures
-used 18-112 of 300-400 iterations). :func:`retry` spends what the budget has left on
+before the iteration budget does (on the certified obstacle gauntlet no solve used
+more than 37, 54 and 120 of the 200, 300 and 400 iterations of position, pointing and
+pose). :func:`retry` spends what the budget has left on
 other starts, each a compiled :func:`drake_snake.solvers.scfabrik.scfabrik` call
 bounded by the iterations still left, in the order of :data:`STAGES`:
 
