@@ -7,13 +7,18 @@ and a gauntlet path by default), measured around each periodic update.
 (what the first update of a fallback then costs). Prints per scenario the number of
 updates, their median, p99 and maximum (ms, wall clock and the thread's CPU time: on a
 busy machine the wall clock also counts the time the thread waited for a core) and
-when the slowest one ran.
+when the slowest one ran; then whether the slow ones were the process or the machine:
+how many updates took over 5 ms of wall clock, how many of those the kernel preempted
+(an involuntary context switch of the thread during the update, getrusage) and how
+many ran the garbage collector, and the slowest update that was not preempted.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import os
+import resource
 import time
 
 import numpy as np
@@ -32,13 +37,18 @@ def main(argv=None):
     if args.no_warm_up:
         _controller.warm_up = lambda: None
     times = []
+    gc_runs = [0]
+    gc.callbacks.append(lambda phase, info: gc_runs.__setitem__(0, gc_runs[0] + (phase == "start")))
     for cls in (_controller.ScfabrikController, _controller.InsertionController):
         original = cls._update
 
         def timed(self, context, state, _original=original):
+            s0, g0 = resource.getrusage(resource.RUSAGE_THREAD).ru_nivcsw, gc_runs[0]
             t0, c0 = time.perf_counter(), time.thread_time()
             out = _original(self, context, state)
-            times.append((time.perf_counter() - t0, context.get_time(), time.thread_time() - c0))
+            wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+            switches = resource.getrusage(resource.RUSAGE_THREAD).ru_nivcsw - s0
+            times.append((wall, context.get_time(), cpu, switches, gc_runs[0] - g0))
             return out
 
         cls._update = timed
@@ -61,6 +71,16 @@ def main(argv=None):
                 f"{dt[worst]:.3f} ms (t = {times[worst][1]:.2f} s)",
                 flush=True,
             )
+        T = np.array(times)
+        slow = T[:, 0] > 5e-3
+        preempted = T[:, 3] > 0
+        calm = T[~preempted, 0] * 1e3
+        print(
+            f"{name}: {int(slow.sum())} updates over 5 ms wall, {int((slow & preempted).sum())} "
+            f"of them preempted, {int((slow & (T[:, 4] > 0)).sum())} ran the garbage "
+            f"collector; the slowest update not preempted {calm.max() if calm.size else 0:.3f} ms",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":
