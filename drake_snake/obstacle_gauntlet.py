@@ -30,6 +30,7 @@ __all__ = [
     "DEFAULT_COUNT",
     "DEFAULT_SEED",
     "NUDGE",
+    "certified_cases",
     "evaluate",
     "family",
     "load_certified",
