@@ -117,7 +117,11 @@ ATTEMPTS = {
 }
 
 #: the statuses as the kernels return them (Status in types.py)
-CONVERGED, MAX_ITERATIONS, UNREACHABLE, OBSTRUCTED, NO_STATUS = 0, 1, 2, 3, -1
+CONVERGED: int = 0
+MAX_ITERATIONS: int = 1
+UNREACHABLE: int = 2
+OBSTRUCTED: int = 3
+NO_STATUS: int = -1
 #: the Status of each code the kernels return, by index
 STATUS_OF_CODE = (Status.CONVERGED, Status.MAX_ITERATIONS, Status.UNREACHABLE, Status.OBSTRUCTED)
 #: a clearance this far below the margin still counts as clear (round-off)
@@ -392,6 +396,7 @@ def _attempt_start(attempt, q, start, start_stretch, seeds, a, lo, hi, target, R
         )
         if found:
             q[:] = qw
+        geo = min(geo, budget - evals)  # the sweeps within what the search left
         pointing = POINT_NONE
     return pointing, geo, evals, False
 
