@@ -28,7 +28,7 @@ import math
 import numbers
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, NamedTuple, TypeVar
+from typing import Any, NamedTuple, TypeVar, cast
 
 import numpy as np
 
@@ -36,6 +36,7 @@ from drake_snake.arm import SnakeArm
 from drake_snake.chain import SerialChain
 from drake_snake.pipe import Pipe
 from drake_snake.solvers import IkResult, Obstacles, Solver, Status, orientation_error
+from drake_snake.solvers.options import ScfabrikOptions
 from drake_snake.tracking import interpolate_pose, solver_step
 from drake_snake.validation import check_angle
 from drake_snake.validation import is_real as _real
@@ -50,6 +51,7 @@ __all__ = [
     "PLANS_KEPT",
     "POSE_TOLERANCE",
     "SAME_TARGET_TOLERANCE",
+    "SLIDE_FRACTIONS",
     "ControllerParams",
     "InsertionCommand",
     "InsertionParams",
@@ -69,6 +71,9 @@ MOTION_CODES = ("on_target", "moving", "held")
 ON_TARGET, MOVING, HELD = range(3)
 #: How often a blocked straight step is retried towards a nearer intermediate target.
 PATH_BISECTIONS = 3
+#: The fractions of the rate-limited step that :meth:`ScfabrikCommand.slide` tries, in
+#: order, when the straight step and the bisections are not clear.
+SLIDE_FRACTIONS = (1.0, 0.5, 0.25)
 #: A target whose entries (position in m, rotation matrix entries) all lie within this
 #: of the last solved target's is that target: a trajectory held after a knot differs
 #: from its value at the knot by round-off only, and is not solved again.
@@ -388,6 +393,14 @@ class ScfabrikCommand:
             max_iterations=p.max_iterations,
         )
         self.X_BW = np.linalg.inv(arm.X_WB)
+        #: the local variant of the solver (only the refinement from the start), what
+        #: :meth:`slide` solves with
+        opts = self.solver.options
+        self._local = (
+            self.solver.with_options(cast(ScfabrikOptions, opts).local_step())
+            if opts.has_local_step
+            else self.solver
+        )
 
     def solve(self, X_BT: np.ndarray, q0: np.ndarray, obstacles: Obstacles | None) -> IkResult:
         """One step of Alg. 4 from q0, from the pose q0 reaches
@@ -430,7 +443,30 @@ class ScfabrikCommand:
             q, m = self._limited(q_cmd, res.q, obstacles)
             if m != HELD:
                 return q, MOVING
+        slid = self.slide(q_cmd, q_sol, obstacles)
+        if slid is not None:
+            return slid, MOVING
         return q_cmd.copy(), HELD
+
+    def slide(
+        self, q_cmd: np.ndarray, q_sol: np.ndarray, obstacles: Obstacles | None
+    ) -> np.ndarray | None:
+        """The straight step towards q_sol slid along the wall (§4.2): a command on the
+        margin whose straight step to a solution also on the margin cuts into it (a
+        chord of the bore's curved wall) is moved by :data:`SLIDE_FRACTIONS` of the
+        step towards q_sol, and that configuration's own tool pose solved locally from
+        it, whose refinement holds the links off the wall; the first converged, clear
+        answer within the rate limit of q_cmd, else None."""
+        local = self._local
+        for f in SLIDE_FRACTIONS:
+            q_s, reached = _step_towards(q_cmd, q_sol, f * self.max_step)
+            if reached:
+                return None  # q_sol is within the step: nothing to slide to
+            q_s = self.arm.clip(q_s)
+            res = local.solve(self.arm.fk(q_s), q0=q_s, obstacles=obstacles)
+            if res.success and float(np.max(np.abs(res.q - q_cmd))) <= self.max_step:
+                return res.q
+        return None
 
     def update(
         self,

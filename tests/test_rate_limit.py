@@ -2,16 +2,19 @@
 straight joint-space step towards the solution, taken only when it keeps the clearance;
 otherwise the command is held. The straight arm lies 1 mm above a floor; pitching the
 first joint down by the step would put the tool through it, pitching it up would not.
-Clearances by the test-side FK (fk_oracle), not by the controller's measure."""
+A command on a bore's wall slides along it (ScfabrikCommand.slide). Clearances by the
+test-side FK (fk_oracle), not by the controller's measure."""
 
 import math
 
 import numpy as np
 import pytest
-from fk_oracle import half_space_clearance
+from fk_oracle import half_space_clearance, joint_points
 
 from drake_snake import SnakeArm
+from drake_snake.command import ScfabrikCommand
 from drake_snake.controller import HELD, MOVING, ON_TARGET, rate_limited_step
+from drake_snake.scenario import load_scenario
 from drake_snake.solvers import Obstacles
 
 RADIUS = 0.01
@@ -62,3 +65,52 @@ def test_a_step_away_from_the_floor_moves_by_the_bound(arm):
     q, motion = rate_limited_step(arm, _target(-math.radians(18.0)), q_to, STEP, obstacles=floor)
     assert motion == ON_TARGET
     np.testing.assert_array_equal(q, q_to)
+
+
+def _bore_clearance(arm, q, radius, entry):
+    """Clearance (m) of the links to a straight bore along the base's x axis from
+    x = entry: in a straight bore a link's distance from the axis is largest at an end
+    of its part past the entry (the distance is convex along the link)."""
+    P = joint_points(arm.link_lengths, q)
+    c = math.inf
+    for a, b, r in zip(P[:-1], P[1:], arm.link_radii):
+        if max(a[0], b[0]) < entry:
+            continue
+        ends = [a, b]
+        if min(a[0], b[0]) < entry:  # the part of the link past the entry
+            t = (entry - a[0]) / (b[0] - a[0])
+            ends = [a + t * (b - a), b if b[0] >= entry else a]
+        c = min(c, radius - r - max(math.hypot(p[1], p[2]) for p in ends))
+    return c
+
+
+def test_a_command_on_the_bore_wall_slides_along_it_to_the_solution():
+    """straight_roll's target fixed at its middle waypoint from the first one: a 60 deg
+    roll by winding in the bore. The command rides the margin on the wall and the
+    straight joint-space step to the solution (also on the margin) cuts the wall's
+    curve; the command slides along the wall instead, every update within the rate
+    limit and clear, and ends on the target's solution, converged."""
+    scenario = load_scenario("straight_roll")
+    arm, pipe, p = scenario.make_arm(), scenario.make_pipe(), scenario.controller
+    command = ScfabrikCommand(arm, p, pipe, scenario.controller_period)
+    X_W = scenario.make_targets()
+    q = command.solver.solve(command.X_BW @ X_W[0], q0=np.zeros(arm.nq)).q
+    slides = []
+    slide = command.slide
+    command.slide = lambda *a: slides.append(slide(*a)) or slides[-1]
+    radius, entry = scenario.pipe.radius, float(pipe.entry_point[0])
+    last, met = np.eye(4)[:3].reshape(-1), False
+    for _ in range(200):
+        u = command.update(q, q, X_W[30], None, last, met)
+        assert u.motion != HELD
+        assert np.max(np.abs(u.q - q)) <= command.max_step * (1 + 1e-12)
+        assert _bore_clearance(arm, u.q, radius, entry) >= p.clearance_margin - 1e-8
+        q = u.q
+        if u.result is not None:
+            last, met = u.X_BT[:3].reshape(-1), u.motion == ON_TARGET and u.result.success
+        if met:
+            break
+    assert met
+    assert u.position_error <= p.tol_position and u.orientation_error <= p.tol_orientation
+    # the straight steps were blocked, and the slide moved on
+    assert any(s is not None for s in slides)

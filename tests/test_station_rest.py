@@ -2,7 +2,7 @@
 first waypoint, as a teleoperation device or a planner gives it) at every fifth waypoint
 of every shipped scenario, rested 10 s; and a target that jumps mid-run. Each run must
 end without a simulator error, at rest, the command converged and the plant's tool on
-target (but for one jump the controller does not complete, :data:`NOT_REACHED`).
+target.
 
 One station per scenario (module-scoped: diagrams holding Python systems are never
 freed in drake 1.51), reused by resetting its context."""
@@ -126,27 +126,7 @@ def test_a_target_held_from_the_start_simulates_10_s_to_rest(name, i):
     assert m["speed"] < 1e-6  # at rest
 
 
-#: a jump the controller does not complete: the 60 deg roll from the first waypoint
-#: to the middle one of straight_roll, in the bore, where no clear joint-space step
-#: leads from the start towards the solution (the command is held 2.6 mm, 4.3 deg
-#: short of it; the path's 2 deg steps are tracked)
-NOT_REACHED = {("straight_roll", 30)}
-
-
-@pytest.mark.parametrize(
-    "name, i",
-    [
-        pytest.param(
-            *case,
-            marks=pytest.mark.xfail(
-                reason="a 60 deg roll jump in the bore: held short of the target", strict=True
-            ),
-        )
-        if case in NOT_REACHED
-        else case
-        for case in HELD
-    ],
-)
+@pytest.mark.parametrize("name, i", HELD)
 def test_a_target_held_from_the_start_is_reached(name, i):
     scenario = _station(name)[0]
     error, _, m = _held_run(name, i)
