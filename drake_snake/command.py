@@ -8,7 +8,7 @@ object here once and writes the answer into its state, as Drake's
   towards the target, then the command moved towards that solution at the joint speed
   limit, keeping the clearance (:func:`rate_limited_step`), else towards the solutions
   of targets nearer the commanded tool pose (:data:`PATH_BISECTIONS` halvings), else
-  held;
+  slid along the wall (:meth:`ScfabrikCommand.slide`), else held;
 - :class:`InsertionCommand` (``InsertionController``): the follow-the-leader plan of
   the depth the command moves to (:class:`drake_snake.insertion.DepthPlanner`), the
   depth step shrunk until the plan is clear and within the rate limits
@@ -367,7 +367,8 @@ class ScfabrikUpdate(NamedTuple):
 class ScfabrikCommand:
     """One update of the ``ScfabrikController`` (paper Alg. 4), without Drake: the
     tracking step from the command towards the target, the rate-limited move, the
-    retries towards nearer targets; the :class:`drake_snake.Solver` built once."""
+    retries towards nearer targets, the slide along the wall; the
+    :class:`drake_snake.Solver` built once."""
 
     def __init__(
         self, arm: Arm, params: Any, pipe: Pipe | None = None, time_step: float = 0.01
@@ -431,7 +432,8 @@ class ScfabrikCommand:
     ) -> tuple[np.ndarray, int]:
         """The rate-limited command towards q_sol; when the straight step is not clear,
         towards the solutions for targets nearer the commanded tool pose
-        (:data:`PATH_BISECTIONS` halvings); else q_cmd, HELD."""
+        (:data:`PATH_BISECTIONS` halvings); else the step slid along the wall
+        (:meth:`slide`); else q_cmd, HELD."""
         q, motion = self._limited(q_cmd, q_sol, obstacles)
         if motion != HELD:
             return q, motion

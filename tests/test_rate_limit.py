@@ -73,7 +73,7 @@ def _bore_clearance(arm, q, radius, entry):
     of its part past the entry (the distance is convex along the link)."""
     P = joint_points(arm.link_lengths, q)
     c = math.inf
-    for a, b, r in zip(P[:-1], P[1:], arm.link_radii):
+    for a, b, r in zip(P[:-1], P[1:], arm.link_radii, strict=True):
         if max(a[0], b[0]) < entry:
             continue
         ends = [a, b]
