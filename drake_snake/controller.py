@@ -532,8 +532,10 @@ class ScfabrikController(_CommandSystem):
     time_step`` in every joint (:func:`rate_limited_step`). When that straight step
     would bring the arm nearer the pipe or the obstacles than allowed, the move is
     retried towards intermediate targets between the commanded tool pose and the
-    target (up to :data:`PATH_BISECTIONS` halvings); when no clear step is found the
-    command is held. A target equal to the last one that the command already meets is
+    target (up to :data:`PATH_BISECTIONS` halvings), then slid along the wall (a part of
+    the straight step whose own tool pose is solved locally from it,
+    :meth:`drake_snake.command.ScfabrikCommand.slide`); when no clear step is found
+    the command is held. A target equal to the last one that the command already meets is
     not solved again while no obstacle constrains the arm (the same target: every entry
     within :data:`SAME_TARGET_TOLERANCE` of the last solved one).
 
