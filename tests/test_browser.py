@@ -36,12 +36,13 @@ VIRTUAL_TIME_BUDGET_MS = 15000
 #: Wall-clock seconds one Chromium run may take (a run takes 4-10 s on a loaded 2-core
 #: machine); past it the run's whole process group (browser, zygotes, renderers, GPU
 #: process) is killed.
-CHROMIUM_TIMEOUT_S = 90
+CHROMIUM_TIMEOUT_S = 60
 #: Runs per screenshot. About one headless run in ten never ends: the scene renders
 #: (the GPU process logs its ReadPixels) but the virtual time budget never expires, so
 #: no screenshot is written and the browser idles. A fresh run with a fresh profile
-#: does not repeat it. The stall is Chromium's, hence the retries.
-CHROMIUM_ATTEMPTS = 3
+#: does not repeat it as a rule; on a machine busy with other work three stalls in a
+#: row were seen once. The stall is Chromium's, hence the retries.
+CHROMIUM_ATTEMPTS = 5
 #: A colour class is present when at least this many pixels fall in it.
 MIN_PIXELS = 300
 #: Hue window (fraction of the colour wheel) and the fraction of the reference
